@@ -1,0 +1,9 @@
+# The whole pipeline: `dvc repro` (or `make repro`) regenerates every table of the paper.
+# Stage commands call the `diffslam` console command of the project's virtual environment
+# (`make repro` puts .venv/bin first on PATH; run `. .venv/bin/activate` before calling dvc yourself).
+stages:
+  # --- data (issue: foundation) ---
+  # --- differentiable SLAM checks ---
+  # --- GndNet: Table 1 ---
+  # --- DSLR and AE_lidar: Tables 2, 3, 4, A1, A2 ---
+  # --- reports ---

@@ -1,0 +1,41 @@
+"""The project's parameters: one pydantic section per pipeline concern, composed into `Params`.
+
+`params.yaml` at the repository root holds one top-level key per section (DVC tracks each stage's
+section). Each section's model lives in its own module; unknown or mistyped keys are errors that name
+the file and the key.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from diffslam.config.ae import AEParams
+from diffslam.config.base import Section, read_yaml, validate
+from diffslam.config.data import DataParams
+from diffslam.config.dslr import DSLRParams
+from diffslam.config.gndnet import GndNetParams
+from diffslam.config.navigation import NavigationParams
+from diffslam.config.runtime import RuntimeParams
+from diffslam.config.slam import SlamParams
+
+DEFAULT_PARAMS = Path("params.yaml")
+
+
+class Params(Section):
+    """All of `params.yaml`."""
+
+    runtime: RuntimeParams = RuntimeParams()
+    data: DataParams = DataParams()
+    slam: SlamParams = SlamParams()
+    gndnet: GndNetParams = GndNetParams()
+    dslr: DSLRParams = DSLRParams()
+    ae: AEParams = AEParams()
+    navigation: NavigationParams = NavigationParams()
+
+
+def load_params(path: str | Path = DEFAULT_PARAMS) -> Params:
+    """Read and validate a parameter file; `ParamsError` naming the file and key on any problem."""
+    return validate(Params, read_yaml(path), str(path))
+
+
+__all__ = ["DEFAULT_PARAMS", "Params", "Section", "load_params"]

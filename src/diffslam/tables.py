@@ -2,6 +2,8 @@
 
 Columns: table, dataset, run, metric, variant, mean, std, n_seeds, paper. `std` is the sample standard
 deviation over seeds (ddof=1; NaN for one seed); `paper` is the paper's value for the cell or empty.
+Beside each table, its per-seed records (columns KEY + seed + value) go to `metrics/records/<table>.csv`
+so that reports can compute paired differences over seeds and runs.
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ from diffslam.paper import paper_value
 
 KEY = ["table", "dataset", "run", "metric", "variant"]
 COLUMNS = [*KEY, "mean", "std", "n_seeds", "paper"]
+RECORD_COLUMNS = [*KEY, "seed", "value"]
 
 
 def aggregate_seeds(records: pd.DataFrame) -> pd.DataFrame:
@@ -32,3 +35,11 @@ def aggregate_seeds(records: pd.DataFrame) -> pd.DataFrame:
 def write_table(table: pd.DataFrame, path: str | Path) -> Path:
     """Write a long-form table as CSV atomically (a temporary file renamed into place)."""
     return atomic_write(path, lambda tmp: table[COLUMNS].to_csv(tmp, index=False, float_format="%.6g"))
+
+
+def write_results(records: pd.DataFrame, table_path: str | Path, records_path: str | Path) -> pd.DataFrame:
+    """Aggregate per-seed `records` and write both the long-form table and the records (atomically)."""
+    table = aggregate_seeds(records)
+    atomic_write(records_path, lambda tmp: records[RECORD_COLUMNS].to_csv(tmp, index=False, float_format="%.8g"))
+    write_table(table, table_path)
+    return table

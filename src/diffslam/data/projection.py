@@ -45,7 +45,8 @@ class SphericalProjection:
         el = self._elevations(like)[:, None]
         az = self.azimuths(like)[None, :]
         return torch.stack(
-            (torch.cos(el) * torch.cos(az), torch.cos(el) * torch.sin(az), torch.sin(el).expand(-1, az.shape[-1])), dim=-1
+            (torch.cos(el) * torch.cos(az), torch.cos(el) * torch.sin(az), torch.sin(el).expand(-1, az.shape[-1])),
+            dim=-1,
         )
 
     def unproject(self, ranges: torch.Tensor) -> torch.Tensor:

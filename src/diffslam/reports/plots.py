@@ -1,0 +1,126 @@
+"""Figures in the paper's style, drawn from result files: training curves, trajectories, elevation maps, range images.
+
+Every function takes arrays or data frames already read by `diffslam.reports.load` and returns a matplotlib
+Figure; nothing here trains or evaluates.
+"""
+
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+
+
+def plot_curves(curves: dict[str, pd.DataFrame], terms: list[str], slam_column: str = "slam_on") -> plt.Figure:
+    """Per-epoch loss terms of one or more runs (label -> curve frame), the SLAM epochs shaded.
+
+    Each frame needs an `epoch` column, the `terms` columns it has, and a boolean `slam_column` marking
+    the epochs in which the SLAM loss was on (shaded from the first run that has it).
+    """
+    fig, axes = plt.subplots(1, len(terms), figsize=(4.2 * len(terms), 3.2), squeeze=False)
+    shaded = False
+    for label, frame in curves.items():
+        for ax, term in zip(axes[0], terms, strict=False):
+            if term in frame and frame[term].notna().any():
+                ax.plot(frame["epoch"], frame[term], marker=".", label=label)
+        if not shaded and slam_column in frame and frame[slam_column].astype(bool).any():
+            for epoch in frame.loc[frame[slam_column].astype(bool), "epoch"]:
+                for ax in axes[0]:
+                    ax.axvspan(epoch - 0.5, epoch + 0.5, color="tab:orange", alpha=0.15, lw=0)
+            shaded = True
+    for ax, term in zip(axes[0], terms, strict=False):
+        ax.set_title(term)
+        ax.set_xlabel("epoch")
+        ax.grid(alpha=0.3)
+    axes[0][0].legend(fontsize=8, title="shaded: SLAM epochs" if shaded else None, title_fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+def _plane(positions: np.ndarray) -> tuple[int, int]:
+    """The two coordinate axes over which the ground-truth path spreads most (x-y for z-up, x-z for KITTI cams)."""
+    spread = positions.max(axis=0) - positions.min(axis=0)
+    a, b = sorted(np.argsort(spread)[-2:])
+    return int(a), int(b)
+
+
+def plot_trajectories(paths: dict[str, np.ndarray], title: str = "", ax: plt.Axes | None = None) -> plt.Figure:
+    """Figure 3 style: (N, 4, 4) poses per label, the first entry taken as ground truth (black, dashed)."""
+    fig = ax.figure if ax is not None else plt.figure(figsize=(4.5, 4.5))
+    ax = ax or fig.add_subplot(1, 1, 1)
+    reference = next(iter(paths.values()))[:, :3, 3]
+    a, b = _plane(reference)
+    for i, (label, poses) in enumerate(paths.items()):
+        xyz = poses[:, :3, 3]
+        style = {"color": "k", "ls": "--", "lw": 1.5} if i == 0 else {"lw": 1.2}
+        ax.plot(xyz[:, a], xyz[:, b], label=label, **style)
+    ax.plot(*reference[0, [a, b]], "ko", ms=4)
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel(f"{'xyz'[a]} [m]")
+    ax.set_ylabel(f"{'xyz'[b]} [m]")
+    ax.set_title(title)
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3)
+    return fig
+
+
+def plot_elevation(true: np.ndarray, predicted: dict[str, np.ndarray], title: str = "") -> plt.Figure:
+    """True (H, W) elevation grid in metres beside each predicted one and its error (predicted - true)."""
+    n = 1 + 2 * len(predicted)
+    fig, axes = plt.subplots(1, n, figsize=(3.0 * n, 3.0), squeeze=False)
+    finite = true[np.isfinite(true)]
+    vmin, vmax = (float(finite.min()), float(finite.max())) if finite.size else (0.0, 1.0)
+    panels = [("true", true, "terrain", vmin, vmax)]
+    for label, grid in predicted.items():
+        err = float(np.nanmax(np.abs(grid - true))) or 1.0
+        panels += [(label, grid, "terrain", vmin, vmax), (f"{label} - true", grid - true, "RdBu_r", -err, err)]
+    for ax, (label, grid, cmap, lo, hi) in zip(axes[0], panels, strict=False):
+        im = ax.imshow(grid, cmap=cmap, vmin=lo, vmax=hi, origin="lower")
+        ax.set_title(label, fontsize=9)
+        ax.set_xticks([])
+        ax.set_yticks([])
+        fig.colorbar(im, ax=ax, fraction=0.046, pad=0.02, label="m")
+    fig.suptitle(title)
+    fig.tight_layout()
+    return fig
+
+
+def plot_range_images(images: dict[str, np.ndarray], title: str = "") -> plt.Figure:
+    """Range images (H, W) stacked top to bottom with one colour scale: e.g. dynamic input, translation, true static."""
+    fig, axes = plt.subplots(len(images), 1, figsize=(10, 1.3 * len(images) + 0.6), squeeze=False)
+    stacked = np.concatenate([np.ravel(v) for v in images.values()])
+    finite = stacked[np.isfinite(stacked)]
+    vmax = float(np.percentile(finite, 99)) if finite.size else 1.0
+    for ax, (label, image) in zip(axes[:, 0], images.items(), strict=False):
+        ax.imshow(image, cmap="viridis", vmin=0.0, vmax=vmax, aspect="auto", interpolation="nearest")
+        ax.set_ylabel(label, fontsize=8, rotation=0, ha="right", va="center")
+        ax.set_xticks([])
+        ax.set_yticks([])
+    fig.suptitle(title)
+    fig.tight_layout()
+    return fig
+
+
+def plot_ablation(results: pd.DataFrame, metric: str) -> plt.Figure:
+    """One panel per ablation factor: `metric` per setting, one dot per seed, the default setting in black."""
+    part = results[results["metric"] == metric]
+    factors = list(dict.fromkeys(part["factor"]))
+    fig, axes = plt.subplots(1, max(len(factors), 1), figsize=(2.6 * max(len(factors), 1), 3.0), squeeze=False)
+    for ax, factor in zip(axes[0], factors, strict=False):
+        rows = part[part["factor"] == factor]
+        settings = list(dict.fromkeys(rows["setting"].astype(str)))
+        for i, setting in enumerate(settings):
+            sel = rows[rows["setting"].astype(str) == setting]
+            color = "k" if bool(sel["is_default"].iloc[0]) else "tab:blue"
+            ax.scatter(np.full(len(sel), i), sel["value"], color=color, s=18)
+            ax.plot([i - 0.2, i + 0.2], [sel["value"].mean()] * 2, color=color)
+        ax.set_xticks(range(len(settings)), settings, rotation=30, fontsize=8)
+        ax.set_title(factor, fontsize=9)
+        ax.grid(alpha=0.3)
+    axes[0][0].set_ylabel(metric)
+    fig.tight_layout()
+    return fig

@@ -1,0 +1,121 @@
+"""Report helpers: reading result files, paired intervals, the computed verdict, the paper's layout, figures."""
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+from scipy import stats
+
+from diffslam.errors import DataError
+from diffslam.reports import (
+    claim_outcome,
+    load_kitti_poses,
+    load_records,
+    load_table,
+    paired_differences,
+    paper_layout,
+    plots,
+    verdict,
+)
+from diffslam.tables import write_results
+
+COLS = ["table", "dataset", "run", "metric", "variant", "seed", "value"]
+
+
+def _records(rows):
+    return pd.DataFrame(rows, columns=COLS)
+
+
+def test_paired_interval_matches_t_formula():
+    slam = [1.0, 1.2, 0.9, 1.1]
+    base = [1.5, 1.6, 1.4, 1.7]
+    rows = [("tableA1", "carla64", run, "chamfer", "slam", seed, slam[2 * i + seed])
+            for i, run in enumerate(["09", "10"]) for seed in (0, 1)]
+    rows += [("tableA1", "carla64", run, "chamfer", "baseline", seed, base[2 * i + seed])
+             for i, run in enumerate(["09", "10"]) for seed in (0, 1)]
+    diff = paired_differences(_records(rows)).iloc[0]
+    d = np.array(slam) - np.array(base)
+    half = stats.t.ppf(0.975, 3) * d.std(ddof=1) / 2.0
+    assert diff["n_pairs"] == 4 and diff["runs"] == "09,10"
+    assert math.isclose(diff["mean_diff"], d.mean()) and math.isclose(diff["ci_high"], d.mean() + half)
+    assert math.isclose(diff["paper_diff"], ((4.15 - 4.24) + (14.55 - 16.24)) / 2)
+    assert diff["outcome"] == "holds"
+
+
+def test_unpaired_records_are_left_out():
+    rows = [("table3", "carla64", "0", "ate", "slam", 0, 1.0), ("table3", "carla64", "0", "ate", "baseline", 1, 2.0),
+            ("table3", "carla64", "0", "ate", "dynamic_input", 0, 9.0)]
+    assert paired_differences(_records(rows)).empty
+
+
+@pytest.mark.parametrize(("low", "high", "lower", "expected"), [
+    (-2.0, -1.0, True, "holds"), (1.0, 2.0, True, "contradicted"), (-1.0, 1.0, True, "not established"),
+    (1.0, 2.0, False, "holds"), (-2.0, -1.0, False, "contradicted"), (math.nan, math.nan, True, "untestable"),
+    (-2.0, -1.0, None, "untestable")])
+def test_claim_outcome(low, high, lower, expected):
+    assert claim_outcome(low, high, lower) == expected
+
+
+def test_verdict_is_computed_from_the_numbers():
+    def rows(slam_values):
+        out = [("table1", "semantickitti", "test", "miou", "slam", s, v) for s, v in enumerate(slam_values)]
+        return out + [("table1", "semantickitti", "test", "miou", "baseline", s, 0.5) for s in range(3)]
+
+    better = verdict(paired_differences(_records(rows([0.6, 0.62, 0.61]))), "table1")
+    worse = verdict(paired_differences(_records(rows([0.4, 0.42, 0.41]))), "table1")
+    mixed = verdict(paired_differences(_records(rows([0.4, 0.6, 0.5]))), "table1")
+    assert "holds for 1 of 1" in better and "it holds" in better
+    assert "holds for 0 of 1" in worse and "contradicted" in worse
+    assert "not established" in mixed
+    assert "cannot be tested" in verdict(paired_differences(_records(rows([0.6]))[:2]), "table1")
+
+
+def test_layout_places_paper_beside_ours(tmp_path):
+    rows = [("table3", "carla64", run, metric, variant, seed, 1.0 + seed)
+            for run in ("0", "1") for metric in ("ate", "rpe_rot")
+            for variant in ("slam", "baseline", "true_static") for seed in (0, 1)]
+    table = write_results(_records(rows), tmp_path / "t.csv", tmp_path / "r.csv")
+    out = paper_layout(table)
+    assert list(out.index) == [("carla64", "0"), ("carla64", "1")]
+    assert ("ate", "slam (paper)") in out.columns and ("ate", "true_static (paper)") not in out.columns
+    assert out.loc[("carla64", "0"), ("ate", "slam (paper)")] == 2.37
+    assert out.loc[("carla64", "0"), ("ate", "slam")] == "1.5 ± 0.71 (n=2)"
+    by_variant = paper_layout(table[table.run == "0"], rows="variant", metrics=["ate"])
+    assert list(by_variant.index) == ["baseline", "slam", "true_static"]
+
+
+def test_readers_name_the_file(tmp_path):
+    with pytest.raises(DataError, match="absent.csv: no such file"):
+        load_table(tmp_path / "absent.csv")
+    bad = tmp_path / "bad.csv"
+    bad.write_text("table,dataset\nx,y\n")
+    with pytest.raises(DataError, match=r"bad.csv: missing columns"):
+        load_table(bad)
+    nan = tmp_path / "nan.csv"
+    nan.write_text(",".join(COLS) + "\ntable1,d,0,mse,slam,0,nan\n")
+    with pytest.raises(DataError, match="nan.csv: column 'value'"):
+        load_records(nan)
+    poses = tmp_path / "p.txt"
+    poses.write_text("1 0 0 0 0 1 0 0 0 0 1 0\n1 0 0 2 0 1 0 0 0 0 1 0\n")
+    assert load_kitti_poses(poses)[1, 0, 3] == 2.0
+    poses.write_text("1 0 0\n")
+    with pytest.raises(DataError, match="p.txt: expected N lines of 12 numbers"):
+        load_kitti_poses(poses)
+
+
+def test_figures_draw_from_small_inputs():
+    curves = pd.DataFrame({"epoch": [0, 1, 2, 3], "loss_model": [3.0, 2.0, 1.5, 1.2],
+                           "loss_slam": [np.nan, np.nan, 0.4, np.nan], "slam_on": [False, False, True, False]})
+    assert len(plots.plot_curves({"slam": curves}, ["loss_model", "loss_slam"]).axes) == 2
+    line = np.tile(np.eye(4), (5, 1, 1))
+    line[:, 0, 3] = np.arange(5.0)
+    line[:, 1, 3] = np.arange(5.0) ** 0.5
+    fig = plots.plot_trajectories({"ground truth": line, "slam": line + 0.1})
+    assert fig.axes[0].get_xlabel() == "x [m]" and fig.axes[0].get_ylabel() == "y [m]"
+    grid = np.random.default_rng(0).normal(size=(8, 8))
+    assert len(plots.plot_elevation(grid, {"slam": grid + 0.1}).axes) == 6
+    assert len(plots.plot_range_images({"dynamic": grid, "static": grid}).axes) == 2
+    ablation = pd.DataFrame({"factor": ["gamma"] * 2, "setting": ["0.1", "1.0"], "is_default": [False, True],
+                             "seed": [0, 0], "metric": ["mse"] * 2, "value": [0.2, 0.3]})
+    assert len(plots.plot_ablation(ablation, "mse").axes) == 1

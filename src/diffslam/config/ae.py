@@ -1,7 +1,78 @@
-"""Parameters of the range-image autoencoder (AE_lidar): model sizes and training schedule."""
+"""Parameters of the range-image autoencoder (AE_lidar, Caccia et al.): preprocessing, model sizes, schedule.
+
+The preprocessing and model-size groups are shared with DSLR, whose autoencoder is the same network.
+Defaults are the small CPU profile; the paper's scale is e.g. `model.base_channels: 64`, `model.latent: 160`
+(DSLR) or 128..512 (Caccia), `training.epochs: 100+` (the SLAM loss every 10th epoch), and full data blocks.
+"""
+
+from __future__ import annotations
+
+from pydantic import Field, model_validator
 
 from diffslam.config.base import Section
+from diffslam.config.training import OptimiserParams, TrainingParams
+
+
+class CropParams(Section):
+    """Which part of a (H, W) range image a model sees (Caccia: rows 5:45, every 2nd column -> 40 x 256)."""
+
+    row_start: int = Field(5, ge=0)
+    row_stop: int = Field(45, gt=0)
+    column_step: int = Field(2, ge=1)
+
+    @model_validator(mode="after")
+    def _rows_ordered(self) -> CropParams:
+        if self.row_stop <= self.row_start:
+            raise ValueError(f"row_stop ({self.row_stop}) must exceed row_start ({self.row_start})")
+        return self
+
+
+class PreprocessParams(Section):
+    """Caccia's preprocessing of xyz range images into scaled polar (d, z) images."""
+
+    crop: dict[str, CropParams] = Field(
+        default_factory=lambda: {"carla64": CropParams(), "kitti": CropParams(),
+                                 "ard16": CropParams(row_start=0, row_stop=16)},
+        description="crop per dataset name",
+    )
+    min_planar_radius_m: float = Field(2.65, ge=0, description="drop returns nearer than this (Caccia: 7 m^2)")
+    max_range_m: float = Field(80.0, gt=0, description="clip planar distance and |z| to this before scaling")
+    fill_holes: bool = True
+
+
+class ModelParams(Section):
+    """Strided-conv encoder / transposed-conv decoder sizes (DCGAN-like, as Caccia and DSLR)."""
+
+    base_channels: int = Field(8, ge=1, description="channels of the first conv; doubled per stride-2 stage")
+    stages: int = Field(3, ge=1, description="number of stride-2 conv stages (rows and columns must divide 2^stages)")
+    latent: int = Field(32, ge=1, description="size of the 1 x 1 latent code")
+
+
+class SlamBranchParams(Section):
+    """How model outputs enter `slam_loss`: windows of contiguous scans, and a pixel stride to keep it cheap."""
+
+    window: int = Field(4, ge=2, description="contiguous scans per SLAM window")
+    windows_per_batch: int = Field(2, ge=1)
+    max_windows_per_epoch: int = Field(4, ge=1, description="SLAM windows visited per SLAM epoch")
+    pixel_stride: int = Field(2, ge=1, description="use every n-th row and column of the range image in the SLAM loss")
+
+
+def adam(lr: float = 1e-3) -> OptimiserParams:
+    """Adam without weight decay or step decay (DCGAN-style autoencoders)."""
+    return OptimiserParams(name="adam", lr=lr, momentum=0.0, weight_decay=0.0, lr_step_epochs=1000, lr_decay=1.0)
 
 
 class AEParams(Section):
-    """The `ae` section of params.yaml."""
+    """The `ae` section of params.yaml (AE_lidar on the 64-beam set)."""
+
+    dataset: str = "carla64"
+    seeds: list[int] = Field(default_factory=lambda: [0, 1, 2])
+    max_train_frames: int = Field(256, ge=1, description="frames drawn evenly from the training blocks")
+    max_eval_frames: int = Field(64, ge=1, description="frames per test run for the Chamfer distance")
+    preprocess: PreprocessParams = PreprocessParams()
+    model: ModelParams = ModelParams()
+    training: TrainingParams = TrainingParams(
+        epochs=10, warmup_epochs=4, slam_every=3, gamma=1.0, batch_size=8,
+        optimiser=adam(),
+    )
+    slam: SlamBranchParams = SlamBranchParams()

@@ -1,0 +1,86 @@
+"""AE_lidar (Caccia et al., IROS 2019): a DCGAN-like autoencoder on 2-channel polar range images.
+
+Encoder: `stages` strided convs (kernel 4, stride 2, padding 1; channels base, 2*base, 4*base, ...; LeakyReLU 0.2,
+batch norm after the first), then one conv whose kernel covers the remaining map -> a (B, latent) code.
+Decoder: the mirror image with transposed convs and a Tanh on the 2 output channels (d, z), which lie in
+[-1, 1] after scaling by the dataset's global maximum. DSLR uses the same network as its autoencoder.
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+from diffslam.config.ae import ModelParams
+from diffslam.errors import ParamsError
+
+
+def _bottleneck_size(height: int, width: int, stages: int) -> tuple[int, int]:
+    """(h, w) of the feature map after `stages` stride-2 convs; both sides must divide by 2^stages."""
+    factor = 2**stages
+    if height % factor or width % factor:
+        raise ParamsError(f"range image {height} x {width} does not divide by 2^{stages} = {factor}: "
+                          "change the crop or model.stages")
+    return height // factor, width // factor
+
+
+class RangeEncoder(nn.Module):
+    """(B, 2, H, W) polar range images -> (B, latent) codes."""
+
+    def __init__(self, height: int, width: int, params: ModelParams, in_channels: int = 2):
+        super().__init__()
+        bh, bw = _bottleneck_size(height, width, params.stages)
+        layers: list[nn.Module] = []
+        channels = in_channels
+        for i in range(params.stages):
+            out = params.base_channels * 2**i
+            layers.append(nn.Conv2d(channels, out, 4, stride=2, padding=1, bias=i == 0))
+            if i > 0:
+                layers.append(nn.BatchNorm2d(out))
+            layers.append(nn.LeakyReLU(0.2, inplace=True))
+            channels = out
+        layers.append(nn.Conv2d(channels, params.latent, (bh, bw)))
+        self.net = nn.Sequential(*layers)
+
+    def forward(self, images: torch.Tensor) -> torch.Tensor:
+        return self.net(images).flatten(1)
+
+
+class RangeDecoder(nn.Module):
+    """(B, latent) codes -> (B, 2, H, W) polar range images in [-1, 1]."""
+
+    def __init__(self, height: int, width: int, params: ModelParams, out_channels: int = 2):
+        super().__init__()
+        bh, bw = _bottleneck_size(height, width, params.stages)
+        channels = params.base_channels * 2 ** (params.stages - 1)
+        layers: list[nn.Module] = [nn.ConvTranspose2d(params.latent, channels, (bh, bw), bias=False),
+                                   nn.BatchNorm2d(channels), nn.ReLU(inplace=True)]
+        for i in reversed(range(params.stages)):
+            last = i == 0
+            out = out_channels if last else params.base_channels * 2 ** (i - 1)
+            layers.append(nn.ConvTranspose2d(channels, out, 4, stride=2, padding=1, bias=last))
+            layers += [nn.Tanh()] if last else [nn.BatchNorm2d(out), nn.ReLU(inplace=True)]
+            channels = out
+        self.net = nn.Sequential(*layers)
+        self.latent = params.latent
+
+    def forward(self, codes: torch.Tensor) -> torch.Tensor:
+        return self.net(codes[:, :, None, None])
+
+
+class RangeAutoencoder(nn.Module):
+    """AE_lidar: `encode`, `decode`, and `forward` = decode(encode(x)); (B, 2, H, W) -> (B, 2, H, W)."""
+
+    def __init__(self, height: int, width: int, params: ModelParams):
+        super().__init__()
+        self.encoder = RangeEncoder(height, width, params)
+        self.decoder = RangeDecoder(height, width, params)
+
+    def encode(self, images: torch.Tensor) -> torch.Tensor:
+        return self.encoder(images)
+
+    def decode(self, codes: torch.Tensor) -> torch.Tensor:
+        return self.decoder(codes)
+
+    def forward(self, images: torch.Tensor) -> torch.Tensor:
+        return self.decoder(self.encoder(images))

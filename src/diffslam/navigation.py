@@ -1,0 +1,63 @@
+"""Navigation with an independent odometry: KISS-ICP (Vizzo et al., RA-L 2023) on sequences of point clouds.
+
+Table 3 runs it on DSLR's translated static scans, on the raw dynamic scans and on the true static scans,
+and compares each trajectory with the ground-truth poses. KISS-ICP is used through its Python API with its
+pydantic configuration built here from `params.yaml` (no configuration file, no network).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+import numpy as np
+from kiss_icp.config import KISSConfig
+from kiss_icp.kiss_icp import KissICP
+from tqdm import tqdm
+
+from diffslam.config.navigation import NavigationParams
+from diffslam.errors import DataError
+
+
+def kiss_config(params: NavigationParams) -> KISSConfig:
+    """KISS-ICP's configuration from the `navigation` params (scans are not deskewed: frames are synchronous)."""
+    config = KISSConfig()
+    config.data.max_range = params.max_range_m
+    config.data.min_range = params.min_range_m
+    config.data.deskew = False
+    config.mapping.voxel_size = params.voxel_size_m
+    config.mapping.max_points_per_voxel = params.max_points_per_voxel
+    config.adaptive_threshold.initial_threshold = params.initial_threshold_m
+    config.adaptive_threshold.min_motion_th = params.min_motion_th_m
+    return config
+
+
+def _valid_points(cloud: np.ndarray, index: int) -> np.ndarray:
+    """(..., 3) points (organised or not) -> (N, 3) float64 without the origin placeholders of missing returns."""
+    pts = np.asarray(cloud, dtype=np.float64).reshape(-1, 3)
+    if not np.isfinite(pts).all():
+        raise DataError(f"navigation: scan {index} holds NaN or inf points")
+    pts = pts[np.abs(pts).sum(1) > 0]
+    if len(pts) == 0:
+        raise DataError(f"navigation: scan {index} holds no points")
+    return pts
+
+
+def kiss_icp_poses(scans: Iterable[np.ndarray], params: NavigationParams, desc: str = "KISS-ICP") -> np.ndarray:
+    """Run KISS-ICP over consecutive scans (each (..., 3) xyz metres in the sensor frame).
+
+    Returns (T, 4, 4) float64 sensor-to-world poses, the first one identity.
+    """
+    odometry = KissICP(kiss_config(params))
+    poses = []
+    for i, scan in enumerate(tqdm(scans, desc=desc, unit="scan", leave=False)):
+        odometry.register_frame(_valid_points(scan, i), np.empty(0))
+        poses.append(odometry.last_pose.copy())
+    if not poses:
+        raise DataError("navigation: no scans given")
+    return np.stack(poses)
+
+
+def write_kitti_poses(path, poses: np.ndarray) -> None:
+    """Write (T, 4, 4) poses as a KITTI pose file (one row-major 3 x 4 matrix a line) to `path` (a Path)."""
+    rows = np.asarray(poses, dtype=np.float64)[:, :3, :4].reshape(len(poses), 12)
+    np.savetxt(path, rows, fmt="%.9e")

@@ -1,7 +1,64 @@
-"""Parameters of the differentiable ICP (soft Levenberg-Marquardt) and the SLAM loss."""
+"""Parameters of the differentiable ICP (soft Levenberg-Marquardt) and the SLAM loss.
+
+The soft LM follows the paper's eq. 4-5 in gradSLAM's multiplicative form: each iteration the damping is
+multiplied by `lambda_min + (lambda_max - lambda_min) / (1 + D * exp(-sigma * (r1 - r0)))` and the step is
+scaled by a gate of `r1 - r0` (`r0`, `r1`: weighted mean squared point-to-plane residuals, m^2, at the current
+and the look-ahead pose).
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import Field, model_validator
 
 from diffslam.config.base import Section
 
 
+class IcpParams(Section):
+    """Point-to-plane ICP with soft Levenberg-Marquardt."""
+
+    iterations: int = Field(10, ge=1, description="LM iterations per scan pair")
+    max_distance: float = Field(1.0, gt=0, description="maximum correspondence distance, metres")
+    initial_damping: float = Field(1e-4, ge=0, description="LM damping at the first iteration (authors: 1e-4)")
+    lambda_min: float = Field(0.5, gt=0, description="damping factor when the look-ahead improves")
+    lambda_max: float = Field(2.0, gt=0, description="damping factor when the look-ahead worsens")
+    D: float = Field(1.0, gt=0, description="eq. 4's D (gradSLAM fixes it to 1)")
+    sigma: float = Field(1.0, gt=0, description="sharpness of the damping gate, 1/m^2 (gradSLAM's B)")
+    gate: Literal["paper", "accept"] = Field(
+        "paper",
+        description="step gate: 'paper' (1 + exp(-s (r1 - r0)))^(-1/nu) as eq. 5 / gradSLAM, "
+        "'accept' sigmoid(s (r0 - r1)), a soft form of LM's accept rule",
+    )
+    step_sharpness: float = Field(1.0, gt=0, description="s of the step gate, 1/m^2 (gradSLAM's B2)")
+    nu: float = Field(200.0, gt=0, description="gradSLAM's exponent of the 'paper' step gate")
+    backward: Literal["unroll", "implicit"] = Field(
+        "unroll",
+        description="'unroll': backpropagate through every iteration (the paper); 'implicit': iterate "
+        "without gradient, then one differentiable Gauss-Newton step at the solution",
+    )
+    normal_neighbours: int = Field(20, ge=3, description="k of the k-nearest-neighbour PCA normals (clouds)")
+
+    @model_validator(mode="after")
+    def _lambda_order(self) -> IcpParams:
+        if self.lambda_min > self.lambda_max:
+            raise ValueError("lambda_min must not exceed lambda_max")
+        return self
+
+
+class LossParams(Section):
+    """The SLAM loss between the trajectory of the model's scans and that of the target scans."""
+
+    mode: Literal["waypoint", "relative_se2"] = Field(
+        "waypoint",
+        description="'waypoint': eq. 3, mean over way-points of squared translation error plus rotation_weight "
+        "times squared rotation angle; 'relative_se2': the authors' code, MSE of per-step (x, y, yaw)",
+    )
+    rotation_weight: float = Field(1.0, ge=0, description="weight of the squared rotation error, m^2/rad^2")
+
+
 class SlamParams(Section):
     """The `slam` section of params.yaml."""
+
+    icp: IcpParams = IcpParams()
+    loss: LossParams = LossParams()

@@ -1,0 +1,206 @@
+"""Differentiable point-to-plane ICP with the paper's soft Levenberg-Marquardt (eq. 4, 5), batched over pairs.
+
+Each iteration: associate (indices without gradient), build the weighted point-to-plane system
+`A = [n, p x n]`, `b = n . (d - p)` normalised by the weighted number of correspondences (so residuals are
+mean squared distances in m^2 whatever the scan size, and the soft gates stay soft), solve
+`(H + damping I) xi = g`, evaluate the look-ahead error `r1` at `exp(xi) T` with the same correspondences,
+update the damping by eq. 4's soft factor and move `T <- exp(gate * xi) T` (left-multiplied twist `[v, w]`).
+
+Backward modes: `unroll` keeps the graph of every iteration (the paper); `implicit` iterates without
+gradient and takes one differentiable Gauss-Newton step at the solution, whose Jacobian is the implicit
+function theorem's, so memory does not grow with the number of iterations.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+
+import torch
+
+from diffslam.config.slam import IcpParams, SlamParams
+from diffslam.data.projection import SphericalProjection
+from diffslam.errors import DataError
+from diffslam.slam import se3
+from diffslam.slam.association import NearestNeighbourIndex, ProjectiveIndex
+from diffslam.slam.normals import pca_normals, range_image_normals
+
+MIN_CORRESPONDENCES = 6.0  # a 6-DoF solve needs at least six (weighted) correspondences
+
+
+@dataclass
+class IcpResult:
+    """transform: (B, 4, 4) maps source points into the target frame; error: (B,) weighted mean squared
+    point-to-plane residual (m^2) at the last association; correspondences: (B,) weighted count there."""
+
+    transform: torch.Tensor
+    error: torch.Tensor
+    correspondences: torch.Tensor
+    iterations: int
+
+
+@dataclass
+class _Target:
+    """A target scan prepared once per ICP call: flattened points, normals, weights and its index."""
+
+    points: torch.Tensor  # (B, M, 3)
+    normals: torch.Tensor  # (B, M, 3)
+    weights: torch.Tensor  # (B, M), zero where there is no return or no normal
+    index: NearestNeighbourIndex | ProjectiveIndex
+
+
+def point_validity(points: torch.Tensor, weights: torch.Tensor | None) -> torch.Tensor:
+    """(..., 3) points and optional (...) weights -> (...) bool: a return (not all zeros) with weight > 0."""
+    valid = points.detach().abs().sum(-1) > 0
+    if weights is not None:
+        valid = valid & (weights.detach() > 0)
+    return valid
+
+
+def check_scans(points: torch.Tensor, weights: torch.Tensor | None, name: str) -> None:
+    """Raise `DataError` naming `name` on a wrong shape or non-finite values."""
+    if points.ndim not in (3, 4) or points.shape[-1] != 3:
+        raise DataError(f"{name}: expected (B, N, 3) or (B, H, W, 3) points, got shape {tuple(points.shape)}")
+    if not torch.isfinite(points).all():
+        raise DataError(f"{name}: points hold NaN or inf")
+    if weights is not None:
+        if weights.shape != points.shape[:-1]:
+            raise DataError(f"{name}: weights of shape {tuple(weights.shape)} do not match points "
+                            f"{tuple(points.shape)}")
+        if not torch.isfinite(weights).all():
+            raise DataError(f"{name}: weights hold NaN or inf")
+
+
+def _prepare_target(points, weights, params: IcpParams, projection) -> _Target:
+    valid = point_validity(points, weights)
+    organised = points.ndim == 4
+    normals, normal_ok = (range_image_normals(points, valid) if organised
+                          else pca_normals(points, valid, params.normal_neighbours))
+    B = points.shape[0]
+    flat = points.reshape(B, -1, 3)
+    normals = normals.reshape(B, -1, 3)
+    ok = normal_ok.reshape(B, -1)
+    w = ok.to(points.dtype) if weights is None else weights.reshape(B, -1) * ok
+    if organised and projection is not None:
+        if (projection.height, projection.width) != tuple(points.shape[1:3]):
+            raise DataError(f"projection is {projection.height} x {projection.width} but the scans are "
+                            f"{points.shape[1]} x {points.shape[2]}")
+        index = ProjectiveIndex(ok, projection)
+    else:
+        index = NearestNeighbourIndex(flat, ok, params.max_distance)
+    return _Target(flat, normals, w, index)
+
+
+def _system(T, src, src_w, target: _Target, max_distance: float):
+    """Associate and build the normalised point-to-plane system at pose T.
+
+    Returns (H (B, 6, 6), g (B, 6), r0 (B,), weighted count (B,), and the pieces the look-ahead needs).
+    """
+    p = se3.transform_points(T, src)
+    idx, found = target.index.associate(p)
+    bidx = torch.arange(src.shape[0], device=src.device)[:, None]
+    d = target.points[bidx, idx]
+    n = target.normals[bidx, idx]
+    with torch.no_grad():
+        found = found & ((p - d).norm(dim=-1) < max_distance)
+    w = src_w * target.weights[bidx, idx] * found
+    count = w.sum(-1)
+    norm = count.clamp_min(1e-9)
+    b = ((d - p) * n).sum(-1)
+    A = torch.cat((n, torch.linalg.cross(p, n, dim=-1)), dim=-1)
+    H = (A * w[..., None]).transpose(-1, -2) @ A / norm[:, None, None]
+    g = (A * (w * b)[..., None]).sum(1) / norm[:, None]
+    r0 = (w * b * b).sum(-1) / norm
+    return H, g, r0, count, (p, d, n, w, norm)
+
+
+def _solve(H, g, damping):
+    """xi = (H + (damping + floor) I)^-1 g; the floor (1e-6 of H's mean diagonal) keeps degenerate systems
+    (a plane, no correspondences) finite without changing well-posed ones."""
+    eye = torch.eye(6, dtype=H.dtype, device=H.device)
+    floor = 1e-6 * torch.diagonal(H, dim1=-2, dim2=-1).mean(-1).detach() + 1e-12
+    return torch.linalg.solve(H + (damping + floor)[:, None, None] * eye, g[..., None])[..., 0]
+
+
+def _lookahead_error(xi, pieces):
+    p, d, n, w, norm = pieces
+    p1 = se3.transform_points(se3.se3_exp(xi), p)
+    b1 = ((d - p1) * n).sum(-1)
+    return (w * b1 * b1).sum(-1) / norm
+
+
+def _soft_lm_step(T, damping, src, src_w, target, params: IcpParams):
+    """One soft-LM iteration -> (new T, new damping, r0, count, H)."""
+    H, g, r0, count, pieces = _system(T, src, src_w, target, params.max_distance)
+    xi = _solve(H, g, damping)
+    r1 = _lookahead_error(xi, pieces)
+    diff = (r1 - r0).clamp(-70.0, 70.0)
+    lam = params.lambda_min + (params.lambda_max - params.lambda_min) / (1 + params.D * torch.exp(-params.sigma * diff))
+    if params.gate == "paper":
+        step = (1 + torch.exp(-params.step_sharpness * diff)) ** (-1.0 / params.nu)
+    else:
+        step = torch.sigmoid(-params.step_sharpness * diff)
+    return se3.se3_exp(step[:, None] * xi) @ T, damping * lam, r0, count, H
+
+
+def _warn_if_degenerate(count: torch.Tensor, H: torch.Tensor) -> None:
+    with torch.no_grad():
+        few = bool((count < MIN_CORRESPONDENCES).any())
+        eig = torch.linalg.eigvalsh(H.double())
+        flat = bool((eig[:, 0] <= 1e-8 * eig[:, -1].clamp_min(1e-30)).any())
+    if few:
+        warnings.warn("ICP: fewer than 6 weighted correspondences in some pair; its transform is unconstrained",
+                      RuntimeWarning, stacklevel=3)
+    elif flat:
+        warnings.warn("ICP: degenerate geometry (e.g. a single plane) in some pair; the transform is "
+                      "unconstrained along some directions", RuntimeWarning, stacklevel=3)
+
+
+def resolve_icp_params(config: IcpParams | SlamParams | None) -> IcpParams:
+    """The ICP parameters from either section (None -> defaults)."""
+    if config is None:
+        return IcpParams()
+    return config.icp if isinstance(config, SlamParams) else config
+
+
+def icp(
+    source: torch.Tensor,
+    target: torch.Tensor,
+    source_weights: torch.Tensor | None = None,
+    target_weights: torch.Tensor | None = None,
+    *,
+    init: torch.Tensor | None = None,
+    config: IcpParams | SlamParams | None = None,
+    projection: SphericalProjection | None = None,
+) -> IcpResult:
+    """Register each source scan to its target scan.
+
+    source, target: (B, N, 3) clouds (nearest-neighbour association, PCA normals) or (B, H, W, 3) organised
+    range-image points (range-image normals; projective association when `projection` is given), metres.
+    Pixels with no return are zeros. *_weights: (B, N) / (B, H, W) in [0, 1], differentiable.
+    init: (B, 4, 4) initial source-to-target transform (identity when None); it gets no gradient.
+    Returns an `IcpResult` whose transform maps source points into the target frame.
+    """
+    params = resolve_icp_params(config)
+    check_scans(source, source_weights, "source")
+    check_scans(target, target_weights, "target")
+    B = source.shape[0]
+    if target.shape[0] != B:
+        raise DataError(f"source has {B} scans but target has {target.shape[0]}")
+    tgt = _prepare_target(target, target_weights, params, projection)
+    src = source.reshape(B, -1, 3)
+    src_valid = point_validity(source, source_weights).reshape(B, -1)
+    src_w = src_valid.to(src.dtype) if source_weights is None else source_weights.reshape(B, -1) * src_valid
+    T = (se3.identity(B, dtype=src.dtype, device=src.device) if init is None
+         else init.detach().to(dtype=src.dtype, device=src.device))
+    damping = torch.full((B,), params.initial_damping, dtype=src.dtype, device=src.device)
+    implicit = params.backward == "implicit"
+    with torch.set_grad_enabled(torch.is_grad_enabled() and not implicit):
+        for _ in range(params.iterations):
+            T, damping, r0, count, H = _soft_lm_step(T, damping, src, src_w, tgt, params)
+    if implicit:
+        T = T.detach()
+        H, g, r0, count, _ = _system(T, src, src_w, tgt, params.max_distance)
+        T = se3.se3_exp(_solve(H, g, torch.full_like(damping, params.initial_damping))) @ T
+    _warn_if_degenerate(count, H)
+    return IcpResult(T, r0, count, params.iterations)

@@ -1,0 +1,48 @@
+"""LiDAR odometry over windows of contiguous scans: each scan registered to the previous one, poses chained."""
+
+from __future__ import annotations
+
+import torch
+
+from diffslam.config.slam import SlamParams
+from diffslam.data.projection import SphericalProjection
+from diffslam.errors import DataError
+from diffslam.slam import se3
+from diffslam.slam.icp import icp
+
+
+def odometry(
+    scans: torch.Tensor,
+    weights: torch.Tensor | None = None,
+    *,
+    config: SlamParams | None = None,
+    projection: SphericalProjection | None = None,
+) -> torch.Tensor:
+    """Trajectories of B windows of T scans.
+
+    scans: (B, T, N, 3) clouds or (B, T, H, W, 3) organised range-image points, each in its own sensor frame
+    (metres); weights: (B, T, N) / (B, T, H, W) in [0, 1] or None. Scan t is registered to scan t-1, starting
+    from the constant-velocity guess (the previous relative motion; identity for the first pair); the pairs
+    of all windows at step t are solved as one batch.
+    Returns (B, T, 4, 4) poses of every scan in the first scan's frame (pose 0 is the identity).
+    """
+    if scans.ndim not in (4, 5) or scans.shape[-1] != 3:
+        raise DataError(f"scans: expected (B, T, N, 3) or (B, T, H, W, 3), got shape {tuple(scans.shape)}")
+    B, T = scans.shape[:2]
+    pose = se3.identity(B, dtype=scans.dtype, device=scans.device)
+    poses = [pose]
+    guess = None
+    for t in range(1, T):
+        result = icp(
+            scans[:, t],
+            scans[:, t - 1],
+            None if weights is None else weights[:, t],
+            None if weights is None else weights[:, t - 1],
+            init=guess,
+            config=config,
+            projection=projection,
+        )
+        guess = result.transform.detach()
+        pose = pose @ result.transform
+        poses.append(pose)
+    return torch.stack(poses, dim=1)

@@ -74,3 +74,12 @@ def load_kitti_poses(path: str | Path) -> np.ndarray:
     poses = np.tile(np.eye(4), (rows.shape[0], 1, 1))
     poses[:, :3, :4] = rows.reshape(-1, 3, 4)
     return poses
+
+
+ABLATION_COLUMNS = ["factor", "key", "setting", "is_default", "seed", "metric", "value"]
+
+
+def load_ablations(path: str | Path) -> pd.DataFrame:
+    """Ablation results: one row per (factor, setting, seed, metric); `key` is the params key that was set."""
+    frame = _read_csv(path, ABLATION_COLUMNS)[ABLATION_COLUMNS]
+    return frame.astype({"setting": str, "is_default": bool})

@@ -6,13 +6,9 @@ Figure; nothing here trains or evaluates.
 
 from __future__ import annotations
 
-import matplotlib
-
-matplotlib.use("Agg")
-
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
 
 
 def plot_curves(curves: dict[str, pd.DataFrame], terms: list[str], slam_column: str = "slam_on") -> plt.Figure:

@@ -1,0 +1,74 @@
+"""What every table notebook shows, in one call each: the paper's layout, the paired differences, the verdict.
+
+Kept here (not in the notebooks) so that the notebooks stay a few cells long and the logic is tested.
+Figure inputs that a pipeline stage may not have produced (e.g. no trajectories for a profile without
+SLAM runs) are reported in the notebook as missing rather than silently skipped.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from diffslam.reports.layout import paper_layout
+from diffslam.reports.load import load_curves, load_kitti_poses, load_records, load_table
+from diffslam.reports.paired import paired_differences, verdict
+
+SLAM_FLAGS = ("slam_on", "slam", "slam_epoch", "with_slam")
+
+
+@dataclass(frozen=True)
+class TableReport:
+    """One table's report: the long-form table, its layout like the paper's, paired differences, verdict."""
+
+    table: pd.DataFrame
+    layout: pd.DataFrame
+    differences: pd.DataFrame
+    verdict: str
+
+
+def table_report(table_path: str | Path, records_path: str | Path, rows: str = "dataset_run",
+                 metrics: list[str] | None = None) -> TableReport:
+    """Read a table and its per-seed records and compute everything its notebook shows."""
+    table = load_table(table_path)
+    name = str(table["table"].iloc[0])
+    differences = paired_differences(load_records(records_path))
+    differences = differences[differences["table"] == name].reset_index(drop=True)
+    return TableReport(table, paper_layout(table, rows=rows, metrics=metrics), differences,
+                       verdict(differences, name))
+
+
+def find_curves(curves_dir: str | Path) -> dict[str, pd.DataFrame]:
+    """Every per-epoch curve CSV under `curves_dir`, keyed by its path relative to it (without suffix)."""
+    root = Path(curves_dir)
+    return {str(p.relative_to(root).with_suffix("")): load_curves(p) for p in sorted(root.rglob("*.csv"))}
+
+
+def slam_flag(frame: pd.DataFrame) -> str | None:
+    """The column of a curve frame that marks SLAM epochs, or None."""
+    return next((c for c in SLAM_FLAGS if c in frame.columns), None)
+
+
+def loss_terms(curves: dict[str, pd.DataFrame]) -> list[str]:
+    """The loss columns (names starting with 'loss') that any curve holds, in order of appearance."""
+    terms: dict[str, None] = {}
+    for frame in curves.values():
+        terms.update((c, None) for c in frame.columns if c.startswith("loss"))
+    return list(terms)
+
+
+def find_trajectories(root: str | Path) -> dict[str, dict[str, np.ndarray]]:
+    """KITTI pose files under `root`, grouped by folder: {folder: {file stem: (N, 4, 4) poses}}.
+
+    Within a folder the ground truth (a stem starting with 'gt' or 'ground') comes first.
+    """
+    groups: dict[str, dict[str, np.ndarray]] = {}
+    for path in sorted(Path(root).rglob("*.txt")):
+        groups.setdefault(str(path.parent.relative_to(root)), {})[path.stem] = load_kitti_poses(path)
+    for name, paths in groups.items():
+        first = sorted(paths, key=lambda stem: not stem.lower().startswith(("gt", "ground")))
+        groups[name] = {stem: paths[stem] for stem in first}
+    return groups

@@ -1,0 +1,59 @@
+"""Fabricated pipeline outputs (tables, records, curves, poses, figure samples) for testing the report notebooks.
+
+The values are random around the paper's cells: they test that the notebooks read and draw these formats,
+nothing about the science.
+"""
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from diffslam.paper import PAPER
+from diffslam.tables import write_results
+
+TABLE_FILES = {"table1": "table1_gndnet", "table2": "table2_dslr_chamfer", "tableA1": "tableA1_dslr_chamfer_runs",
+               "table3": "table3_dslr_slam", "table4": "table4_ae_chamfer", "tableA2": "tableA2_ae_chamfer_runs"}
+
+
+def write_fake_outputs(root: Path, seeds: int = 3) -> None:
+    """Write every file the report notebooks read under `root` (laid out as the repository's)."""
+    rng = np.random.default_rng(0)
+    rows = []
+    for (table, dataset, run, metric, variant), value in PAPER.items():
+        variants = [variant] + (["dynamic_input", "true_static"] if table == "table3" and variant == "slam" else [])
+        for v in variants:
+            for seed in range(seeds):
+                rows.append((table, dataset, run, metric, v, seed, value * (1 + 0.05 * rng.normal())))
+    records = pd.DataFrame(rows, columns=["table", "dataset", "run", "metric", "variant", "seed", "value"])
+    for table, stem in TABLE_FILES.items():
+        write_results(records[records.table == table], root / "tables" / f"{stem}.csv",
+                      root / "metrics" / "records" / f"{stem}.csv")
+    for model in ("gndnet", "dslr", "ae"):
+        for variant in ("baseline", "slam"):
+            slam = [variant == "slam" and e > 2 and e % 2 == 0 for e in range(1, 7)]
+            curve = pd.DataFrame({"epoch": range(1, 7), "slam": [int(s) for s in slam],
+                                  "loss_model": np.linspace(2, 1, 6),
+                                  "loss_slam": [0.3 if s else np.nan for s in slam]})
+            path = root / "metrics" / "curves" / model / f"{variant}_seed0.csv"
+            path.parent.mkdir(parents=True, exist_ok=True)
+            curve.to_csv(path, index=False)
+    steps = np.arange(30.0)
+    for variant, noise in (("gt", 0.0), ("baseline", 0.5), ("slam", 0.2)):
+        poses = np.tile(np.eye(4), (30, 1, 1))
+        poses[:, 0, 3] = steps + noise * np.sin(steps / 5)
+        poses[:, 1, 3] = 0.02 * steps**2
+        path = root / "metrics" / "trajectories" / "carla64_0" / f"{variant}.txt"
+        path.parent.mkdir(parents=True, exist_ok=True)
+        np.savetxt(path, poses[:, :3, :4].reshape(30, 12))
+    figures = root / "reports" / "figures"
+    figures.mkdir(parents=True, exist_ok=True)
+    grid = rng.normal(size=(2, 20, 20))
+    np.savez(figures / "gndnet_elevation.npz", true=grid, baseline=grid + 0.2, slam=grid + 0.1)
+    image = rng.uniform(size=(2, 16, 64))
+    np.savez(figures / "dslr_range_images.npz", dynamic=image, baseline=image, slam=image, static=image)
+    np.savez(figures / "ae_range_images.npz", input=image, baseline=image, slam=image)
+    ablations = pd.DataFrame([("gamma", "gndnet.training.gamma", g, g == "1.0", 0, "mse", rng.uniform())
+                              for g in ("0.1", "1.0", "10.0")],
+                             columns=["factor", "key", "setting", "is_default", "seed", "metric", "value"])
+    ablations.to_csv(root / "metrics" / "ablations.csv", index=False)

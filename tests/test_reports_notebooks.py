@@ -1,0 +1,50 @@
+"""Report notebooks on fabricated pipeline outputs: the helpers they call, and one notebook executed by papermill."""
+
+from pathlib import Path
+
+import papermill
+import pytest
+from report_fixtures import write_fake_outputs
+
+from diffslam.reports.notebook import find_curves, find_trajectories, loss_terms, slam_flag, table_report
+
+NOTEBOOKS = Path(__file__).resolve().parents[1] / "notebooks"
+
+
+@pytest.fixture(scope="module")
+def outputs(tmp_path_factory):
+    root = tmp_path_factory.mktemp("outputs")
+    write_fake_outputs(root)
+    return root
+
+
+def test_helpers_find_curves_and_trajectories(outputs):
+    curves = find_curves(outputs / "metrics/curves/gndnet")
+    assert set(curves) == {"baseline_seed0", "slam_seed0"}
+    assert slam_flag(curves["slam_seed0"]) == "slam" and loss_terms(curves) == ["loss_model", "loss_slam"]
+    groups = find_trajectories(outputs / "metrics/trajectories")
+    assert list(groups["carla64_0"]) == ["gt", "baseline", "slam"]
+
+
+def test_table_report_keeps_its_own_table(outputs):
+    report = table_report(outputs / "tables/tableA1_dslr_chamfer_runs.csv",
+                          outputs / "metrics/records/tableA1_dslr_chamfer_runs.csv")
+    assert set(report.differences["table"]) == {"tableA1"}
+    assert report.verdict.startswith("The paper's claim that the SLAM loss improves the results of tableA1")
+    assert report.layout.index.names == ["dataset", "run"]
+
+
+def test_every_notebook_has_a_parameters_cell():
+    import nbformat
+
+    for path in sorted(NOTEBOOKS.glob("*.ipynb")):
+        cells = nbformat.read(path, as_version=4).cells
+        assert any("parameters" in c.metadata.get("tags", []) for c in cells), path.name
+
+
+def test_overview_notebook_executes(outputs):
+    out = outputs / "reports" / "overview.ipynb"
+    papermill.execute_notebook(str(NOTEBOOKS / "overview.ipynb"), str(out), kernel_name="python3",
+                               cwd=str(outputs), progress_bar=False)
+    text = out.read_text()
+    assert "**table3.** The paper" in text and "image/png" in text

@@ -9,6 +9,8 @@ Indices carry no gradient; the caller gathers target points and normals with the
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import torch
 from scipy.spatial import cKDTree
@@ -44,18 +46,50 @@ class NearestNeighbourIndex:
 
 
 class ProjectiveIndex:
-    """Target pixel that a source point projects into, for organised targets flattened to (B, H*W, 3)."""
+    """Target pixel that a source point projects into, for organised targets flattened to (B, H*W, 3).
+
+    Same pixel rule as `SphericalProjection.project` (nearest beam, azimuth column, outside beyond one beam
+    spacing), but the nearest beam is found by a binary search over the midpoints between beams, O(N log H)
+    instead of an (N, H) arg-min, since this runs every ICP iteration.
+    """
 
     def __init__(self, valid: torch.Tensor, projection: SphericalProjection):
         """valid: (B, H*W) bool, the target pixels holding a return."""
         self.valid = valid.detach()
-        self.projection = projection
+        self.width = projection.width
+        el = torch.deg2rad(torch.tensor(projection.elevation_deg, dtype=torch.float64))
+        order = torch.argsort(el)
+        sorted_el = el[order]
+        spacing = float((sorted_el[1:] - sorted_el[:-1]).max()) if len(el) > 1 else 0.1
+        dev = valid.device
+        self._rows = order.to(dev)
+        self._mid = ((sorted_el[1:] + sorted_el[:-1]) / 2).to(dev)
+        self._lo = float(sorted_el[0]) - spacing
+        self._hi = float(sorted_el[-1]) + spacing
 
     def associate(self, query: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """query: (B, N, 3) source points in the target frame -> (indices (B, N) into H*W, found (B, N))."""
         with torch.no_grad():
-            row, col, rng = self.projection.project(query.detach())
-            inside = (row >= 0) & (rng > 0)
-            idx = row.clamp_min(0) * self.projection.width + col
+            q = query.detach()
+            planar = torch.hypot(q[..., 0], q[..., 1])
+            el = torch.atan2(q[..., 2], planar)
+            az = torch.atan2(q[..., 1], q[..., 0])
+            col = torch.floor((1.0 - az / math.pi) * 0.5 * self.width).long().clamp_(0, self.width - 1)
+            row = self._rows[torch.searchsorted(self._mid.to(el.dtype), el.contiguous())]
+            inside = (el >= self._lo) & (el <= self._hi) & ((planar > 0) | (q[..., 2] != 0))
+            idx = row * self.width + col
             found = inside & torch.gather(self.valid, 1, idx)
         return idx, found
+
+
+def organise(points: torch.Tensor, projection: SphericalProjection) -> torch.Tensor:
+    """(N, 3) unorganised points -> (H, W, 3) range-image points, the nearest return kept per pixel and
+    zeros where no point falls (for running the projective path on clouds, e.g. in tests and benchmarks)."""
+    row, col, rng = projection.project(points)
+    keep = row >= 0
+    flat = (row * projection.width + col)[keep]
+    pts, rng = points[keep], rng[keep].detach()
+    order = torch.argsort(rng, descending=True)  # the last write to a pixel wins: the nearest point
+    out = torch.zeros(projection.height * projection.width, 3, dtype=points.dtype, device=points.device)
+    out[flat[order]] = pts[order]
+    return out.reshape(projection.height, projection.width, 3)

@@ -54,6 +54,26 @@ def knn_indices(points: np.ndarray, valid: np.ndarray, k: int, workers: int = 1)
     return out
 
 
+def smallest_eigenvector(cov: torch.Tensor) -> torch.Tensor:
+    """(..., 3, 3) symmetric PSD matrices -> (..., 3) unit eigenvectors of the smallest eigenvalue.
+
+    Closed form (trigonometric eigenvalues, then the largest cross product of two rows of C - lambda I),
+    several times faster than a batched `eigh` on many small matrices. No gradient is intended here.
+    """
+    eye = torch.eye(3, dtype=cov.dtype, device=cov.device)
+    q = torch.diagonal(cov, dim1=-2, dim2=-1).sum(-1) / 3
+    shifted = cov - q[..., None, None] * eye
+    p = torch.sqrt((shifted * shifted).sum((-1, -2)) / 6).clamp_min(1e-30)
+    r = (torch.linalg.det(shifted / p[..., None, None]) / 2).clamp(-1, 1)
+    lam = q + 2 * p * torch.cos(torch.acos(r) / 3 + 2 * torch.pi / 3)
+    m = cov - lam[..., None, None] * eye
+    rows = m.unbind(-2)
+    cands = torch.stack([torch.linalg.cross(rows[i], rows[j], dim=-1) for i, j in ((0, 1), (0, 2), (1, 2))], -2)
+    best = (cands * cands).sum(-1).argmax(-1)
+    v = torch.gather(cands, -2, best[..., None, None].expand(*best.shape, 1, 3))[..., 0, :]
+    return v / v.norm(dim=-1, keepdim=True).clamp_min(1e-30)
+
+
 def pca_normals(points: torch.Tensor, valid: torch.Tensor, k: int) -> tuple[torch.Tensor, torch.Tensor]:
     """Normals of unorganised clouds from the PCA of the k nearest neighbours.
 
@@ -79,8 +99,7 @@ def pca_normals(points: torch.Tensor, valid: torch.Tensor, k: int) -> tuple[torc
     centred = (nbrs - mean[..., None, :]) * wk
     cov = centred.transpose(-1, -2) @ centred / count[..., None]
     with torch.no_grad():
-        _, vecs = torch.linalg.eigh(cov.detach().double())
-        n0 = vecs[..., 0].to(points.dtype)
+        n0 = smallest_eigenvector(cov.detach().double()).to(points.dtype)
     trace = torch.diagonal(cov, dim1=-2, dim2=-1).sum(-1)
     eye = torch.eye(3, dtype=points.dtype, device=points.device)
     refined = ((trace[..., None, None] * eye - cov) @ n0[..., None])[..., 0]

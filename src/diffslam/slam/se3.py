@@ -35,35 +35,37 @@ def vee(m: torch.Tensor) -> torch.Tensor:
     return torch.stack((m[..., 2, 1], m[..., 0, 2], m[..., 1, 0]), dim=-1)
 
 
-def _exp_coefficients(theta2: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-    """a = sin(t)/t, b = (1 - cos t)/t^2, c = (t - sin t)/t^3 for t^2 = theta2, stable at zero."""
+def _exp_coefficients(theta2: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """a = sin(t)/t, b = (1 - cos t)/t^2 for t^2 = theta2, stable at zero."""
     small = theta2 < _small_threshold(theta2.dtype)
     t2 = torch.where(small, torch.ones_like(theta2), theta2)
     t = torch.sqrt(t2)
     a = torch.where(small, 1 - theta2 / 6 + theta2**2 / 120, torch.sin(t) / t)
     b = torch.where(small, 0.5 - theta2 / 24 + theta2**2 / 720, 2 * torch.sin(t / 2) ** 2 / t2)
-    c = torch.where(small, 1 / 6 - theta2 / 120 + theta2**2 / 5040, (t - torch.sin(t)) / (t2 * t))
-    return a, b, c
+    return a, b
 
 
 def so3_exp(w: torch.Tensor) -> torch.Tensor:
     """(..., 3) rotation vectors (radians) -> (..., 3, 3) rotation matrices (Rodrigues)."""
-    a, b, _ = _exp_coefficients((w * w).sum(-1))
+    a, b = _exp_coefficients((w * w).sum(-1))
     W = hat(w)
     eye = torch.eye(3, dtype=w.dtype, device=w.device).expand_as(W)
     return eye + a[..., None, None] * W + b[..., None, None] * (W @ W)
 
 
+def twist_matrix(xi: torch.Tensor) -> torch.Tensor:
+    """(..., 6) twists [v, w] -> (..., 4, 4) elements of the Lie algebra se(3)."""
+    top = torch.cat((hat(xi[..., 3:]), xi[..., :3, None]), dim=-1)
+    return torch.cat((top, torch.zeros_like(top[..., :1, :])), dim=-2)
+
+
 def se3_exp(xi: torch.Tensor) -> torch.Tensor:
-    """(..., 6) twists [v, w] -> (..., 4, 4) transforms: R = exp(w), t = V(w) v."""
-    v, w = xi[..., :3], xi[..., 3:]
-    a, b, c = _exp_coefficients((w * w).sum(-1))
-    W = hat(w)
-    W2 = W @ W
-    eye = torch.eye(3, dtype=xi.dtype, device=xi.device).expand_as(W)
-    R = eye + a[..., None, None] * W + b[..., None, None] * W2
-    V = eye + b[..., None, None] * W + c[..., None, None] * W2
-    return from_rt(R, (V @ v[..., None])[..., 0])
+    """(..., 6) twists [v, w] -> (..., 4, 4) transforms: R = exp(w), t = V(w) v.
+
+    torch's matrix exponential (scaling and squaring) is exact to rounding on se(3), stable at zero and
+    cheaper per call than the closed form's many small operations.
+    """
+    return torch.linalg.matrix_exp(twist_matrix(xi))
 
 
 def so3_log(R: torch.Tensor) -> torch.Tensor:
@@ -102,7 +104,7 @@ def se3_log(T: torch.Tensor) -> torch.Tensor:
     """(..., 4, 4) transforms -> (..., 6) twists [v, w], the inverse of `se3_exp`."""
     w = so3_log(T[..., :3, :3])
     theta2 = (w * w).sum(-1)
-    a, b, _ = _exp_coefficients(theta2)
+    a, b = _exp_coefficients(theta2)
     small = theta2 < _small_threshold(T.dtype)
     safe_t2 = torch.where(small, torch.ones_like(theta2), theta2)
     safe_b = torch.where(small, torch.ones_like(b), b)

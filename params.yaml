@@ -1,7 +1,102 @@
 # Parameters of the whole pipeline, one section per concern (DVC tracks each stage's section).
 # Profiles: see README ("Profiles"). Every key is validated; an unknown key is an error.
 runtime: {}
-data: {}
+data:
+  root: data/benchmark
+  seed: 0
+  grid:
+    x_min: -50.0
+    x_max: 50.0
+    y_min: -50.0
+    y_max: 50.0
+    cell: 1.0
+  terrain:
+    hills: 4
+    hill_wavelength_m: [120.0, 400.0]
+    max_slope: 0.08
+    bumps: 4
+    bump_wavelength_m: [6.0, 20.0]
+    bump_amplitude_m: 0.08
+  scene:
+    road_half_width: 4.0
+    sidewalk_width: 3.0
+    buildings_per_100m: 9.0
+    building_gap_prob: 0.3
+    poles_per_100m: 5.0
+    trees_per_100m: 5.0
+    parked_cars_per_100m: 3.0
+    moving_cars_per_100m: 3.0
+    pedestrians_per_100m: 6.0
+    lead_car: true
+  ego:
+    speed_range: [6.0, 12.0]
+    turns_per_100m: 0.8
+    max_turn_deg: 90.0
+    rate_hz: 10.0
+  carla64:
+    source: synthetic
+    path: ""
+    split_paths: {}
+    sensor:
+      beams: 64
+      fov_up_deg: 2.0
+      fov_down_deg: -24.8
+      width: 512
+      max_range: 80.0
+      min_range: 1.0
+      height: 1.73
+      range_noise_std: 0.02
+      dropout: 0.02
+    splits:
+      train: ['00', '01', '02', '03', '04', '05', '06', '07']
+      val: ['08']
+      test: ['09', '10', '11', '12', '13', '14']
+      slam: ['0', '1', '2', '3']
+    frames:
+      train: 40
+      val: 40
+      test: 40
+      slam: 300
+  ard16:
+    source: synthetic
+    path: ""
+    split_paths: {}
+    sensor:
+      beams: 16
+      fov_up_deg: 15.0
+      fov_down_deg: -15.0
+      width: 1024
+      max_range: 100.0
+      min_range: 1.0
+      height: 1.73
+      range_noise_std: 0.03
+      dropout: 0.02
+    splits:
+      train: ['0', '1', '2']
+      test: ['3']
+    frames:
+      train: 60
+      test: 300
+  kitti:
+    source: synthetic
+    path: ""
+    split_paths: {}
+    sensor:
+      beams: 64
+      fov_up_deg: 2.0
+      fov_down_deg: -24.8
+      width: 512
+      max_range: 80.0
+      min_range: 1.0
+      height: 1.73
+      range_noise_std: 0.02
+      dropout: 0.02
+    splits:
+      train: ['00', '02', '03', '04', '06', '08', '10']
+      test: ['01', '05', '07', '09']
+    frames:
+      train: 40
+      test: 40
 slam:
   icp:
     iterations: 10

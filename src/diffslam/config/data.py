@@ -1,7 +1,140 @@
-"""Parameters of the synthetic benchmark and the real-data locations (the prepare stage)."""
+"""Parameters of the benchmark (the prepare stage): sensors, the synthetic world, the three sets and their splits.
+
+Each set (`carla64`, `ard16`, `kitti`) is either simulated (`source: synthetic`, the default) or imported from
+real data in its published format (`kitti`: SemanticKITTI sequences, `dslr`: DSLR's `s{i}.npy`/`d{i}.npy`
+blocks, `gndnet`: GndNet's processed npy). Either way `diffslam prepare` writes it to `root/<set>/` in one format.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import Field, model_validator
 
 from diffslam.config.base import Section
 
 
+class SensorParams(Section):
+    """A spinning LiDAR: `beams` rows equally spaced from `fov_up_deg` to `fov_down_deg`, `width` columns."""
+
+    beams: int = Field(64, ge=1)
+    fov_up_deg: float = 2.0
+    fov_down_deg: float = -24.8
+    width: int = Field(512, ge=8)
+    max_range: float = Field(80.0, gt=0)
+    min_range: float = Field(1.0, ge=0)
+    height: float = Field(1.73, ge=0, description="mounting height above the ground under the vehicle, metres")
+    range_noise_std: float = Field(0.02, ge=0, description="Gaussian range noise, metres")
+    dropout: float = Field(0.02, ge=0, lt=1, description="probability that a return is lost")
+
+    @model_validator(mode="after")
+    def _fov_order(self) -> SensorParams:
+        if self.fov_up_deg <= self.fov_down_deg:
+            raise ValueError("fov_up_deg must be above fov_down_deg")
+        return self
+
+
+class GridParams(Section):
+    """GndNet's bird's-eye grid over x, y in the sensor frame (metres)."""
+
+    x_min: float = -50.0
+    x_max: float = 50.0
+    y_min: float = -50.0
+    y_max: float = 50.0
+    cell: float = Field(1.0, gt=0)
+
+
+class TerrainParams(Section):
+    """The height field: a few long swells (hills) plus short bumps, all smooth sinusoids."""
+
+    hills: int = Field(4, ge=0, description="number of long sinusoids")
+    hill_wavelength_m: tuple[float, float] = (120.0, 400.0)
+    max_slope: float = Field(0.08, ge=0, description="bound on the summed hill slopes (rise over run)")
+    bumps: int = Field(4, ge=0, description="number of short sinusoids")
+    bump_wavelength_m: tuple[float, float] = (6.0, 20.0)
+    bump_amplitude_m: float = Field(0.08, ge=0)
+
+
+class SceneParams(Section):
+    """Density of the static scene along the road and of the dynamic actors (per 100 m of road)."""
+
+    road_half_width: float = Field(4.0, gt=0)
+    sidewalk_width: float = Field(3.0, ge=0)
+    buildings_per_100m: float = Field(9.0, ge=0, description="per side of the road")
+    building_gap_prob: float = Field(0.3, ge=0, le=1, description="share of building slots left open or walled")
+    poles_per_100m: float = Field(5.0, ge=0, description="per side")
+    trees_per_100m: float = Field(5.0, ge=0, description="per side")
+    parked_cars_per_100m: float = Field(3.0, ge=0, description="per side")
+    moving_cars_per_100m: float = Field(3.0, ge=0, description="per direction")
+    pedestrians_per_100m: float = Field(6.0, ge=0)
+    lead_car: bool = Field(True, description="a car driving ahead of the ego vehicle in its lane")
+
+
+class EgoParams(Section):
+    """The ego vehicle's drive: speed varies smoothly, the road turns."""
+
+    speed_range: tuple[float, float] = (6.0, 12.0)
+    turns_per_100m: float = Field(0.8, ge=0)
+    max_turn_deg: float = Field(90.0, ge=0)
+    rate_hz: float = Field(10.0, gt=0, description="sweeps per second; consecutive frames are consecutive sweeps")
+
+
+class SetParams(Section):
+    """One set: its sensor, its splits (split name -> sequence names) and frames per sequence of each split.
+
+    `source`/`path` point it at real data instead of the simulator (`split_paths` overrides `path` per split,
+    e.g. DSLR's SLAM runs lie in their own folder). `frames` caps the frames imported from real data (0 = all).
+    """
+
+    source: Literal["synthetic", "kitti", "dslr", "gndnet"] = "synthetic"
+    path: str = ""
+    split_paths: dict[str, str] = {}
+    sensor: SensorParams = SensorParams()
+    splits: dict[str, list[str]]
+    frames: dict[str, int]
+
+    @model_validator(mode="after")
+    def _frames_per_split(self) -> SetParams:
+        missing = sorted(set(self.splits) - set(self.frames))
+        if missing:
+            raise ValueError(f"frames: no frame count for split(s) {missing}")
+        if self.source != "synthetic" and not self.path and not self.split_paths:
+            raise ValueError(f"source '{self.source}' needs a path")
+        return self
+
+
+def _names(first: int, last: int, digits: int = 2) -> list[str]:
+    return [f"{i:0{digits}d}" for i in range(first, last + 1)]
+
+
 class DataParams(Section):
-    """The `data` section of params.yaml."""
+    """The `data` section of params.yaml: where the benchmark lives and how each set is made."""
+
+    root: str = "data/benchmark"
+    seed: int = 0
+    grid: GridParams = GridParams()
+    terrain: TerrainParams = TerrainParams()
+    scene: SceneParams = SceneParams()
+    ego: EgoParams = EgoParams()
+    carla64: SetParams = SetParams(
+        splits={"train": _names(0, 7), "val": ["08"], "test": _names(9, 14), "slam": ["0", "1", "2", "3"]},
+        frames={"train": 40, "val": 40, "test": 40, "slam": 300},
+    )
+    ard16: SetParams = SetParams(
+        sensor=SensorParams(beams=16, fov_up_deg=15.0, fov_down_deg=-15.0, width=1024, max_range=100.0,
+                            range_noise_std=0.03),
+        splits={"train": ["0", "1", "2"], "test": ["3"]},
+        frames={"train": 60, "test": 300},
+    )
+    kitti: SetParams = SetParams(
+        splits={"train": ["00", "02", "03", "04", "06", "08", "10"], "test": ["01", "05", "07", "09"]},
+        frames={"train": 40, "test": 40},
+    )
+
+    def set_params(self, name: str) -> SetParams:
+        """The parameters of set `name` (one of carla64, ard16, kitti)."""
+        return getattr(self, name)
+
+
+SET_NAMES = ("carla64", "ard16", "kitti")
+"""The benchmark's sets, in the order `prepare` builds them."""

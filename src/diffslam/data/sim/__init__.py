@@ -1,0 +1,1 @@
+"""The synthetic LiDAR world: terrain, road, static scene, moving actors, the ego drive and the ray caster."""

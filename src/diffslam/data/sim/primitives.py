@@ -1,0 +1,125 @@
+"""Analytic scene primitives and their ray intersections: yawed boxes, vertical cylinders, ellipsoids.
+
+Every primitive carries a label (GROUND/STATIC/DYNAMIC) and an albedo (the intensity it returns when hit
+head-on). Intersections are vectorised over (ray, primitive) pairs: `origin` (3,) world metres, `dirs`
+(P, 3) unit world directions, one primitive index per pair. Each returns (t, cos_incidence), t in metres
+along the ray, inf where the pair does not hit (or the ray starts inside the primitive).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+
+import numpy as np
+
+_BIG = 1e12
+
+
+@dataclass(frozen=True)
+class Boxes:
+    """Boxes rotated by `yaw` about the vertical: centre (B, 3), half extents (B, 3), all metres."""
+
+    centre: np.ndarray
+    half: np.ndarray
+    yaw: np.ndarray
+    label: np.ndarray
+    albedo: np.ndarray
+
+    def radius(self) -> np.ndarray:
+        return np.linalg.norm(self.half, axis=1)
+
+    def intersect(self, origin: np.ndarray, dirs: np.ndarray, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        c, s = np.cos(self.yaw[idx]), np.sin(self.yaw[idx])
+        rel = origin[None, :] - self.centre[idx]
+        o = np.stack((c * rel[:, 0] + s * rel[:, 1], -s * rel[:, 0] + c * rel[:, 1], rel[:, 2]), axis=1)
+        d = np.stack((c * dirs[:, 0] + s * dirs[:, 1], -s * dirs[:, 0] + c * dirs[:, 1], dirs[:, 2]), axis=1)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            inv = np.where(np.abs(d) > 1e-12, 1.0 / d, _BIG)
+            t1, t2 = (-self.half[idx] - o) * inv, (self.half[idx] - o) * inv
+        near, far = np.minimum(t1, t2), np.maximum(t1, t2)
+        axis = np.argmax(near, axis=1)
+        t_near, t_far = near.max(axis=1), far.min(axis=1)
+        hit = (t_near <= t_far) & (t_near > 0)
+        cos = np.abs(np.take_along_axis(d, axis[:, None], axis=1)[:, 0])
+        return np.where(hit, t_near, np.inf), cos
+
+
+@dataclass(frozen=True)
+class Cylinders:
+    """Vertical cylinders: axis at `xy` (C, 2), `radius` (C,), spanning heights `z0` to `z1` (C,), metres."""
+
+    xy: np.ndarray
+    radius_m: np.ndarray
+    z0: np.ndarray
+    z1: np.ndarray
+    label: np.ndarray
+    albedo: np.ndarray
+
+    @property
+    def centre(self) -> np.ndarray:
+        return np.concatenate((self.xy, (0.5 * (self.z0 + self.z1))[:, None]), axis=1)
+
+    def radius(self) -> np.ndarray:
+        return np.hypot(self.radius_m, 0.5 * (self.z1 - self.z0))
+
+    def intersect(self, origin: np.ndarray, dirs: np.ndarray, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        oc = origin[None, :2] - self.xy[idx]
+        dxy = dirs[:, :2]
+        a = np.maximum((dxy**2).sum(1), 1e-12)
+        b = 2 * (oc * dxy).sum(1)
+        c = (oc**2).sum(1) - self.radius_m[idx] ** 2
+        disc = b * b - 4 * a * c
+        root = np.sqrt(np.maximum(disc, 0))
+        t_in, t_out = (-b - root) / (2 * a), (-b + root) / (2 * a)
+        dz = np.where(np.abs(dirs[:, 2]) > 1e-12, dirs[:, 2], 1e-12)
+        tz1, tz2 = (self.z0[idx] - origin[2]) / dz, (self.z1[idx] - origin[2]) / dz
+        tz_near, tz_far = np.minimum(tz1, tz2), np.maximum(tz1, tz2)
+        t_near, t_far = np.maximum(t_in, tz_near), np.minimum(t_out, tz_far)
+        hit = (disc > 0) & (t_near <= t_far) & (t_near > 0)
+        side = t_in >= tz_near
+        p = oc + t_near[:, None] * dxy
+        radial = (p * dxy).sum(1) / np.maximum(self.radius_m[idx], 1e-6)
+        cos = np.where(side, np.abs(radial), np.abs(dirs[:, 2]))
+        return np.where(hit, t_near, np.inf), np.clip(cos, 0, 1)
+
+
+@dataclass(frozen=True)
+class Ellipsoids:
+    """Axis-aligned ellipsoids (tree canopies): centre (E, 3), radii (E, 3), metres."""
+
+    centre: np.ndarray
+    radii: np.ndarray
+    label: np.ndarray
+    albedo: np.ndarray
+
+    def radius(self) -> np.ndarray:
+        return self.radii.max(axis=1)
+
+    def intersect(self, origin: np.ndarray, dirs: np.ndarray, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        o = (origin[None, :] - self.centre[idx]) / self.radii[idx]
+        d = dirs / self.radii[idx]
+        a = (d**2).sum(1)
+        b = 2 * (o * d).sum(1)
+        c = (o**2).sum(1) - 1
+        disc = b * b - 4 * a * c
+        t = (-b - np.sqrt(np.maximum(disc, 0))) / (2 * a)
+        hit = (disc > 0) & (t > 0)
+        normal = (o + t[:, None] * d) / self.radii[idx]
+        normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-12)
+        cos = np.abs((normal * dirs).sum(1))
+        return np.where(hit, t, np.inf), cos
+
+
+Shape = Boxes | Cylinders | Ellipsoids
+
+
+def concat(parts: list[Shape]) -> Shape:
+    """Join primitives of one kind into one array set."""
+    kind = type(parts[0])
+    return kind(*(np.concatenate([getattr(p, f.name) for p in parts]) for f in fields(kind)))
+
+
+def empty(kind: type[Shape]) -> Shape:
+    """A primitive set of `kind` with no members."""
+    widths = {"centre": 3, "half": 3, "radii": 3, "xy": 2}
+    return kind(*(np.zeros((0, widths[f.name]) if f.name in widths else 0) for f in fields(kind)))

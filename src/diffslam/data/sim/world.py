@@ -1,0 +1,69 @@
+"""One synthetic sequence: a world (terrain, road, static scene, actors) and the ego drive through it.
+
+`simulate_sequence` is deterministic for a given numpy Generator: the world is drawn first, then each sweep
+draws its own noise in order.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from tqdm import tqdm
+
+from diffslam.config.data import DataParams, SensorParams
+from diffslam.data.grid import GridSpec
+from diffslam.data.sim.actors import Actors
+from diffslam.data.sim.lidar import Lidar
+from diffslam.data.sim.road import Road
+from diffslam.data.sim.scene import static_scene
+from diffslam.data.sim.terrain import Terrain
+from diffslam.data.sim.trajectory import arc_lengths, speed_profile, vehicle_poses
+
+
+@dataclass
+class SimulatedSequence:
+    """Arrays of one simulated sequence (see `diffslam.data.benchmark.Sequence` for shapes and units)."""
+
+    dynamic: np.ndarray
+    static: np.ndarray
+    labels: np.ndarray
+    poses: np.ndarray
+    elevation: np.ndarray
+
+
+def elevation_grid(terrain: Terrain, pose: np.ndarray, grid: GridSpec, iterations: int = 4) -> np.ndarray:
+    """(nx, ny) float32: the height z, in the sensor frame, at which each cell centre's vertical line (in the
+    sensor frame) meets the terrain. Solved by fixed-point iteration (the sensor is tilted by only a few degrees)."""
+    xc, yc = grid.centres()
+    x, y = np.meshgrid(xc, yc, indexing="ij")
+    z = np.full_like(x, -pose[2, 3] + terrain.height(pose[0, 3], pose[1, 3]))
+    rot, origin = pose[:3, :3], pose[:3, 3]
+    for _ in range(iterations):
+        world = np.stack((x, y, z), -1) @ rot.T + origin
+        z = z - (world[..., 2] - terrain.height(world[..., 0], world[..., 1])) / rot[2, 2]
+    return z.astype(np.float32)
+
+
+def simulate_sequence(data: DataParams, sensor: SensorParams, frames: int, rng: np.random.Generator,
+                      desc: str = "") -> SimulatedSequence:
+    """Draw a world and drive `frames` consecutive sweeps (at `data.ego.rate_hz`) through it."""
+    speeds = speed_profile(frames, data.ego, rng)
+    s = arc_lengths(speeds, data.ego.rate_hz)
+    margin = sensor.max_range + 40.0
+    road = Road.random(-margin, s[-1] + margin, data.ego, rng)
+    terrain = Terrain.random(data.terrain, rng)
+    static = static_scene(road, terrain, data.scene, rng)
+    actors = Actors.random(road, terrain, data.scene, frames / data.ego.rate_hz, rng)
+    poses = vehicle_poses(road, terrain, s, -data.scene.road_half_width / 2, sensor.height)
+    lidar = Lidar(sensor)
+    grid = GridSpec(**data.grid.model_dump())
+    h, w = lidar.shape
+    out = SimulatedSequence(np.empty((frames, h, w, 5), np.float32), np.empty((frames, h, w, 5), np.float32),
+                            np.empty((frames, h, w), np.int8), poses, np.empty((frames, *grid.shape), np.float32))
+    for i in tqdm(range(frames), desc=desc or "simulate", unit="sweep", leave=False):
+        time_s = i / data.ego.rate_hz
+        out.dynamic[i], out.static[i], out.labels[i] = lidar.sweep(
+            poses[i], terrain, road, data.scene.road_half_width, static, actors.at(time_s, s[i]), rng)
+        out.elevation[i] = elevation_grid(terrain, poses[i], grid)
+    return out

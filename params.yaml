@@ -114,7 +114,51 @@ slam:
   loss:
     mode: waypoint
     rotation_weight: 1.0
-gndnet: {}
+gndnet:
+  dataset: kitti              # set under data.root: the synthetic SemanticKITTI stand-in by default
+  seeds:
+    - 0
+    - 1
+    - 2
+  frame_step: 2               # train on every 2nd scan (the paper), so SLAM windows are contiguous
+  grid:                       # GndNet's own: [-50, 50) m, 1 m cells; z band of the input points
+    x_min: -20.0
+    x_max: 20.0
+    y_min: -20.0
+    y_max: 20.0
+    cell: 1.0
+    z_min: -6.0
+    z_max: 4.0
+  model:                      # GndNet's own: pillar_channels 64, widths [64, 128, 256]
+    pillar_channels: 16
+    widths:
+      - 16
+      - 32
+  loss:
+    smoothl1_weight: 0.9
+    smoothness_weight: 0.1
+    smoothl1_beta: 1.0
+  selection:                  # non-ground weight of a point for the SLAM branch; tau is also the eval threshold
+    mode: soft                # soft (differentiable) or hard (the paper's threshold, zero gradient)
+    tau: 0.2
+    temperature: 0.1
+  slam:
+    window: 4                 # contiguous (every frame_step-th) scans per SLAM window
+    windows_per_batch: 1
+  training:                   # the paper: 150 epochs, warm-up 15, k 5; GndNet: SGD 0.01, StepLR(15, 0.8)
+    epochs: 8
+    warmup_epochs: 2
+    slam_every: 2
+    gamma: 1.0
+    batch_size: 4
+    optimiser:
+      name: sgd
+      lr: 0.01
+      momentum: 0.9
+      weight_decay: 0.0005
+      lr_step_epochs: 4
+      lr_decay: 0.8
+      grad_clip: null
 dslr: {}
 ae: {}
 navigation: {}

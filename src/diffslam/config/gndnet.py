@@ -1,7 +1,87 @@
-"""Parameters of GndNet: grid, model widths, loss and training schedule."""
+"""Parameters of GndNet (Paigwar et al., IROS 2020) and its SLAM branch: grid, widths, loss, selection, schedule.
+
+GndNet's own values (the `paper` scale): a 100 x 100 grid of 1 m cells over [-50, 50) m, 64 pillar
+channels, encoder widths 64-128-256, 0.9 SmoothL1 + 0.1 smoothness, SGD 0.01 with StepLR(15, 0.8),
+150 epochs (the paper's GndNet + SLAM: warm-up 15, k = 5). The defaults are a smaller CPU scale.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import Field, model_validator
 
 from diffslam.config.base import Section
+from diffslam.config.training import OptimiserParams, TrainingParams
+
+
+class GndNetGridParams(Section):
+    """The bird's-eye grid the model regresses (metres, sensor frame) and the height band of its input points."""
+
+    x_min: float = -20.0
+    x_max: float = 20.0
+    y_min: float = -20.0
+    y_max: float = 20.0
+    cell: float = Field(1.0, gt=0)
+    z_min: float = -6.0
+    z_max: float = 4.0
+
+    @model_validator(mode="after")
+    def _ordered(self) -> GndNetGridParams:
+        for lo, hi in (("x_min", "x_max"), ("y_min", "y_max"), ("z_min", "z_max")):
+            if getattr(self, lo) >= getattr(self, hi):
+                raise ValueError(f"{lo} must be smaller than {hi}")
+        return self
+
+
+class GndNetModelParams(Section):
+    """Widths: pillar feature channels and the output channels of each encoder stage (the decoder mirrors them)."""
+
+    pillar_channels: int = Field(16, ge=1)
+    widths: list[int] = Field(default_factory=lambda: [16, 32], min_length=1)
+
+
+class GndNetLossParams(Section):
+    """L_model = smoothl1_weight * SmoothL1(elevation) + smoothness_weight * mean |second differences|."""
+
+    smoothl1_weight: float = Field(0.9, ge=0)
+    smoothness_weight: float = Field(0.1, ge=0)
+    smoothl1_beta: float = Field(1.0, gt=0)
+
+
+class GndNetSelectionParams(Section):
+    """How the SLAM branch picks non-ground points from an elevation map.
+
+    soft: w = sigmoid((z - h(cell) - tau) / temperature), differentiable in h; hard: w = [z > h(cell) + tau],
+    as the paper (zero gradient to h). `tau` is also GndNet's evaluation threshold (0.2 m).
+    """
+
+    mode: Literal["soft", "hard"] = "soft"
+    tau: float = 0.2
+    temperature: float = Field(0.1, gt=0)
+
+
+class GndNetSlamParams(Section):
+    """Windows of contiguous training scans for the SLAM loss (contiguous after taking every `frame_step`-th)."""
+
+    window: int = Field(4, ge=2)
+    windows_per_batch: int = Field(1, ge=1)
+
+
+def _default_training() -> TrainingParams:
+    return TrainingParams(epochs=8, warmup_epochs=2, slam_every=2, gamma=1.0, batch_size=4,
+                          optimiser=OptimiserParams(lr=0.01, lr_step_epochs=4, lr_decay=0.8))
 
 
 class GndNetParams(Section):
     """The `gndnet` section of params.yaml."""
+
+    dataset: str = "kitti"
+    seeds: list[int] = Field(default_factory=lambda: [0, 1, 2], min_length=1)
+    frame_step: int = Field(2, ge=1)
+    grid: GndNetGridParams = GndNetGridParams()
+    model: GndNetModelParams = GndNetModelParams()
+    loss: GndNetLossParams = GndNetLossParams()
+    selection: GndNetSelectionParams = GndNetSelectionParams()
+    slam: GndNetSlamParams = GndNetSlamParams()
+    training: TrainingParams = Field(default_factory=_default_training)

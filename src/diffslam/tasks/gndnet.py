@@ -1,0 +1,118 @@
+"""The GndNet task for the shared trainer: batches, L_model, the non-ground selection and the SLAM branch.
+
+L_model (GndNet): smoothl1_weight * SmoothL1(predicted, true elevation) over cells with a known elevation
++ smoothness_weight * mean |second differences| of the prediction along x and y.
+SLAM branch: every point on the grid gets a non-ground weight from an elevation map, soft
+`w = sigmoid((z - h(cell) - tau) / temperature)` or hard `w = [z > h(cell) + tau]` (the paper's; its
+derivative in h is zero). The predicted scans are the points with weights from the predicted elevation,
+the target scans the same points with weights from the true elevation; `slam_loss` compares the odometry
+of the two over windows of contiguous scans. Points off the grid (or over cells of unknown elevation)
+weigh 0 in both.
+"""
+
+from __future__ import annotations
+
+import torch
+import torch.nn.functional as F
+
+from diffslam.config.gndnet import GndNetParams, GndNetSelectionParams
+from diffslam.config.slam import SlamParams
+from diffslam.data.projection import SphericalProjection
+from diffslam.models.gndnet import GndNet
+from diffslam.slam import slam_loss
+from diffslam.tasks.ground_frames import GroundFrame, pillar_batch
+
+
+def nonground_weights(z: torch.Tensor, h: torch.Tensor, selection: GndNetSelectionParams) -> torch.Tensor:
+    """Per-point non-ground weight in [0, 1] from point heights z and the elevation h of their cells (metres).
+
+    Hard selection is a step function; it is kept in the autograd graph (plus 0 * s) so that its gradient
+    to h is reported as the exact zero it is, rather than as a missing path.
+    """
+    s = z - h - selection.tau
+    if selection.mode == "soft":
+        return torch.sigmoid(s / selection.temperature)
+    return (s > 0).to(s.dtype) + 0.0 * s
+
+
+def elevation_loss(pred: torch.Tensor, target: torch.Tensor, params: GndNetParams) -> dict[str, torch.Tensor]:
+    """GndNet's L_model of (B, nx, ny) predicted and true elevations (NaN = unknown, left out of SmoothL1)."""
+    known = torch.isfinite(target)
+    smoothl1 = F.smooth_l1_loss(pred[known], target[known], beta=params.loss.smoothl1_beta)
+    smoothness = (pred[:, 2:] - 2 * pred[:, 1:-1] + pred[:, :-2]).abs().mean() + \
+        (pred[:, :, 2:] - 2 * pred[:, :, 1:-1] + pred[:, :, :-2]).abs().mean()
+    model = params.loss.smoothl1_weight * smoothl1 + params.loss.smoothness_weight * smoothness
+    return {"model": model, "smoothl1": smoothl1, "smoothness": smoothness}
+
+
+def slam_scans(frames: list[GroundFrame], pred: torch.Tensor, selection: GndNetSelectionParams
+               ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """Points (F, N, 3) and non-ground weights (pred, target: (F, N)) of F frames with predicted (F, nx, ny)
+    elevation. Frames must share N (flattened range images of one sensor); zero weight off the grid."""
+    points = torch.stack([f.points[:, :3] for f in frames])
+    cells = torch.stack([f.cells for f in frames])
+    truth = torch.stack([f.elevation for f in frames]).flatten(1)
+    index = cells.clamp_min(0)
+    h_true = truth.gather(1, index)
+    on_grid = (cells >= 0) & torch.isfinite(h_true)
+    h_pred = pred.flatten(1).gather(1, index)
+    w_pred = nonground_weights(points[..., 2], h_pred, selection) * on_grid
+    w_true = nonground_weights(points[..., 2], torch.nan_to_num(h_true), selection) * on_grid
+    return points, w_pred, w_true.detach()
+
+
+class GndNetTask:
+    """GndNet on a list of training frames in time order, cut into sequences for the SLAM windows.
+
+    frames:    training frames (every `frame_step`-th scan), grouped by sequence in time order.
+    sequences: (first, stop) index spans of `frames`, one per sequence, so windows never cross sequences.
+    projection: the sensor's `SphericalProjection` for projective association on range images (None: clouds).
+    """
+
+    def __init__(self, params: GndNetParams, slam: SlamParams, frames: list[GroundFrame],
+                 sequences: list[tuple[int, int]], projection: SphericalProjection | None,
+                 device: torch.device | str = "cpu"):
+        self.params, self.slam_params, self.projection = params, slam, projection
+        self.frames, self.sequences = frames, sequences
+        self.model = GndNet(params.model).to(device)
+
+    def windows(self) -> list[list[int]]:
+        """Non-overlapping windows of `slam.window` contiguous frames inside each sequence."""
+        t = self.params.slam.window
+        return [list(range(s, s + t)) for first, stop in self.sequences for s in range(first, stop - t + 1, t)]
+
+    def batches(self, slam: bool, generator: torch.Generator) -> list[list[int]]:
+        """Shuffled batches of frame indices: `batch_size` frames, or on SLAM epochs `windows_per_batch`
+        windows of contiguous frames (concatenated, in time order within each window)."""
+        if slam:
+            windows = self.windows()
+            order = torch.randperm(len(windows), generator=generator).tolist()
+            per = self.params.slam.windows_per_batch
+            return [sum((windows[i] for i in order[k:k + per]), []) for k in range(0, len(order), per)]
+        order = torch.randperm(len(self.frames), generator=generator).tolist()
+        size = self.params.training.batch_size
+        return [order[k:k + size] for k in range(0, len(order), size)]
+
+    def predict(self, frames: list[GroundFrame]) -> torch.Tensor:
+        """(B, nx, ny) predicted elevation of a list of frames."""
+        return self.model(pillar_batch(frames, self.params.grid))
+
+    def losses(self, batch: list[int], slam: bool) -> dict[str, torch.Tensor]:
+        """L_model terms of the batch and, on SLAM epochs, L_slam over its windows."""
+        frames = [self.frames[i] for i in batch]
+        pred = self.predict(frames)
+        terms = elevation_loss(pred, torch.stack([f.elevation for f in frames]), self.params)
+        if slam:
+            terms["slam"] = self.slam_term(frames, pred)
+        return terms
+
+    def slam_term(self, frames: list[GroundFrame], pred: torch.Tensor) -> torch.Tensor:
+        """L_slam of consecutive windows of `slam.window` frames with their predicted elevation."""
+        points, w_pred, w_true = slam_scans(frames, pred, self.params.selection)
+        t = self.params.slam.window
+        shape = frames[0].image_shape
+        organised = self.projection is not None and shape is not None
+        tail = (*shape, 3) if organised else (points.shape[1], 3)
+        scans = points.reshape(-1, t, *tail)
+        return slam_loss(scans, scans, w_pred.reshape(scans.shape[:-1]), w_true.reshape(scans.shape[:-1]),
+                         config=self.slam_params, projection=self.projection if organised else None)

@@ -1,0 +1,141 @@
+"""GndNet end to end: train a variant/seed, evaluate a run on the test split, write Table 1.
+
+Python entry points for the DVC stages and for ablations with modified params:
+
+    train_gndnet(params, "slam", seed=0, out_dir="models/gndnet/slam/seed0", curves_path=...)  -> FitResult
+    evaluate_gndnet(params, "models/gndnet/slam/seed0", out_json="metrics/gndnet/slam_seed0.json")  -> dict
+    write_table1(["metrics/gndnet/slam_seed0.json", ...], "tables/table1_gndnet.csv",
+                 "metrics/records/table1_gndnet.csv")  -> long-form DataFrame
+
+The data set is `params.gndnet.dataset` under `params.data.root` (default: the synthetic SemanticKITTI
+stand-in `kitti`); the table keys stay those of the paper (dataset "semantickitti", run "test") so the
+`paper` column fills, and every metrics JSON records which data really ran.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+from pathlib import Path
+
+import pandas as pd
+import torch
+from tqdm import tqdm
+
+from diffslam.atomic import write_json
+from diffslam.config import Params
+from diffslam.config.gndnet import GndNetParams
+from diffslam.data.benchmark import BenchmarkSet, open_set
+from diffslam.errors import DataError, ParamsError
+from diffslam.models.gndnet import GndNet
+from diffslam.tables import write_results
+from diffslam.tasks.gndnet import GndNetTask
+from diffslam.tasks.gndnet_eval import METRICS, evaluate_frames, summarise
+from diffslam.tasks.ground_frames import GroundFrame, frames_from_sequence, pillar_batch
+from diffslam.train import FitResult, fit, load_model_state, resolve_device, seed_everything
+
+log = logging.getLogger(__name__)
+
+VARIANTS = ("baseline", "slam")
+TABLE_KEY = {"table": "table1", "dataset": "semantickitti", "run": "test"}
+
+
+def open_gndnet_set(params: Params) -> BenchmarkSet:
+    """The prepared set GndNet trains and tests on."""
+    return open_set(params.data.root, params.gndnet.dataset)
+
+
+def load_frames(bset: BenchmarkSet, names: list[str], gndnet: GndNetParams, step: int,
+                device: torch.device) -> tuple[list[GroundFrame], list[tuple[int, int]]]:
+    """Every `step`-th frame of the sequences `names`, and each sequence's (first, stop) span in the list."""
+    frames: list[GroundFrame] = []
+    spans = []
+    for name in tqdm(names, desc=f"load {bset.name}", unit="seq"):
+        new = frames_from_sequence(bset.load(name), bset.grid, gndnet.grid, step, device)
+        spans.append((len(frames), len(frames) + len(new)))
+        frames += new
+    if not frames:
+        raise DataError(f"{bset.path}: no frames in sequences {names}")
+    return frames, spans
+
+
+def data_record(bset: BenchmarkSet, split: str) -> dict:
+    """Which data really ran: the set, its source (synthetic or a real format) and the split's sequences."""
+    return {"set": bset.name, "source": bset.meta.get("source", "unknown"), "path": str(bset.path),
+            "split": split, "sequences": bset.split(split)}
+
+
+def train_gndnet(params: Params, variant: str, seed: int, out_dir: str | Path, *,
+                 curves_path: str | Path | None = None, resume: bool = False) -> FitResult:
+    """Train GndNet `variant` ("baseline" or "slam") with `seed` on the train split into `out_dir`."""
+    if variant not in VARIANTS:
+        raise ParamsError(f"variant '{variant}': expected one of {VARIANTS}")
+    device = resolve_device(params.runtime)
+    bset = open_gndnet_set(params)
+    frames, spans = load_frames(bset, bset.split("train"), params.gndnet, params.gndnet.frame_step, device)
+    log.info("gndnet: %d training frames (every %d-th scan) of %d sequences on %s", len(frames),
+             params.gndnet.frame_step, len(spans), device)
+    seed_everything(seed)
+    task = GndNetTask(params.gndnet, params.slam, frames, spans, bset.projection, device)
+    meta = {"model": "gndnet", "variant": variant, "gndnet": params.gndnet.model_dump(),
+            "slam": params.slam.model_dump(), "data": data_record(bset, "train"), "train_frames": len(frames)}
+    return fit(task, params.gndnet.training, out_dir, seed=seed, use_slam=variant == "slam", resume=resume,
+               curves_path=curves_path, meta=meta, desc=f"gndnet {variant} seed {seed}")
+
+
+def load_gndnet(run_dir: str | Path, device: torch.device) -> tuple[GndNet, GndNetParams, dict]:
+    """A trained GndNet (eval mode), the gndnet params it was trained with, and its run metadata."""
+    state, meta = load_model_state(run_dir, device)
+    if meta.get("model") != "gndnet":
+        raise DataError(f"{run_dir}: not a GndNet run (model '{meta.get('model')}')")
+    gndnet = GndNetParams.model_validate(meta["gndnet"])
+    model = GndNet(gndnet.model).to(device)
+    model.load_state_dict(state)
+    return model.eval(), gndnet, meta
+
+
+def evaluate_gndnet(params: Params, run_dir: str | Path, out_json: str | Path | None = None) -> dict:
+    """GndNet's protocol on every frame of the test split; the summary (and per-sequence means) as a dict,
+    written to `out_json` when given."""
+    device = resolve_device(params.runtime)
+    model, gndnet, meta = load_gndnet(run_dir, device)
+    bset = open_gndnet_set(params)
+    per_frame = []
+    for name in bset.split("test"):
+        frames, _ = load_frames(bset, [name], gndnet, 1, device)
+        per_frame.append(evaluate_frames(lambda fs: model(pillar_batch(fs, gndnet.grid)), frames,
+                                         gndnet.selection.tau))
+    table = pd.concat(per_frame, ignore_index=True)
+    table["sequence"] = table["source"].str.split("/").str[0]
+    result = {
+        "variant": meta["variant"], "seed": meta["seed"], "run_dir": str(run_dir),
+        "metrics": summarise(table),
+        "per_sequence": {seq: summarise(group) for seq, group in table.groupby("sequence")},
+        "data": data_record(bset, "test"), "train_data": meta["data"], "train_frames": meta["train_frames"],
+        "protocol": {"tau_m": gndnet.selection.tau, "mse": "over cells holding true ground points, m^2",
+                     "segmentation": "ground class per frame, averaged over frames"},
+    }
+    if out_json is not None:
+        write_json(out_json, result)
+        log.info("gndnet: evaluation of %s written to %s", run_dir, out_json)
+    return result
+
+
+def table1_records(results: list[dict]) -> pd.DataFrame:
+    """Per-seed records of Table 1 (columns KEY + seed + value) from evaluation results."""
+    rows = [{**TABLE_KEY, "metric": m, "variant": r["variant"], "seed": r["seed"], "value": r["metrics"][m]}
+            for r in results for m in (*METRICS, "frames")]
+    return pd.DataFrame(rows)
+
+
+def write_table1(metric_files: list[str | Path], table_path: str | Path, records_path: str | Path) -> pd.DataFrame:
+    """Aggregate evaluation JSONs over seeds into the long-form Table 1 and its per-seed records."""
+    results = []
+    for path in metric_files:
+        try:
+            results.append(json.loads(Path(path).read_text()))
+        except (OSError, json.JSONDecodeError) as err:
+            raise DataError(f"{path}: cannot read GndNet metrics: {err}") from None
+    if not results:
+        raise DataError("table1: no GndNet metrics files given")
+    return write_results(table1_records(results), table_path, records_path)

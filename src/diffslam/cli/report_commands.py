@@ -7,6 +7,7 @@ import typer
 
 from diffslam.cli.app import app
 from diffslam.config import DEFAULT_PARAMS, load_params
+from diffslam.profiles import PROFILES_DIR, apply_profile, available_profiles, leaf_keys, load_profile
 
 
 @app.command("check-params")
@@ -14,3 +15,32 @@ def check_params(path: Annotated[Path, typer.Argument(help="Parameter file to va
     """Validate a parameter file: prints 'ok' or one line per unknown or wrong key."""
     load_params(path)
     typer.echo(f"{path}: ok")
+
+
+profile_app = typer.Typer(help="Profiles: named overlays of params.yaml (smoke, default, paper).", no_args_is_help=True)
+app.add_typer(profile_app, name="profile")
+
+
+@profile_app.command("list")
+def profile_list(profiles_dir: Annotated[Path, typer.Option(help="Folder of profile files.")] = PROFILES_DIR) -> None:
+    """Print the names of the available profiles."""
+    for name in available_profiles(profiles_dir):
+        typer.echo(name)
+
+
+@profile_app.command("show")
+def profile_show(name: Annotated[str, typer.Argument(help="Profile name (or a path to a YAML file).")],
+                 profiles_dir: Annotated[Path, typer.Option(help="Folder of profile files.")] = PROFILES_DIR) -> None:
+    """Print every params key the profile sets, dotted, with its value."""
+    for key, value in leaf_keys(load_profile(name, profiles_dir)).items():
+        typer.echo(f"{key} = {value}")
+
+
+@profile_app.command("apply")
+def profile_apply(name: Annotated[str, typer.Argument(help="Profile name (or a path to a YAML file).")],
+                  params: Annotated[Path, typer.Option(help="Parameter file to update in place.")] = DEFAULT_PARAMS,
+                  profiles_dir: Annotated[Path, typer.Option(help="Folder of profile files.")] = PROFILES_DIR) -> None:
+    """Set the profile's values in params.yaml (comments and other keys kept); `dvc repro` then runs that scale."""
+    overlay = load_profile(name, profiles_dir)
+    apply_profile(name, params, profiles_dir)
+    typer.echo(f"{params}: applied profile '{name}' ({len(leaf_keys(overlay))} keys)")

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from diffslam.config.ablations import AblationsParams
 from diffslam.config.ae import AEParams
 from diffslam.config.base import Section, read_yaml, validate
 from diffslam.config.data import DataParams
@@ -31,6 +32,7 @@ class Params(Section):
     dslr: DSLRParams = DSLRParams()
     ae: AEParams = AEParams()
     navigation: NavigationParams = NavigationParams()
+    ablations: AblationsParams = AblationsParams()
 
 
 def load_params(path: str | Path = DEFAULT_PARAMS) -> Params:

@@ -1,0 +1,112 @@
+"""Profiles: named overlays of `params.yaml` that scale the whole pipeline (smoke, default, paper).
+
+A profile file `profiles/<name>.yaml` holds a partial params mapping. Applying it sets each of its values in
+`params.yaml` in place: mappings that are params sections merge key by key, every other value (numbers,
+lists, dicts such as splits) is replaced whole. The file keeps its comments and the keys the profile does
+not name (e.g. paths to real data). The result is validated before it is written, atomically.
+
+`default.yaml` names every key that another profile changes, with the default value, so that applying
+`default` after `smoke` or `paper` restores the default pipeline (tests check this).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from pydantic import BaseModel
+from ruamel.yaml import YAML
+
+from diffslam.atomic import atomic_write
+from diffslam.config import Params
+from diffslam.config.base import Section, read_yaml, validate
+from diffslam.errors import ParamsError
+
+PROFILES_DIR = Path("profiles")
+
+
+def profile_path(name: str, profiles_dir: str | Path = PROFILES_DIR) -> Path:
+    """`profiles/<name>.yaml`, or `name` itself when it is a path to a YAML file."""
+    if name.endswith((".yaml", ".yml")):
+        return Path(name)
+    return Path(profiles_dir) / f"{name}.yaml"
+
+
+def available_profiles(profiles_dir: str | Path = PROFILES_DIR) -> list[str]:
+    """The profile names found in `profiles_dir`."""
+    return sorted(p.stem for p in Path(profiles_dir).glob("*.yaml"))
+
+
+def load_profile(name: str, profiles_dir: str | Path = PROFILES_DIR) -> dict:
+    """A profile's overlay mapping; `ParamsError` naming the file when it is missing or names unknown keys."""
+    path = profile_path(name, profiles_dir)
+    if not path.is_file():
+        known = ", ".join(available_profiles(profiles_dir)) or "none"
+        raise ParamsError(f"{path}: no such profile (known: {known})")
+    overlay = read_yaml(path)
+    _check_keys(Params, overlay, str(path), ())
+    return overlay
+
+
+def _section_field(model: type[BaseModel], key: str) -> type[BaseModel] | None:
+    """The Section type of `model.key` when that field is itself a params section, else None."""
+    field = model.model_fields.get(key)
+    annotation = getattr(field, "annotation", None)
+    return annotation if isinstance(annotation, type) and issubclass(annotation, Section) else None
+
+
+def _check_keys(model: type[BaseModel], overlay: dict, source: str, where: tuple[str, ...]) -> None:
+    for key, value in overlay.items():
+        if key not in model.model_fields:
+            raise ParamsError(f"{source}: {'.'.join((*where, str(key)))}: unknown key")
+        sub = _section_field(model, key)
+        if sub is not None and isinstance(value, dict):
+            _check_keys(sub, value, source, (*where, key))
+
+
+def leaf_keys(overlay: dict, model: type[BaseModel] = Params, where: tuple[str, ...] = ()) -> dict[str, Any]:
+    """Dotted key -> value of every value an overlay sets (a non-section value is one leaf, however nested)."""
+    out: dict[str, Any] = {}
+    for key, value in overlay.items():
+        sub = _section_field(model, key)
+        if sub is not None and isinstance(value, dict):
+            out |= leaf_keys(value, sub, (*where, key))
+        else:
+            out[".".join((*where, key))] = value
+    return out
+
+
+def merge(base: dict, overlay: dict, model: type[BaseModel] = Params) -> dict:
+    """Set the overlay's values in `base` (in place; mutable ruamel maps keep their comments); returns `base`."""
+    for key, value in overlay.items():
+        sub = _section_field(model, key)
+        if sub is not None and isinstance(value, dict) and isinstance(base.get(key), dict):
+            merge(base[key], value, sub)
+        else:
+            base[key] = value
+    return base
+
+
+def apply_profile(name: str, params_path: str | Path = "params.yaml",
+                  profiles_dir: str | Path = PROFILES_DIR) -> Params:
+    """Apply profile `name` to `params_path` in place and return the validated parameters."""
+    overlay = load_profile(name, profiles_dir)
+    params_path = Path(params_path)
+    read_yaml(params_path)  # a clear error when the file is missing or not a mapping
+    yaml = YAML()
+    yaml.preserve_quotes = True
+    yaml.width = 120
+    document = yaml.load(params_path.read_text())
+    merge(document, overlay)
+    params = validate(Params, _plain(document), f"{params_path} with profile '{name}'")
+    atomic_write(params_path, lambda tmp: yaml.dump(document, tmp))
+    return params
+
+
+def _plain(value: Any) -> Any:
+    """ruamel's commented containers -> plain dicts and lists (for validation)."""
+    if isinstance(value, dict):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_plain(v) for v in value]
+    return value

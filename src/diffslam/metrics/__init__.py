@@ -1,0 +1,1 @@
+"""Evaluation metrics: trajectory errors (evo), Chamfer distance, ground segmentation (GndNet's protocol)."""

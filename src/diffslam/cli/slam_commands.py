@@ -1,3 +1,167 @@
-"""Commands for odometry on the user's own scans: register, odometry, traj-metrics, chamfer."""
+"""Commands for odometry on the user's own scans: register, odometry, traj-metrics, chamfer.
 
-from diffslam.cli.app import app  # noqa: F401
+Scans are .bin (KITTI float32 x, y, z, reflectance), .npy ((N, >=3) or organised (H, W, >=3) arrays),
+.ply or .pcd; points that are all zeros (no return) are dropped. Parameters come from the `slam` section of
+the parameter file when it exists (defaults otherwise).
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+from pathlib import Path
+from typing import Annotated
+
+import numpy as np
+import open3d as o3d
+import torch
+import typer
+from tqdm import tqdm
+
+from diffslam.atomic import atomic_path
+from diffslam.cli.app import app
+from diffslam.config import DEFAULT_PARAMS, load_params
+from diffslam.config.slam import SlamParams
+from diffslam.errors import DataError
+from diffslam.metrics.chamfer import chamfer_distance
+from diffslam.metrics.trajectory import read_poses, trajectory_report, write_kitti_poses
+from diffslam.slam.icp import icp
+from diffslam.slam.odometry import odometry_sequence
+
+log = logging.getLogger(__name__)
+SCAN_SUFFIXES = (".bin", ".npy", ".ply", ".pcd")
+ParamsOpt = Annotated[Path, typer.Option("--params", "-p", help="parameter file (its `slam` section)")]
+VoxelOpt = Annotated[float, typer.Option("--voxel", help="voxel size in metres to downsample scans with (0: none)")]
+
+
+def _slam_params(path: Path) -> SlamParams:
+    return load_params(path).slam if path.is_file() else SlamParams()
+
+
+def _read_scan(path: Path, voxel: float = 0.0, min_points: int = 6) -> np.ndarray:
+    """(N, 3) float64 points of a scan file; `DataError` naming the file when missing or malformed."""
+    if not path.is_file():
+        raise DataError(f"{path}: no such scan file")
+    suffix = path.suffix.lower()
+    if suffix == ".bin":
+        raw = np.fromfile(path, dtype=np.float32)
+        if raw.size == 0 or raw.size % 4:
+            raise DataError(f"{path}: {raw.nbytes} bytes is not a whole number of float32 (x, y, z, r) points")
+        points = raw.reshape(-1, 4)[:, :3]
+    elif suffix == ".npy":
+        try:
+            arr = np.load(path, allow_pickle=False)
+        except (ValueError, OSError) as err:
+            raise DataError(f"{path}: not a readable .npy file: {err}") from None
+        if arr.ndim not in (2, 3) or arr.shape[-1] < 3 or not np.issubdtype(arr.dtype, np.number):
+            raise DataError(f"{path}: expected (N, >=3) or (H, W, >=3) numbers, got {arr.dtype} {arr.shape}")
+        points = arr.reshape(-1, arr.shape[-1])[:, :3]
+    elif suffix in (".ply", ".pcd"):
+        points = np.asarray(o3d.io.read_point_cloud(str(path)).points)
+    else:
+        raise DataError(f"{path}: unknown scan format '{suffix}' (expected one of {', '.join(SCAN_SUFFIXES)})")
+    points = np.asarray(points, dtype=np.float64)
+    if not np.isfinite(points).all():
+        raise DataError(f"{path}: points hold NaN or inf")
+    points = points[np.abs(points).sum(1) > 0]
+    if voxel > 0 and len(points):
+        cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
+        points = np.asarray(cloud.voxel_down_sample(voxel).points)
+    if len(points) < min_points:
+        raise DataError(f"{path}: {len(points)} points with a return; at least {min_points} are needed")
+    return points
+
+
+def _read_transform(path: Path) -> np.ndarray:
+    """A 4 x 4 transform from a text (16 or 12 numbers) or .npy file."""
+    if not path.is_file():
+        raise DataError(f"{path}: no such transform file")
+    try:
+        values = np.load(path) if path.suffix == ".npy" else np.loadtxt(path, ndmin=1)
+    except (ValueError, OSError) as err:
+        raise DataError(f"{path}: not a readable transform: {err}") from None
+    values = np.asarray(values, dtype=np.float64).reshape(-1)
+    if values.size not in (12, 16) or not np.isfinite(values).all():
+        raise DataError(f"{path}: expected 12 or 16 finite numbers (a 3 x 4 or 4 x 4 transform), got {values.size}")
+    return np.vstack((values.reshape(-1, 4)[:3], [0, 0, 0, 1]))
+
+
+def _tensor(points: np.ndarray) -> torch.Tensor:
+    return torch.from_numpy(np.ascontiguousarray(points, dtype=np.float32))
+
+
+@app.command("register")
+def register(
+    source: Annotated[Path, typer.Argument(help="scan to move")],
+    target: Annotated[Path, typer.Argument(help="scan whose frame the result maps into")],
+    init: Annotated[Path | None, typer.Option("--init", help="initial 4 x 4 transform (text or .npy)")] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="print JSON with iterations and final error")] = False,
+    voxel: VoxelOpt = 0.0,
+    params: ParamsOpt = DEFAULT_PARAMS,
+) -> None:
+    """Print the 4 x 4 transform that maps SOURCE into TARGET's frame (point-to-plane soft-LM ICP)."""
+    config = _slam_params(params)
+    src, tgt = _tensor(_read_scan(source, voxel)), _tensor(_read_scan(target, voxel))
+    guess = None if init is None else torch.from_numpy(_read_transform(init)).float()[None]
+    with torch.no_grad():
+        result = icp(src[None], tgt[None], init=guess, config=config)
+    T = result.transform[0].double().numpy()
+    if as_json:
+        typer.echo(json.dumps({"transform": T.tolist(), "iterations": result.iterations,
+                               "error_m2": float(result.error[0]),
+                               "correspondences": float(result.correspondences[0])}, indent=2))
+    else:
+        typer.echo("\n".join(" ".join(f"{v: .9f}" for v in row) for row in T))
+
+
+@app.command("odometry")
+def odometry_command(
+    scans_dir: Annotated[Path, typer.Argument(help="folder of scans, registered in name order")],
+    out: Annotated[Path, typer.Option("--out", "-o", help="KITTI-format poses file to write")],
+    voxel: VoxelOpt = 0.0,
+    params: ParamsOpt = DEFAULT_PARAMS,
+) -> None:
+    """Write the KITTI-format poses of the scans in SCANS_DIR (first pose identity)."""
+    if not scans_dir.is_dir():
+        raise DataError(f"{scans_dir}: no such folder of scans")
+    files = sorted(p for p in scans_dir.iterdir() if p.suffix.lower() in SCAN_SUFFIXES)
+    if len(files) < 2:
+        raise DataError(f"{scans_dir}: {len(files)} scan files ({', '.join(SCAN_SUFFIXES)}); odometry needs 2")
+    config = _slam_params(params)
+    scans = (_tensor(_read_scan(f, voxel)) for f in tqdm(files, desc="odometry", unit="scan"))
+    poses = np.stack([p.double().numpy() for p in odometry_sequence(scans, config=config)])
+    with atomic_path(out) as tmp:
+        write_kitti_poses(tmp, poses)
+    log.info("wrote %d poses to %s", len(poses), out)
+    typer.echo(f"wrote {len(poses)} poses to {out}")
+
+
+@app.command("traj-metrics")
+def traj_metrics(
+    est: Annotated[Path, typer.Argument(help="estimated trajectory")],
+    ref: Annotated[Path, typer.Argument(help="reference trajectory (same number of poses)")],
+    fmt: Annotated[str, typer.Option("--format", help="kitti | tum")] = "kitti",
+    align: Annotated[str, typer.Option("--align", help="se3 | sim3 | origin | none")] = "se3",
+    delta: Annotated[int, typer.Option("--delta", help="RPE pair distance in frames")] = 1,
+) -> None:
+    """Print ATE and RPE (evo's definitions) as JSON: ate_rmse_m, rpe_trans_rmse_m, rpe_rot_rmse_deg, ..."""
+    if fmt not in ("kitti", "tum"):
+        raise DataError(f"--format: unknown trajectory format '{fmt}' (kitti, tum)")
+    if align not in ("se3", "sim3", "origin", "none"):
+        raise DataError(f"--align: unknown alignment '{align}' (se3, sim3, origin, none)")
+    report = trajectory_report(read_poses(est, fmt), read_poses(ref, fmt), align, delta)
+    typer.echo(json.dumps(report, indent=2))
+
+
+@app.command("chamfer")
+def chamfer(
+    a: Annotated[Path, typer.Argument(help="first cloud")],
+    b: Annotated[Path, typer.Argument(help="second cloud")],
+    variant: Annotated[str, typer.Option("--variant", help="dslr (sum of squared NN distances) | mean")] = "dslr",
+) -> None:
+    """Print the Chamfer distance between two clouds (squared metres)."""
+    if variant not in ("dslr", "mean"):
+        raise DataError(f"--variant: unknown Chamfer variant '{variant}' (dslr, mean)")
+    pa = torch.from_numpy(_read_scan(a, min_points=1))[None]
+    pb = torch.from_numpy(_read_scan(b, min_points=1))[None]
+    typer.echo(f"{float(chamfer_distance(pa, pb, variant)[0]):.9g}")

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Iterator
+
 import torch
 
 from diffslam.config.slam import SlamParams
@@ -46,3 +48,22 @@ def odometry(
         pose = pose @ result.transform
         poses.append(pose)
     return torch.stack(poses, dim=1)
+
+
+def odometry_sequence(scans: Iterable[torch.Tensor], *, config: SlamParams | None = None) -> Iterator[torch.Tensor]:
+    """Poses of a stream of unorganised scans of any sizes ((N_t, 3) tensors, metres), one at a time.
+
+    The same chaining as `odometry` (scan t to scan t-1, constant-velocity guess), for sequences too long
+    or too ragged to stack into one window. Yields (4, 4) poses in the first scan's frame, without gradient.
+    """
+    pose, guess, previous = None, None, None
+    with torch.no_grad():
+        for scan in scans:
+            if previous is None:
+                pose = se3.identity(dtype=scan.dtype, device=scan.device)
+            else:
+                result = icp(scan[None], previous[None], init=guess, config=config)
+                guess = result.transform
+                pose = pose @ result.transform[0]
+            previous = scan
+            yield pose

@@ -55,9 +55,3 @@ def kiss_icp_poses(scans: Iterable[np.ndarray], params: NavigationParams, desc: 
     if not poses:
         raise DataError("navigation: no scans given")
     return np.stack(poses)
-
-
-def write_kitti_poses(path, poses: np.ndarray) -> None:
-    """Write (T, 4, 4) poses as a KITTI pose file (one row-major 3 x 4 matrix a line) to `path` (a Path)."""
-    rows = np.asarray(poses, dtype=np.float64)[:, :3, :4].reshape(len(poses), 12)
-    np.savetxt(path, rows, fmt="%.9e")

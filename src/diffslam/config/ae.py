@@ -7,6 +7,8 @@ Defaults are the small CPU profile; the paper's scale is e.g. `model.base_channe
 
 from __future__ import annotations
 
+from typing import Literal
+
 from pydantic import Field, model_validator
 
 from diffslam.config.base import Section
@@ -66,6 +68,7 @@ class AEParams(Section):
     """The `ae` section of params.yaml (AE_lidar on the 64-beam set)."""
 
     dataset: str = "carla64"
+    scans: Literal["dynamic", "static"] = Field("dynamic", description="which scans the autoencoder reconstructs")
     seeds: list[int] = Field(default_factory=lambda: [0, 1, 2])
     max_train_frames: int = Field(256, ge=1, description="frames drawn evenly from the training blocks")
     max_eval_frames: int = Field(64, ge=1, description="frames per test run for the Chamfer distance")

@@ -1,0 +1,158 @@
+"""AE_lidar (Caccia et al.) with and without the SLAM loss: training, Chamfer evaluation, Tables 4 and A2.
+
+The autoencoder reconstructs the 64-beam set's scans (`ae.scans`: the dynamic scans, what the sensor sees,
+by default); the SLAM variant adds gamma * L_slam between odometry on the reconstructions and on the input
+scans on the schedule's epochs. Evaluation: DSLR's Chamfer distance per run on the validation run 08 and the
+test runs 09-14 (Table A2), and Table 4's "avg 9-14" as the mean of runs 09-14, as its label says (the paper's
+2.83 / 3.03 are the means of runs 08-14; both averages go to the metrics JSON).
+"""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import torch
+
+from diffslam.config import Params
+from diffslam.config.ae import ModelParams
+from diffslam.data.benchmark import open_set
+from diffslam.models.autoencoder import RangeAutoencoder
+from diffslam.tables import write_results
+from diffslam.tasks.range_data import (
+    RangeSequences,
+    build_range_sequences,
+    frames_per_sequence,
+    load_sequences,
+    normalising_scale,
+)
+from diffslam.tasks.range_losses import chamfer_per_scan
+from diffslam.tasks.range_task import RangeTask
+from diffslam.train import fit, load_model_state, resolve_device, seed_everything
+
+log = logging.getLogger(__name__)
+VARIANTS = ("baseline", "slam")
+TABLE4_RUNS = ("09", "10", "11", "12", "13", "14")
+
+
+def run_dir(models_root: str | Path, dataset: str, variant: str, seed: int, model: str = "ae") -> Path:
+    """`models/<model>/<dataset>/<variant>/seed<k>/`."""
+    return Path(models_root) / model / dataset / variant / f"seed{seed}"
+
+
+def curves_file(metrics_root: str | Path, dataset: str, variant: str, seed: int, model: str = "ae") -> Path:
+    """`metrics/curves/<model>/<dataset>/<variant>/seed<k>.csv`."""
+    return Path(metrics_root) / "curves" / model / dataset / variant / f"seed{seed}.csv"
+
+
+def scans_of(data: RangeSequences, which: str) -> torch.Tensor:
+    """The dynamic or the static images of `data`."""
+    return data.dynamic if which == "dynamic" else data.static
+
+
+def load_training_data(params: Params) -> RangeSequences:
+    """The AE's training frames: the first frames of each training block, preprocessed with a fresh scale."""
+    ae = params.ae
+    bench = open_set(params.data.root, ae.dataset)
+    names = list(bench.split("train"))
+    each = frames_per_sequence(ae.max_train_frames, len(names))
+    sequences = load_sequences(bench, names)
+    scale = normalising_scale(sequences, ae.preprocess, each)
+    return build_range_sequences(sequences, bench.projection, ae.preprocess.crop[ae.dataset], ae.preprocess,
+                                 scale, each)
+
+
+def train_autoencoder(params: Params, variant: str, seed: int, models_root: str | Path = "models",
+                      metrics_root: str | Path = "metrics", resume: bool = False) -> Path:
+    """Train AE_lidar (`variant` baseline or slam) with `seed`; returns the run folder holding model.pt."""
+    ae = params.ae
+    device = resolve_device(params.runtime)
+    data = load_training_data(params)
+    seed_everything(seed)
+    height, width = data.dynamic.shape[-2:]
+    model = RangeAutoencoder(height, width, ae.model).to(device)
+    images = scans_of(data, ae.scans).to(device)
+    task = RangeTask(model, model, images, images, data, ae.training.batch_size, ae.slam, params.slam)
+    out = run_dir(models_root, ae.dataset, variant, seed)
+    meta = {"height": int(height), "width": int(width), "scale_m": data.layout.scale_m, "dataset": ae.dataset,
+            "model": ae.model.model_dump(), "variant": variant}
+    fit(task, ae.training, out, seed=seed, use_slam=variant == "slam", resume=resume,
+        curves_path=curves_file(metrics_root, ae.dataset, variant, seed), meta=meta,
+        desc=f"ae {variant} seed{seed}")
+    return out
+
+
+def load_autoencoder(folder: str | Path, device: torch.device) -> tuple[RangeAutoencoder, dict]:
+    """The trained model of a run folder (in eval mode) and its metadata."""
+    state, meta = load_model_state(folder, device)
+    model = RangeAutoencoder(meta["height"], meta["width"], ModelParams(**meta["model"])).to(device)
+    model.load_state_dict(state)
+    return model.eval(), meta
+
+
+@torch.no_grad()
+def reconstruct(model: torch.nn.Module, images: torch.Tensor, batch_size: int = 32) -> torch.Tensor:
+    """Apply `model` to (N, 2, h, w) images in chunks; returns predictions on the input's device."""
+    device = next(model.parameters()).device
+    return torch.cat([model(chunk.to(device)).to(images.device) for chunk in images.split(batch_size)])
+
+
+def evaluation_runs(bench) -> list[str]:
+    """Table A2's runs: the validation block and the test blocks."""
+    return [*bench.split("val"), *bench.split("test")]
+
+
+def evaluate_autoencoder(params: Params, models_root: str | Path = "models") -> pd.DataFrame:
+    """Per-seed Chamfer records (table tableA2, runs 08..14, and table4 avg_9_14) of every trained run."""
+    ae = params.ae
+    device = resolve_device(params.runtime)
+    bench = open_set(params.data.root, ae.dataset)
+    runs = evaluation_runs(bench)
+    sequences = load_sequences(bench, runs)
+    rows = []
+    for variant in VARIANTS:
+        for seed in ae.seeds:
+            model, meta = load_autoencoder(run_dir(models_root, ae.dataset, variant, seed), device)
+            data = build_range_sequences(sequences, bench.projection, ae.preprocess.crop[ae.dataset], ae.preprocess,
+                                         meta["scale_m"], ae.max_eval_frames)
+            per_run = {}
+            for name in runs:
+                dynamic, static, _ = data.sequence(name)
+                images = dynamic if ae.scans == "dynamic" else static
+                per_run[name] = float(np.mean(chamfer_per_scan(reconstruct(model, images), images, data.layout)))
+                rows.append(("tableA2", ae.dataset, name, "chamfer", variant, seed, per_run[name]))
+            label_runs = [r for r in TABLE4_RUNS if r in per_run]
+            rows.append(("table4", ae.dataset, "avg_9_14", "chamfer", variant, seed,
+                         float(np.mean([per_run[r] for r in label_runs]))))
+            log.info("ae %s seed%d: Chamfer per run %s", variant, seed, per_run)
+    return pd.DataFrame(rows, columns=["table", "dataset", "run", "metric", "variant", "seed", "value"])
+
+
+def chamfer_summary(records: pd.DataFrame) -> dict:
+    """Metrics JSON of the AE evaluation: per variant and seed the Chamfer per run, the mean of runs 09-14
+    (Table 4's label) and of runs 08-14 (what the paper's 2.83 / 3.03 average)."""
+    per_run = records[records["table"] == "tableA2"]
+    out: dict = {"note": "Table 4 is labelled 'avg 9-14' but the paper's values (2.83 with SLAM, 3.03 without) are "
+                         "the means of runs 08-14; table4 averages runs 09-14 as labelled, avg_8_14 is given here.",
+                 "chamfer": "DSLR's: sum of squared nearest-neighbour distances both ways, normalised units"}
+    for variant, group in per_run.groupby("variant"):
+        seeds = {}
+        for seed, g in group.groupby("seed"):
+            runs = dict(zip(g["run"], g["value"], strict=True))
+            seeds[f"seed{seed}"] = {"per_run": runs,
+                                    "avg_9_14": float(np.mean([v for r, v in runs.items() if r in TABLE4_RUNS])),
+                                    "avg_8_14": float(np.mean(list(runs.values())))}
+        out[variant] = seeds
+    return out
+
+
+def write_autoencoder_tables(records: pd.DataFrame, tables_root: str | Path = "tables",
+                             records_root: str | Path = "metrics/records") -> dict[str, pd.DataFrame]:
+    """tables/table4_ae_chamfer.csv and tables/tableA2_ae_chamfer_runs.csv with their per-seed records."""
+    out = {}
+    for table, stem in (("table4", "table4_ae_chamfer"), ("tableA2", "tableA2_ae_chamfer_runs")):
+        out[table] = write_results(records[records["table"] == table].reset_index(drop=True),
+                                   Path(tables_root) / f"{stem}.csv", Path(records_root) / f"{stem}.csv")
+    return out

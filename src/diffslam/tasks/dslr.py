@@ -1,0 +1,196 @@
+"""DSLR with and without the SLAM loss: its three training stages on a paired (dynamic, static) set.
+
+Stage 1 (`pretrain`, shared by both variants of a seed): the autoencoder on static and dynamic scans (L1).
+Stage 2 (`pretrain`): the pair discriminator on the frozen autoencoder's latents, (static_i, static_j) -> 1
+and (static_i, dynamic_j) -> 0 (BCE). Stage 3 (`train_adversarial`, per variant): the dynamic-scan encoder,
+from the autoencoder's encoder, with the decoder and discriminator frozen; L_model = L1(decoded, paired static)
++ adversarial_weight * BCE(D(static partner, code), 1); the SLAM variant adds gamma * L_slam between odometry
+on the translated windows and on the paired static windows, on the schedule's epochs (warm-up, every k-th).
+Splits: CARLA-64 / ARD-16 train on `train` and test on `test`; KITTI trains on every sequence but 08 and tests
+on 08, as the paper.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import torch
+from torch import nn
+
+from diffslam.config import Params
+from diffslam.config.ae import ModelParams
+from diffslam.config.dslr import DiscriminatorParams
+from diffslam.data.benchmark import open_set
+from diffslam.errors import DataError, ParamsError
+from diffslam.models.autoencoder import RangeAutoencoder
+from diffslam.models.dslr import DSLR, PairDiscriminator
+from diffslam.tasks.autoencoder import curves_file, run_dir
+from diffslam.tasks.range_data import (
+    RangeSequences,
+    build_range_sequences,
+    frames_per_sequence,
+    load_sequences,
+    normalising_scale,
+)
+from diffslam.tasks.range_task import RangeTask
+from diffslam.train import checkpoint, fit, load_model_state, resolve_device, seed_everything
+
+KITTI_TEST = "08"
+TRANSLATOR = "dslr.pt"
+
+
+def dslr_splits(bench, dataset: str) -> tuple[list[str], list[str]]:
+    """(training sequences, test sequences) of DSLR on `dataset`."""
+    if dataset == "kitti":
+        names = sorted({*bench.split("train"), *bench.split("test")})
+        if KITTI_TEST not in names:
+            raise DataError(f"kitti: sequence {KITTI_TEST} (DSLR's test sequence) is not in the set")
+        return [n for n in names if n != KITTI_TEST], [KITTI_TEST]
+    return list(bench.split("train")), list(bench.split("test"))
+
+
+def load_dslr_training(params: Params, dataset: str) -> RangeSequences:
+    """The training frames of `dataset`: the first frames of each training sequence, with a fresh scale."""
+    dslr = params.dslr
+    if dataset not in dslr.preprocess.crop:
+        raise ParamsError(f"dslr.preprocess.crop: no crop for dataset '{dataset}'")
+    bench = open_set(params.data.root, dataset)
+    names, _ = dslr_splits(bench, dataset)
+    each = frames_per_sequence(dslr.max_train_frames, len(names))
+    sequences = load_sequences(bench, names)
+    scale = normalising_scale(sequences, dslr.preprocess, each)
+    return build_range_sequences(sequences, bench.projection, dslr.preprocess.crop[dataset], dslr.preprocess,
+                                 scale, each)
+
+
+class DiscriminatorTask:
+    """Stage 2: trains `model` (the pair discriminator) on latents of the frozen `autoencoder`."""
+
+    def __init__(self, model: PairDiscriminator, autoencoder: RangeAutoencoder, dynamic: torch.Tensor,
+                 static: torch.Tensor, batch_size: int):
+        self.model, self.autoencoder = model, autoencoder
+        self.dynamic, self.static, self.batch_size = dynamic, static, batch_size
+        self.bce = nn.BCEWithLogitsLoss()
+
+    def batches(self, slam: bool, generator: torch.Generator):
+        count = self.static.shape[0]
+        order = torch.randperm(count, generator=generator)
+        partners = torch.randperm(count, generator=generator)
+        for frames, other in zip(order.split(self.batch_size), partners.split(self.batch_size), strict=True):
+            yield {"frames": frames, "partners": other}
+
+    def losses(self, batch: dict, slam: bool) -> dict[str, torch.Tensor]:
+        device = self.static.device
+        frames, partners = batch["frames"].to(device), batch["partners"].to(device)
+        with torch.no_grad():
+            anchor = self.autoencoder.encode(self.static[frames])
+            static_code = self.autoencoder.encode(self.static[partners])
+            dynamic_code = self.autoencoder.encode(self.dynamic[partners])
+        pos, neg = self.model(anchor, static_code), self.model(anchor, dynamic_code)
+        loss = self.bce(pos, torch.ones_like(pos)) + self.bce(neg, torch.zeros_like(neg))
+        accuracy = ((pos > 0).float().mean() + (neg < 0).float().mean()) / 2
+        return {"model": loss, "accuracy": accuracy.detach()}
+
+
+class AdversarialTask(RangeTask):
+    """Stage 3: trains the dynamic encoder of `dslr` (decoder and discriminator frozen)."""
+
+    def __init__(self, dslr: DSLR, data: RangeSequences, params: Params):
+        self.dslr = dslr
+        self.adversarial_weight = params.dslr.adversarial_weight
+        self.bce = nn.BCEWithLogitsLoss()
+        self._code: torch.Tensor | None = None
+        device = next(dslr.parameters()).device
+        super().__init__(dslr.dynamic_encoder, self._translate, data.dynamic.to(device), data.static.to(device),
+                         data, params.dslr.training.batch_size, params.dslr.slam, params.slam)
+
+    def _translate(self, dynamic: torch.Tensor) -> torch.Tensor:
+        self._code = self.dslr.dynamic_encoder(dynamic)
+        return self.dslr.autoencoder.decode(self._code)
+
+    def extra_model_losses(self, inputs: torch.Tensor, pred: torch.Tensor, frames: torch.Tensor) -> dict:
+        with torch.no_grad():
+            partner = self.dslr.autoencoder.encode(self.targets[frames.roll(1)])
+        logits = self.dslr.discriminator(partner, self._code)
+        return {"adversarial": self.adversarial_weight * self.bce(logits, torch.ones_like(logits))}
+
+
+def _freeze(module: nn.Module) -> None:
+    module.eval()
+    for p in module.parameters():
+        p.requires_grad_(False)
+
+
+def _meta(data: RangeSequences, dataset: str, params: Params) -> dict:
+    height, width = data.dynamic.shape[-2:]
+    return {"dataset": dataset, "height": int(height), "width": int(width), "scale_m": data.layout.scale_m,
+            "model": params.dslr.model.model_dump(), "discriminator": params.dslr.discriminator.model_dump()}
+
+
+def build_dslr(meta: dict) -> DSLR:
+    """An untrained DSLR of the sizes stored in a run's metadata."""
+    model = ModelParams(**meta["model"])
+    ae = RangeAutoencoder(meta["height"], meta["width"], model)
+    return DSLR(ae, PairDiscriminator(model.latent, DiscriminatorParams(**meta["discriminator"])))
+
+
+def pretrain(params: Params, dataset: str, seed: int, models_root: str | Path = "models",
+             metrics_root: str | Path = "metrics", resume: bool = False) -> Path:
+    """Stages 1 and 2 for `dataset` and `seed` into `models/dslr/<dataset>/pretrain/seed<k>/`."""
+    device = resolve_device(params.runtime)
+    data = load_dslr_training(params, dataset)
+    meta = _meta(data, dataset, params)
+    seed_everything(seed)
+    model = build_dslr(meta).to(device)
+    out = run_dir(models_root, dataset, "pretrain", seed, model="dslr")
+    curves = curves_file(metrics_root, dataset, "pretrain", seed, model="dslr")
+    dynamic, static = data.dynamic.to(device), data.static.to(device)
+    both = torch.cat((dynamic, static))
+    stage1 = RangeTask(model.autoencoder, model.autoencoder, both, both, data,
+                       params.dslr.autoencoder.batch_size, params.dslr.slam, params.slam)
+    fit(stage1, params.dslr.autoencoder, out / "autoencoder", seed=seed, use_slam=False, resume=resume,
+        curves_path=curves.with_name(f"{curves.stem}_autoencoder.csv"), meta=meta,
+        desc=f"dslr {dataset} seed{seed} autoencoder")
+    _freeze(model.autoencoder)
+    stage2 = DiscriminatorTask(model.discriminator, model.autoencoder, dynamic, static,
+                               params.dslr.pair_discriminator.batch_size)
+    fit(stage2, params.dslr.pair_discriminator, out / "discriminator", seed=seed, use_slam=False, resume=resume,
+        curves_path=curves.with_name(f"{curves.stem}_discriminator.csv"), meta=meta,
+        desc=f"dslr {dataset} seed{seed} discriminator")
+    return out
+
+
+def train_adversarial(params: Params, dataset: str, variant: str, seed: int, models_root: str | Path = "models",
+                      metrics_root: str | Path = "metrics", resume: bool = False) -> Path:
+    """Stage 3 (`variant` baseline or slam) from the pretrained stages; writes `dslr.pt` (the whole model)."""
+    device = resolve_device(params.runtime)
+    pre = run_dir(models_root, dataset, "pretrain", seed, model="dslr")
+    ae_state, meta = load_model_state(pre / "autoencoder", device)
+    disc_state, _ = load_model_state(pre / "discriminator", device)
+    data = load_dslr_training(params, dataset)
+    if abs(data.layout.scale_m - meta["scale_m"]) > 1e-6 * meta["scale_m"]:
+        raise DataError(f"{pre}: pretrained on data with scale {meta['scale_m']}, now {data.layout.scale_m}: "
+                        "re-run the pretrain stage")
+    seed_everything(seed)
+    model = build_dslr(meta).to(device)
+    model.autoencoder.load_state_dict(ae_state)
+    model.discriminator.load_state_dict(disc_state)
+    model.start_adversarial()
+    _freeze(model.autoencoder)
+    _freeze(model.discriminator)
+    task = AdversarialTask(model, data, params)
+    out = run_dir(models_root, dataset, variant, seed, model="dslr")
+    fit(task, params.dslr.training, out, seed=seed, use_slam=variant == "slam", resume=resume,
+        curves_path=curves_file(metrics_root, dataset, variant, seed, model="dslr"), meta={**meta, "variant": variant},
+        desc=f"dslr {dataset} {variant} seed{seed}")
+    checkpoint.save({"state_dict": model.state_dict(), "meta": {**meta, "variant": variant, "seed": seed}},
+                    out / TRANSLATOR)
+    return out
+
+
+def load_translator(folder: str | Path, device: torch.device) -> tuple[DSLR, dict]:
+    """A trained DSLR (eval mode) from a stage-3 run folder, and its metadata."""
+    obj = checkpoint.load(Path(folder) / TRANSLATOR, device)
+    model = build_dslr(obj["meta"]).to(device)
+    model.load_state_dict(obj["state_dict"])
+    return model.eval(), obj["meta"]

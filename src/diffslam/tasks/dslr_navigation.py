@@ -1,0 +1,119 @@
+"""Navigation on DSLR's translations (Table 3): KISS-ICP on each SLAM run, ATE and RPE against ground truth.
+
+For each dataset's SLAM runs (`navigation.runs`; CARLA-64 runs 0-3, ARD-16 run 3) and each DSLR variant and
+seed, the run's dynamic scans are translated, turned back into metric points, and given to KISS-ICP (an
+independent odometry, not the differentiable one of training). References: KISS-ICP on the raw dynamic
+scans (`dynamic_input`) and on the true static scans (`true_static`), both through the same crop and
+preprocessing as the models' inputs, so every row sees the same pixels. Errors with evo's definitions
+(`diffslam.metrics.trajectory`): ATE rmse (m) after `navigation.align`, RPE rmse over `rpe_delta` frames,
+translation (m) and rotation (deg). Every trajectory is saved as a KITTI pose file,
+`metrics/trajectories/<dataset>/<run>/<variant>[_seed<k>].txt` beside `ground_truth.txt`, for Figure 3.
+"""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import torch
+from evo.core.geometry import GeometryException
+
+from diffslam.atomic import atomic_path
+from diffslam.config import Params
+from diffslam.data.benchmark import open_set
+from diffslam.errors import DataError
+from diffslam.metrics.trajectory import trajectory_report, write_kitti_poses
+from diffslam.navigation import kiss_icp_poses
+from diffslam.tables import RECORD_COLUMNS, write_results
+from diffslam.tasks.autoencoder import VARIANTS, run_dir
+from diffslam.tasks.dslr import load_translator
+from diffslam.tasks.dslr_eval import translate
+from diffslam.tasks.range_preprocess import RangeLayout, planar_maximum, to_polar
+from diffslam.train import resolve_device
+
+log = logging.getLogger(__name__)
+REFERENCES = ("dynamic_input", "true_static")
+METRICS = {"ate": "ate_rmse_m", "rpe_trans": "rpe_trans_rmse_m", "rpe_rot": "rpe_rot_rmse_deg"}
+
+
+def save_trajectory(path: Path, poses: np.ndarray) -> None:
+    """Write a KITTI pose file atomically."""
+    with atomic_path(path) as tmp:
+        write_kitti_poses(tmp, poses)
+
+
+def relative_to_first(poses: np.ndarray) -> np.ndarray:
+    """(T, 4, 4) poses expressed in the first pose's frame (the first becomes the identity)."""
+    return np.linalg.inv(poses[0]) @ poses
+
+
+def trajectory_errors(poses: np.ndarray, truth: np.ndarray, nav) -> dict:
+    """evo's trajectory report of `poses` against `truth`. When the estimate is degenerate for Umeyama
+    alignment (KISS-ICP stood still: all positions collinear or equal), origin alignment is used instead and
+    the report's `align` says so."""
+    try:
+        return trajectory_report(poses, truth, nav.align, nav.rpe_delta)
+    except GeometryException as err:
+        log.warning("trajectory alignment '%s' impossible (%s); aligning at the origin", nav.align, err)
+        return trajectory_report(poses, truth, "origin", nav.rpe_delta)
+
+
+def _metric_points(polar: torch.Tensor, layout: RangeLayout) -> np.ndarray:
+    """(T, 2, h, w) normalised polar images -> (T, h, w, 3) float64 metres (empty pixels at the origin)."""
+    xyz = layout.to_xyz(polar.cpu()).double().numpy()
+    xyz[(polar[:, 0] <= 0).cpu().numpy()] = 0.0
+    return xyz
+
+
+def navigate_dslr(params: Params, models_root: str | Path = "models",
+                  trajectories_root: str | Path = "metrics/trajectories") -> tuple[pd.DataFrame, dict]:
+    """Per-seed records of Table 3 and the full trajectory reports (metrics JSON) of every run and variant."""
+    nav, dslr = params.navigation, params.dslr
+    device = resolve_device(params.runtime)
+    rows, reports = [], {}
+    for dataset, runs in nav.runs.items():
+        if dataset not in dslr.datasets:
+            raise DataError(f"navigation.runs: dataset '{dataset}' is not among dslr.datasets {dslr.datasets}")
+        bench = open_set(params.data.root, dataset)
+        crop = dslr.preprocess.crop[dataset]
+        models = {(v, s): load_translator(run_dir(models_root, dataset, v, s, model="dslr"), device)
+                  for v in VARIANTS for s in dslr.seeds}
+        for run in runs:
+            seq = bench.load(run)
+            n = min(nav.max_frames, len(seq))
+            truth = seq.poses[:n]
+            if not np.isfinite(truth).all():
+                raise DataError(f"{dataset} run {run}: ground-truth poses hold NaN (no poses in the source)")
+            truth = relative_to_first(truth)
+            folder = Path(trajectories_root) / dataset / run
+            save_trajectory(folder / "ground_truth.txt", truth)
+            trajectories = {}
+            scale = planar_maximum(seq.static[:n], dslr.preprocess)
+            layout = RangeLayout.from_sensor(bench.projection, crop, scale)
+            for name, scans in (("dynamic_input", seq.dynamic[:n]), ("true_static", seq.static[:n])):
+                polar = torch.from_numpy(to_polar(scans, crop, dslr.preprocess, scale, f"{dataset}/{run}"))
+                trajectories[(name, 0)] = kiss_icp_poses(_metric_points(polar, layout), nav, desc=f"{run} {name}")
+            for (variant, seed), (model, meta) in models.items():
+                layout = RangeLayout.from_sensor(bench.projection, crop, meta["scale_m"])
+                dynamic = torch.from_numpy(to_polar(seq.dynamic[:n], crop, dslr.preprocess, meta["scale_m"]))
+                points = _metric_points(translate(model, dynamic), layout)
+                trajectories[(variant, seed)] = kiss_icp_poses(points, nav, desc=f"{run} {variant} seed{seed}")
+            for (variant, seed), poses in trajectories.items():
+                label = variant if variant in REFERENCES else f"{variant}_seed{seed}"
+                save_trajectory(folder / f"{label}.txt", poses)
+                report = trajectory_errors(poses, truth, nav)
+                reports.setdefault(dataset, {}).setdefault(run, {})[label] = report
+                rows += [("table3", dataset, run, metric, variant, seed, float(report[key]))
+                         for metric, key in METRICS.items()]
+            log.info("navigation %s run %s: ATE %s", dataset, run,
+                     {k: round(v["ate_rmse_m"], 3) for k, v in reports[dataset][run].items()})
+    return pd.DataFrame(rows, columns=RECORD_COLUMNS), reports
+
+
+def write_navigation_table(records: pd.DataFrame, tables_root: str | Path = "tables",
+                           records_root: str | Path = "metrics/records") -> pd.DataFrame:
+    """tables/table3_dslr_slam.csv and its per-seed records."""
+    stem = "table3_dslr_slam"
+    return write_results(records, Path(tables_root) / f"{stem}.csv", Path(records_root) / f"{stem}.csv")

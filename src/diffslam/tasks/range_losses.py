@@ -1,0 +1,60 @@
+"""Losses and metrics shared by AE_lidar and DSLR on polar range images.
+
+- `reconstruction_loss`: L1 between polar images (Caccia's and DSLR's reconstruction loss).
+- `range_slam_loss`: the SLAM branch. Decoded (B, T, 2, h, w) polar images -> metric xyz through the layout
+  (differentiable) -> `diffslam.slam.slam_loss` against the target windows, with projective association on
+  the (strided) range grid. Pixels whose target is empty (a row without any return) are weighted 0.
+- `chamfer_per_scan`: DSLR's Chamfer distance (sum of squared nearest-neighbour distances in both directions)
+  between predicted and target scans, in the dataset's normalised coordinates, over pixels whose target holds
+  a return.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+
+from diffslam.config.ae import SlamBranchParams
+from diffslam.config.slam import SlamParams
+from diffslam.data.projection import SphericalProjection, polar_to_xyz
+from diffslam.metrics.chamfer import chamfer_distance
+from diffslam.slam import slam_loss
+from diffslam.tasks.range_preprocess import RangeLayout
+
+
+def reconstruction_loss(pred: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
+    """Mean absolute error between (B, 2, h, w) polar images (normalised units)."""
+    return (pred - target).abs().mean()
+
+
+def strided_layout(layout: RangeLayout, stride: int) -> RangeLayout:
+    """The layout of every `stride`-th row and column (fewer points for a cheaper SLAM loss)."""
+    proj = layout.projection
+    reduced = SphericalProjection(proj.elevation_deg[::stride], -(-proj.width // stride))
+    return RangeLayout(reduced, layout.azimuths[::stride], layout.scale_m)
+
+
+def range_slam_loss(pred: torch.Tensor, target: torch.Tensor, layout: RangeLayout, slam: SlamParams,
+                    branch: SlamBranchParams) -> torch.Tensor:
+    """L_slam of (B, T, 2, h, w) predicted windows against target windows (normalised polar images)."""
+    s = branch.pixel_stride
+    small = strided_layout(layout, s)
+    pred_xyz = small.to_xyz(pred[..., ::s, ::s])
+    target_xyz = small.to_xyz(target[..., ::s, ::s])
+    weights = (target[:, :, 0, ::s, ::s] > 0).to(pred.dtype)
+    return slam_loss(pred_xyz, target_xyz, weights, weights, config=slam, projection=small.projection)
+
+
+def normalised_xyz(polar: torch.Tensor, layout: RangeLayout) -> torch.Tensor:
+    """(N, 2, h, w) normalised polar images -> (N, h, w, 3) points in normalised units (metres / scale)."""
+    az = torch.tensor(layout.azimuths, dtype=polar.dtype, device=polar.device)
+    return polar_to_xyz(polar, az)
+
+
+@torch.no_grad()
+def chamfer_per_scan(pred: torch.Tensor, target: torch.Tensor, layout: RangeLayout) -> np.ndarray:
+    """(N,) DSLR Chamfer distances between (N, 2, h, w) predicted and target polar images."""
+    pred_xyz = normalised_xyz(pred, layout).flatten(1, 2)
+    target_xyz = normalised_xyz(target, layout).flatten(1, 2)
+    keep = target[:, 0].flatten(1) > 0
+    return chamfer_distance(pred_xyz, target_xyz, variant="dslr", a_mask=keep, b_mask=keep).cpu().numpy()

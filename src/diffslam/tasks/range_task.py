@@ -1,0 +1,77 @@
+"""The `TrainTask` (see `diffslam.train`) of models that map polar range images to polar range images.
+
+AE_lidar (input = target) and DSLR's stages (dynamic -> static) share it. Baseline epochs draw shuffled
+minibatches of single frames; SLAM epochs draw non-overlapping windows of `slam.window` contiguous frames
+(`slam.windows_per_batch` per batch, at most `slam.max_windows_per_epoch` per epoch, in shuffled order),
+on which the model loss is computed over all the window's frames and L_slam over each window.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator
+
+import torch
+from torch import nn
+
+from diffslam.config.ae import SlamBranchParams
+from diffslam.config.slam import SlamParams
+from diffslam.tasks.range_data import RangeSequences
+from diffslam.tasks.range_losses import range_slam_loss, reconstruction_loss
+
+
+class RangeTask:
+    """Trains `model` so that `forward(inputs[i])` reconstructs `targets[i]` (L1), plus gamma * L_slam.
+
+    model:   the trainable module (what the optimiser and checkpoints cover).
+    forward: (B, 2, h, w) inputs -> (B, 2, h, w) predictions, through `model` (and any frozen parts).
+    inputs, targets: (N, 2, h, w) normalised polar images on the training device; frames of `data.spans`
+             index them for SLAM windows (frames beyond the spans are used by baseline batches only).
+    """
+
+    def __init__(self, model: nn.Module, forward: Callable[[torch.Tensor], torch.Tensor], inputs: torch.Tensor,
+                 targets: torch.Tensor, data: RangeSequences, batch_size: int, branch: SlamBranchParams,
+                 slam: SlamParams):
+        self.model = model
+        self.forward = forward
+        self.inputs, self.targets = inputs, targets
+        self.data, self.batch_size, self.branch, self.slam = data, batch_size, branch, slam
+
+    def window_starts(self) -> torch.Tensor:
+        """(M,) first frames of the non-overlapping windows of contiguous frames inside each sequence."""
+        w = self.branch.window
+        return torch.tensor([s for _, first, stop in self.data.spans for s in range(first, stop - w + 1, w)],
+                            dtype=torch.long)
+
+    def batches(self, slam: bool, generator: torch.Generator) -> Iterator[dict]:
+        if not slam:
+            order = torch.randperm(self.inputs.shape[0], generator=generator)
+            for chunk in order.split(self.batch_size):
+                yield {"frames": chunk}
+            return
+        starts = self.window_starts()
+        order = starts[torch.randperm(len(starts), generator=generator)][: self.branch.max_windows_per_epoch]
+        for group in order.split(self.branch.windows_per_batch):
+            yield {"windows": group}
+
+    def extra_model_losses(self, inputs: torch.Tensor, pred: torch.Tensor, frames: torch.Tensor) -> dict:
+        """Further terms of L_model (none here; DSLR's adversarial stage adds its adversarial loss)."""
+        return {}
+
+    def losses(self, batch: dict, slam: bool) -> dict[str, torch.Tensor]:
+        if "windows" in batch:
+            starts = batch["windows"]
+            window = self.branch.window
+            frames = (starts[:, None] + torch.arange(window)[None, :]).flatten()
+        else:
+            frames = batch["frames"]
+        device = self.inputs.device
+        frames = frames.to(device)
+        inputs, targets = self.inputs[frames], self.targets[frames]
+        pred = self.forward(inputs)
+        terms = {"l1": reconstruction_loss(pred, targets), **self.extra_model_losses(inputs, pred, frames)}
+        terms["model"] = sum(terms.values())
+        if slam:
+            b = len(batch["windows"])
+            terms["slam"] = range_slam_loss(pred.view(b, -1, *pred.shape[1:]), targets.view(b, -1, *pred.shape[1:]),
+                                            self.data.layout, self.slam, self.branch)
+        return terms

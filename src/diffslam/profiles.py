@@ -16,6 +16,7 @@ from typing import Any
 
 from pydantic import BaseModel
 from ruamel.yaml import YAML
+from ruamel.yaml.comments import CommentedMap, CommentedSeq
 
 from diffslam.atomic import atomic_write
 from diffslam.config import Params
@@ -76,14 +77,21 @@ def leaf_keys(overlay: dict, model: type[BaseModel] = Params, where: tuple[str, 
     return out
 
 
-def merge(base: dict, overlay: dict, model: type[BaseModel] = Params) -> dict:
-    """Set the overlay's values in `base` (in place; mutable ruamel maps keep their comments); returns `base`."""
+def merge(base: dict, overlay: dict, current: dict, model: type[BaseModel] = Params) -> dict:
+    """Set the overlay's values in `base` (in place; ruamel maps keep their comments); returns `base`.
+
+    `current` holds the full validated values of `base`. A section the overlay enters but `base` does not
+    spell out is first written whole from `current`: a partial mapping would otherwise take the class
+    defaults of its other fields instead of the section's own defaults.
+    """
     for key, value in overlay.items():
         sub = _section_field(model, key)
-        if sub is not None and isinstance(value, dict) and isinstance(base.get(key), dict):
-            merge(base[key], value, sub)
+        if sub is not None and isinstance(value, dict):
+            if not isinstance(base.get(key), dict):
+                base[key] = _styled(current[key])
+            merge(base[key], value, current[key], sub)
         else:
-            base[key] = value
+            base[key] = _styled(value)
     return base
 
 
@@ -96,11 +104,29 @@ def apply_profile(name: str, params_path: str | Path = "params.yaml",
     yaml = YAML()
     yaml.preserve_quotes = True
     yaml.width = 120
+    yaml.indent(mapping=2, sequence=4, offset=2)
+    yaml.representer.add_representer(type(None), lambda rep, _: rep.represent_scalar("tag:yaml.org,2002:null", "null"))
     document = yaml.load(params_path.read_text())
-    merge(document, overlay)
+    current = validate(Params, _plain(document), str(params_path)).model_dump(mode="json")
+    merge(document, overlay, current)
     params = validate(Params, _plain(document), f"{params_path} with profile '{name}'")
     atomic_write(params_path, lambda tmp: yaml.dump(document, tmp))
     return params
+
+
+def _styled(value: Any) -> Any:
+    """Plain values -> ruamel containers in params.yaml's style: lists of scalars inline (`[0, 1, 2]`)."""
+    if isinstance(value, dict):
+        out = CommentedMap()
+        for k, v in value.items():
+            out[k] = _styled(v)
+        return out
+    if isinstance(value, list):
+        seq = CommentedSeq(_styled(v) for v in value)
+        if not any(isinstance(v, dict | list) for v in value):
+            seq.fa.set_flow_style()
+        return seq
+    return value
 
 
 def _plain(value: Any) -> Any:

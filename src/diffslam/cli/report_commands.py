@@ -44,3 +44,20 @@ def profile_apply(name: Annotated[str, typer.Argument(help="Profile name (or a p
     overlay = load_profile(name, profiles_dir)
     apply_profile(name, params, profiles_dir)
     typer.echo(f"{params}: applied profile '{name}' ({len(leaf_keys(overlay))} keys)")
+
+
+@app.command("ablate")
+def ablate(
+    out: Annotated[Path, typer.Option(help="Results CSV (factor, key, setting, is_default, seed, metric, value).")] = (
+        Path("metrics/ablations.csv")),
+    models: Annotated[Path, typer.Option(help="Folder for the ablation runs' models.")] = Path("models/ablations"),
+    params: Annotated[Path, typer.Option("--params", help="Parameter file.")] = DEFAULT_PARAMS,
+) -> None:
+    """Train and evaluate the ablations of the `ablations` params section, one factor at a time."""
+    import logging
+
+    from diffslam.ablations import run_ablations
+
+    logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
+    results = run_ablations(load_params(params), out, models)
+    typer.echo(results.groupby(["factor", "setting", "metric"], sort=False)["value"].mean().unstack().to_string())

@@ -1,0 +1,35 @@
+# smoke: the whole pipeline in at most 3 minutes on a 2-core CPU, to check that every stage runs and every
+# table and report is written. One seed, a few frames, 1-2 epochs: its numbers mean nothing.
+# Apply with `diffslam profile apply smoke`, undo with `diffslam profile apply default`.
+data:
+  carla64:
+    splits: {train: ['00', '01'], val: ['08'], test: ['09', '10'], slam: ['0']}
+    frames: {train: 8, val: 4, test: 4, slam: 24}
+  ard16:
+    splits: {train: ['0'], test: ['3']}
+    frames: {train: 8, test: 24}
+  kitti:
+    splits: {train: ['00', '08'], test: ['01']}
+    frames: {train: 12, test: 6}
+gndnet:
+  seeds: [0]
+  training: {epochs: 2, warmup_epochs: 1, slam_every: 1}
+dslr:
+  seeds: [0]
+  max_train_frames: 16
+  max_eval_frames: 4
+  autoencoder: {epochs: 1, warmup_epochs: 1}
+  pair_discriminator: {epochs: 1, warmup_epochs: 1}
+  training: {epochs: 2, warmup_epochs: 1, slam_every: 1}
+ae:
+  seeds: [0]
+  max_train_frames: 16
+  max_eval_frames: 4
+  training: {epochs: 2, warmup_epochs: 1, slam_every: 1}
+navigation:
+  runs: {carla64: ['0'], ard16: ['3']}
+  max_frames: 24
+ablations:
+  base: {gndnet.training.epochs: 2, gndnet.training.warmup_epochs: 1, gndnet.training.slam_every: 1}
+  factors:
+    gate: {key: slam.icp.gate, values: [paper, accept]}

@@ -1,0 +1,95 @@
+"""Ablations of the SLAM loss: one factor at a time around the current parameters, trained and evaluated.
+
+For the `ablations` section of params.yaml: the reference run is the `slam` variant of `ablations.model`
+with `ablations.base` applied; each factor then sets its params key to each of its settings that differs
+from the reference value, trains with every seed of `ablations.seeds`, and evaluates on the test split.
+Results go to one long CSV (columns `factor, key, setting, is_default, seed, metric, value`), where the
+reference run appears once per factor as that factor's default setting.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+from tqdm import tqdm
+
+from diffslam.atomic import atomic_write
+from diffslam.config import Params
+from diffslam.config.base import validate
+from diffslam.errors import ParamsError
+
+log = logging.getLogger(__name__)
+
+Runner = Callable[[Params, int, Path], dict[str, float]]
+COLUMNS = ["factor", "key", "setting", "is_default", "seed", "metric", "value"]
+
+
+def get_key(params: Params, key: str) -> Any:
+    """The value at a dotted params key (e.g. `slam.icp.gate`); `ParamsError` naming the key when absent."""
+    value: Any = params.model_dump()
+    for part in key.split("."):
+        if not isinstance(value, dict) or part not in value:
+            raise ParamsError(f"ablations: '{key}' is not a params key (no '{part}')")
+        value = value[part]
+    return value
+
+
+def with_overrides(params: Params, overrides: dict[str, Any]) -> Params:
+    """A copy of `params` with dotted keys set to new values, validated (a bad key or value is a ParamsError)."""
+    data = params.model_dump()
+    for key, value in overrides.items():
+        get_key(params, key)
+        *parents, leaf = key.split(".")
+        node = data
+        for part in parents:
+            node = node[part]
+        node[leaf] = value
+    return validate(Params, data, f"ablations overrides {overrides}")
+
+
+def _gndnet_runner(params: Params, seed: int, out_dir: Path) -> dict[str, float]:
+    from diffslam.tasks.gndnet_pipeline import evaluate_gndnet, train_gndnet
+
+    train_gndnet(params, "slam", seed, out_dir, curves_path=out_dir / "curves.csv")
+    return evaluate_gndnet(params, out_dir)["metrics"]
+
+
+RUNNERS: dict[str, Runner] = {"gndnet": _gndnet_runner}
+
+
+def plan(params: Params) -> tuple[Params, list[tuple[str, str, Any, bool, dict[str, Any]]]]:
+    """The reference params and the runs: (factor, key, setting, is_default, overrides) per factor setting."""
+    reference = with_overrides(params, params.ablations.base)
+    runs = []
+    for factor, spec in params.ablations.factors.items():
+        current = get_key(reference, spec.key)
+        runs.append((factor, spec.key, current, True, {}))
+        runs += [(factor, spec.key, v, False, {spec.key: v}) for v in dict.fromkeys(spec.values) if v != current]
+    return reference, runs
+
+
+def run_ablations(params: Params, out_csv: str | Path, models_dir: str | Path,
+                  runner: Runner | None = None) -> pd.DataFrame:
+    """Train and evaluate every planned setting for every seed; write and return the long results table."""
+    runner = runner or RUNNERS[params.ablations.model]
+    reference, runs = plan(params)
+    cache: dict[tuple, dict[str, float]] = {}
+    rows = []
+    jobs = [(run, seed) for run in runs for seed in params.ablations.seeds]
+    for (factor, key, setting, is_default, overrides), seed in tqdm(jobs, desc="ablations", unit="run"):
+        ident = (tuple(sorted(overrides.items())), seed)
+        if ident not in cache:
+            name = "reference" if not overrides else f"{factor}_{setting}"
+            out_dir = Path(models_dir) / name / f"seed{seed}"
+            log.info("ablation %s=%s seed %d -> %s", key, setting, seed, out_dir)
+            cache[ident] = runner(with_overrides(reference, overrides), seed, out_dir)
+        rows += [(factor, key, str(setting), is_default, seed, metric, float(value))
+                 for metric, value in cache[ident].items()]
+    results = pd.DataFrame(rows, columns=COLUMNS)
+    atomic_write(out_csv, lambda tmp: results.to_csv(tmp, index=False, float_format="%.8g"))
+    log.info("ablations: %d runs, results in %s", len(cache), out_csv)
+    return results

@@ -1,0 +1,49 @@
+"""Ablations: the plan varies one factor at a time, overrides validate, results are written with the defaults."""
+
+import pandas as pd
+import pytest
+
+from diffslam.ablations import get_key, plan, run_ablations, with_overrides
+from diffslam.config import Params
+from diffslam.config.ablations import AblationFactor, AblationsParams
+from diffslam.errors import ParamsError
+
+
+def _params(**factors):
+    ablations = AblationsParams(seeds=[0, 1], base={"gndnet.training.epochs": 3}, factors=factors)
+    return Params(ablations=ablations)
+
+
+def test_overrides_set_dotted_keys_and_validate():
+    params = with_overrides(Params(), {"slam.icp.gate": "accept", "gndnet.training.gamma": 0.5})
+    assert params.slam.icp.gate == "accept" and get_key(params, "gndnet.training.gamma") == 0.5
+    with pytest.raises(ParamsError, match="'slam.icp.gat' is not a params key"):
+        with_overrides(Params(), {"slam.icp.gat": "accept"})
+    with pytest.raises(ParamsError):
+        with_overrides(Params(), {"slam.icp.gate": "sometimes"})
+
+
+def test_plan_adds_the_reference_once_per_factor():
+    params = _params(gate=AblationFactor(key="slam.icp.gate", values=["paper", "accept"]),
+                     gamma=AblationFactor(key="gndnet.training.gamma", values=[0.1]))
+    reference, runs = plan(params)
+    assert reference.gndnet.training.epochs == 3
+    assert [(f, s, d) for f, _, s, d, _ in runs] == [("gate", "paper", True), ("gate", "accept", False),
+                                                     ("gamma", 1.0, True), ("gamma", 0.1, False)]
+
+
+def test_run_ablations_trains_each_setting_once_per_seed(tmp_path):
+    params = _params(gate=AblationFactor(key="slam.icp.gate", values=["accept"]),
+                     gamma=AblationFactor(key="gndnet.training.gamma", values=[0.1, 10.0]))
+    calls = []
+
+    def runner(p, seed, out_dir):
+        calls.append((p.slam.icp.gate, p.gndnet.training.gamma, seed, out_dir.name))
+        return {"mse": p.gndnet.training.gamma + seed + (p.slam.icp.gate == "accept")}
+
+    results = run_ablations(params, tmp_path / "ablations.csv", tmp_path / "models", runner=runner)
+    assert len(calls) == 2 * 4  # reference, accept, 0.1, 10.0 for two seeds; the reference is shared
+    back = pd.read_csv(tmp_path / "ablations.csv")
+    assert len(back) == len(results) == 2 * 5
+    ref = back[(back.factor == "gamma") & back.is_default]
+    assert list(ref.value) == [1.0, 2.0] and set(back[back.factor == "gate"].setting) == {"paper", "accept"}

@@ -1,6 +1,10 @@
 # Parameters of the whole pipeline, one section per concern (DVC tracks each stage's section).
 # Profiles: see README ("Profiles"). Every key is validated; an unknown key is an error.
-runtime: {}
+runtime:                      # where training runs; nproc > 1: `diffslam train` re-executes under torchrun
+  device: auto                # auto | cpu | cuda
+  nproc: 1                    # processes on this machine (one per GPU); global batch = nproc x batch_size
+  mixed_precision: false      # bfloat16 autocast on CUDA (SLAM loss stays float32)
+  threads: null               # torch threads per process (null: torch's default)
 data:
   root: data/benchmark
   seed: 0
@@ -16,7 +20,7 @@ data:
     max_slope: 0.08
     bumps: 4
     bump_wavelength_m: [6.0, 20.0]
-    bump_amplitude_m: 0.08
+    bump_amplitude_m: 0.05
   scene:
     road_half_width: 4.0
     sidewalk_width: 3.0

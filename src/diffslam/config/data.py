@@ -52,7 +52,7 @@ class TerrainParams(Section):
     max_slope: float = Field(0.08, ge=0, description="bound on the summed hill slopes (rise over run)")
     bumps: int = Field(4, ge=0, description="number of short sinusoids")
     bump_wavelength_m: tuple[float, float] = (6.0, 20.0)
-    bump_amplitude_m: float = Field(0.08, ge=0)
+    bump_amplitude_m: float = Field(0.05, ge=0)
 
 
 class SceneParams(Section):

@@ -8,8 +8,9 @@ Layout under the root (params `data.root`, default `data/benchmark/`):
 A set is valid only when its meta.json exists and every sequence it lists is present. Each npz holds
 `range` (T, H, W) float32 metres (0 = no return) and `intensity` (T, H, W) uint8 (intensity * 255) for both
 the dynamic (`dyn_`) and the static (`sta_`) scans, `labels` (T, H, W) int8, `poses` (T, 4, 4) float64 and
-`elevation` (T, nx, ny) float32. x, y, z are rebuilt on loading as range times the pixel's ray direction
-(the set's beam model), so the stored images are exact organised scans of the sensor.
+`elevation` (T, nx, ny) float32. For simulated sets x, y, z are rebuilt on loading as range times the pixel's
+ray direction (the set's beam model: the simulator casts exactly those rays). Sets imported from real data
+also store `dyn_xyz`, `sta_xyz` (T, H, W, 3) float32, since real points do not lie on the pixel rays.
 """
 
 from __future__ import annotations
@@ -70,8 +71,8 @@ def organise(ranges: np.ndarray, intensity: np.ndarray, projection: SphericalPro
     return out
 
 
-def save_sequence(path: str | Path, seq: Sequence) -> Path:
-    """Write `seq` to `path` (.npz) atomically. Pixels with range 0 are stored as no return."""
+def save_sequence(path: str | Path, seq: Sequence, store_xyz: bool = False) -> Path:
+    """Write `seq` to `path` (.npz) atomically; `store_xyz` keeps the exact points (real data)."""
     def quantise(x: np.ndarray) -> np.ndarray:
         return np.clip(np.round(x * 255), 0, 255).astype(np.uint8)
 
@@ -80,7 +81,8 @@ def save_sequence(path: str | Path, seq: Sequence) -> Path:
             np.savez(fh, dyn_range=seq.dynamic[..., 3].astype(np.float32), dyn_intensity=quantise(seq.dynamic[..., 4]),
                      sta_range=seq.static[..., 3].astype(np.float32), sta_intensity=quantise(seq.static[..., 4]),
                      labels=seq.labels.astype(np.int8), poses=seq.poses.astype(np.float64),
-                     elevation=seq.elevation.astype(np.float32))
+                     elevation=seq.elevation.astype(np.float32),
+                     **({"dyn_xyz": seq.dynamic[..., :3], "sta_xyz": seq.static[..., :3]} if store_xyz else {}))
     return Path(path)
 
 
@@ -123,11 +125,14 @@ class BenchmarkSet:
     def load(self, name: str) -> Sequence:
         """Read sequence `name` of this set."""
         arrays = self.load_arrays(name)
-        return Sequence(
-            name=name,
-            dynamic=organise(arrays["dyn_range"], arrays["dyn_intensity"] / np.float32(255), self.projection),
-            static=organise(arrays["sta_range"], arrays["sta_intensity"] / np.float32(255), self.projection),
-            labels=arrays["labels"], poses=arrays["poses"], elevation=arrays["elevation"])
+        images = []
+        for prefix in ("dyn", "sta"):
+            img = organise(arrays[f"{prefix}_range"], arrays[f"{prefix}_intensity"] / np.float32(255), self.projection)
+            if f"{prefix}_xyz" in arrays:
+                img[..., :3] = arrays[f"{prefix}_xyz"]
+            images.append(img)
+        return Sequence(name=name, dynamic=images[0], static=images[1], labels=arrays["labels"],
+                        poses=arrays["poses"], elevation=arrays["elevation"])
 
 
 def write_meta(set_dir: str | Path, meta: dict) -> Path:

@@ -63,7 +63,7 @@ def prepare_set(data: DataParams, set_name: str) -> Path:
                 seq = _synthetic(data, set_name, sp, split, name)
             else:
                 seq = import_sequence(sp, split, name, GridSpec(**data.grid.model_dump()))
-            save_sequence(set_dir / f"{name}.npz", seq)
+            save_sequence(set_dir / f"{name}.npz", seq, store_xyz=sp.source != "synthetic")
             frames[name] = len(seq)
             log.info("wrote %s (%d frames)", set_dir / f"{name}.npz", len(seq))
     write_meta(set_dir, _meta(data, set_name, sp, frames))

@@ -17,6 +17,7 @@ import torch
 from diffslam.config.data import SensorParams
 from diffslam.data.frame import GROUND, UNLABELLED
 from diffslam.data.projection import SphericalProjection
+from diffslam.data.sim.ground import Ground
 from diffslam.data.sim.raycast import Hits, cast_shapes, cast_terrain
 
 ROAD_ALBEDO = 0.12
@@ -43,19 +44,18 @@ class Lidar:
     def shape(self) -> tuple[int, int]:
         return self.projection.height, self.projection.width
 
-    def sweep(self, pose: np.ndarray, terrain, road, road_half_width: float, static: list, actors: list,
+    def sweep(self, pose: np.ndarray, ground: Ground, static: list, actors: list,
               rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(dynamic (H, W, 5), static (H, W, 5), labels (H, W) int8) of one sweep from `pose` (4, 4)."""
         rot, origin = pose[:3, :3], pose[:3, 3]
         dirs = self.dirs @ rot.T
         p = self.params
         scene = cast_shapes(origin, rot, dirs, static, self.elevation, p.width, p.max_range)
-        t_ground, cos_ground = cast_terrain(origin, dirs, terrain, np.minimum(scene.t, p.max_range + 1.0))
-        ground = t_ground < scene.t
-        xy = origin[:2] + np.where(ground, t_ground, 0)[:, None] * dirs[:, :2]
-        on_road = np.zeros(len(dirs), dtype=bool)
-        on_road[ground] = road.distance_to(xy[ground]) < road_half_width
-        scene = scene.merge(Hits(np.where(ground, t_ground, np.inf), np.full(len(dirs), GROUND, np.int8),
+        t_ground, cos_ground = cast_terrain(origin, dirs, ground.field, np.minimum(scene.t, p.max_range + 1.0))
+        on_ground = t_ground < scene.t
+        xy = origin[:2] + np.where(on_ground, t_ground, 0)[:, None] * dirs[:, :2]
+        on_road = ground.is_road(xy)
+        scene = scene.merge(Hits(np.where(on_ground, t_ground, np.inf), np.full(len(dirs), GROUND, np.int8),
                                  np.where(on_road, ROAD_ALBEDO, TERRAIN_ALBEDO), cos_ground))
         moving = cast_shapes(origin, rot, dirs, actors, self.elevation, p.width, p.max_range)
         dynamic = scene.merge(moving)

@@ -28,6 +28,24 @@ class Boxes:
     def radius(self) -> np.ndarray:
         return np.linalg.norm(self.half, axis=1)
 
+    def azimuth_extent(self, origin: np.ndarray, rot: np.ndarray, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(half width (M,) radians of the azimuths, in the sensor frame, that boxes `idx` cover around their
+        centres' azimuths, surrounds (M,) bool: the sensor stands over the box's footprint, so it may cover any
+        azimuth). From the 8 corners, which bound a convex box's azimuths seen from outside its footprint."""
+        signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], float)
+        c, s = np.cos(self.yaw[idx]), np.sin(self.yaw[idx])
+        local = signs[None] * self.half[idx, None, :]
+        world = np.stack((c[:, None] * local[..., 0] - s[:, None] * local[..., 1],
+                          s[:, None] * local[..., 0] + c[:, None] * local[..., 1], local[..., 2]), -1)
+        corners = (world + self.centre[idx, None, :] - origin) @ rot
+        centre = (self.centre[idx] - origin) @ rot
+        az_c = np.arctan2(centre[:, 1], centre[:, 0])
+        rel = np.angle(np.exp(1j * (np.arctan2(corners[..., 1], corners[..., 0]) - az_c[:, None])))
+        rel_o = origin[None, :2] - self.centre[idx, :2]
+        u, v = c * rel_o[:, 0] + s * rel_o[:, 1], -s * rel_o[:, 0] + c * rel_o[:, 1]
+        surrounds = (np.abs(u) < self.half[idx, 0] + 0.5) & (np.abs(v) < self.half[idx, 1] + 0.5)
+        return np.abs(rel).max(axis=1), surrounds
+
     def intersect(self, origin: np.ndarray, dirs: np.ndarray, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         c, s = np.cos(self.yaw[idx]), np.sin(self.yaw[idx])
         rel = origin[None, :] - self.centre[idx]

@@ -12,8 +12,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from diffslam.data.sim.primitives import Shape
-from diffslam.data.sim.terrain import Terrain
+from diffslam.data.sim.primitives import Boxes, Shape
+from diffslam.data.sim.terrain import HeightField
+
+OVER_RELAXATION = 1.7
+"""Marching step over the safe step: fewer iterations; overshoots are caught and refined."""
 
 
 @dataclass
@@ -37,43 +40,69 @@ class Hits:
                           strict=True)))
 
 
-def cast_terrain(origin: np.ndarray, dirs: np.ndarray, terrain: Terrain, t_limit: np.ndarray,
+def cast_terrain(origin: np.ndarray, dirs: np.ndarray, terrain: HeightField, t_limit: np.ndarray,
                  iterations: int = 48, tol: float = 2e-3) -> tuple[np.ndarray, np.ndarray]:
     """(t, cos): first crossing of each ray with the height field before `t_limit` (R,), inf where none.
 
-    Marches with the largest step that cannot cross the surface: with |grad h| <= L, a ray at height g above
-    the terrain needs at least g / (L |d_xy| - d_z) metres to reach it. Rays climbing faster than L never hit.
+    Marches with steps of OVER_RELAXATION times the largest step that cannot cross the surface (with
+    |grad h| <= L, a ray at height g above the terrain needs at least g / (L |d_xy| - d_z) metres to reach it);
+    a step that ends below the surface brackets the crossing, which regula falsi then refines. Rays climbing
+    faster than L never hit.
     """
     n = len(dirs)
     lip = terrain.max_slope + 1e-6
-    t = np.zeros(n)
-    rate = lip * np.linalg.norm(dirs[:, :2], axis=1) - dirs[:, 2]
-    active = np.flatnonzero(rate > 0)
-    done = np.zeros(n, dtype=bool)
+    rate_all = lip * np.linalg.norm(dirs[:, :2], axis=1) - dirs[:, 2]
+    idx = np.flatnonzero(rate_all > 0)
+    d, rate, limit = dirs[idx], rate_all[idx], t_limit[idx]
+    t, t_prev = np.zeros(len(idx)), np.zeros(len(idx))
+    g_prev = np.full(len(idx), np.inf)
+    hit_t = np.full(n, np.inf)
+    brackets = []
     for _ in range(iterations):
-        if not len(active):
+        if not len(idx):
             break
-        p = origin + t[active, None] * dirs[active]
+        p = origin + t[:, None] * d
         g = p[:, 2] - terrain.height(p[:, 0], p[:, 1])
-        hit = g < tol
-        done[active[hit]] = True
-        t[active] += np.maximum(g, 0) / rate[active]
-        keep = ~hit & (t[active] < t_limit[active])
-        active = active[keep]
+        hit = np.abs(g) < tol
+        hit_t[idx[hit]] = t[hit]
+        crossed = g <= -tol
+        brackets.append((idx[crossed], d[crossed], t_prev[crossed], g_prev[crossed], t[crossed], g[crossed]))
+        t_prev, g_prev = t, g
+        t = t + OVER_RELAXATION * np.maximum(g, 0) / rate
+        keep = ~hit & ~crossed & (t < limit)
+        idx, d, rate, limit, t, t_prev, g_prev = (a[keep] for a in (idx, d, rate, limit, t, t_prev, g_prev))
     # rays still marching after the last iteration are grazing ones whose remaining gap is tiny or that miss
-    p = origin + t[active, None] * dirs[active]
-    done[active[p[:, 2] - terrain.height(p[:, 0], p[:, 1]) < 10 * tol]] = True
-    done &= t < t_limit
-    hit_t = np.where(done, t, np.inf)
-    p = origin + np.where(done, t, 0)[:, None] * dirs
+    p = origin + t[:, None] * d
+    close = p[:, 2] - terrain.height(p[:, 0], p[:, 1]) < 10 * tol
+    hit_t[idx[close]] = t[close]
+    if brackets:
+        b_idx, b_d, lo, g_lo, hi, g_hi = (np.concatenate(a) for a in zip(*brackets, strict=True))
+        hit_t[b_idx] = _regula_falsi(origin, b_d, terrain, lo, g_lo, hi, g_hi)
+    hit_t[hit_t >= t_limit] = np.inf
+    p = origin + np.where(np.isfinite(hit_t), hit_t, 0)[:, None] * dirs
     gx, gy = terrain.gradient(p[:, 0], p[:, 1])
     normal = np.stack((-gx, -gy, np.ones_like(gx)), axis=1)
     cos = np.abs((normal * dirs).sum(1)) / np.linalg.norm(normal, axis=1)
     return hit_t, cos
 
 
-def _windows(centre_s: np.ndarray, radius: np.ndarray, elevation: np.ndarray, width: int):
-    """Row and column windows (r0, nr, c0, nc) of bounding spheres, centres (M, 3) in the sensor frame."""
+def _regula_falsi(origin, d, terrain, lo, g_lo, hi, g_hi, steps: int = 4) -> np.ndarray:
+    """Refine crossings bracketed by heights above the terrain g_lo > 0 at t = lo and g_hi < 0 at t = hi."""
+    for _ in range(steps):
+        t = hi - g_hi * (hi - lo) / (g_hi - g_lo)
+        p = origin + t[:, None] * d
+        g = p[:, 2] - terrain.height(p[:, 0], p[:, 1])
+        above = g > 0
+        lo, g_lo = np.where(above, t, lo), np.where(above, g, g_lo)
+        hi, g_hi = np.where(above, hi, t), np.where(above, g_hi, g)
+    return hi - g_hi * (hi - lo) / (g_hi - g_lo)
+
+
+def _windows(centre_s: np.ndarray, radius: np.ndarray, elevation: np.ndarray, width: int,
+             azimuth_extent: tuple[np.ndarray, np.ndarray] | None = None):
+    """Row and column windows (r0, nr, c0, nc) of bounding spheres, centres (M, 3) in the sensor frame.
+
+    `azimuth_extent` (half widths, surrounds), where given, replaces the spheres' azimuth windows."""
     dist = np.linalg.norm(centre_s, axis=1)
     inside = dist <= radius * 1.05 + 0.5
     half = np.arcsin(np.clip(radius / np.maximum(dist, 1e-9), 0, 1)) + 2 * np.pi / width
@@ -85,12 +114,16 @@ def _windows(centre_s: np.ndarray, radius: np.ndarray, elevation: np.ndarray, wi
     r0 = np.searchsorted(desc, -(el + half + spacing / 2), side="left")
     r1 = np.searchsorted(desc, -(el - half - spacing / 2), side="right")
     half_az = np.minimum(half / np.maximum(np.cos(np.abs(el) + half), 0.05), np.pi)
+    full_cols = inside
+    if azimuth_extent is not None:
+        half_az = np.minimum(azimuth_extent[0] + 2 * np.pi / width, np.pi)
+        full_cols = azimuth_extent[1]
     c0 = np.floor((1.0 - (az + half_az) / np.pi) * 0.5 * width).astype(np.int64)
     c1 = np.floor((1.0 - (az - half_az) / np.pi) * 0.5 * width).astype(np.int64)
     nc = np.minimum(c1 - c0 + 1, width)
     r0 = np.where(inside, 0, r0)
     r1 = np.where(inside, len(elevation), r1)
-    nc = np.where(inside, width, nc)
+    nc = np.where(full_cols, width, nc)
     return r0, np.maximum(r1 - r0, 0), c0, nc
 
 
@@ -111,7 +144,8 @@ def cast_shapes(origin: np.ndarray, rot: np.ndarray, dirs: np.ndarray, groups: l
         near = np.flatnonzero(np.linalg.norm(centre_s, axis=1) < max_range + radius)
         if not len(near):
             continue
-        r0, nr, c0, nc = _windows(centre_s[near], radius[near], elevation, width)
+        extent = group.azimuth_extent(origin, rot, near) if isinstance(group, Boxes) else None
+        r0, nr, c0, nc = _windows(centre_s[near], radius[near], elevation, width, extent)
         count = nr * nc
         prim = np.repeat(near, count)
         k = np.arange(count.sum()) - np.repeat(np.cumsum(count) - count, count)

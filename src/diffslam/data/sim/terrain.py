@@ -65,3 +65,46 @@ class Terrain:
             gx += kx * c
             gy += ky * c
         return gx, gy
+
+
+@dataclass(frozen=True)
+class HeightField:
+    """A terrain sampled on a regular grid (`cell` metres from `origin` (2,)), read by bilinear interpolation.
+
+    The ray caster reads heights many times per sweep; a lookup is several times cheaper than summing the
+    sinusoids. `max_slope` is the analytic field's bound, which the interpolant never exceeds.
+    """
+
+    heights: np.ndarray  # (nx, ny) metres
+    origin: np.ndarray  # (2,) world x, y of sample [0, 0]
+    cell: float
+    max_slope: float
+
+    @classmethod
+    def sample(cls, terrain: Terrain, lo: np.ndarray, hi: np.ndarray, cell: float = 0.5) -> HeightField:
+        """Sample `terrain` over the world box [lo, hi] (2,) metres."""
+        xs = np.arange(lo[0], hi[0] + cell, cell)
+        ys = np.arange(lo[1], hi[1] + cell, cell)
+        x, y = np.meshgrid(xs, ys, indexing="ij")
+        return cls(terrain.height(x, y), np.array([xs[0], ys[0]]), cell, terrain.max_slope)
+
+    def _cells(self, x: np.ndarray, y: np.ndarray):
+        nx, ny = self.heights.shape
+        u = np.clip((x - self.origin[0]) / self.cell, 0, nx - 1.000001)
+        v = np.clip((y - self.origin[1]) / self.cell, 0, ny - 1.000001)
+        i, j = u.astype(np.int64), v.astype(np.int64)
+        flat = self.heights.ravel()
+        k = i * ny + j
+        return u - i, v - j, flat[k], flat[k + ny], flat[k + 1], flat[k + ny + 1]
+
+    def height(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Height (metres) at world `x`, `y` (equal shapes); clamped to the sampled box outside it."""
+        fu, fv, h00, h10, h01, h11 = self._cells(np.asarray(x, float), np.asarray(y, float))
+        return (h00 * (1 - fu) + h10 * fu) * (1 - fv) + (h01 * (1 - fu) + h11 * fu) * fv
+
+    def gradient(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(dh/dx, dh/dy) of the interpolant at `x`, `y`."""
+        fu, fv, h00, h10, h01, h11 = self._cells(np.asarray(x, float), np.asarray(y, float))
+        gx = ((h10 - h00) * (1 - fv) + (h11 - h01) * fv) / self.cell
+        gy = ((h01 - h00) * (1 - fu) + (h11 - h10) * fu) / self.cell
+        return gx, gy

@@ -14,10 +14,11 @@ from tqdm import tqdm
 from diffslam.config.data import DataParams, SensorParams
 from diffslam.data.grid import GridSpec
 from diffslam.data.sim.actors import Actors
+from diffslam.data.sim.ground import Ground
 from diffslam.data.sim.lidar import Lidar
 from diffslam.data.sim.road import Road
 from diffslam.data.sim.scene import static_scene
-from diffslam.data.sim.terrain import Terrain
+from diffslam.data.sim.terrain import HeightField, Terrain
 from diffslam.data.sim.trajectory import arc_lengths, speed_profile, vehicle_poses
 
 
@@ -32,7 +33,7 @@ class SimulatedSequence:
     elevation: np.ndarray
 
 
-def elevation_grid(terrain: Terrain, pose: np.ndarray, grid: GridSpec, iterations: int = 4) -> np.ndarray:
+def elevation_grid(terrain: HeightField, pose: np.ndarray, grid: GridSpec, iterations: int = 4) -> np.ndarray:
     """(nx, ny) float32: the height z, in the sensor frame, at which each cell centre's vertical line (in the
     sensor frame) meets the terrain. Solved by fixed-point iteration (the sensor is tilted by only a few degrees)."""
     xc, yc = grid.centres()
@@ -52,7 +53,8 @@ def simulate_sequence(data: DataParams, sensor: SensorParams, frames: int, rng: 
     s = arc_lengths(speeds, data.ego.rate_hz)
     margin = sensor.max_range + 40.0
     road = Road.random(-margin, s[-1] + margin, data.ego, rng)
-    terrain = Terrain.random(data.terrain, rng)
+    ground = Ground.build(Terrain.random(data.terrain, rng), road, data.scene.road_half_width, margin)
+    terrain = ground.field
     static = static_scene(road, terrain, data.scene, rng)
     actors = Actors.random(road, terrain, data.scene, frames / data.ego.rate_hz, rng)
     poses = vehicle_poses(road, terrain, s, -data.scene.road_half_width / 2, sensor.height)
@@ -64,6 +66,6 @@ def simulate_sequence(data: DataParams, sensor: SensorParams, frames: int, rng: 
     for i in tqdm(range(frames), desc=desc or "simulate", unit="sweep", leave=False):
         time_s = i / data.ego.rate_hz
         out.dynamic[i], out.static[i], out.labels[i] = lidar.sweep(
-            poses[i], terrain, road, data.scene.road_half_width, static, actors.at(time_s, s[i]), rng)
+            poses[i], ground, static, actors.at(time_s, s[i]), rng)
         out.elevation[i] = elevation_grid(terrain, poses[i], grid)
     return out

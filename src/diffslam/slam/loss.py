@@ -46,6 +46,7 @@ def slam_loss(
     *,
     config: SlamParams | None = None,
     projection: SphericalProjection | None = None,
+    reference: torch.Tensor | None = None,
 ) -> torch.Tensor:
     """Scalar SLAM loss, the mean over B windows of T contiguous scans.
 
@@ -53,6 +54,8 @@ def slam_loss(
     its sensor frame; zeros where there is no return). *_weights: matching (B, T, N) / (B, T, H, W) in
     [0, 1]; gradient flows to `pred_scans` and `pred_weights`. Mode `config.loss.mode`: `waypoint` (eq. 3)
     or `relative_se2` (the authors' code). Zero when the prediction equals the target.
+    reference: optional (B, T, 4, 4) `odometry(target_scans, target_weights)` computed before; it does not
+    depend on the model, so a trainer may cache it per window instead of recomputing it every epoch.
     """
     config = config or SlamParams()
     if pred_scans.shape != target_scans.shape:
@@ -60,9 +63,12 @@ def slam_loss(
                         "differ in shape")
     if pred_scans.shape[1] < 2:
         raise DataError(f"a window needs at least 2 scans, got T = {pred_scans.shape[1]}")
-    with torch.no_grad():
-        ref = odometry(target_scans.detach(), None if target_weights is None else target_weights.detach(),
-                       config=config, projection=projection)
+    if reference is not None:
+        ref = reference.detach()
+    else:
+        with torch.no_grad():
+            ref = odometry(target_scans.detach(), None if target_weights is None else target_weights.detach(),
+                           config=config, projection=projection)
     pred = odometry(pred_scans, pred_weights, config=config, projection=projection)
     if config.loss.mode == "waypoint":
         per_window = waypoint_error(pred, ref, config.loss.rotation_weight)

@@ -72,9 +72,9 @@ def chamfer_distance(
     """
     if variant not in ("dslr", "mean"):
         raise DataError(f"unknown Chamfer variant '{variant}' (dslr, mean)")
+    va, vb = _masks(a, a_mask, a_lengths, "a"), _masks(b, b_mask, b_lengths, "b")
     if a.shape[0] != b.shape[0]:
         raise DataError(f"a holds {a.shape[0]} clouds but b holds {b.shape[0]}")
-    va, vb = _masks(a, a_mask, a_lengths, "a"), _masks(b, b_mask, b_lengths, "b")
     ab = _nearest_sq(a, va, b, vb).sum(-1)
     ba = _nearest_sq(b, vb, a, va).sum(-1)
     if variant == "mean":

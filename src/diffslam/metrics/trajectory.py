@@ -13,6 +13,7 @@ from typing import Literal
 
 import numpy as np
 from evo.core import metrics
+from evo.core.geometry import GeometryException
 from evo.core.trajectory import PosePath3D
 from evo.tools import file_interface
 
@@ -49,7 +50,10 @@ def align(est: PosePath3D, ref: PosePath3D, alignment: Alignment) -> PosePath3D:
     """A copy of `est` aligned to `ref`: Umeyama on positions (se3, sim3 with scale), origin, or none."""
     est = copy.deepcopy(est)
     if alignment in ("se3", "sim3"):
-        est.align(ref, correct_scale=alignment == "sim3")
+        try:
+            est.align(ref, correct_scale=alignment == "sim3")
+        except GeometryException as err:
+            raise DataError(f"{alignment} alignment impossible (collinear or too few positions): {err}") from None
     elif alignment == "origin":
         est.align_origin(ref)
     elif alignment != "none":

@@ -1,8 +1,9 @@
 """GndNet's processed SemanticKITTI format: `reduced_velo/<frame>.npy` (N x 4 float32 x, y, z, intensity, z
 shifted up by the LiDAR height, 1.733 m) and `gnd_labels/<frame>.npy` (100 x 100 elevation in metres on GndNet's
-1 m grid over [-50, 50] m, in the same shifted frame).
+1 m grid over [-50, 50] m, in the same shifted frame, indexed [y cell, x cell]).
 
-Frames are returned in the sensor frame (the shift undone) so they match every other source. The format has
+Frames are returned in the sensor frame (the shift undone) and with elevation indexed [x cell, y cell] as
+`GridSpec` (the files' grids transposed), so they match every other source. The format has
 no per-point labels and no poses: labels are None (UNLABELLED in range images), poses NaN.
 """
 
@@ -39,7 +40,7 @@ def load_gndnet_frames(root: str | Path, limit: int | None = None,
         label_file = labels_dir / scan.name
         elevation = check_shape(load_npy(label_file), GRID_SHAPE, label_file, "elevation grid")
         check_finite(elevation, label_file, "elevation grid")
-        frames.append(LidarFrame(points=points, elevation=(elevation - lidar_height).astype(np.float32),
+        frames.append(LidarFrame(points=points, elevation=(elevation.T - lidar_height).astype(np.float32),
                                  source=str(scan)))
     return frames
 

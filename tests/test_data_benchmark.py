@@ -1,0 +1,120 @@
+"""prepare -> open_set -> Sequence: the on-disk format, its completeness rule, and the CLI's error handling."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import yaml
+
+from diffslam.config import load_params
+from diffslam.data.benchmark import open_set, save_sequence
+from diffslam.data.frame import LidarFrame
+from diffslam.data.prepare import prepare
+from diffslam.errors import DataError, ParamsError
+
+TINY = {
+    "carla64": {"splits": {"train": ["00"], "val": ["08"], "slam": ["0"]}, "frames": {"train": 2, "val": 1, "slam": 3},
+                "sensor": {"beams": 16, "width": 64, "max_range": 40.0}},
+    "ard16": {"splits": {"train": ["0"], "test": ["3"]}, "frames": {"train": 1, "test": 2},
+              "sensor": {"beams": 16, "fov_up_deg": 15.0, "fov_down_deg": -15.0, "width": 64, "max_range": 40.0}},
+    "kitti": {"splits": {"train": ["00"], "test": ["01"]}, "frames": {"train": 1, "test": 1},
+              "sensor": {"beams": 16, "width": 64, "max_range": 40.0}},
+}
+
+
+@pytest.fixture(scope="module")
+def tiny(tmp_path_factory):
+    root = tmp_path_factory.mktemp("bench")
+    params_file = root / "params.yaml"
+    params_file.write_text(yaml.safe_dump({"data": {"root": str(root / "benchmark"), **TINY}}))
+    data = load_params(params_file).data
+    prepare(data, ("carla64", "ard16"))
+    return data, params_file
+
+
+def test_open_set_splits_and_sequences(tiny):
+    data, _ = tiny
+    bset = open_set(data.root, "carla64")
+    assert bset.split("slam") == ["0"] and bset.split("train") == ["00"]
+    assert bset.projection.height == 16 and bset.projection.width == 64
+    assert bset.grid.shape == (100, 100)
+    seq = bset.load("0")
+    assert len(seq) == 3 and seq.dynamic.shape == (3, 16, 64, 5) and seq.static.dtype == np.float32
+    assert seq.poses.dtype == np.float64 and seq.elevation.shape == (3, 100, 100)
+    frame = seq.frame(1)
+    assert isinstance(frame, LidarFrame) and frame.points.shape[1] == 4
+    assert len(frame.points) == len(frame.labels) == int((seq.dynamic[1, ..., 3] > 0).sum())
+    with pytest.raises(DataError, match="no split 'nope'"):
+        bset.split("nope")
+    with pytest.raises(DataError, match="no sequence"):
+        bset.load("99")
+
+
+def test_stored_scans_round_trip(tiny, tmp_path):
+    data, _ = tiny
+    seq = open_set(data.root, "ard16").load("3")
+    again_file = save_sequence(tmp_path / "3.npz", seq)
+    with np.load(again_file) as z:
+        np.testing.assert_array_equal(z["dyn_range"], seq.dynamic[..., 3])
+        np.testing.assert_array_equal(z["labels"], seq.labels)
+    meta = json.loads((open_set(data.root, "ard16").path / "meta.json").read_text())
+    assert meta["frames"] == {"0": 1, "3": 2} and meta["sensor"]["beams"] == 16
+
+
+def test_incomplete_set_is_refused(tiny, tmp_path):
+    data, _ = tiny
+    with pytest.raises(DataError, match="build the set with `diffslam prepare`"):
+        open_set(data.root, "kitti")  # never built
+    src = open_set(data.root, "ard16").path
+    broken = tmp_path / "ard16"
+    broken.mkdir()
+    (broken / "meta.json").write_text((src / "meta.json").read_text())
+    (broken / "0.npz").write_bytes((src / "0.npz").read_bytes())
+    with pytest.raises(DataError, match=r"incomplete set.*'3'"):
+        open_set(tmp_path, "ard16")
+    (broken / "3.npz").write_bytes(b"not a zip")
+    with pytest.raises(DataError, match="cannot read sequence"):
+        open_set(tmp_path, "ard16").load("3")
+
+
+def test_rebuilding_invalidates_the_set_first(tiny, monkeypatch):
+    """A prepare killed mid-set leaves no meta.json, so the set reads as absent, not complete."""
+    data, _ = tiny
+    import diffslam.data.prepare as prep
+
+    def killed(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(prep, "save_sequence", killed)
+    with pytest.raises(KeyboardInterrupt):
+        prep.prepare_set(data, "ard16")
+    with pytest.raises(DataError, match="no such file"):
+        open_set(data.root, "ard16")
+    monkeypatch.undo()
+    prep.prepare_set(data, "ard16")
+    assert open_set(data.root, "ard16").split("test") == ["3"]
+
+
+def test_params_errors_name_the_key(tmp_path):
+    bad = tmp_path / "p.yaml"
+    bad.write_text(yaml.safe_dump({"data": {"carla64": {"sensr": {}}}}))
+    with pytest.raises(ParamsError, match=r"data.carla64.sensr: unknown key \(did you mean 'sensor'\?\)"):
+        load_params(bad)
+    bad.write_text(yaml.safe_dump({"data": {"ard16": {"splits": {"test": ["3"]}, "frames": {}}}}))
+    with pytest.raises(ParamsError, match="no frame count for split"):
+        load_params(bad)
+    bad.write_text(yaml.safe_dump({"data": {"kitti": {"source": "kitti", "splits": {"t": ["00"]},
+                                                      "frames": {"t": 0}}}}))
+    with pytest.raises(ParamsError, match="needs a path"):
+        load_params(bad)
+
+
+def test_cli_reports_bad_input_in_one_line(tmp_path):
+    bad = tmp_path / "p.yaml"
+    bad.write_text("data:\n  rooot: x\n")
+    run = subprocess.run([sys.executable, "-m", "diffslam", "prepare", "--params", str(bad)],
+                         capture_output=True, text=True)
+    assert run.returncode == 2
+    assert "data.rooot: unknown key" in run.stderr and "Traceback" not in run.stderr

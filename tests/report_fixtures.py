@@ -35,15 +35,16 @@ def write_fake_outputs(root: Path, seeds: int = 3) -> None:
             curve = pd.DataFrame({"epoch": range(1, 7), "slam": [int(s) for s in slam],
                                   "loss_model": np.linspace(2, 1, 6),
                                   "loss_slam": [0.3 if s else np.nan for s in slam]})
-            path = root / "metrics" / "curves" / model / f"{variant}_seed0.csv"
+            path = root / "metrics" / "curves" / model / variant / "seed0.csv"
             path.parent.mkdir(parents=True, exist_ok=True)
             curve.to_csv(path, index=False)
     steps = np.arange(30.0)
-    for variant, noise in (("gt", 0.0), ("baseline", 0.5), ("slam", 0.2)):
+    for variant, noise in (("ground_truth", 0.0), ("baseline_seed0", 0.5), ("slam_seed0", 0.2),
+                           ("slam_seed1", 0.3), ("true_static", 0.1)):
         poses = np.tile(np.eye(4), (30, 1, 1))
         poses[:, 0, 3] = steps + noise * np.sin(steps / 5)
         poses[:, 1, 3] = 0.02 * steps**2
-        path = root / "metrics" / "trajectories" / "carla64_0" / f"{variant}.txt"
+        path = root / "metrics" / "trajectories" / "carla64" / "0" / f"{variant}.txt"
         path.parent.mkdir(parents=True, exist_ok=True)
         np.savetxt(path, poses[:, :3, :4].reshape(30, 12))
     figures = root / "reports" / "figures"

@@ -20,10 +20,10 @@ def outputs(tmp_path_factory):
 
 def test_helpers_find_curves_and_trajectories(outputs):
     curves = find_curves(outputs / "metrics/curves/gndnet")
-    assert set(curves) == {"baseline_seed0", "slam_seed0"}
-    assert slam_flag(curves["slam_seed0"]) == "slam" and loss_terms(curves) == ["loss_model", "loss_slam"]
+    assert set(curves) == {"baseline/seed0", "slam/seed0"}
+    assert slam_flag(curves["slam/seed0"]) == "slam" and loss_terms(curves) == ["loss_model", "loss_slam"]
     groups = find_trajectories(outputs / "metrics/trajectories")
-    assert list(groups["carla64_0"]) == ["gt", "baseline", "slam"]
+    assert list(groups["carla64/0"])[0] == "ground_truth" and len(groups["carla64/0"]) == 5
 
 
 def test_table_report_keeps_its_own_table(outputs):

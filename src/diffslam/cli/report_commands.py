@@ -61,3 +61,48 @@ def ablate(
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
     results = run_ablations(load_params(params), out, models)
     typer.echo(results.groupby(["factor", "setting", "metric"], sort=False)["value"].mean().unstack().to_string())
+
+
+figures_app = typer.Typer(help="Figure samples for the reports, from trained models (a pipeline stage).",
+                          no_args_is_help=True)
+app.add_typer(figures_app, name="figures")
+RunOption = Annotated[Path, typer.Option(help="Run folder of the trained model.")]
+OutOption = Annotated[Path, typer.Option(help="The .npz file to write.")]
+FramesOption = Annotated[int, typer.Option(help="Test frames to sample.")]
+
+
+def _log_info() -> None:
+    import logging
+
+    logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
+
+
+@figures_app.command("gndnet")
+def figures_gndnet(baseline: RunOption, slam: RunOption, out: OutOption, frames: FramesOption = 2,
+                   params: Annotated[Path, typer.Option("--params", help="Parameter file.")] = DEFAULT_PARAMS) -> None:
+    """True against predicted elevation grids (without and with the SLAM loss) of the first test frames."""
+    from diffslam.reports.samples import gndnet_elevation_samples
+
+    _log_info()
+    gndnet_elevation_samples(load_params(params), {"baseline": baseline, "slam": slam}, out, frames)
+
+
+@figures_app.command("dslr")
+def figures_dslr(baseline: RunOption, slam: RunOption, out: OutOption, dataset: str = "carla64",
+                 frames: FramesOption = 2,
+                 params: Annotated[Path, typer.Option("--params", help="Parameter file.")] = DEFAULT_PARAMS) -> None:
+    """Range images: dynamic input, DSLR's translations without and with the SLAM loss, true static."""
+    from diffslam.reports.samples import dslr_range_samples
+
+    _log_info()
+    dslr_range_samples(load_params(params), dataset, {"baseline": baseline, "slam": slam}, out, frames)
+
+
+@figures_app.command("ae")
+def figures_ae(baseline: RunOption, slam: RunOption, out: OutOption, frames: FramesOption = 2,
+               params: Annotated[Path, typer.Option("--params", help="Parameter file.")] = DEFAULT_PARAMS) -> None:
+    """Range images: the autoencoder's input and its reconstructions without and with the SLAM loss."""
+    from diffslam.reports.samples import ae_range_samples
+
+    _log_info()
+    ae_range_samples(load_params(params), {"baseline": baseline, "slam": slam}, out, frames)

@@ -1,0 +1,49 @@
+"""End to end: a fresh clone with the smoke profile runs `dvc repro`; every table and every report exists and parses.
+
+The clone runs the committed tree with this checkout's virtual environment (its `src/` first on the path).
+The smoke profile keeps the whole pipeline within about 3 minutes on 2 cores; its numbers mean nothing.
+"""
+
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import nbformat
+import pytest
+
+from diffslam.reports import load_records, load_table, records_path
+from diffslam.reports.load import load_ablations
+
+ROOT = Path(__file__).resolve().parents[1]
+TABLES = ["table1_gndnet", "table2_dslr_chamfer", "tableA1_dslr_chamfer_runs", "table3_dslr_slam",
+          "table4_ae_chamfer", "tableA2_ae_chamfer_runs"]
+REPORTS = ["table1_gndnet", "table2_dslr", "table3_navigation", "table4_ae", "overview", "ablations"]
+
+
+def _run(args: list[str], cwd: Path, env: dict, timeout: float) -> subprocess.CompletedProcess:
+    result = subprocess.run(args, cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout)
+    assert result.returncode == 0, f"{' '.join(args)} failed:\n{result.stdout[-4000:]}\n{result.stderr[-4000:]}"
+    return result
+
+
+@pytest.mark.skipif(shutil.which("git") is None, reason="needs git")
+def test_smoke_profile_pipeline(tmp_path):
+    repo = tmp_path / "repo"
+    bin_dir = Path(sys.executable).parent
+    env = {**os.environ, "PATH": f"{bin_dir}{os.pathsep}{os.environ.get('PATH', '')}", "DVC_NO_ANALYTICS": "1",
+           "PYTHONPATH": str(repo / "src"), "OMP_NUM_THREADS": "1", "TQDM_DISABLE": "1"}
+    _run(["git", "clone", "--quiet", str(ROOT), str(repo)], tmp_path, env, 60)
+    _run([str(bin_dir / "diffslam"), "profile", "apply", "smoke"], repo, env, 60)
+    _run([str(bin_dir / "dvc"), "repro"], repo, env, 420)
+    for stem in TABLES:
+        table = load_table(repo / "tables" / f"{stem}.csv")
+        assert set(table["variant"]) >= {"baseline", "slam"}, stem
+        load_records(records_path(repo / "tables" / f"{stem}.csv", repo / "metrics" / "records"))
+    load_ablations(repo / "metrics" / "ablations.csv")
+    for name in REPORTS:
+        book = nbformat.read(repo / "reports" / f"{name}.ipynb", as_version=4)
+        errors = [o for c in book.cells for o in c.get("outputs", []) if o.get("output_type") == "error"]
+        assert not errors, f"{name}: {errors[0]}"
+        assert (repo / "reports" / f"{name}.html").stat().st_size > 0

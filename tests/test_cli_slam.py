@@ -79,7 +79,7 @@ def test_odometry_then_traj_metrics(tmp_path, monkeypatch, capsys):
 
 
 def test_chamfer_of_files(tmp_path, monkeypatch, capsys):
-    a = np.array([[0.0, 0.0, 0.0], [10.0, 0.0, 0.0], [0.0, 10.0, 0.0]], np.float32)
+    a = np.array([[1.0, 1.0, 1.0], [10.0, 1.0, 1.0], [1.0, 10.0, 1.0]], np.float32)
     np.save(tmp_path / "a.npy", a)
     np.save(tmp_path / "b.npy", a + np.float32(0.1))
     code, out, _ = _run(monkeypatch, capsys, "chamfer", tmp_path / "a.npy", tmp_path / "b.npy", "--variant", "mean")

@@ -106,3 +106,15 @@ def figures_ae(baseline: RunOption, slam: RunOption, out: OutOption, frames: Fra
 
     _log_info()
     ae_range_samples(load_params(params), {"baseline": baseline, "slam": slam}, out, frames)
+
+
+@app.command("readme-results")
+def readme_results(readme: Annotated[Path, typer.Option(help="README to update in place.")] = Path("README.md"),
+                   tables: Annotated[Path, typer.Option(help="Folder of the table files.")] = Path("tables"),
+                   records: Annotated[Path, typer.Option(help="Folder of the per-seed records.")] = (
+                       Path("metrics/records"))) -> None:
+    """Fill the README's Results block from the table files (ours beside the paper's, with the verdicts)."""
+    from diffslam.reports.readme import update_readme
+
+    update_readme(readme, tables, records)
+    typer.echo(f"{readme}: results updated from {tables}")

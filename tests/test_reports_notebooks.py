@@ -54,8 +54,8 @@ def test_readme_results_block_is_filled_from_the_tables(outputs, tmp_path):
     from diffslam.reports.readme import update_readme
 
     readme = tmp_path / "README.md"
-    readme.write_text("# x\n<!-- results:start -->\nold\n<!-- results:end -->\nkept\n")
+    readme.write_text("# x\n<!-- results:start -->\nSTALE-TEXT\n<!-- results:end -->\nkept\n")
     update_readme(readme, outputs / "tables", outputs / "metrics/records")
     text = readme.read_text()
-    assert "old" not in text and text.endswith("kept\n") and text.count("*Verdict:*") == 6
+    assert "STALE-TEXT" not in text and text.endswith("kept\n") and text.count("*Verdict:*") == 6
     assert "| carla64 | avg_9_14 | chamfer |" in text

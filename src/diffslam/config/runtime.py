@@ -1,7 +1,30 @@
-"""Parameters of where and how to run: device, number of processes, threads."""
+"""Parameters of where and how to run: device, number of processes, mixed precision, threads.
+
+`nproc > 1` makes `diffslam train ...` re-execute itself under `torchrun --standalone --nproc_per_node
+nproc` (see `diffslam.launch`), one process per GPU (or per CPU share with gloo); each process trains on
+its share of every global batch (global batch = nproc x the model's `training.batch_size`).
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import Field
 
 from diffslam.config.base import Section
 
 
 class RuntimeParams(Section):
-    """The `runtime` section of params.yaml."""
+    """The `runtime` section of params.yaml.
+
+    device:          auto (CUDA when available, else CPU), cpu or cuda (each process takes cuda:LOCAL_RANK).
+    nproc:           training processes on this machine; > 1 launches torchrun (gloo on CPU, nccl on CUDA).
+    mixed_precision: bfloat16 autocast of the loss computation on CUDA (the SLAM loss stays float32);
+                     ignored, with a warning, on CPU.
+    threads:         torch intra-op threads per process (null: torch's default; under torchrun 1).
+    """
+
+    device: Literal["auto", "cpu", "cuda"] = "auto"
+    nproc: int = Field(1, ge=1)
+    mixed_precision: bool = False
+    threads: int | None = Field(None, ge=1)

@@ -1,7 +1,7 @@
 """Commands for odometry on the user's own scans: register, odometry, traj-metrics, chamfer.
 
-Scans are .bin (KITTI float32 x, y, z, reflectance), .npy ((N, >=3) or organised (H, W, >=3) arrays),
-.ply or .pcd; points that are all zeros (no return) are dropped. Parameters come from the `slam` section of
+Scans are read by `diffslam.data.scan_io` (.bin KITTI float32 x, y, z, reflectance; .npy (N, >=3); .ply;
+.pcd); points that are all zeros (no return) are dropped. Parameters come from the `slam` section of
 the parameter file when it exists (defaults otherwise).
 """
 
@@ -22,6 +22,7 @@ from diffslam.atomic import atomic_path
 from diffslam.cli.app import app
 from diffslam.config import DEFAULT_PARAMS, load_params
 from diffslam.config.slam import SlamParams
+from diffslam.data.scan_io import FORMATS, read_scan
 from diffslam.errors import DataError
 from diffslam.metrics.chamfer import chamfer_distance
 from diffslam.metrics.trajectory import read_poses, trajectory_report, write_kitti_poses
@@ -29,7 +30,6 @@ from diffslam.slam.icp import icp
 from diffslam.slam.odometry import odometry_sequence
 
 log = logging.getLogger(__name__)
-SCAN_SUFFIXES = (".bin", ".npy", ".ply", ".pcd")
 ParamsOpt = Annotated[Path, typer.Option("--params", "-p", help="parameter file (its `slam` section)")]
 VoxelOpt = Annotated[float, typer.Option("--voxel", help="voxel size in metres to downsample scans with (0: none)")]
 
@@ -39,30 +39,9 @@ def _slam_params(path: Path) -> SlamParams:
 
 
 def _read_scan(path: Path, voxel: float = 0.0, min_points: int = 6) -> np.ndarray:
-    """(N, 3) float64 points of a scan file; `DataError` naming the file when missing or malformed."""
-    if not path.is_file():
-        raise DataError(f"{path}: no such scan file")
-    suffix = path.suffix.lower()
-    if suffix == ".bin":
-        raw = np.fromfile(path, dtype=np.float32)
-        if raw.size == 0 or raw.size % 4:
-            raise DataError(f"{path}: {raw.nbytes} bytes is not a whole number of float32 (x, y, z, r) points")
-        points = raw.reshape(-1, 4)[:, :3]
-    elif suffix == ".npy":
-        try:
-            arr = np.load(path, allow_pickle=False)
-        except (ValueError, OSError) as err:
-            raise DataError(f"{path}: not a readable .npy file: {err}") from None
-        if arr.ndim not in (2, 3) or arr.shape[-1] < 3 or not np.issubdtype(arr.dtype, np.number):
-            raise DataError(f"{path}: expected (N, >=3) or (H, W, >=3) numbers, got {arr.dtype} {arr.shape}")
-        points = arr.reshape(-1, arr.shape[-1])[:, :3]
-    elif suffix in (".ply", ".pcd"):
-        points = np.asarray(o3d.io.read_point_cloud(str(path)).points)
-    else:
-        raise DataError(f"{path}: unknown scan format '{suffix}' (expected one of {', '.join(SCAN_SUFFIXES)})")
-    points = np.asarray(points, dtype=np.float64)
-    if not np.isfinite(points).all():
-        raise DataError(f"{path}: points hold NaN or inf")
+    """(N, 3) float64 points of a scan file (`diffslam.data.scan_io`), all-zero points dropped, optionally
+    voxel-downsampled; `DataError` naming the file when missing, malformed or too small."""
+    points = read_scan(path)[:, :3].astype(np.float64)
     points = points[np.abs(points).sum(1) > 0]
     if voxel > 0 and len(points):
         cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
@@ -124,9 +103,9 @@ def odometry_command(
     """Write the KITTI-format poses of the scans in SCANS_DIR (first pose identity)."""
     if not scans_dir.is_dir():
         raise DataError(f"{scans_dir}: no such folder of scans")
-    files = sorted(p for p in scans_dir.iterdir() if p.suffix.lower() in SCAN_SUFFIXES)
+    files = sorted(p for p in scans_dir.iterdir() if p.suffix.lower() in FORMATS)
     if len(files) < 2:
-        raise DataError(f"{scans_dir}: {len(files)} scan files ({', '.join(SCAN_SUFFIXES)}); odometry needs 2")
+        raise DataError(f"{scans_dir}: {len(files)} scan files ({', '.join(FORMATS)}); odometry needs 2")
     config = _slam_params(params)
     scans = (_tensor(_read_scan(f, voxel)) for f in tqdm(files, desc="odometry", unit="scan"))
     poses = np.stack([p.double().numpy() for p in odometry_sequence(scans, config=config)])

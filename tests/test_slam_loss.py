@@ -154,3 +154,14 @@ def test_bad_shapes_raise_data_error():
         slam_loss(scans[:, :1], scans[:, :1], projection=PROJ)
     with pytest.raises(DataError, match="scans"):
         odometry(torch.zeros(2, 3, 4))
+
+
+def test_a_cached_reference_gives_the_same_loss():
+    scans, _ = _windows(B=1)
+    pred = scans * 1.01
+    ref = odometry(scans, config=CONFIG, projection=PROJ)
+    direct = slam_loss(pred, scans, config=CONFIG, projection=PROJ)
+    cached = slam_loss(pred, scans, config=CONFIG, projection=PROJ, reference=ref)
+    assert torch.equal(direct, cached) and direct > 0
+    with pytest.raises(DataError, match="reference"):
+        slam_loss(pred, scans, config=CONFIG, projection=PROJ, reference=ref[:, :2])

@@ -12,6 +12,7 @@ import pandas as pd
 import pytest
 import torch
 
+from diffslam.launch import TORCHRUN_ENV
 from diffslam.train import distributed, load_model_state
 from diffslam.train.distributed import DistContext, RankBatchSampler
 
@@ -34,7 +35,7 @@ def test_sampler_deals_whole_batches_round_robin_and_pads():
 
 
 def test_single_process_helpers_are_the_identity(monkeypatch):
-    for key in distributed.TORCHRUN_ENV:
+    for key in TORCHRUN_ENV:
         monkeypatch.delenv(key, raising=False)
     ctx = distributed.env_context()
     assert ctx == DistContext() and ctx.is_main and not ctx.active
@@ -71,7 +72,7 @@ def _assert_same_run(got: Path, want: Path) -> None:
 
 def test_two_gloo_processes_match_one_process_with_the_same_global_batch(tmp_path):
     env = {**os.environ, "OMP_NUM_THREADS": "1"}
-    for key in distributed.TORCHRUN_ENV:
+    for key in TORCHRUN_ENV:
         env.pop(key, None)
     cmd = [sys.executable, "-m", "torch.distributed.run", "--standalone", "--nproc_per_node", "2", str(WORKER),
            str(tmp_path / "dist"), "--batch-size", "8"]

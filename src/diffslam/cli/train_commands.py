@@ -14,8 +14,10 @@ import typer
 
 from diffslam.cli.app import app
 from diffslam.config import DEFAULT_PARAMS, load_params
+from diffslam.launch import prepare_training
 
-train_app = typer.Typer(help="Train a model (one variant, one seed).", no_args_is_help=True)
+train_app = typer.Typer(help="Train a model (one variant, one seed); runtime.nproc > 1 runs it under torchrun.",
+                        no_args_is_help=True, callback=prepare_training)
 evaluate_app = typer.Typer(help="Evaluate a trained model on its test split.", no_args_is_help=True)
 app.add_typer(train_app, name="train")
 app.add_typer(evaluate_app, name="evaluate")

@@ -33,11 +33,11 @@ import torch.distributed as dist
 from torch import nn
 from torch.nn.parallel import DistributedDataParallel
 
+from diffslam.launch import under_torchrun
 from diffslam.train.seeding import derive_seed, seed_everything
 
 log = logging.getLogger(__name__)
 
-TORCHRUN_ENV = ("RANK", "WORLD_SIZE", "LOCAL_RANK")
 
 
 @dataclass(frozen=True)
@@ -59,11 +59,6 @@ class DistContext:
         return self.rank == 0
 
 
-def under_torchrun() -> bool:
-    """Whether this process was started by torchrun (or any launcher setting RANK/WORLD_SIZE/LOCAL_RANK)."""
-    return all(key in os.environ for key in TORCHRUN_ENV)
-
-
 def env_context() -> DistContext:
     """The `DistContext` from torchrun's environment variables (a single process without them)."""
     if not under_torchrun():
@@ -72,9 +67,9 @@ def env_context() -> DistContext:
 
 
 def local_device(device: torch.device) -> torch.device:
-    """`device` with the CUDA index of this process: cuda -> cuda:LOCAL_RANK under torchrun."""
-    if device.type == "cuda" and device.index is None:
-        return torch.device("cuda", env_context().local_rank if under_torchrun() else torch.cuda.current_device())
+    """`device` with the CUDA index of this process: cuda -> cuda:LOCAL_RANK under torchrun (else unchanged)."""
+    if device.type == "cuda" and device.index is None and under_torchrun():
+        return torch.device("cuda", env_context().local_rank)
     return device
 
 

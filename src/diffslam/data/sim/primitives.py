@@ -12,8 +12,6 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-_BIG = 1e12
-
 
 @dataclass(frozen=True)
 class Boxes:
@@ -48,17 +46,22 @@ class Boxes:
 
     def intersect(self, origin: np.ndarray, dirs: np.ndarray, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         c, s = np.cos(self.yaw[idx]), np.sin(self.yaw[idx])
-        rel = origin[None, :] - self.centre[idx]
-        o = np.stack((c * rel[:, 0] + s * rel[:, 1], -s * rel[:, 0] + c * rel[:, 1], rel[:, 2]), axis=1)
-        d = np.stack((c * dirs[:, 0] + s * dirs[:, 1], -s * dirs[:, 0] + c * dirs[:, 1], dirs[:, 2]), axis=1)
+        rx, ry = origin[0] - self.centre[idx, 0], origin[1] - self.centre[idx, 1]
+        local_o = (c * rx + s * ry, -s * rx + c * ry, origin[2] - self.centre[idx, 2])
+        local_d = (c * dirs[:, 0] + s * dirs[:, 1], -s * dirs[:, 0] + c * dirs[:, 1], dirs[:, 2])
+        near, far = [], []
         with np.errstate(divide="ignore", invalid="ignore"):
-            inv = np.where(np.abs(d) > 1e-12, 1.0 / d, _BIG)
-            t1, t2 = (-self.half[idx] - o) * inv, (self.half[idx] - o) * inv
-        near, far = np.minimum(t1, t2), np.maximum(t1, t2)
-        axis = np.argmax(near, axis=1)
-        t_near, t_far = near.max(axis=1), far.min(axis=1)
+            for axis in range(3):
+                inv = 1.0 / np.where(np.abs(local_d[axis]) > 1e-12, local_d[axis], 1e-12)
+                half = self.half[idx, axis]
+                t1, t2 = (-half - local_o[axis]) * inv, (half - local_o[axis]) * inv
+                near.append(np.minimum(t1, t2))
+                far.append(np.maximum(t1, t2))
+        t_near = np.maximum(np.maximum(near[0], near[1]), near[2])
+        t_far = np.minimum(np.minimum(far[0], far[1]), far[2])
         hit = (t_near <= t_far) & (t_near > 0)
-        cos = np.abs(np.take_along_axis(d, axis[:, None], axis=1)[:, 0])
+        cos = np.where(near[0] >= t_near, np.abs(local_d[0]),
+                       np.where(near[1] >= t_near, np.abs(local_d[1]), np.abs(local_d[2])))
         return np.where(hit, t_near, np.inf), cos
 
 
@@ -81,11 +84,11 @@ class Cylinders:
         return np.hypot(self.radius_m, 0.5 * (self.z1 - self.z0))
 
     def intersect(self, origin: np.ndarray, dirs: np.ndarray, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        oc = origin[None, :2] - self.xy[idx]
-        dxy = dirs[:, :2]
-        a = np.maximum((dxy**2).sum(1), 1e-12)
-        b = 2 * (oc * dxy).sum(1)
-        c = (oc**2).sum(1) - self.radius_m[idx] ** 2
+        ox, oy = origin[0] - self.xy[idx, 0], origin[1] - self.xy[idx, 1]
+        dx, dy = dirs[:, 0], dirs[:, 1]
+        a = np.maximum(dx * dx + dy * dy, 1e-12)
+        b = 2 * (ox * dx + oy * dy)
+        c = ox * ox + oy * oy - self.radius_m[idx] ** 2
         disc = b * b - 4 * a * c
         root = np.sqrt(np.maximum(disc, 0))
         t_in, t_out = (-b - root) / (2 * a), (-b + root) / (2 * a)
@@ -95,8 +98,7 @@ class Cylinders:
         t_near, t_far = np.maximum(t_in, tz_near), np.minimum(t_out, tz_far)
         hit = (disc > 0) & (t_near <= t_far) & (t_near > 0)
         side = t_in >= tz_near
-        p = oc + t_near[:, None] * dxy
-        radial = (p * dxy).sum(1) / np.maximum(self.radius_m[idx], 1e-6)
+        radial = ((ox + t_near * dx) * dx + (oy + t_near * dy) * dy) / np.maximum(self.radius_m[idx], 1e-6)
         cos = np.where(side, np.abs(radial), np.abs(dirs[:, 2]))
         return np.where(hit, t_near, np.inf), np.clip(cos, 0, 1)
 
@@ -114,17 +116,18 @@ class Ellipsoids:
         return self.radii.max(axis=1)
 
     def intersect(self, origin: np.ndarray, dirs: np.ndarray, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        o = (origin[None, :] - self.centre[idx]) / self.radii[idx]
-        d = dirs / self.radii[idx]
-        a = (d**2).sum(1)
-        b = 2 * (o * d).sum(1)
-        c = (o**2).sum(1) - 1
+        radii = [self.radii[idx, k] for k in range(3)]
+        o = [(origin[k] - self.centre[idx, k]) / radii[k] for k in range(3)]
+        d = [dirs[:, k] / radii[k] for k in range(3)]
+        a = d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
+        b = 2 * (o[0] * d[0] + o[1] * d[1] + o[2] * d[2])
+        c = o[0] * o[0] + o[1] * o[1] + o[2] * o[2] - 1
         disc = b * b - 4 * a * c
         t = (-b - np.sqrt(np.maximum(disc, 0))) / (2 * a)
         hit = (disc > 0) & (t > 0)
-        normal = (o + t[:, None] * d) / self.radii[idx]
-        normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-12)
-        cos = np.abs((normal * dirs).sum(1))
+        normal = [(o[k] + t * d[k]) / radii[k] for k in range(3)]
+        norm = np.maximum(np.sqrt(normal[0] ** 2 + normal[1] ** 2 + normal[2] ** 2), 1e-12)
+        cos = np.abs(normal[0] * dirs[:, 0] + normal[1] * dirs[:, 1] + normal[2] * dirs[:, 2]) / norm
         return np.where(hit, t, np.inf), cos
 
 

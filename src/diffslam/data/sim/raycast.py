@@ -51,38 +51,37 @@ def cast_terrain(origin: np.ndarray, dirs: np.ndarray, terrain: HeightField, t_l
     """
     n = len(dirs)
     lip = terrain.max_slope + 1e-6
-    rate_all = lip * np.linalg.norm(dirs[:, :2], axis=1) - dirs[:, 2]
+    rate_all = lip * np.hypot(dirs[:, 0], dirs[:, 1]) - dirs[:, 2]
     idx = np.flatnonzero(rate_all > 0)
-    d, rate, limit = dirs[idx], rate_all[idx], t_limit[idx]
-    t, t_prev = np.zeros(len(idx)), np.zeros(len(idx))
-    g_prev = np.full(len(idx), np.inf)
+    dx, dy, dz, rate, limit = dirs[idx, 0], dirs[idx, 1], dirs[idx, 2], rate_all[idx], t_limit[idx]
+    g0 = float(origin[2] - terrain.height(origin[0], origin[1]))
+    t_prev, g_prev = np.zeros(len(idx)), np.full(len(idx), g0)
+    t = OVER_RELAXATION * g0 / rate
     hit_t = np.full(n, np.inf)
     brackets = []
     for _ in range(iterations):
         if not len(idx):
             break
-        p = origin + t[:, None] * d
-        g = p[:, 2] - terrain.height(p[:, 0], p[:, 1])
+        g = origin[2] + t * dz - terrain.height(origin[0] + t * dx, origin[1] + t * dy)
         hit = np.abs(g) < tol
         hit_t[idx[hit]] = t[hit]
         crossed = g <= -tol
-        brackets.append((idx[crossed], d[crossed], t_prev[crossed], g_prev[crossed], t[crossed], g[crossed]))
+        brackets.append((idx[crossed], t_prev[crossed], g_prev[crossed], t[crossed], g[crossed]))
         t_prev, g_prev = t, g
         t = t + OVER_RELAXATION * np.maximum(g, 0) / rate
         keep = ~hit & ~crossed & (t < limit)
-        idx, d, rate, limit, t, t_prev, g_prev = (a[keep] for a in (idx, d, rate, limit, t, t_prev, g_prev))
+        idx, dx, dy, dz, rate, limit, t, t_prev, g_prev = (
+            a[keep] for a in (idx, dx, dy, dz, rate, limit, t, t_prev, g_prev))
     # rays still marching after the last iteration are grazing ones whose remaining gap is tiny or that miss
-    p = origin + t[:, None] * d
-    close = p[:, 2] - terrain.height(p[:, 0], p[:, 1]) < 10 * tol
+    close = origin[2] + t * dz - terrain.height(origin[0] + t * dx, origin[1] + t * dy) < 10 * tol
     hit_t[idx[close]] = t[close]
     if brackets:
-        b_idx, b_d, lo, g_lo, hi, g_hi = (np.concatenate(a) for a in zip(*brackets, strict=True))
-        hit_t[b_idx] = _regula_falsi(origin, b_d, terrain, lo, g_lo, hi, g_hi)
+        b_idx, lo, g_lo, hi, g_hi = (np.concatenate(a) for a in zip(*brackets, strict=True))
+        hit_t[b_idx] = _regula_falsi(origin, dirs[b_idx], terrain, lo, g_lo, hi, g_hi)
     hit_t[hit_t >= t_limit] = np.inf
     p = origin + np.where(np.isfinite(hit_t), hit_t, 0)[:, None] * dirs
     gx, gy = terrain.gradient(p[:, 0], p[:, 1])
-    normal = np.stack((-gx, -gy, np.ones_like(gx)), axis=1)
-    cos = np.abs((normal * dirs).sum(1)) / np.linalg.norm(normal, axis=1)
+    cos = np.abs(dirs[:, 2] - gx * dirs[:, 0] - gy * dirs[:, 1]) / np.sqrt(1 + gx * gx + gy * gy)
     return hit_t, cos
 
 

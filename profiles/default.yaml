@@ -92,14 +92,14 @@ navigation:
     - '3'
   max_frames: 400
 ablations:
-  base: {}
+  base: {gndnet.training.epochs: 4, gndnet.training.warmup_epochs: 1, gndnet.training.slam_every: 1}
   factors:
     gamma:
       key: gndnet.training.gamma
       values: [0.1, 10.0]
     k:
       key: gndnet.training.slam_every
-      values: [1]
+      values: [2]
     warmup:
       key: gndnet.training.warmup_epochs
       values: [0]

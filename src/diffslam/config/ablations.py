@@ -26,7 +26,7 @@ class AblationFactor(Section):
 def _default_factors() -> dict[str, AblationFactor]:
     return {
         "gamma": AblationFactor(key="gndnet.training.gamma", values=[0.1, 10.0]),
-        "k": AblationFactor(key="gndnet.training.slam_every", values=[1]),
+        "k": AblationFactor(key="gndnet.training.slam_every", values=[2]),
         "warmup": AblationFactor(key="gndnet.training.warmup_epochs", values=[0]),
         "gate": AblationFactor(key="slam.icp.gate", values=["paper", "accept"]),
         "backward": AblationFactor(key="slam.icp.backward", values=["unroll", "implicit"]),
@@ -35,10 +35,15 @@ def _default_factors() -> dict[str, AblationFactor]:
     }
 
 
+def _default_base() -> dict[str, Setting]:
+    """A shorter GndNet schedule than the main runs (4 epochs, SLAM on from epoch 2), so nine runs fit the budget."""
+    return {"gndnet.training.epochs": 4, "gndnet.training.warmup_epochs": 1, "gndnet.training.slam_every": 1}
+
+
 class AblationsParams(Section):
     """The `ablations` section of params.yaml."""
 
     model: Literal["gndnet"] = "gndnet"
     seeds: list[int] = Field(default_factory=lambda: [0], min_length=1)
-    base: dict[str, Setting] = Field(default_factory=dict, description="dotted key -> value set in every run")
+    base: dict[str, Setting] = Field(default_factory=_default_base, description="dotted key -> value set in every run")
     factors: dict[str, AblationFactor] = Field(default_factory=_default_factors)

@@ -64,7 +64,10 @@ def slam_loss(
     if pred_scans.shape[1] < 2:
         raise DataError(f"a window needs at least 2 scans, got T = {pred_scans.shape[1]}")
     if reference is not None:
-        ref = reference.detach()
+        if reference.shape != (*pred_scans.shape[:2], 4, 4):
+            raise DataError(f"reference: expected poses of shape {(*pred_scans.shape[:2], 4, 4)}, "
+                            f"got {tuple(reference.shape)}")
+        ref = reference.detach().to(pred_scans.dtype)
     else:
         with torch.no_grad():
             ref = odometry(target_scans.detach(), None if target_weights is None else target_weights.detach(),

@@ -24,6 +24,7 @@ from diffslam.errors import DataError
 from diffslam.slam import se3
 from diffslam.slam.association import NearestNeighbourIndex, ProjectiveIndex
 from diffslam.slam.normals import pca_normals, range_image_normals
+from diffslam.slam.torch_neighbours import TorchNearestNeighbourIndex
 
 MIN_CORRESPONDENCES = 6.0  # a 6-DoF solve needs at least six (weighted) correspondences
 
@@ -46,7 +47,7 @@ class _Target:
     points: torch.Tensor  # (B, M, 3)
     normals: torch.Tensor  # (B, M, 3)
     weights: torch.Tensor  # (B, M), zero where there is no return or no normal
-    index: NearestNeighbourIndex | ProjectiveIndex
+    index: NearestNeighbourIndex | TorchNearestNeighbourIndex | ProjectiveIndex
 
 
 def point_validity(points: torch.Tensor, weights: torch.Tensor | None) -> torch.Tensor:
@@ -87,7 +88,8 @@ def _prepare_target(points, weights, params: IcpParams, projection) -> _Target:
                             f"{points.shape[1]} x {points.shape[2]}")
         index = ProjectiveIndex(ok, projection)
     else:
-        index = NearestNeighbourIndex(flat, ok, params.max_distance)
+        nearest = NearestNeighbourIndex if flat.device.type == "cpu" else TorchNearestNeighbourIndex  # GPU: torch
+        index = nearest(flat, ok, params.max_distance)
     return _Target(flat, normals, w, index)
 
 

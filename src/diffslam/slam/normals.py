@@ -12,6 +12,8 @@ import numpy as np
 import torch
 from scipy.spatial import cKDTree
 
+from diffslam.slam.torch_neighbours import knn_indices_torch
+
 
 def _safe_normalise(v: torch.Tensor, valid: torch.Tensor) -> torch.Tensor:
     """Unit vectors where `valid`, zeros elsewhere, with finite gradients everywhere."""
@@ -77,18 +79,22 @@ def smallest_eigenvector(cov: torch.Tensor) -> torch.Tensor:
 def pca_normals(points: torch.Tensor, valid: torch.Tensor, k: int) -> tuple[torch.Tensor, torch.Tensor]:
     """Normals of unorganised clouds from the PCA of the k nearest neighbours.
 
-    points: (B, N, 3) metres; valid: (B, N) bool. Neighbour indices come from a KD-tree and carry no
-    gradient. The normal is the covariance's smallest-eigenvalue eigenvector n0 (found without gradient),
+    points: (B, N, 3) metres; valid: (B, N) bool. Neighbour indices come from a KD-tree on the CPU (chunked
+    torch distances on other devices, `torch_neighbours`) and carry no gradient. The normal is the
+    covariance's smallest-eigenvalue eigenvector n0 (found without gradient),
     refined by one differentiable power step n = normalise((tr(C) I - C) n0): equal to n0 in value, but
     with gradients that stay finite when eigenvalues coincide (where eigh's backward divides by zero).
     Returns (normals (B, N, 3), valid (B, N)); fewer than 3 neighbours or a degenerate patch -> invalid.
     """
     B, N, _ = points.shape
-    workers = torch.get_num_threads()
-    pts_np = points.detach().cpu().numpy()
-    val_np = valid.detach().cpu().numpy()
-    idx = np.stack([knn_indices(pts_np[b], val_np[b], k, workers) for b in range(B)])
-    idx_t = torch.from_numpy(idx).to(points.device)
+    if points.device.type == "cpu":
+        workers = torch.get_num_threads()
+        pts_np = points.detach().numpy()
+        val_np = valid.detach().numpy()
+        idx = np.stack([knn_indices(pts_np[b], val_np[b], k, workers) for b in range(B)])
+        idx_t = torch.from_numpy(idx)
+    else:  # GPU: chunked torch distances on the device, no host round trip
+        idx_t = knn_indices_torch(points, valid, k)
     have = idx_t >= 0
     enough = have.sum(-1) >= 3
     gather = idx_t.clamp_min(0)

@@ -107,7 +107,7 @@ def test_real_kitti_pair_agrees_with_open3d():
                                reg.ICPConvergenceCriteria(max_iteration=30)).transformation
     ours = icp(torch.from_numpy(src).float()[None], torch.from_numpy(tgt).float()[None],
                config=IcpParams(iterations=30)).transform[0]
-    dt, dr = _errors(ours.double(), torch.from_numpy(ref))
+    dt, dr = _errors(ours.double(), torch.tensor(np.array(ref)))
     assert dt < 0.02 and dr < 0.2, (dt, dr)
     assert 0.3 < float(ours[0, 3]) < 1.2  # the car moves forward by about 0.7 m
 

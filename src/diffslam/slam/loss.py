@@ -11,6 +11,7 @@ import torch
 from diffslam.config.slam import SlamParams
 from diffslam.data.projection import SphericalProjection
 from diffslam.errors import DataError
+from diffslam.precision import float32
 from diffslam.slam import se3
 from diffslam.slam.odometry import odometry
 
@@ -38,6 +39,7 @@ def relative_se2_error(pred: torch.Tensor, ref: torch.Tensor, rotation_weight: f
     return (d * d * scale).mean(dim=(-1, -2))
 
 
+@float32  # under mixed precision the odometry and the poses stay float32
 def slam_loss(
     pred_scans: torch.Tensor,
     target_scans: torch.Tensor,

@@ -112,6 +112,17 @@ def test_real_kitti_pair_agrees_with_open3d():
     assert 0.3 < float(ours[0, 3]) < 1.2  # the car moves forward by about 0.7 m
 
 
+@pytest.mark.skipif(not KITTI.is_dir(), reason="KITTI sample data absent")
+def test_known_motions_of_a_real_kitti_scan_are_recovered():
+    cloud = torch.from_numpy(_kitti(0, 1.0)).float()
+    truths = [_pose(a, t, seed) for seed, (a, t) in enumerate(MOTIONS)]
+    sources = torch.stack([se3.transform_points(se3.inverse(p).float(), cloud) for p in truths])
+    result = icp(sources, cloud.expand(len(truths), -1, -1), config=IcpParams(iterations=30, max_distance=3.0))
+    for T, truth in zip(result.transform, truths, strict=True):
+        dt, dr = _errors(T, truth)
+        assert dt < 1e-4 and dr < 1e-3, (dt, dr)
+
+
 def _fd_setup():
     """A small float64 scene for finite differences: 16 x 64 organised scans and a moved source."""
     proj = SphericalProjection.uniform(16, 10.0, -30.0, 64)

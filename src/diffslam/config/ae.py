@@ -51,11 +51,14 @@ class ModelParams(Section):
 
 
 class SlamBranchParams(Section):
-    """How model outputs enter `slam_loss`: windows of contiguous scans, and a pixel stride to keep it cheap."""
+    """How model outputs enter `slam_loss` on SLAM epochs: the epoch's batches are non-overlapping windows of
+    `window` contiguous scans covering the training frames, `windows_per_batch` windows per batch (the ICP
+    pairs of all windows of a batch are solved together, so wide batches cost little more than narrow ones)."""
 
-    window: int = Field(4, ge=2, description="contiguous scans per SLAM window")
-    windows_per_batch: int = Field(2, ge=1)
-    max_windows_per_epoch: int = Field(4, ge=1, description="SLAM windows visited per SLAM epoch")
+    window: int = Field(3, ge=2, description="contiguous scans per SLAM window")
+    windows_per_batch: int = Field(8, ge=1)
+    max_windows_per_epoch: int | None = Field(None, ge=1, description="cap on the windows of a SLAM epoch "
+                                              "(None: all, so a SLAM epoch visits every frame as a baseline one)")
     pixel_stride: int = Field(2, ge=1, description="use every n-th row and column of the range image in the SLAM loss")
 
 

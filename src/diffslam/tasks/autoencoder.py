@@ -58,7 +58,7 @@ def load_training_data(params: Params) -> RangeSequences:
     bench = open_set(params.data.root, ae.dataset)
     names = list(bench.split("train"))
     each = frames_per_sequence(ae.max_train_frames, len(names))
-    sequences = load_sequences(bench, names)
+    sequences = load_sequences(bench, names, each)
     scale = normalising_scale(sequences, ae.preprocess, each)
     return build_range_sequences(sequences, bench.projection, ae.preprocess.crop[ae.dataset], ae.preprocess,
                                  scale, each)
@@ -110,7 +110,7 @@ def evaluate_autoencoder(params: Params, models_root: str | Path = "models") -> 
     device = resolve_device(params.runtime)
     bench = open_set(params.data.root, ae.dataset)
     runs = evaluation_runs(bench)
-    sequences = load_sequences(bench, runs)
+    sequences = load_sequences(bench, runs, ae.max_eval_frames)
     rows = []
     for variant in VARIANTS:
         for seed in ae.seeds:

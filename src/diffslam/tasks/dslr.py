@@ -57,7 +57,7 @@ def load_dslr_training(params: Params, dataset: str) -> RangeSequences:
     bench = open_set(params.data.root, dataset)
     names, _ = dslr_splits(bench, dataset)
     each = frames_per_sequence(dslr.max_train_frames, len(names))
-    sequences = load_sequences(bench, names)
+    sequences = load_sequences(bench, names, each)
     scale = normalising_scale(sequences, dslr.preprocess, each)
     return build_range_sequences(sequences, bench.projection, dslr.preprocess.crop[dataset], dslr.preprocess,
                                  scale, each)

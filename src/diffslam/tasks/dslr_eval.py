@@ -43,7 +43,7 @@ def evaluate_dslr_chamfer(params: Params, models_root: str | Path = "models") ->
     for dataset in dslr.datasets:
         bench = open_set(params.data.root, dataset)
         _, test = dslr_splits(bench, dataset)
-        sequences = load_sequences(bench, test)
+        sequences = load_sequences(bench, test, dslr.max_eval_frames)
         for variant in VARIANTS:
             for seed in dslr.seeds:
                 model, meta = load_translator(run_dir(models_root, dataset, variant, seed, model="dslr"), device)

@@ -18,7 +18,6 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import torch
-from evo.core.geometry import GeometryException
 
 from diffslam.atomic import atomic_path
 from diffslam.config import Params
@@ -55,7 +54,7 @@ def trajectory_errors(poses: np.ndarray, truth: np.ndarray, nav) -> dict:
     the report's `align` says so."""
     try:
         return trajectory_report(poses, truth, nav.align, nav.rpe_delta)
-    except GeometryException as err:
+    except DataError as err:
         log.warning("trajectory alignment '%s' impossible (%s); aligning at the origin", nav.align, err)
         return trajectory_report(poses, truth, "origin", nav.rpe_delta)
 

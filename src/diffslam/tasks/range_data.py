@@ -13,6 +13,7 @@ import numpy as np
 import torch
 
 from diffslam.config.ae import CropParams, PreprocessParams
+from diffslam.data.benchmark import Sequence, organise
 from diffslam.errors import DataError
 from diffslam.tasks.range_preprocess import RangeLayout, planar_maximum, to_polar
 
@@ -57,18 +58,28 @@ def frames_per_sequence(total: int, sequences: int) -> int:
     return max(1, -(-total // max(sequences, 1)))
 
 
-def load_sequences(benchmark, names: list[str]) -> list[tuple[str, object]]:
-    """[(name, Sequence)] of the named sequences of a `BenchmarkSet` (`diffslam.data.benchmark`)."""
+def _organised(benchmark, arrays: dict, prefix: str, keep: slice) -> np.ndarray:
+    """(T, H, W, 5) scans of the stored `prefix` ("dyn" or "sta") images, frames `keep`."""
+    return organise(arrays[f"{prefix}_range"][keep], arrays[f"{prefix}_intensity"][keep] / np.float32(255),
+                    benchmark.projection)
+
+
+def load_sequences(benchmark, names: list[str], max_frames: int | None = None) -> list[tuple[str, Sequence]]:
+    """[(name, Sequence)] of the named sequences of a `BenchmarkSet`, each cut to its first `max_frames` frames
+    before xyz is rebuilt (so only the frames used cost memory and time)."""
     out = []
     for name in names:
-        seq = benchmark.load(name)
-        if seq.dynamic.shape[0] == 0:
-            raise DataError(f"sequence '{name}' holds no frames")
-        out.append((name, seq))
+        arrays = benchmark.load_arrays(name)
+        keep = slice(0, max_frames)
+        if arrays["dyn_range"][keep].shape[0] == 0:
+            raise DataError(f"{benchmark.path}: sequence '{name}' holds no frames")
+        out.append((name, Sequence(name=name, dynamic=_organised(benchmark, arrays, "dyn", keep),
+                                   static=_organised(benchmark, arrays, "sta", keep), labels=arrays["labels"][keep],
+                                   poses=arrays["poses"][keep], elevation=arrays["elevation"][keep])))
     return out
 
 
-def normalising_scale(sequences: list[tuple[str, object]], params: PreprocessParams, max_frames_each: int) -> float:
+def normalising_scale(sequences: list[tuple[str, Sequence]], params: PreprocessParams, max_frames_each: int) -> float:
     """The global maximum (metres) of a training set: over its static and dynamic scans."""
     return max(
         max(planar_maximum(seq.static[:max_frames_each], params), planar_maximum(seq.dynamic[:max_frames_each], params))
@@ -76,7 +87,7 @@ def normalising_scale(sequences: list[tuple[str, object]], params: PreprocessPar
     )
 
 
-def build_range_sequences(sequences: list[tuple[str, object]], sensor, crop: CropParams, params: PreprocessParams,
+def build_range_sequences(sequences: list[tuple[str, Sequence]], sensor, crop: CropParams, params: PreprocessParams,
                           scale_m: float, max_frames_each: int) -> RangeSequences:
     """Preprocess the first `max_frames_each` frames of each (name, Sequence) with the layout of `sensor`."""
     dyn, sta, spans, poses = [], [], [], []

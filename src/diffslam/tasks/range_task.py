@@ -15,6 +15,7 @@ from torch import nn
 
 from diffslam.config.ae import SlamBranchParams
 from diffslam.config.slam import SlamParams
+from diffslam.errors import DataError
 from diffslam.tasks.range_data import RangeSequences
 from diffslam.tasks.range_losses import range_slam_loss, reconstruction_loss
 
@@ -50,6 +51,9 @@ class RangeTask:
             return
         starts = self.window_starts()
         order = starts[torch.randperm(len(starts), generator=generator)][: self.branch.max_windows_per_epoch]
+        if len(order) == 0:
+            raise DataError(f"no window of {self.branch.window} contiguous frames in the training sequences "
+                            f"{[name for name, _, _ in self.data.spans]}: use more frames per sequence")
         for group in order.split(self.branch.windows_per_batch):
             yield {"windows": group}
 

@@ -1,0 +1,132 @@
+"""AE_lidar: Caccia's preprocessing, the model, the SLAM branch, training on the schedule and Tables 4 / A2."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+import torch
+from range_fixtures import PROJECTION, make_sequence, make_set, small_params
+
+from diffslam.config import Params
+from diffslam.config.ae import CropParams, ModelParams, PreprocessParams, SlamBranchParams
+from diffslam.config.slam import SlamParams
+from diffslam.errors import DataError, ParamsError
+from diffslam.models.autoencoder import RangeAutoencoder
+from diffslam.paper import paper_value
+from diffslam.tasks.range_losses import chamfer_per_scan, range_slam_loss
+from diffslam.tasks.range_preprocess import RangeLayout, fill_row_holes, planar_maximum, to_polar
+
+CROP = CropParams(row_start=0, row_stop=8, column_step=2)
+PRE = PreprocessParams(min_planar_radius_m=1.0)
+
+
+def test_fill_row_holes_takes_the_nearest_valid_column():
+    polar = np.zeros((1, 2, 1, 6), np.float32)
+    polar[0, :, 0] = [[1, 0, 0, 0, 5, 0], [10, 0, 0, 0, 50, 0]]
+    valid = polar[:, 0] > 0
+    filled = fill_row_holes(polar, valid)
+    assert filled[0, 0, 0].tolist() == [1, 1, 1, 5, 5, 5]
+    assert filled[0, 1, 0].tolist() == [10, 10, 10, 50, 50, 50]
+    empty = fill_row_holes(np.zeros((1, 2, 1, 4), np.float32), np.zeros((1, 1, 4), bool))
+    assert not empty.any()
+
+
+def test_polar_round_trip_and_projective_association_are_exact():
+    seq = make_sequence("a", 2)
+    scale = planar_maximum(seq.static, PRE)
+    polar = to_polar(seq.static, CROP, PRE, scale)
+    assert polar.shape == (2, 2, 8, 32) and np.abs(polar).max() <= 1.0
+    layout = RangeLayout.from_sensor(PROJECTION, CROP, scale)
+    xyz = layout.to_xyz(torch.from_numpy(polar).double())
+    original = seq.static[:, :, ::2, :3]
+    valid = np.hypot(original[..., 0], original[..., 1]) >= PRE.min_planar_radius_m
+    assert np.allclose(xyz.numpy()[valid], original[valid], atol=1e-4)
+    row, col, _ = layout.projection.project(xyz)
+    assert (col == torch.arange(32)).all() and (row == torch.arange(8)[:, None]).all()
+
+
+def test_preprocessing_rejects_bad_scans():
+    seq = make_sequence("a", 1)
+    bad = seq.static.copy()
+    bad[0, 0, 0, 0] = np.nan
+    with pytest.raises(DataError, match="NaN"):
+        to_polar(bad, CROP, PRE, 10.0, "run 7")
+    with pytest.raises(DataError, match="exceed"):
+        to_polar(seq.static, CropParams(row_start=0, row_stop=40), PRE, 10.0)
+    with pytest.raises(DataError, match="no returns"):
+        planar_maximum(np.zeros((1, 4, 4, 5), np.float32), PRE)
+
+
+def test_autoencoder_shapes_and_size_check():
+    model = RangeAutoencoder(40, 256, ModelParams())
+    out = model(torch.randn(2, 2, 40, 256))
+    assert out.shape == (2, 2, 40, 256) and out.abs().max() <= 1
+    assert model.encode(torch.randn(2, 2, 40, 256)).shape == (2, ModelParams().latent)
+    with pytest.raises(ParamsError, match="does not divide"):
+        RangeAutoencoder(36, 256, ModelParams())
+
+
+def test_slam_branch_is_zero_at_the_target_and_differentiable():
+    seq = make_sequence("a", 3)
+    scale = planar_maximum(seq.static, PRE)
+    target = torch.from_numpy(to_polar(seq.static, CROP, PRE, scale))[None]
+    layout = RangeLayout.from_sensor(PROJECTION, CROP, scale)
+    branch = SlamBranchParams(window=3, pixel_stride=1)
+    assert float(range_slam_loss(target.clone(), target, layout, SlamParams(), branch)) == pytest.approx(0, abs=1e-8)
+    pred = (target + 0.003 * torch.randn_like(target, generator=torch.Generator().manual_seed(0))).requires_grad_()
+    loss = range_slam_loss(pred, target, layout, SlamParams(), branch)
+    loss.backward()
+    assert torch.isfinite(loss) and loss > 0 and pred.grad.abs().sum() > 0
+
+
+def test_chamfer_per_scan_is_zero_for_identical_scans_and_grows_with_error():
+    seq = make_sequence("a", 2)
+    scale = planar_maximum(seq.static, PRE)
+    target = torch.from_numpy(to_polar(seq.static, CROP, PRE, scale))
+    layout = RangeLayout.from_sensor(PROJECTION, CROP, scale)
+    assert np.allclose(chamfer_per_scan(target, target, layout), 0)
+    small, large = (chamfer_per_scan(target * f, target, layout) for f in (1.01, 1.05))
+    assert (small > 0).all() and (large > small).all()
+
+
+@pytest.fixture(scope="module")
+def ae_runs(tmp_path_factory):
+    from diffslam.tasks.autoencoder import train_autoencoder
+
+    root = tmp_path_factory.mktemp("ae")
+    make_set(root / "data", "carla64", {"train": ["00", "01"], "val": ["08"], "test": ["09", "10"], "slam": ["0"]})
+    params = Params.model_validate(small_params(root / "data"))
+    for variant in ("baseline", "slam"):
+        train_autoencoder(params, variant, 0, root / "models", root / "metrics")
+    return root, params
+
+
+def test_training_follows_the_schedule(ae_runs):
+    root, _ = ae_runs
+    slam = pd.read_csv(root / "metrics/curves/ae/carla64/slam/seed0.csv")
+    base = pd.read_csv(root / "metrics/curves/ae/carla64/baseline/seed0.csv")
+    assert slam["slam"].tolist() == [0, 1, 1] and base["slam"].tolist() == [0, 0, 0]
+    assert slam["loss_slam"].iloc[1:].notna().all() and base["loss_slam"].isna().all()
+    assert (root / "models/ae/carla64/slam/seed0/model.pt").is_file()
+
+
+def test_evaluation_writes_tables_with_the_papers_keys(ae_runs):
+    from diffslam.tasks.autoencoder import chamfer_summary, evaluate_autoencoder, write_autoencoder_tables
+
+    root, params = ae_runs
+    records = evaluate_autoencoder(params, root / "models")
+    tables = write_autoencoder_tables(records, root / "tables", root / "records")
+    t4 = pd.read_csv(root / "tables/table4_ae_chamfer.csv", dtype={"run": str})
+    assert set(t4["run"]) == {"avg_9_14"} and t4["paper"].notna().all()
+    a2 = tables["tableA2"]
+    assert set(a2["run"]) == {"08", "09", "10"} and (a2["mean"] > 0).all()
+    assert a2.loc[a2["run"] == "08", "paper"].notna().all()
+    by_seed = records[records["table"] == "tableA2"].groupby("variant")["value"]
+    summary = chamfer_summary(records)
+    for variant in ("baseline", "slam"):
+        runs = summary[variant]["seed0"]
+        assert runs["avg_9_14"] == pytest.approx(np.mean([runs["per_run"]["09"], runs["per_run"]["10"]]))
+        assert runs["avg_8_14"] == pytest.approx(by_seed.get_group(variant).mean())
+    assert paper_value("table4", "carla64", "avg_9_14", "chamfer", "slam") == 2.83
+    assert (root / "records/table4_ae_chamfer.csv").is_file()

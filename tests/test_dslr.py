@@ -1,0 +1,104 @@
+"""DSLR: the pair discriminator, the three stages (frozen parts stay frozen), Tables 2, A1 and 3 end to end."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+import torch
+from range_fixtures import make_set, small_params
+
+from diffslam.config import Params
+from diffslam.config.ae import ModelParams
+from diffslam.config.dslr import DiscriminatorParams
+from diffslam.errors import DataError
+from diffslam.models.autoencoder import RangeAutoencoder
+from diffslam.models.dslr import DSLR, PairDiscriminator
+from diffslam.tasks.dslr import dslr_splits
+
+
+def test_dslr_modules_shapes_and_encoder_copy():
+    ae = RangeAutoencoder(8, 32, ModelParams(base_channels=4, latent=8))
+    model = DSLR(ae, PairDiscriminator(8, DiscriminatorParams()))
+    x = torch.randn(3, 2, 8, 32)
+    assert model.translate(x).shape == x.shape
+    assert model.discriminator(ae.encode(x), ae.encode(x)).shape == (3,)
+    with torch.no_grad():
+        for p in ae.encoder.parameters():
+            p.add_(1.0)
+    model.start_adversarial()
+    model.eval()
+    assert torch.allclose(model.dynamic_encoder(x), ae.encode(x))
+
+
+class _FakeSet:
+    def __init__(self, splits):
+        self.splits = splits
+
+    def split(self, name):
+        return self.splits[name]
+
+
+def test_kitti_split_trains_on_every_sequence_but_08():
+    bench = _FakeSet({"train": ["00", "02", "08", "10"], "test": ["01", "05"]})
+    assert dslr_splits(bench, "kitti") == (["00", "01", "02", "05", "10"], ["08"])
+    assert dslr_splits(bench, "carla64") == (["00", "02", "08", "10"], ["01", "05"])
+    with pytest.raises(DataError, match="08"):
+        dslr_splits(_FakeSet({"train": ["00"], "test": ["01"]}), "kitti")
+
+
+@pytest.fixture(scope="module")
+def dslr_runs(tmp_path_factory):
+    from diffslam.tasks.dslr import pretrain, train_adversarial
+
+    root = tmp_path_factory.mktemp("dslr")
+    make_set(root / "data", "carla64", {"train": ["00", "01"], "val": ["08"], "test": ["09", "10"], "slam": ["0"]},
+             frames=8)
+    params = Params.model_validate(small_params(root / "data"))
+    pretrain(params, "carla64", 0, root / "models", root / "metrics")
+    for variant in ("baseline", "slam"):
+        train_adversarial(params, "carla64", variant, 0, root / "models", root / "metrics")
+    return root, params
+
+
+def test_adversarial_stage_trains_only_the_dynamic_encoder(dslr_runs):
+    from diffslam.tasks.dslr import load_translator
+    from diffslam.train import load_model_state
+
+    root, _ = dslr_runs
+    ae_state, _ = load_model_state(root / "models/dslr/carla64/pretrain/seed0/autoencoder")
+    model, meta = load_translator(root / "models/dslr/carla64/slam/seed0", torch.device("cpu"))
+    for key, value in model.autoencoder.state_dict().items():
+        assert torch.equal(value, ae_state[key]), key
+    moved = [not torch.equal(v, ae_state[f"encoder.{k}"]) for k, v in model.dynamic_encoder.state_dict().items()
+             if v.is_floating_point()]
+    assert any(moved)
+    curves = pd.read_csv(root / "metrics/curves/dslr/carla64/slam/seed0.csv")
+    assert curves["slam"].tolist() == [0, 1, 1] and curves["loss_slam"].iloc[1:].notna().all()
+    assert "loss_adversarial" in curves and meta["variant"] == "slam"
+    disc = pd.read_csv(root / "metrics/curves/dslr/carla64/pretrain/seed0_discriminator.csv")
+    assert "loss_accuracy" in disc
+
+
+def test_chamfer_and_navigation_tables(dslr_runs):
+    from diffslam.tasks.dslr_eval import evaluate_dslr_chamfer, write_dslr_chamfer_tables
+    from diffslam.tasks.dslr_navigation import navigate_dslr, write_navigation_table
+
+    root, params = dslr_runs
+    tables = write_dslr_chamfer_tables(evaluate_dslr_chamfer(params, root / "models"), root / "tables",
+                                       root / "records")
+    t2, a1 = tables["table2"], tables["tableA1"]
+    assert set(t2["run"]) == {"avg_9_14"} and t2["paper"].notna().all()
+    assert set(a1["run"]) == {"09", "10"} and (a1["mean"] > 0).all()
+    for variant in ("baseline", "slam"):
+        runs = a1.loc[a1["variant"] == variant, "mean"]
+        assert t2.loc[t2["variant"] == variant, "mean"].item() == pytest.approx(runs.mean())
+    records, reports = navigate_dslr(params, root / "models", root / "traj")
+    t3 = write_navigation_table(records, root / "tables", root / "records")
+    assert set(t3["variant"]) == {"baseline", "slam", "dynamic_input", "true_static"}
+    assert set(t3["metric"]) == {"ate", "rpe_trans", "rpe_rot"} and np.isfinite(t3["mean"]).all()
+    assert t3.loc[t3["variant"] == "slam", "paper"].notna().all()
+    folder = root / "traj/carla64/0"
+    for name in ("ground_truth", "dynamic_input", "true_static", "baseline_seed0", "slam_seed0"):
+        assert np.loadtxt(folder / f"{name}.txt").shape == (8, 12)
+    assert reports["carla64"]["0"]["slam_seed0"]["poses"] == 8

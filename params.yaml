@@ -149,6 +149,8 @@ gndnet:
   slam:
     window: 4                 # contiguous (every frame_step-th) scans per SLAM window
     windows_per_batch: 1
+    row_stride: 2             # the SLAM branch's range images: every 2nd beam, every 4th column
+    col_stride: 4
   training:                   # the paper: 150 epochs, warm-up 15, k 5; GndNet: SGD 0.01, StepLR(15, 0.8)
     epochs: 8
     warmup_epochs: 2
@@ -163,9 +165,84 @@ gndnet:
       lr_step_epochs: 4
       lr_decay: 0.8
       grad_clip: null
-dslr: {}
-ae: {}
-navigation: {}
+dslr:
+  datasets: [carla64, ard16, kitti]   # kitti: trains on every sequence but 08, tests on 08 (the paper)
+  seeds: [0, 1, 2]
+  max_train_frames: 128       # in all; the first frames of each training sequence (contiguous, for SLAM windows)
+  max_eval_frames: 40         # first frames of each test run for the Chamfer distance
+  adversarial_weight: 0.01    # weight of the adversarial BCE beside the L1 to the paired static scan
+  preprocess:                 # Caccia: rows 5:45, every 2nd column -> 40 x 256; ARD-16: 16 x 512
+    crop:
+      carla64: {row_start: 5, row_stop: 45, column_step: 2}
+      kitti: {row_start: 5, row_stop: 45, column_step: 2}
+      ard16: {row_start: 0, row_stop: 16, column_step: 2}
+    min_planar_radius_m: 2.65
+    max_range_m: 80.0
+    fill_holes: true
+  model: {base_channels: 8, stages: 3, latent: 32}   # DSLR's own: base 64, latent 160
+  discriminator: {hidden: 64, layers: 2}
+  autoencoder:                # stage 1 (no SLAM)
+    epochs: 4
+    warmup_epochs: 4
+    slam_every: 1
+    gamma: 0.0
+    batch_size: 8
+    optimiser: {name: adam, lr: 0.001, momentum: 0.0, weight_decay: 0.0, lr_step_epochs: 1000, lr_decay: 1.0,
+                grad_clip: null}
+  pair_discriminator:         # stage 2 (no SLAM)
+    epochs: 2
+    warmup_epochs: 2
+    slam_every: 1
+    gamma: 0.0
+    batch_size: 8
+    optimiser: {name: adam, lr: 0.001, momentum: 0.0, weight_decay: 0.0, lr_step_epochs: 1000, lr_decay: 1.0,
+                grad_clip: null}
+  training:                   # stage 3, adversarial; the paper: 50 epochs, warm-up 15, k 5 (7 SLAM epochs)
+    epochs: 6
+    warmup_epochs: 2
+    slam_every: 2
+    gamma: 1.0
+    batch_size: 8
+    optimiser: {name: adam, lr: 0.001, momentum: 0.0, weight_decay: 0.0, lr_step_epochs: 1000, lr_decay: 1.0,
+                grad_clip: null}
+  slam: {window: 3, windows_per_batch: 8, max_windows_per_epoch: null, pixel_stride: 2}
+ae:
+  dataset: carla64
+  scans: dynamic              # the autoencoder reconstructs (and its SLAM loss compares with) the dynamic scans
+  seeds: [0, 1, 2]
+  max_train_frames: 192
+  max_eval_frames: 40
+  preprocess:
+    crop:
+      carla64: {row_start: 5, row_stop: 45, column_step: 2}
+      kitti: {row_start: 5, row_stop: 45, column_step: 2}
+      ard16: {row_start: 0, row_stop: 16, column_step: 2}
+    min_planar_radius_m: 2.65
+    max_range_m: 80.0
+    fill_holes: true
+  model: {base_channels: 8, stages: 3, latent: 32}   # Caccia: base 64, latent 128-512
+  training:                   # the paper: SLAM every 10th epoch
+    epochs: 10
+    warmup_epochs: 4
+    slam_every: 3
+    gamma: 1.0
+    batch_size: 8
+    optimiser: {name: adam, lr: 0.001, momentum: 0.0, weight_decay: 0.0, lr_step_epochs: 1000, lr_decay: 1.0,
+                grad_clip: null}
+  slam: {window: 3, windows_per_batch: 8, max_windows_per_epoch: null, pixel_stride: 2}
+navigation:                   # KISS-ICP on DSLR's translations of each SLAM run (Table 3)
+  runs:
+    carla64: ['0', '1', '2', '3']
+    ard16: ['3']
+  max_frames: 150             # first frames of each run
+  max_range_m: 80.0
+  min_range_m: 2.0
+  voxel_size_m: 1.0
+  max_points_per_voxel: 20
+  initial_threshold_m: 2.0
+  min_motion_th_m: 0.1
+  rpe_delta: 1
+  align: se3
 ablations:                    # one factor at a time around the values above; the slam variant of `model`
   model: gndnet
   seeds: [0]

@@ -18,7 +18,7 @@ class NavigationParams(Section):
         default_factory=lambda: {"carla64": ["0", "1", "2", "3"], "ard16": ["3"]},
         description="SLAM runs per dataset",
     )
-    max_frames: int = Field(400, ge=2, description="frames of each run given to KISS-ICP (the first ones)")
+    max_frames: int = Field(150, ge=2, description="frames of each run given to KISS-ICP (the first ones)")
     max_range_m: float = Field(80.0, gt=0)
     min_range_m: float = Field(2.0, ge=0)
     voxel_size_m: float = Field(1.0, gt=0, description="KISS-ICP map voxel; its default is max_range / 100")

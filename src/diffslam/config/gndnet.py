@@ -62,15 +62,21 @@ class GndNetSelectionParams(Section):
 
 
 class GndNetSlamParams(Section):
-    """Windows of contiguous training scans for the SLAM loss (contiguous after taking every `frame_step`-th)."""
+    """Windows of contiguous training scans for the SLAM loss (contiguous after taking every `frame_step`-th).
+
+    The SLAM branch's range images keep every `row_stride`-th beam and `col_stride`-th column (1, 1: the
+    full scan), which bounds the odometry's cost per window.
+    """
 
     window: int = Field(4, ge=2)
     windows_per_batch: int = Field(1, ge=1)
+    row_stride: int = Field(2, ge=1)
+    col_stride: int = Field(4, ge=1)
 
 
 def _default_training() -> TrainingParams:
     return TrainingParams(epochs=8, warmup_epochs=2, slam_every=2, gamma=1.0, batch_size=4,
-                          optimiser=OptimiserParams(lr=0.01, lr_step_epochs=4, lr_decay=0.8))
+                          optimiser=OptimiserParams(name="adam", lr=0.003, lr_step_epochs=4, lr_decay=0.8))
 
 
 class GndNetParams(Section):

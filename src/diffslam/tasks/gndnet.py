@@ -19,7 +19,7 @@ from diffslam.config.gndnet import GndNetParams, GndNetSelectionParams
 from diffslam.config.slam import SlamParams
 from diffslam.data.projection import SphericalProjection
 from diffslam.models.gndnet import GndNet
-from diffslam.slam import slam_loss
+from diffslam.slam import odometry, slam_loss
 from diffslam.tasks.ground_frames import GroundFrame, pillar_batch
 
 
@@ -75,6 +75,7 @@ class GndNetTask:
         self.params, self.slam_params, self.projection = params, slam, projection
         self.frames, self.sequences = frames, sequences
         self.model = GndNet(params.model).to(device)
+        self._reference: dict[tuple[int, ...], torch.Tensor] = {}
 
     def windows(self) -> list[list[int]]:
         """Non-overlapping windows of `slam.window` contiguous frames inside each sequence."""
@@ -103,16 +104,40 @@ class GndNetTask:
         pred = self.predict(frames)
         terms = elevation_loss(pred, torch.stack([f.elevation for f in frames]), self.params)
         if slam:
-            terms["slam"] = self.slam_term(frames, pred)
+            terms["slam"] = self.slam_term(batch, pred)
         return terms
 
-    def slam_term(self, frames: list[GroundFrame], pred: torch.Tensor) -> torch.Tensor:
-        """L_slam of consecutive windows of `slam.window` frames with their predicted elevation."""
+    def slam_scans(self, batch: list[int], pred: torch.Tensor
+                   ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, SphericalProjection | None]:
+        """Windows of the batch for `slam_loss`: scans (B, T, h, w, 3) (strided range images; (B, T, N, 3)
+        clouds without a projection), predicted and true non-ground weights, and the strided projection."""
+        frames = [self.frames[i] for i in batch]
         points, w_pred, w_true = slam_scans(frames, pred, self.params.selection)
+        t, shape = self.params.slam.window, frames[0].image_shape
+        if self.projection is None or shape is None:
+            return (points.reshape(-1, t, points.shape[1], 3), w_pred.reshape(-1, t, points.shape[1]),
+                    w_true.reshape(-1, t, points.shape[1]), None)
+        rs, cs = self.params.slam.row_stride, self.params.slam.col_stride
+        width = shape[1] // cs
+
+        def strided(x: torch.Tensor) -> torch.Tensor:
+            return x.reshape(-1, t, *shape, *x.shape[2:])[:, :, ::rs, cs // 2::cs][:, :, :, :width]
+
+        projection = SphericalProjection(self.projection.elevation_deg[::rs], width)
+        return strided(points), strided(w_pred), strided(w_true), projection
+
+    def slam_term(self, batch: list[int], pred: torch.Tensor) -> torch.Tensor:
+        """L_slam of the batch's consecutive windows of `slam.window` frames with their predicted elevation.
+        The reference trajectories (odometry on the true non-ground points) do not depend on the model and
+        are computed once per window, then reused."""
+        scans, w_pred, w_true, projection = self.slam_scans(batch, pred)
         t = self.params.slam.window
-        shape = frames[0].image_shape
-        organised = self.projection is not None and shape is not None
-        tail = (*shape, 3) if organised else (points.shape[1], 3)
-        scans = points.reshape(-1, t, *tail)
-        return slam_loss(scans, scans, w_pred.reshape(scans.shape[:-1]), w_true.reshape(scans.shape[:-1]),
-                         config=self.slam_params, projection=self.projection if organised else None)
+        keys = [tuple(batch[k:k + t]) for k in range(0, len(batch), t)]
+        missing = [i for i, key in enumerate(keys) if key not in self._reference]
+        if missing:
+            with torch.no_grad():
+                ref = odometry(scans[missing], w_true[missing], config=self.slam_params, projection=projection)
+            self._reference.update({keys[i]: r for i, r in zip(missing, ref, strict=True)})
+        reference = torch.stack([self._reference[key] for key in keys])
+        return slam_loss(scans, scans, w_pred, w_true, config=self.slam_params, projection=projection,
+                         reference=reference)

@@ -65,20 +65,25 @@ def data_record(bset: BenchmarkSet, split: str) -> dict:
             "split": split, "sequences": bset.split(split)}
 
 
+def build_task(params: Params, device: torch.device) -> tuple[GndNetTask, BenchmarkSet]:
+    """The training task on the train split (every `frame_step`-th scan), model built from the current
+    torch seed (call `seed_everything` first)."""
+    bset = open_gndnet_set(params)
+    frames, spans = load_frames(bset, bset.split("train"), params.gndnet, params.gndnet.frame_step, device)
+    log.info("gndnet: %d training frames (every %d-th scan) of %d sequences on %s", len(frames),
+             params.gndnet.frame_step, len(spans), device)
+    return GndNetTask(params.gndnet, params.slam, frames, spans, bset.projection, device), bset
+
+
 def train_gndnet(params: Params, variant: str, seed: int, out_dir: str | Path, *,
                  curves_path: str | Path | None = None, resume: bool = False) -> FitResult:
     """Train GndNet `variant` ("baseline" or "slam") with `seed` on the train split into `out_dir`."""
     if variant not in VARIANTS:
         raise ParamsError(f"variant '{variant}': expected one of {VARIANTS}")
-    device = resolve_device(params.runtime)
-    bset = open_gndnet_set(params)
-    frames, spans = load_frames(bset, bset.split("train"), params.gndnet, params.gndnet.frame_step, device)
-    log.info("gndnet: %d training frames (every %d-th scan) of %d sequences on %s", len(frames),
-             params.gndnet.frame_step, len(spans), device)
     seed_everything(seed)
-    task = GndNetTask(params.gndnet, params.slam, frames, spans, bset.projection, device)
+    task, bset = build_task(params, resolve_device(params.runtime))
     meta = {"model": "gndnet", "variant": variant, "gndnet": params.gndnet.model_dump(),
-            "slam": params.slam.model_dump(), "data": data_record(bset, "train"), "train_frames": len(frames)}
+            "slam": params.slam.model_dump(), "data": data_record(bset, "train"), "train_frames": len(task.frames)}
     return fit(task, params.gndnet.training, out_dir, seed=seed, use_slam=variant == "slam", resume=resume,
                curves_path=curves_path, meta=meta, desc=f"gndnet {variant} seed {seed}")
 

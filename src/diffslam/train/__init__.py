@@ -24,7 +24,7 @@ from diffslam.train.checkpoint import load_model_state
 from diffslam.train.device import resolve_device
 from diffslam.train.schedule import build_optimiser, is_slam_epoch, slam_epochs
 from diffslam.train.seeding import derive_seed, seed_everything
-from diffslam.train.trainer import FitResult, TrainTask, fit
+from diffslam.train.trainer import FitResult, TrainTask, fit, train_epoch
 
 __all__ = ["FitResult", "TrainTask", "build_optimiser", "derive_seed", "fit", "is_slam_epoch",
-           "load_model_state", "resolve_device", "seed_everything", "slam_epochs"]
+           "load_model_state", "resolve_device", "seed_everything", "slam_epochs", "train_epoch"]

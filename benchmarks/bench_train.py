@@ -1,0 +1,68 @@
+"""Time of a baseline epoch and of a SLAM epoch of a model's training, measured in one run, and their ratio.
+
+    python benchmarks/bench_train.py gndnet [--params params.yaml] [--epochs-each 1]
+
+Each model registers a builder `params, device -> (task, TrainingParams)` in `BUILDERS`; the benchmark
+trains the same task for `--epochs-each` baseline epochs, then as many SLAM epochs (L_model + gamma *
+L_slam), and prints the mean seconds of each and the ratio SLAM / baseline (target: at most 2).
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import time
+from collections.abc import Callable
+
+import torch
+
+from diffslam.config import DEFAULT_PARAMS, Params, load_params
+from diffslam.config.training import TrainingParams
+from diffslam.train import TrainTask, build_optimiser, resolve_device, seed_everything, train_epoch
+
+
+def _gndnet(params: Params, device: torch.device) -> tuple[TrainTask, TrainingParams]:
+    from diffslam.tasks.gndnet_pipeline import build_task
+
+    return build_task(params, device)[0], params.gndnet.training
+
+
+BUILDERS: dict[str, Callable[[Params, torch.device], tuple[TrainTask, TrainingParams]]] = {"gndnet": _gndnet}
+
+
+def time_epochs(task: TrainTask, training: TrainingParams, epochs_each: int) -> dict[str, list[float]]:
+    """Seconds of each of `epochs_each` baseline epochs, then of as many SLAM epochs, on one optimiser."""
+    optimiser, _ = build_optimiser(task.model.parameters(), training.optimiser)
+    times: dict[str, list[float]] = {"baseline": [], "slam": []}
+    for kind in ("baseline", "slam"):
+        for epoch in range(epochs_each):
+            generator = seed_everything(epoch)
+            tic = time.perf_counter()
+            train_epoch(task, optimiser, training, kind == "slam", generator)
+            times[kind].append(time.perf_counter() - tic)
+    return times
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("model", choices=sorted(BUILDERS))
+    parser.add_argument("--params", default=str(DEFAULT_PARAMS))
+    parser.add_argument("--epochs-each", type=int, default=1)
+    args = parser.parse_args(argv)
+    params = load_params(args.params)
+    device = resolve_device(params.runtime)
+    seed_everything(0)
+    task, training = BUILDERS[args.model](params, device)
+    times = time_epochs(task, training, args.epochs_each)
+    base, slam = statistics.mean(times["baseline"]), statistics.mean(times["slam"])
+    print(f"model {args.model}  device {device}  torch threads {torch.get_num_threads()}  "
+          f"epochs each {args.epochs_each}")
+    print(f"baseline epoch   {base:8.2f} s")
+    print(f"SLAM epoch       {slam:8.2f} s")
+    print(f"ratio SLAM/base  {slam / base:8.2f}   (target <= 2)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

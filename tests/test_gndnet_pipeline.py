@@ -1,0 +1,178 @@
+"""GndNet end to end on a tiny prepared set: the SLAM loss's gradient, batches, training, resume,
+evaluation, Table 1 and the commands; the GndNet sample data when present."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+import torch
+import yaml
+from gndnet_fixtures import GRID, PROJECTION, tiny_sequence
+from typer.testing import CliRunner
+
+from diffslam.cli import app
+from diffslam.config import Params
+from diffslam.config.gndnet import GndNetGridParams, GndNetParams
+from diffslam.config.slam import SlamParams
+from diffslam.config.training import TrainingParams
+from diffslam.data.benchmark import Sequence, save_sequence, write_meta
+from diffslam.data.frame import GROUND, STATIC
+from diffslam.data.gndnet_format import load_gndnet_frames
+from diffslam.models.gndnet import GndNet
+from diffslam.tables import COLUMNS
+from diffslam.tasks.gndnet import GndNetTask
+from diffslam.tasks.gndnet_eval import evaluate_frames, summarise
+from diffslam.tasks.gndnet_pipeline import evaluate_gndnet, train_gndnet, write_table1
+from diffslam.tasks.ground_frames import frames_from_sequence, make_frame, model_grid, pillar_batch
+from diffslam.train import seed_everything
+
+SAMPLE = Path(__file__).resolve().parents[2] / "shared" / "data" / "gndnet-sample"
+TINY_GRID = GndNetGridParams(x_min=-8, x_max=8, y_min=-8, y_max=8, z_min=-4, z_max=3)
+
+
+def _gndnet(**training) -> GndNetParams:
+    defaults = {"epochs": 3, "warmup_epochs": 1, "slam_every": 1, "batch_size": 2}
+    return GndNetParams(grid=TINY_GRID, seeds=[0, 1], frame_step=1,
+                        model={"pillar_channels": 4, "widths": [4, 8]},
+                        slam={"window": 3, "row_stride": 1, "col_stride": 2},
+                        training=TrainingParams(**{**defaults, **training}))
+
+
+def _task(selection: str = "soft") -> GndNetTask:
+    params = GndNetParams.model_validate({**_gndnet().model_dump(), "selection": {"mode": selection}})
+    frames = frames_from_sequence(tiny_sequence(frames=6), GRID, params.grid, 1)
+    seed_everything(0)
+    return GndNetTask(params, SlamParams(icp={"iterations": 4}), frames, [(0, 3), (3, 6)], PROJECTION)
+
+
+@pytest.mark.parametrize("selection", ["soft", "hard"])
+def test_slam_loss_alone_reaches_the_elevation_head_only_with_soft_selection(selection):
+    task = _task(selection)
+    batch = task.batches(True, torch.Generator().manual_seed(0))[0]
+    pred = task.predict([task.frames[i] for i in batch])
+    loss = task.slam_term(batch, pred)
+    assert torch.isfinite(loss) and float(loss.detach()) > 0
+    (grad,) = torch.autograd.grad(loss, task.model.head.weight)
+    if selection == "soft":
+        assert float(grad.abs().sum()) > 0
+    else:
+        assert torch.equal(grad, torch.zeros_like(grad))
+
+
+def test_slam_batches_are_contiguous_windows_inside_sequences():
+    task = _task()
+    windows = task.batches(True, torch.Generator().manual_seed(3))
+    assert sorted(map(tuple, windows)) == [(0, 1, 2), (3, 4, 5)]
+    frames = task.batches(False, torch.Generator().manual_seed(3))
+    assert sorted(i for b in frames for i in b) == list(range(6)) and max(map(len, frames)) == 2
+
+
+def _write_set(root: Path) -> None:
+    set_dir = root / "kitti"
+    names = {"train": ["00", "02"], "test": ["01"]}
+    for i, name in enumerate(names["train"] + names["test"]):
+        seq = tiny_sequence(name, frames=6, seed=i)
+        save_sequence(set_dir / f"{name}.npz", Sequence(name, seq.dynamic, seq.dynamic, seq.labels, seq.poses,
+                                                        seq.elevation))
+    write_meta(set_dir, {"source": "synthetic", "sensor": {"elevation_deg": list(PROJECTION.elevation_deg),
+                                                           "width": PROJECTION.width},
+                         "grid": {"x_min": GRID.x_min, "x_max": GRID.x_max, "y_min": GRID.y_min,
+                                  "y_max": GRID.y_max, "cell": GRID.cell},
+                         "splits": names, "frames": {n: 6 for n in names["train"] + names["test"]}})
+
+
+@pytest.fixture(scope="module")
+def tiny_params(tmp_path_factory) -> Params:
+    root = tmp_path_factory.mktemp("bench")
+    _write_set(root)
+    gndnet = _gndnet()
+    return Params.model_validate({"data": {"root": str(root)}, "gndnet": gndnet.model_dump(),
+                                  "slam": {"icp": {"iterations": 3}}})
+
+
+def test_train_evaluate_and_table1(tiny_params, tmp_path):
+    files = []
+    for variant in ("baseline", "slam"):
+        for seed in (0, 1):
+            run = tmp_path / variant / f"seed{seed}"
+            result = train_gndnet(tiny_params, variant, seed, run, curves_path=tmp_path / f"{variant}{seed}.csv")
+            assert result.curves["slam"].tolist() == ([0, 1, 1] if variant == "slam" else [0, 0, 0])
+            out = evaluate_gndnet(tiny_params, run, tmp_path / f"{variant}_seed{seed}.json")
+            assert out["metrics"]["frames"] == 6 and out["data"]["source"] == "synthetic"
+            assert 0 <= out["metrics"]["miou"] <= 1 and out["metrics"]["mse"] >= 0
+            files.append(tmp_path / f"{variant}_seed{seed}.json")
+    table = write_table1(files, tmp_path / "table1.csv", tmp_path / "records.csv")
+    assert list(pd.read_csv(tmp_path / "table1.csv").columns) == COLUMNS
+    assert set(table["metric"]) == {"mse", "miou", "precision", "recall", "frames"}
+    assert (table["n_seeds"] == 2).all() and table["paper"].notna().all()
+    frames = table[(table["metric"] == "frames") & (table["variant"] == "slam")]
+    assert float(frames["mean"].iloc[0]) == 6 and float(frames["paper"].iloc[0]) == 6554
+    assert len(pd.read_csv(tmp_path / "records.csv")) == 20
+
+
+def test_gndnet_resume_is_identical_to_an_uninterrupted_run(tiny_params, tmp_path, monkeypatch):
+    straight = train_gndnet(tiny_params, "slam", 0, tmp_path / "a").curves
+    original = GndNetTask.batches
+    calls = {"n": 0}
+
+    def killed_in_epoch_3(self, slam, generator):
+        calls["n"] += 1
+        if calls["n"] == 3:
+            raise KeyboardInterrupt("simulated kill")
+        return original(self, slam, generator)
+
+    monkeypatch.setattr(GndNetTask, "batches", killed_in_epoch_3)
+    with pytest.raises(KeyboardInterrupt):
+        train_gndnet(tiny_params, "slam", 0, tmp_path / "b")
+    monkeypatch.setattr(GndNetTask, "batches", original)
+    resumed = train_gndnet(tiny_params, "slam", 0, tmp_path / "b", resume=True).curves
+    a = torch.load(tmp_path / "a" / "model.pt", weights_only=False)["state_dict"]
+    b = torch.load(tmp_path / "b" / "model.pt", weights_only=False)["state_dict"]
+    assert all(torch.equal(a[k], b[k]) for k in a)
+    cols = ["loss_total", "loss_model", "loss_slam"]
+    pd.testing.assert_frame_equal(straight[cols], resumed[cols])
+
+
+def test_commands_train_evaluate_table1(tiny_params, tmp_path):
+    params_file = tmp_path / "params.yaml"
+    params_file.write_text(yaml.safe_dump(tiny_params.model_dump()))
+    runner = CliRunner()
+    run = tmp_path / "run"
+    res = runner.invoke(app, ["train", "gndnet", "--variant", "baseline", "--seed", "0", "--out", str(run),
+                              "--params", str(params_file)])
+    assert res.exit_code == 0, res.output
+    res = runner.invoke(app, ["evaluate", "gndnet", "--run", str(run), "--out", str(tmp_path / "m.json"),
+                              "--params", str(params_file)])
+    assert res.exit_code == 0 and "miou=" in res.output, res.output
+    res = runner.invoke(app, ["table1", str(tmp_path / "m.json"), "--out", str(tmp_path / "t.csv"),
+                              "--records", str(tmp_path / "r.csv")])
+    assert res.exit_code == 0 and (tmp_path / "t.csv").is_file(), res.output
+    res = runner.invoke(app, ["train", "gndnet", "--variant", "other", "--seed", "0", "--out", str(run),
+                              "--params", str(params_file)])
+    assert res.exit_code != 0
+
+
+@pytest.mark.skipif(not SAMPLE.is_dir(), reason="GndNet sample data not present")
+def test_forward_and_metrics_on_the_gndnet_sample():
+    grid = GndNetGridParams(x_min=-50, x_max=50, y_min=-50, y_max=50, z_min=-4, z_max=4)  # GndNet's own grid
+    frames = []
+    for f in load_gndnet_frames(SAMPLE, limit=2):
+        # the sample has no per-point labels: label points by the published elevation (ground within tau)
+        ix, iy, inside = model_grid(grid).cell_index(f.points)
+        h = np.where(inside, f.elevation[ix.clip(0, 99), iy.clip(0, 99)], np.nan)
+        labels = np.where(f.points[:, 2] <= h + 0.2, GROUND, STATIC).astype(np.int8)
+        frames.append(make_frame(f.points, labels, f.elevation, grid, None, f.source))
+    seed_everything(0)
+    model = GndNet(GndNetParams().model).eval()
+    with torch.no_grad():
+        pred = model(pillar_batch(frames, grid))
+    assert pred.shape == (2, 100, 100) and torch.isfinite(pred).all()
+    truth = summarise(evaluate_frames(lambda fs: torch.stack([f.elevation for f in fs]), frames, 0.2))
+    assert truth["mse"] == 0 and truth["miou"] > 0.99 and truth["frames"] == 2
+    untrained = summarise(evaluate_frames(lambda fs: model(pillar_batch(fs, grid)), frames, 0.2))
+    assert untrained["mse"] > 0 and 0 <= untrained["miou"] <= 1
+    ground_share = np.mean([float((f.labels == GROUND).float().mean()) for f in frames])
+    assert 0.3 < ground_share < 0.9  # the sample's elevation grid matches its ground points

@@ -10,7 +10,7 @@ from typer.testing import CliRunner
 from diffslam.cli import app
 from diffslam.config import Params, load_params
 from diffslam.errors import ParamsError
-from diffslam.profiles import apply_profile, available_profiles, leaf_keys, load_profile
+from diffslam.profiles import apply_profile, available_profiles, effective_overlay, leaf_keys, load_profile
 
 ROOT = Path(__file__).resolve().parents[1]
 PROFILES = ROOT / "profiles"
@@ -26,28 +26,26 @@ def test_the_three_profiles_exist():
     assert {"smoke", "default", "paper"} <= set(available_profiles(PROFILES))
 
 
-def test_default_names_every_key_others_change_with_its_default_value():
+def test_default_resets_every_key_other_profiles_set_to_the_model_defaults():
     defaults = Params().model_dump(mode="json")
-    default_keys = leaf_keys(load_profile("default", PROFILES))
+    reset = leaf_keys(effective_overlay("default", PROFILES))
     for name in ("smoke", "paper"):
-        missing = set(leaf_keys(load_profile(name, PROFILES))) - set(default_keys)
-        assert not missing, f"profiles/default.yaml lacks {sorted(missing)} set by {name}"
-    for key, value in default_keys.items():
-        assert yaml.safe_load(yaml.safe_dump(value)) == _value(defaults, key), key
+        assert set(leaf_keys(load_profile(name, PROFILES))) <= set(reset), name
+    for key, value in reset.items():
+        assert value == _value(defaults, key), key
 
 
 @pytest.mark.parametrize("name", ["smoke", "paper"])
 def test_apply_then_default_round_trips(tmp_path, name):
     params = tmp_path / "params.yaml"
     shutil.copy(ROOT / "params.yaml", params)
-    original = load_params(params)
+    baseline = apply_profile("default", params, PROFILES)
     applied = apply_profile(name, params, PROFILES)
     for key, value in leaf_keys(load_profile(name, PROFILES)).items():
         assert _value(applied.model_dump(mode="json"), key) == yaml.safe_load(yaml.safe_dump(value)), key
     assert load_params(params) == applied
     assert "# Parameters of the whole pipeline" in params.read_text()  # comments kept
-    apply_profile("default", params, PROFILES)
-    assert load_params(params) == original
+    assert apply_profile("default", params, PROFILES) == baseline == load_params(params)
 
 
 def test_bad_profiles_are_named(tmp_path):

@@ -1,12 +1,13 @@
 """Profiles: named overlays of `params.yaml` that scale the whole pipeline (smoke, default, paper).
 
-A profile file `profiles/<name>.yaml` holds a partial params mapping. Applying it sets each of its values in
+A profile file `profiles/<name>.yaml` holds a partial params mapping. Applying it first resets every key
+that any profile sets to the default of the params models, then sets the profile's own values, in
 `params.yaml` in place: mappings that are params sections merge key by key, every other value (numbers,
-lists, dicts such as splits) is replaced whole. The file keeps its comments and the keys the profile does
-not name (e.g. paths to real data). The result is validated before it is written, atomically.
+lists, dicts such as splits) is replaced whole. The file keeps its comments and the keys no profile names
+(e.g. paths to real data). The result is validated before it is written, atomically.
 
-`default.yaml` names every key that another profile changes, with the default value, so that applying
-`default` after `smoke` or `paper` restores the default pipeline (tests check this).
+So profiles exclude each other, and `default` (an empty overlay) restores the default pipeline after
+`smoke` or `paper`, whatever the defaults are at the time.
 """
 
 from __future__ import annotations
@@ -77,6 +78,39 @@ def leaf_keys(overlay: dict, model: type[BaseModel] = Params, where: tuple[str, 
     return out
 
 
+def managed_defaults(profiles_dir: str | Path = PROFILES_DIR) -> dict:
+    """The params models' defaults of every key that some profile in `profiles_dir` sets, as an overlay."""
+    defaults = Params().model_dump(mode="json")
+    keys: dict[str, None] = {}
+    for name in available_profiles(profiles_dir):
+        keys.update(dict.fromkeys(leaf_keys(load_profile(name, profiles_dir))))
+    out: dict = {}
+    for key in keys:
+        *parents, leaf = key.split(".")
+        node, value = out, defaults
+        for part in parents:
+            node, value = node.setdefault(part, {}), value[part]
+        node[leaf] = value[leaf]
+    return out
+
+
+def _union(first: dict, second: dict, model: type[BaseModel] = Params) -> dict:
+    """Overlay `second` on `first` (both plain overlays): sections merge, other values replace."""
+    out = dict(first)
+    for key, value in second.items():
+        sub = _section_field(model, key)
+        if sub is not None and isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = _union(out[key], value, sub)
+        else:
+            out[key] = value
+    return out
+
+
+def effective_overlay(name: str, profiles_dir: str | Path = PROFILES_DIR) -> dict:
+    """What applying profile `name` sets: the managed keys' defaults, then the profile's own values."""
+    return _union(managed_defaults(profiles_dir), load_profile(name, profiles_dir))
+
+
 def merge(base: dict, overlay: dict, current: dict, model: type[BaseModel] = Params) -> dict:
     """Set the overlay's values in `base` (in place; ruamel maps keep their comments); returns `base`.
 
@@ -98,7 +132,7 @@ def merge(base: dict, overlay: dict, current: dict, model: type[BaseModel] = Par
 def apply_profile(name: str, params_path: str | Path = "params.yaml",
                   profiles_dir: str | Path = PROFILES_DIR) -> Params:
     """Apply profile `name` to `params_path` in place and return the validated parameters."""
-    overlay = load_profile(name, profiles_dir)
+    overlay = effective_overlay(name, profiles_dir)
     params_path = Path(params_path)
     read_yaml(params_path)  # a clear error when the file is missing or not a mapping
     yaml = YAML()

@@ -7,7 +7,14 @@ import typer
 
 from diffslam.cli.app import app
 from diffslam.config import DEFAULT_PARAMS, load_params
-from diffslam.profiles import PROFILES_DIR, apply_profile, available_profiles, leaf_keys, load_profile
+from diffslam.profiles import (
+    PROFILES_DIR,
+    apply_profile,
+    available_profiles,
+    effective_overlay,
+    leaf_keys,
+    load_profile,
+)
 
 
 @app.command("check-params")
@@ -31,8 +38,8 @@ def profile_list(profiles_dir: Annotated[Path, typer.Option(help="Folder of prof
 @profile_app.command("show")
 def profile_show(name: Annotated[str, typer.Argument(help="Profile name (or a path to a YAML file).")],
                  profiles_dir: Annotated[Path, typer.Option(help="Folder of profile files.")] = PROFILES_DIR) -> None:
-    """Print every params key the profile sets, dotted, with its value."""
-    for key, value in leaf_keys(load_profile(name, profiles_dir)).items():
+    """Print every params key that applying the profile sets, dotted, with its value."""
+    for key, value in leaf_keys(effective_overlay(name, profiles_dir)).items():
         typer.echo(f"{key} = {value}")
 
 
@@ -41,9 +48,9 @@ def profile_apply(name: Annotated[str, typer.Argument(help="Profile name (or a p
                   params: Annotated[Path, typer.Option(help="Parameter file to update in place.")] = DEFAULT_PARAMS,
                   profiles_dir: Annotated[Path, typer.Option(help="Folder of profile files.")] = PROFILES_DIR) -> None:
     """Set the profile's values in params.yaml (comments and other keys kept); `dvc repro` then runs that scale."""
-    overlay = load_profile(name, profiles_dir)
     apply_profile(name, params, profiles_dir)
-    typer.echo(f"{params}: applied profile '{name}' ({len(leaf_keys(overlay))} keys)")
+    count = len(leaf_keys(load_profile(name, profiles_dir)))
+    typer.echo(f"{params}: applied profile '{name}' ({count} keys of its own, the other profiles' keys at defaults)")
 
 
 @app.command("ablate")

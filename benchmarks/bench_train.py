@@ -28,7 +28,21 @@ def _gndnet(params: Params, device: torch.device) -> tuple[TrainTask, TrainingPa
     return build_task(params, device)[0], params.gndnet.training
 
 
-BUILDERS: dict[str, Callable[[Params, torch.device], tuple[TrainTask, TrainingParams]]] = {"gndnet": _gndnet}
+def _ae(params: Params, device: torch.device) -> tuple[TrainTask, TrainingParams]:
+    from diffslam.tasks.autoencoder import build_task
+
+    return build_task(params, device)[0], params.ae.training
+
+
+def _dslr(params: Params, device: torch.device) -> tuple[TrainTask, TrainingParams]:
+    """DSLR's adversarial stage (where the SLAM loss enters) on the first of `dslr.datasets`, from fresh weights."""
+    from diffslam.tasks.dslr import build_adversarial_task
+
+    return build_adversarial_task(params, params.dslr.datasets[0], device)[0], params.dslr.training
+
+
+BUILDERS: dict[str, Callable[[Params, torch.device], tuple[TrainTask, TrainingParams]]] = {
+    "gndnet": _gndnet, "ae": _ae, "dslr": _dslr}
 
 
 def time_epochs(task: TrainTask, training: TrainingParams, epochs_each: int) -> dict[str, list[float]]:

@@ -64,22 +64,28 @@ def load_training_data(params: Params) -> RangeSequences:
                                  scale, each)
 
 
+def build_task(params: Params, device: torch.device) -> tuple[RangeTask, dict]:
+    """The AE_lidar training task on its device (model freshly initialised from the current torch seed)
+    and the metadata that rebuilds the model for evaluation."""
+    ae = params.ae
+    data = load_training_data(params)
+    height, width = data.dynamic.shape[-2:]
+    model = RangeAutoencoder(height, width, ae.model).to(device)
+    images = scans_of(data, ae.scans).to(device)
+    meta = {"height": int(height), "width": int(width), "scale_m": data.layout.scale_m, "dataset": ae.dataset,
+            "model": ae.model.model_dump()}
+    return RangeTask(model, model, images, images, data, ae.training.batch_size, ae.slam, params.slam), meta
+
+
 def train_autoencoder(params: Params, variant: str, seed: int, models_root: str | Path = "models",
                       metrics_root: str | Path = "metrics", resume: bool = False) -> Path:
     """Train AE_lidar (`variant` baseline or slam) with `seed`; returns the run folder holding model.pt."""
     ae = params.ae
-    device = resolve_device(params.runtime)
-    data = load_training_data(params)
     seed_everything(seed)
-    height, width = data.dynamic.shape[-2:]
-    model = RangeAutoencoder(height, width, ae.model).to(device)
-    images = scans_of(data, ae.scans).to(device)
-    task = RangeTask(model, model, images, images, data, ae.training.batch_size, ae.slam, params.slam)
+    task, meta = build_task(params, resolve_device(params.runtime))
     out = run_dir(models_root, ae.dataset, variant, seed)
-    meta = {"height": int(height), "width": int(width), "scale_m": data.layout.scale_m, "dataset": ae.dataset,
-            "model": ae.model.model_dump(), "variant": variant}
     fit(task, ae.training, out, seed=seed, use_slam=variant == "slam", resume=resume,
-        curves_path=curves_file(metrics_root, ae.dataset, variant, seed), meta=meta,
+        curves_path=curves_file(metrics_root, ae.dataset, variant, seed), meta={**meta, "variant": variant},
         desc=f"ae {variant} seed{seed}")
     return out
 

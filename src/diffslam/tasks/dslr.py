@@ -160,25 +160,34 @@ def pretrain(params: Params, dataset: str, seed: int, models_root: str | Path = 
     return out
 
 
-def train_adversarial(params: Params, dataset: str, variant: str, seed: int, models_root: str | Path = "models",
-                      metrics_root: str | Path = "metrics", resume: bool = False) -> Path:
-    """Stage 3 (`variant` baseline or slam) from the pretrained stages; writes `dslr.pt` (the whole model)."""
-    device = resolve_device(params.runtime)
-    pre = run_dir(models_root, dataset, "pretrain", seed, model="dslr")
-    ae_state, meta = load_model_state(pre / "autoencoder", device)
-    disc_state, _ = load_model_state(pre / "discriminator", device)
+def build_adversarial_task(params: Params, dataset: str, device: torch.device,
+                           pretrained: Path | None = None) -> tuple[AdversarialTask, DSLR, dict]:
+    """Stage 3's task on `device`: from the stages 1-2 run folder `pretrained`, or (for timing only, with
+    `pretrained=None`) from a freshly initialised autoencoder and discriminator."""
     data = load_dslr_training(params, dataset)
-    if abs(data.layout.scale_m - meta["scale_m"]) > 1e-6 * meta["scale_m"]:
-        raise DataError(f"{pre}: pretrained on data with scale {meta['scale_m']}, now {data.layout.scale_m}: "
-                        "re-run the pretrain stage")
-    seed_everything(seed)
+    meta = _meta(data, dataset, params)
+    if pretrained is not None:
+        ae_state, meta = load_model_state(pretrained / "autoencoder", device)
+        disc_state, _ = load_model_state(pretrained / "discriminator", device)
+        if abs(data.layout.scale_m - meta["scale_m"]) > 1e-6 * meta["scale_m"]:
+            raise DataError(f"{pretrained}: pretrained on data with scale {meta['scale_m']}, now "
+                            f"{data.layout.scale_m}: re-run the pretrain stage")
     model = build_dslr(meta).to(device)
-    model.autoencoder.load_state_dict(ae_state)
-    model.discriminator.load_state_dict(disc_state)
+    if pretrained is not None:
+        model.autoencoder.load_state_dict(ae_state)
+        model.discriminator.load_state_dict(disc_state)
     model.start_adversarial()
     _freeze(model.autoencoder)
     _freeze(model.discriminator)
-    task = AdversarialTask(model, data, params)
+    return AdversarialTask(model, data, params), model, meta
+
+
+def train_adversarial(params: Params, dataset: str, variant: str, seed: int, models_root: str | Path = "models",
+                      metrics_root: str | Path = "metrics", resume: bool = False) -> Path:
+    """Stage 3 (`variant` baseline or slam) from the pretrained stages; writes `dslr.pt` (the whole model)."""
+    pre = run_dir(models_root, dataset, "pretrain", seed, model="dslr")
+    seed_everything(seed)
+    task, model, meta = build_adversarial_task(params, dataset, resolve_device(params.runtime), pre)
     out = run_dir(models_root, dataset, variant, seed, model="dslr")
     fit(task, params.dslr.training, out, seed=seed, use_slam=variant == "slam", resume=resume,
         curves_path=curves_file(metrics_root, dataset, variant, seed, model="dslr"), meta={**meta, "variant": variant},

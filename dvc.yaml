@@ -16,6 +16,73 @@ stages:
           cache: false
   # --- differentiable SLAM checks ---
   # --- GndNet: Table 1 ---
+  train_gndnet:
+    matrix:
+      variant:
+        - baseline
+        - slam
+      seed: ${gndnet.seeds}
+    cmd: >-
+      diffslam train gndnet --variant ${item.variant} --seed ${item.seed}
+      --out models/gndnet/${item.variant}/seed${item.seed}
+      --curves metrics/curves/gndnet/${item.variant}_seed${item.seed}.csv
+    deps:
+      - ${data.root}/${gndnet.dataset}
+      - src/diffslam/models/gndnet.py
+      - src/diffslam/models/pillars.py
+      - src/diffslam/tasks/gndnet.py
+      - src/diffslam/tasks/ground_frames.py
+      - src/diffslam/tasks/gndnet_pipeline.py
+      - src/diffslam/slam
+      - src/diffslam/train
+    params:
+      - gndnet
+      - slam
+      - runtime
+    outs:
+      - models/gndnet/${item.variant}/seed${item.seed}
+    plots:
+      - metrics/curves/gndnet/${item.variant}_seed${item.seed}.csv:
+          cache: false
+          x: epoch
+          y: loss_total
+  evaluate_gndnet:
+    matrix:
+      variant:
+        - baseline
+        - slam
+      seed: ${gndnet.seeds}
+    cmd: >-
+      diffslam evaluate gndnet --run models/gndnet/${item.variant}/seed${item.seed}
+      --out metrics/gndnet/${item.variant}_seed${item.seed}.json
+    deps:
+      - ${data.root}/${gndnet.dataset}
+      - models/gndnet/${item.variant}/seed${item.seed}
+      - src/diffslam/tasks/gndnet_eval.py
+      - src/diffslam/tasks/ground_frames.py
+      - src/diffslam/tasks/gndnet_pipeline.py
+    params:
+      - gndnet.dataset
+      - runtime
+    metrics:
+      - metrics/gndnet/${item.variant}_seed${item.seed}.json:
+          cache: false
+  table1_gndnet:
+    cmd: >-
+      diffslam table1 --metrics-dir metrics/gndnet --out tables/table1_gndnet.csv
+      --records metrics/records/table1_gndnet.csv
+    deps:
+      - metrics/gndnet
+      - src/diffslam/tasks/gndnet_pipeline.py
+      - src/diffslam/tables.py
+      - src/diffslam/paper.py
+    params:
+      - gndnet.seeds
+    outs:
+      - tables/table1_gndnet.csv:
+          cache: false
+      - metrics/records/table1_gndnet.csv:
+          cache: false
   # --- DSLR and AE_lidar: Tables 2, 3, 4, A1, A2 ---
   train_ae:
     matrix:
@@ -150,3 +217,120 @@ stages:
       - metrics/records/table3_dslr_slam.csv:
           cache: false
   # --- reports ---
+  # Each report notebook is executed by papermill (its `parameters` cell gets the paths) and exported to HTML.
+  # The notebooks read only tables, per-seed records, curves, trajectories and figure samples (no training).
+  ablations:
+    cmd: diffslam ablate --params params.yaml --out metrics/ablations.csv --models models/ablations
+    deps:
+      - ${data.root}/${gndnet.dataset}
+      - src/diffslam/ablations.py
+      - src/diffslam/tasks
+      - src/diffslam/models
+      - src/diffslam/slam
+      - src/diffslam/train
+    params:
+      - ablations
+      - gndnet
+      - slam
+      - runtime
+    outs:
+      - models/ablations
+      - metrics/ablations.csv:
+          cache: false
+  figures_dslr:
+    cmd: >-
+      diffslam figures dslr --dataset ${dslr.datasets[0]} --baseline models/dslr/${dslr.datasets[0]}/baseline/seed${dslr.seeds[0]}
+      --slam models/dslr/${dslr.datasets[0]}/slam/seed${dslr.seeds[0]} --out reports/figures/dslr_range_images.npz
+    deps:
+      - ${data.root}/${dslr.datasets[0]}
+      - models/dslr/${dslr.datasets[0]}/baseline/seed${dslr.seeds[0]}
+      - models/dslr/${dslr.datasets[0]}/slam/seed${dslr.seeds[0]}
+      - src/diffslam/reports/samples.py
+    params:
+      - dslr.preprocess
+    outs:
+      - reports/figures/dslr_range_images.npz:
+          cache: false
+  figures_ae:
+    cmd: >-
+      diffslam figures ae --baseline models/ae/${ae.dataset}/baseline/seed${ae.seeds[0]}
+      --slam models/ae/${ae.dataset}/slam/seed${ae.seeds[0]} --out reports/figures/ae_range_images.npz
+    deps:
+      - ${data.root}/${ae.dataset}
+      - models/ae/${ae.dataset}/baseline/seed${ae.seeds[0]}
+      - models/ae/${ae.dataset}/slam/seed${ae.seeds[0]}
+      - src/diffslam/reports/samples.py
+    params:
+      - ae.preprocess
+      - ae.scans
+    outs:
+      - reports/figures/ae_range_images.npz:
+          cache: false
+  report_table2:
+    cmd: >-
+      papermill -k python3 --log-output --no-progress-bar notebooks/table2_dslr.ipynb reports/table2_dslr.ipynb
+      -p table2_path tables/table2_dslr_chamfer.csv -p tableA1_path tables/tableA1_dslr_chamfer_runs.csv
+      -p seed ${dslr.seeds[0]} && jupyter nbconvert --to html reports/table2_dslr.ipynb
+    deps:
+      - notebooks/table2_dslr.ipynb
+      - src/diffslam/reports
+      - tables/table2_dslr_chamfer.csv
+      - tables/tableA1_dslr_chamfer_runs.csv
+      - metrics/records/table2_dslr_chamfer.csv
+      - metrics/records/tableA1_dslr_chamfer_runs.csv
+      - metrics/curves/dslr
+      - reports/figures/dslr_range_images.npz
+    outs:
+      - reports/table2_dslr.ipynb:
+          cache: false
+      - reports/table2_dslr.html:
+          cache: false
+  report_table3:
+    cmd: >-
+      papermill -k python3 --log-output --no-progress-bar notebooks/table3_navigation.ipynb
+      reports/table3_navigation.ipynb -p table_path tables/table3_dslr_slam.csv -p seed ${dslr.seeds[0]}
+      && jupyter nbconvert --to html reports/table3_navigation.ipynb
+    deps:
+      - notebooks/table3_navigation.ipynb
+      - src/diffslam/reports
+      - tables/table3_dslr_slam.csv
+      - metrics/records/table3_dslr_slam.csv
+      - metrics/trajectories
+    outs:
+      - reports/table3_navigation.ipynb:
+          cache: false
+      - reports/table3_navigation.html:
+          cache: false
+  report_table4:
+    cmd: >-
+      papermill -k python3 --log-output --no-progress-bar notebooks/table4_ae.ipynb reports/table4_ae.ipynb
+      -p table4_path tables/table4_ae_chamfer.csv -p tableA2_path tables/tableA2_ae_chamfer_runs.csv
+      -p seed ${ae.seeds[0]} && jupyter nbconvert --to html reports/table4_ae.ipynb
+    deps:
+      - notebooks/table4_ae.ipynb
+      - src/diffslam/reports
+      - tables/table4_ae_chamfer.csv
+      - tables/tableA2_ae_chamfer_runs.csv
+      - metrics/records/table4_ae_chamfer.csv
+      - metrics/records/tableA2_ae_chamfer_runs.csv
+      - metrics/curves/ae
+      - reports/figures/ae_range_images.npz
+    outs:
+      - reports/table4_ae.ipynb:
+          cache: false
+      - reports/table4_ae.html:
+          cache: false
+  report_ablations:
+    cmd: >-
+      papermill -k python3 --log-output --no-progress-bar notebooks/ablations.ipynb reports/ablations.ipynb
+      -p results_path metrics/ablations.csv
+      && jupyter nbconvert --to html reports/ablations.ipynb
+    deps:
+      - notebooks/ablations.ipynb
+      - src/diffslam/reports
+      - metrics/ablations.csv
+    outs:
+      - reports/ablations.ipynb:
+          cache: false
+      - reports/ablations.html:
+          cache: false

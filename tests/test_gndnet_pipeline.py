@@ -3,6 +3,7 @@ evaluation, Table 1 and the commands; the GndNet sample data when present."""
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -144,12 +145,19 @@ def test_commands_train_evaluate_table1(tiny_params, tmp_path):
     res = runner.invoke(app, ["train", "gndnet", "--variant", "baseline", "--seed", "0", "--out", str(run),
                               "--params", str(params_file)])
     assert res.exit_code == 0, res.output
-    res = runner.invoke(app, ["evaluate", "gndnet", "--run", str(run), "--out", str(tmp_path / "m.json"),
+    res = runner.invoke(app, ["evaluate", "gndnet", "--run", str(run), "--out", str(tmp_path / "baseline_seed0.json"),
                               "--params", str(params_file)])
     assert res.exit_code == 0 and "miou=" in res.output, res.output
-    res = runner.invoke(app, ["table1", str(tmp_path / "m.json"), "--out", str(tmp_path / "t.csv"),
-                              "--records", str(tmp_path / "r.csv")])
-    assert res.exit_code == 0 and (tmp_path / "t.csv").is_file(), res.output
+    table1 = ["table1", "--metrics-dir", str(tmp_path), "--out", str(tmp_path / "t.csv"),
+              "--records", str(tmp_path / "r.csv"), "--params", str(params_file)]
+    res = runner.invoke(app, table1)
+    assert res.exit_code != 0 and "baseline_seed1.json" in str(res.exception)  # the other runs are missing
+    result = json.loads((tmp_path / "baseline_seed0.json").read_text())
+    for variant, seed in (("baseline", 1), ("slam", 0), ("slam", 1)):
+        (tmp_path / f"{variant}_seed{seed}.json").write_text(json.dumps({**result, "variant": variant, "seed": seed}))
+    res = runner.invoke(app, table1)
+    assert res.exit_code == 0, res.output
+    assert set(pd.read_csv(tmp_path / "t.csv")["variant"]) == {"baseline", "slam"}
     res = runner.invoke(app, ["train", "gndnet", "--variant", "other", "--seed", "0", "--out", str(run),
                               "--params", str(params_file)])
     assert res.exit_code != 0

@@ -64,12 +64,16 @@ def evaluate_gndnet_command(
 
 @app.command("table1")
 def table1_command(
-    metrics: Annotated[list[Path], typer.Argument(help="Evaluation JSONs of every variant and seed.")],
+    metrics_dir: Annotated[Path, typer.Option(help="Folder of the runs' <variant>_seed<k>.json.")] = Path(
+        "metrics/gndnet"),
     out: Annotated[Path, typer.Option(help="Long-form table CSV.")] = Path("tables/table1_gndnet.csv"),
     records: Annotated[Path, typer.Option(help="Per-seed records CSV.")] = Path("metrics/records/table1_gndnet.csv"),
+    params: ParamsOption = DEFAULT_PARAMS,
 ) -> None:
-    """Table 1 (GndNet with and without the SLAM loss) over seeds, in the long form."""
-    from diffslam.tasks.gndnet_pipeline import write_table1
+    """Table 1 (GndNet with and without the SLAM loss) over the seeds `gndnet.seeds`, in the long form."""
+    from diffslam.tasks.gndnet_pipeline import VARIANTS, write_table1
 
-    table = write_table1(metrics, out, records)
+    seeds = load_params(params).gndnet.seeds
+    files = [metrics_dir / f"{variant}_seed{seed}.json" for variant in VARIANTS for seed in seeds]
+    table = write_table1(files, out, records)
     typer.echo(table.to_string(index=False))

@@ -237,6 +237,20 @@ stages:
       - models/ablations
       - metrics/ablations.csv:
           cache: false
+  figures_gndnet:
+    cmd: >-
+      diffslam figures gndnet --baseline models/gndnet/baseline/seed${gndnet.seeds[0]}
+      --slam models/gndnet/slam/seed${gndnet.seeds[0]} --out reports/figures/gndnet_elevation.npz
+    deps:
+      - ${data.root}/${gndnet.dataset}
+      - models/gndnet/baseline/seed${gndnet.seeds[0]}
+      - models/gndnet/slam/seed${gndnet.seeds[0]}
+      - src/diffslam/reports/samples.py
+    params:
+      - gndnet.dataset
+    outs:
+      - reports/figures/gndnet_elevation.npz:
+          cache: false
   figures_dslr:
     cmd: >-
       diffslam figures dslr --dataset ${dslr.datasets[0]} --baseline models/dslr/${dslr.datasets[0]}/baseline/seed${dslr.seeds[0]}
@@ -265,6 +279,23 @@ stages:
       - ae.scans
     outs:
       - reports/figures/ae_range_images.npz:
+          cache: false
+  report_table1:
+    cmd: >-
+      papermill -k python3 --log-output --no-progress-bar notebooks/table1_gndnet.ipynb reports/table1_gndnet.ipynb
+      -p table_path tables/table1_gndnet.csv -p records_path metrics/records/table1_gndnet.csv
+      -p seed ${gndnet.seeds[0]} && jupyter nbconvert --to html reports/table1_gndnet.ipynb
+    deps:
+      - notebooks/table1_gndnet.ipynb
+      - src/diffslam/reports
+      - tables/table1_gndnet.csv
+      - metrics/records/table1_gndnet.csv
+      - metrics/curves/gndnet
+      - reports/figures/gndnet_elevation.npz
+    outs:
+      - reports/table1_gndnet.ipynb:
+          cache: false
+      - reports/table1_gndnet.html:
           cache: false
   report_table2:
     cmd: >-
@@ -319,6 +350,30 @@ stages:
       - reports/table4_ae.ipynb:
           cache: false
       - reports/table4_ae.html:
+          cache: false
+  report_overview:
+    cmd: >-
+      papermill -k python3 --log-output --no-progress-bar notebooks/overview.ipynb reports/overview.ipynb
+      && jupyter nbconvert --to html reports/overview.ipynb
+    deps:
+      - notebooks/overview.ipynb
+      - src/diffslam/reports
+      - tables/table1_gndnet.csv
+      - tables/table2_dslr_chamfer.csv
+      - tables/tableA1_dslr_chamfer_runs.csv
+      - tables/table3_dslr_slam.csv
+      - tables/table4_ae_chamfer.csv
+      - tables/tableA2_ae_chamfer_runs.csv
+      - metrics/records/table1_gndnet.csv
+      - metrics/records/table2_dslr_chamfer.csv
+      - metrics/records/tableA1_dslr_chamfer_runs.csv
+      - metrics/records/table3_dslr_slam.csv
+      - metrics/records/table4_ae_chamfer.csv
+      - metrics/records/tableA2_ae_chamfer_runs.csv
+    outs:
+      - reports/overview.ipynb:
+          cache: false
+      - reports/overview.html:
           cache: false
   report_ablations:
     cmd: >-

@@ -14,7 +14,7 @@ from diffslam.config.slam import SlamParams
 from diffslam.errors import DataError, ParamsError
 from diffslam.models.autoencoder import RangeAutoencoder
 from diffslam.paper import paper_value
-from diffslam.tasks.range_losses import chamfer_per_scan, range_slam_loss
+from diffslam.tasks.range_losses import chamfer_per_scan, range_slam_loss, reference_trajectories
 from diffslam.tasks.range_preprocess import RangeLayout, fill_row_holes, planar_maximum, to_polar
 
 CROP = CropParams(row_start=0, row_stop=8, column_step=2)
@@ -78,6 +78,8 @@ def test_slam_branch_is_zero_at_the_target_and_differentiable():
     loss = range_slam_loss(pred, target, layout, SlamParams(), branch)
     loss.backward()
     assert torch.isfinite(loss) and loss > 0 and pred.grad.abs().sum() > 0
+    cached = reference_trajectories(target, layout, SlamParams(), branch)
+    assert float(range_slam_loss(pred, target, layout, SlamParams(), branch, cached)) == pytest.approx(float(loss))
 
 
 def test_chamfer_per_scan_is_zero_for_identical_scans_and_grows_with_error():

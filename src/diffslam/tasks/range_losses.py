@@ -3,7 +3,8 @@
 - `reconstruction_loss`: L1 between polar images (Caccia's and DSLR's reconstruction loss).
 - `range_slam_loss`: the SLAM branch. Decoded (B, T, 2, h, w) polar images -> metric xyz through the layout
   (differentiable) -> `diffslam.slam.slam_loss` against the target windows, with projective association on
-  the (strided) range grid. Pixels whose target is empty (a row without any return) are weighted 0.
+  the (strided) range grid. Pixels whose target is empty (a row without any return) are weighted 0. The
+  reference trajectories (`reference_trajectories`) depend only on the targets and can be cached.
 - `chamfer_per_scan`: DSLR's Chamfer distance (sum of squared nearest-neighbour distances in both directions)
   between predicted and target scans, in the dataset's normalised coordinates, over pixels whose target holds
   a return.
@@ -18,7 +19,7 @@ from diffslam.config.ae import SlamBranchParams
 from diffslam.config.slam import SlamParams
 from diffslam.data.projection import SphericalProjection, polar_to_xyz
 from diffslam.metrics.chamfer import chamfer_distance
-from diffslam.slam import slam_loss
+from diffslam.slam import odometry, slam_loss
 from diffslam.tasks.range_preprocess import RangeLayout
 
 
@@ -34,15 +35,32 @@ def strided_layout(layout: RangeLayout, stride: int) -> RangeLayout:
     return RangeLayout(reduced, layout.azimuths[::stride], layout.scale_m)
 
 
-def range_slam_loss(pred: torch.Tensor, target: torch.Tensor, layout: RangeLayout, slam: SlamParams,
-                    branch: SlamBranchParams) -> torch.Tensor:
-    """L_slam of (B, T, 2, h, w) predicted windows against target windows (normalised polar images)."""
+def _slam_scans(images: torch.Tensor, layout: RangeLayout, stride: int) -> tuple[torch.Tensor, torch.Tensor]:
+    """(B, T, 2, h, w) polar windows -> strided metric points (B, T, h', w', 3) and their beam model."""
+    small = strided_layout(layout, stride)
+    return small.to_xyz(images[..., ::stride, ::stride]), small.projection
+
+
+def reference_trajectories(target: torch.Tensor, layout: RangeLayout, slam: SlamParams,
+                           branch: SlamBranchParams) -> torch.Tensor:
+    """(B, T, 4, 4) odometry on the target windows (no gradient): `range_slam_loss`'s reference, which
+    depends only on the targets, so callers may compute it once and pass it again."""
     s = branch.pixel_stride
-    small = strided_layout(layout, s)
-    pred_xyz = small.to_xyz(pred[..., ::s, ::s])
-    target_xyz = small.to_xyz(target[..., ::s, ::s])
+    xyz, projection = _slam_scans(target, layout, s)
+    weights = (target[:, :, 0, ::s, ::s] > 0).to(target.dtype)
+    with torch.no_grad():
+        return odometry(xyz, weights, config=slam, projection=projection)
+
+
+def range_slam_loss(pred: torch.Tensor, target: torch.Tensor, layout: RangeLayout, slam: SlamParams,
+                    branch: SlamBranchParams, reference: torch.Tensor | None = None) -> torch.Tensor:
+    """L_slam of (B, T, 2, h, w) predicted windows against target windows (normalised polar images);
+    `reference`: the targets' (B, T, 4, 4) `reference_trajectories` if already known."""
+    s = branch.pixel_stride
+    pred_xyz, projection = _slam_scans(pred, layout, s)
+    target_xyz, _ = _slam_scans(target, layout, s)
     weights = (target[:, :, 0, ::s, ::s] > 0).to(pred.dtype)
-    return slam_loss(pred_xyz, target_xyz, weights, weights, config=slam, projection=small.projection)
+    return slam_loss(pred_xyz, target_xyz, weights, weights, config=slam, projection=projection, reference=reference)
 
 
 def normalised_xyz(polar: torch.Tensor, layout: RangeLayout) -> torch.Tensor:

@@ -17,7 +17,7 @@ from diffslam.config.ae import SlamBranchParams
 from diffslam.config.slam import SlamParams
 from diffslam.errors import DataError
 from diffslam.tasks.range_data import RangeSequences
-from diffslam.tasks.range_losses import range_slam_loss, reconstruction_loss
+from diffslam.tasks.range_losses import range_slam_loss, reconstruction_loss, reference_trajectories
 
 
 class RangeTask:
@@ -36,6 +36,7 @@ class RangeTask:
         self.forward = forward
         self.inputs, self.targets = inputs, targets
         self.data, self.batch_size, self.branch, self.slam = data, batch_size, branch, slam
+        self._reference: dict[int, torch.Tensor] = {}
 
     def window_starts(self) -> torch.Tensor:
         """(M,) first frames of the non-overlapping windows of contiguous frames inside each sequence."""
@@ -76,6 +77,17 @@ class RangeTask:
         terms["model"] = sum(terms.values())
         if slam:
             b = len(batch["windows"])
-            terms["slam"] = range_slam_loss(pred.view(b, -1, *pred.shape[1:]), targets.view(b, -1, *pred.shape[1:]),
-                                            self.data.layout, self.slam, self.branch)
+            windows = targets.view(b, -1, *targets.shape[1:])
+            terms["slam"] = range_slam_loss(pred.view(b, -1, *pred.shape[1:]), windows, self.data.layout, self.slam,
+                                            self.branch, self.references(batch["windows"], windows))
         return terms
+
+    def references(self, starts: torch.Tensor, windows: torch.Tensor) -> torch.Tensor:
+        """(B, T, 4, 4) reference trajectories of the target windows starting at `starts`, computed once per
+        window (the targets are fixed, so the odometry on them is the same in every SLAM epoch)."""
+        keys = [int(s) for s in starts]
+        missing = [i for i, k in enumerate(keys) if k not in self._reference]
+        if missing:
+            computed = reference_trajectories(windows[missing], self.data.layout, self.slam, self.branch)
+            self._reference.update({keys[i]: poses for i, poses in zip(missing, computed, strict=True)})
+        return torch.stack([self._reference[k] for k in keys])

@@ -53,17 +53,19 @@ def open3d_icp(src: np.ndarray, tgt: np.ndarray, iterations: int, max_distance: 
                                 REG.ICPConvergenceCriteria(1e-12, 1e-12, iterations)).transformation
 
 
-def timed(fn, repeats: int) -> float:
-    """Median wall time of fn() in milliseconds (one warm-up call first)."""
+def timed(fn, repeats: int) -> tuple[float, float]:
+    """Median (wall, process CPU) time of fn() in milliseconds, after one warm-up call. CPU time is the
+    robust figure on a shared machine, where other processes stretch wall time."""
     fn()
-    times = []
+    wall, cpu = [], []
     for _ in range(repeats):
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.process_time()
         fn()
         if torch.cuda.is_available():
             torch.cuda.synchronize()
-        times.append((time.perf_counter() - start) * 1e3)
-    return statistics.median(times)
+        wall.append((time.perf_counter() - start) * 1e3)
+        cpu.append((time.process_time() - start_cpu) * 1e3)
+    return statistics.median(wall), statistics.median(cpu)
 
 
 def graph_bytes(fn, device: torch.device) -> int:
@@ -90,7 +92,7 @@ def graph_bytes(fn, device: torch.device) -> int:
 
 
 def time_pair(src: np.ndarray, tgt: np.ndarray, s: torch.Tensor, t: torch.Tensor, base: IcpParams, repeats: int,
-              device: torch.device) -> dict[str, float]:
+              device: torch.device) -> dict[str, tuple[float, float]]:
     """Milliseconds per pair of Open3D and of our forward and forward+backward passes."""
     out = {"open3d": timed(lambda: open3d_icp(src, tgt, base.iterations, base.max_distance), repeats)}
     with torch.no_grad():
@@ -131,17 +133,17 @@ def main() -> None:
         return (torch.from_numpy(src).float().to(device)[None], torch.from_numpy(tgt).float().to(device)[None])
 
     # 1. time per pair
-    rows: dict[str, list[float]] = {}
+    rows: dict[str, list[tuple[float, float]]] = {}
     for src, tgt in pairs:
         for name, ms in time_pair(src, tgt, *tensors(src, tgt), base, args.repeats, device).items():
             rows.setdefault(name, []).append(ms)
-    o3d_ms = statistics.mean(rows["open3d"])
-    print("\n| method | ms per pair | x Open3D | target |")
-    print("|---|---|---|---|")
+    o3d_wall, o3d_cpu = np.mean(rows["open3d"], axis=0)
+    print("\n| method | wall ms per pair | x Open3D (wall) | CPU ms per pair | x Open3D (CPU) | target |")
+    print("|---|---|---|---|---|---|")
     targets = {"open3d": "", "ours forward": "<= 2", "ours fwd+bwd unroll": "<= 5", "ours fwd+bwd implicit": "<= 5"}
     for name, values in rows.items():
-        ms = statistics.mean(values)
-        print(f"| {name} | {ms:.1f} | {ms / o3d_ms:.2f} | {targets[name]} |")
+        wall, cpu = np.mean(values, axis=0)
+        print(f"| {name} | {wall:.1f} | {wall / o3d_wall:.2f} | {cpu:.1f} | {cpu / o3d_cpu:.2f} | {targets[name]} |")
 
     # 2. autograd memory
     s, t = tensors(*pairs[0])
@@ -176,8 +178,8 @@ def main() -> None:
     window = torch.stack([organise(torch.from_numpy(p).float(), kitti64)[5:45, ::2] for p in raw[:4]])[None]
     window = window.to(device)
     print(f"\nslam_loss on a window of 4 organised 40 x 256 scans ({int((window.abs().sum(-1) > 0).sum())} returns)")
-    print("| backward | forward ms | forward+backward ms |")
-    print("|---|---|---|")
+    print("| backward | forward wall ms | forward CPU ms | forward+backward wall ms | forward+backward CPU ms |")
+    print("|---|---|---|---|---|")
     noise = 0.02 * torch.randn(window.shape, generator=torch.Generator().manual_seed(0)).to(device)
     for mode in ("unroll", "implicit"):
         config = SlamParams(icp=base.model_copy(update={"backward": mode}))
@@ -189,7 +191,8 @@ def main() -> None:
             pred = (window + noise).requires_grad_(True)
             slam_loss(pred, window, config=config, projection=crop).backward()
 
-        print(f"| {mode} | {fwd:.0f} | {timed(train_step, args.repeats):.0f} |")
+        both = timed(train_step, args.repeats)
+        print(f"| {mode} | {fwd[0]:.0f} | {fwd[1]:.0f} | {both[0]:.0f} | {both[1]:.0f} |")
 
 
 if __name__ == "__main__":

@@ -14,6 +14,19 @@ stages:
       - ${data.root}
       - metrics/dataset.json:
           cache: false
+  dataset_report:
+    cmd: >-
+      papermill -k python3 --log-output --no-progress-bar notebooks/dataset.ipynb reports/dataset.ipynb
+      -p root ${data.root} -p stats_path metrics/dataset.json && jupyter nbconvert --to html reports/dataset.ipynb
+    deps:
+      - notebooks/dataset.ipynb
+      - ${data.root}
+      - metrics/dataset.json
+    outs:
+      - reports/dataset.ipynb:
+          cache: false
+      - reports/dataset.html:
+          cache: false
   # --- differentiable SLAM checks ---
   # --- GndNet: Table 1 ---
   train_gndnet:

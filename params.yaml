@@ -34,7 +34,7 @@ data:
     lead_car: true
   ego:
     speed_range: [6.0, 12.0]
-    turns_per_100m: 0.8
+    turns_per_100m: 1.0
     max_turn_deg: 90.0
     rate_hz: 10.0
   carla64:

@@ -74,7 +74,7 @@ class EgoParams(Section):
     """The ego vehicle's drive: speed varies smoothly, the road turns."""
 
     speed_range: tuple[float, float] = (6.0, 12.0)
-    turns_per_100m: float = Field(0.8, ge=0)
+    turns_per_100m: float = Field(1.0, ge=0, description="along the driven part of the road")
     max_turn_deg: float = Field(90.0, ge=0)
     rate_hz: float = Field(10.0, gt=0, description="sweeps per second; consecutive frames are consecutive sweeps")
 

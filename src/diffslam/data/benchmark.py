@@ -122,6 +122,17 @@ class BenchmarkSet:
                 raise DataError(f"{file}: '{key}' is {got}, expected shape {shape}")
         return arrays
 
+    def load_poses(self, name: str) -> np.ndarray:
+        """(T, 4, 4) float64 sensor-to-world poses of sequence `name`, without reading its scans."""
+        if name not in self.frames:
+            raise DataError(f"{self.path}: set '{self.name}' has no sequence '{name}'")
+        file = self.path / f"{name}.npz"
+        try:
+            with np.load(file) as z:
+                return z["poses"]
+        except (OSError, ValueError, KeyError) as err:
+            raise DataError(f"{file}: cannot read poses: {err}") from None
+
     def load(self, name: str) -> Sequence:
         """Read sequence `name` of this set."""
         arrays = self.load_arrays(name)

@@ -27,16 +27,20 @@ class Road:
     heading: np.ndarray
 
     @classmethod
-    def random(cls, s_min: float, s_max: float, params: EgoParams, rng: np.random.Generator) -> Road:
-        """A road over arc lengths [s_min, s_max] with about `turns_per_100m` turns of up to `max_turn_deg`.
+    def random(cls, s_min: float, s_max: float, params: EgoParams, rng: np.random.Generator,
+               drive_m: float = 0.0) -> Road:
+        """A road over arc lengths [s_min, s_max] whose driven part [0, drive_m] has about `turns_per_100m`
+        turns of up to `max_turn_deg` (at least one when it is 100 m or longer and turns_per_100m > 0).
 
         Each turn spreads its heading change over 20-40 m (a Gaussian curvature bump), as at a junction or bend.
         """
         s = np.arange(s_min, s_max + STEP_M, STEP_M)
-        n_turns = rng.poisson(params.turns_per_100m * (s_max - s_min) / 100.0)
+        n_turns = rng.poisson(params.turns_per_100m * drive_m / 100.0)
+        if drive_m >= 100.0 and params.turns_per_100m > 0:
+            n_turns = max(n_turns, 1)
         curvature = np.zeros_like(s)
         for _ in range(n_turns):
-            centre = rng.uniform(s_min, s_max)
+            centre = rng.uniform(0.0, drive_m)
             width = rng.uniform(20.0, 40.0) / 4.0  # the sigma of a bump that turns over about 4 sigma
             angle = np.deg2rad(rng.uniform(0.3, 1.0) * params.max_turn_deg) * rng.choice([-1.0, 1.0])
             curvature += angle * np.exp(-0.5 * ((s - centre) / width) ** 2) / (width * np.sqrt(2 * np.pi))

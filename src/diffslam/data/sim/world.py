@@ -52,7 +52,7 @@ def simulate_sequence(data: DataParams, sensor: SensorParams, frames: int, rng: 
     speeds = speed_profile(frames, data.ego, rng)
     s = arc_lengths(speeds, data.ego.rate_hz)
     margin = sensor.max_range + 40.0
-    road = Road.random(-margin, s[-1] + margin, data.ego, rng)
+    road = Road.random(-margin, s[-1] + margin, data.ego, rng, drive_m=float(s[-1]))
     ground = Ground.build(Terrain.random(data.terrain, rng), road, data.scene.road_half_width, margin)
     terrain = ground.field
     static = static_scene(road, terrain, data.scene, rng)

@@ -80,6 +80,20 @@ stages:
     metrics:
       - metrics/gndnet/${item.variant}_seed${item.seed}.json:
           cache: false
+  gndnet_slam_gradient:
+    cmd: diffslam gndnet-gradient --out metrics/gndnet_slam_gradient.json
+    deps:
+      - ${data.root}/${gndnet.dataset}
+      - src/diffslam/tasks/gndnet.py
+      - src/diffslam/tasks/gndnet_pipeline.py
+      - src/diffslam/slam
+    params:
+      - gndnet
+      - slam
+      - runtime
+    metrics:
+      - metrics/gndnet_slam_gradient.json:
+          cache: false
   table1_gndnet:
     cmd: >-
       diffslam table1 --metrics-dir metrics/gndnet --out tables/table1_gndnet.csv

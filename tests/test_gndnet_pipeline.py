@@ -26,7 +26,7 @@ from diffslam.models.gndnet import GndNet
 from diffslam.tables import COLUMNS
 from diffslam.tasks.gndnet import GndNetTask
 from diffslam.tasks.gndnet_eval import evaluate_frames, summarise
-from diffslam.tasks.gndnet_pipeline import evaluate_gndnet, train_gndnet, write_table1
+from diffslam.tasks.gndnet_pipeline import evaluate_gndnet, slam_gradient_check, train_gndnet, write_table1
 from diffslam.tasks.ground_frames import frames_from_sequence, make_frame, model_grid, pillar_batch
 from diffslam.train import seed_everything
 
@@ -112,6 +112,13 @@ def test_train_evaluate_and_table1(tiny_params, tmp_path):
     frames = table[(table["metric"] == "frames") & (table["variant"] == "slam")]
     assert float(frames["mean"].iloc[0]) == 6 and float(frames["paper"].iloc[0]) == 6554
     assert len(pd.read_csv(tmp_path / "records.csv")) == 20
+
+
+def test_slam_gradient_check_reports_zero_only_for_hard_selection(tiny_params, tmp_path):
+    result = slam_gradient_check(tiny_params, windows=1, out_json=tmp_path / "grad.json")
+    assert result["selection"]["soft"]["grad_norm_mean"] > 0
+    assert result["selection"]["hard"]["grad_norm_mean"] == 0
+    assert json.loads((tmp_path / "grad.json").read_text())["data"]["set"] == "kitti"
 
 
 def test_gndnet_resume_is_identical_to_an_uninterrupted_run(tiny_params, tmp_path, monkeypatch):

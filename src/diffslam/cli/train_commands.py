@@ -62,6 +62,21 @@ def evaluate_gndnet_command(
     typer.echo(" ".join(f"{k}={v:.4g}" for k, v in metrics.items()))
 
 
+@app.command("gndnet-gradient")
+def gndnet_gradient_command(
+    out: Annotated[Path, typer.Option(help="JSON to write.")] = Path("metrics/gndnet/slam_gradient.json"),
+    windows: Annotated[int, typer.Option(help="Training windows to measure.")] = 4,
+    params: ParamsOption = DEFAULT_PARAMS,
+) -> None:
+    """|dL_slam/d elevation| with soft and with hard (the paper's) non-ground selection."""
+    from diffslam.tasks.gndnet_pipeline import slam_gradient_check
+
+    _logging()
+    result = slam_gradient_check(load_params(params), windows, out)
+    for mode, value in result["selection"].items():
+        typer.echo(f"{mode}: mean |dL_slam/dh| = {value['grad_norm_mean']:.4g}")
+
+
 @app.command("table1")
 def table1_command(
     metrics_dir: Annotated[Path, typer.Option(help="Folder of the runs' <variant>_seed<k>.json.")] = Path(

@@ -88,6 +88,31 @@ def train_gndnet(params: Params, variant: str, seed: int, out_dir: str | Path, *
                curves_path=curves_path, meta=meta, desc=f"gndnet {variant} seed {seed}")
 
 
+def slam_gradient_check(params: Params, windows: int = 4, out_json: str | Path | None = None) -> dict:
+    """|dL_slam / d elevation| of the seeded, untrained model on the first `windows` training windows, with soft
+    and with hard non-ground selection: the hard (paper's) threshold gives exactly zero, the soft one does not."""
+    device = resolve_device(params.runtime)
+    result: dict = {"windows": windows, "data": None, "selection": {}}
+    for mode in ("soft", "hard"):
+        gndnet = params.gndnet.model_copy(update={"selection": params.gndnet.selection.model_copy(
+            update={"mode": mode})})
+        seed_everything(0)
+        task, bset = build_task(params.model_copy(update={"gndnet": gndnet}), device)
+        result["data"] = data_record(bset, "train")
+        norms = []
+        for window in task.windows()[:windows]:
+            pred = task.predict([task.frames[i] for i in window])
+            loss = task.slam_term(window, pred)
+            (grad,) = torch.autograd.grad(loss, pred)
+            norms.append({"l_slam": float(loss.detach()), "grad_norm": float(grad.norm()),
+                          "grad_abs_max": float(grad.abs().max())})
+        result["selection"][mode] = {"per_window": norms, "grad_norm_mean": sum(n["grad_norm"] for n in norms)
+                                     / max(len(norms), 1)}
+    if out_json is not None:
+        write_json(out_json, result)
+    return result
+
+
 def load_gndnet(run_dir: str | Path, device: torch.device) -> tuple[GndNet, GndNetParams, dict]:
     """A trained GndNet (eval mode), the gndnet params it was trained with, and its run metadata."""
     state, meta = load_model_state(run_dir, device)

@@ -34,6 +34,17 @@ def test_chunked_knn_is_exact_whatever_the_chunk():
     assert valid.gather(1, whole_i.flatten(1)).all()
 
 
+def test_far_float32_points_get_their_exact_nearest_neighbour():
+    """At 60-70 m, cdist's matmul form errs by ~1e-4 m^2, more than the gaps between close candidates."""
+    gen = torch.Generator().manual_seed(6)
+    target = (torch.rand(1, 4000, 3, generator=gen) * torch.tensor([4.0, 4.0, 1.0]) + 60.0)
+    query = target[:, :1500] + 0.01 * torch.randn(1, 1500, 3, generator=gen)
+    valid = torch.ones(1, 4000, dtype=torch.bool)
+    exact = torch.cdist(query.double(), target.double(), compute_mode="donot_use_mm_for_euclid_dist")
+    _, idx = chunked_knn(query, target, valid, 1)
+    assert torch.equal(idx[..., 0], exact.argmin(-1))
+
+
 def test_torch_index_associates_as_the_kd_tree():
     points, valid = _clouds(1)
     gen = torch.Generator().manual_seed(2)

@@ -13,6 +13,7 @@ from __future__ import annotations
 import torch
 
 MAX_BLOCK = 1 << 26  # elements of one (B, chunk, M) distance block
+RERANK = 8  # extra candidates re-ranked by exact distances (cdist's matmul form loses digits far out)
 
 
 def chunked_knn(query: torch.Tensor, target: torch.Tensor, valid: torch.Tensor, k: int,
@@ -22,10 +23,13 @@ def chunked_knn(query: torch.Tensor, target: torch.Tensor, valid: torch.Tensor, 
     query: (B, N, 3), target: (B, M, 3) metres; valid: (B, M) bool (targets that may be returned).
     Returns (squared distances (B, N, k), indices into M (B, N, k) int64), nearest first; where a cloud
     has fewer than k valid targets the missing entries have distance inf (their index is meaningless).
+    `torch.cdist` forms |q|^2 + |t|^2 - 2 q.t, which at 50 m loses about 1e-4 m^2; the k + RERANK
+    nearest by that form are therefore re-ranked by their exact squared distances.
     """
     B, N, _ = query.shape
     M = target.shape[1]
     k = min(k, M)
+    wide = min(k + RERANK, M)
     with torch.no_grad():
         q, t = query.detach(), target.detach()
         dist_out = torch.empty(B, N, k, dtype=q.dtype, device=q.device)
@@ -33,10 +37,16 @@ def chunked_knn(query: torch.Tensor, target: torch.Tensor, valid: torch.Tensor, 
         invalid = ~valid[:, None, :]
         chunk = max(1, max_block // max(B * M, 1))
         for start in range(0, N, chunk):
-            d2 = torch.cdist(q[:, start:start + chunk], t).square_()
+            qc = q[:, start:start + chunk]
+            d2 = torch.cdist(qc, t).square_()
             d2.masked_fill_(invalid, float("inf"))
-            best, where = torch.topk(d2, k, dim=-1, largest=False, sorted=True)
-            dist_out[:, start:start + chunk], idx_out[:, start:start + chunk] = best, where
+            approx, cand = torch.topk(d2, wide, dim=-1, largest=False, sorted=False)
+            cand_pts = torch.gather(t, 1, cand.flatten(1)[..., None].expand(-1, -1, 3)).view(*cand.shape, 3)
+            exact = (cand_pts - qc[:, :, None]).square().sum(-1)
+            exact = torch.where(torch.isfinite(approx), exact, approx)
+            best, order = torch.topk(exact, k, dim=-1, largest=False, sorted=True)
+            dist_out[:, start:start + chunk] = best
+            idx_out[:, start:start + chunk] = torch.gather(cand, -1, order)
     return dist_out, idx_out
 
 

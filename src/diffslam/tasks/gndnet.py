@@ -67,14 +67,14 @@ class GndNetTask:
     frames:    training frames (every `frame_step`-th scan), grouped by sequence in time order.
     sequences: (first, stop) index spans of `frames`, one per sequence, so windows never cross sequences.
     projection: the sensor's `SphericalProjection` for projective association on range images (None: clouds).
+    The model is built on the frames' device.
     """
 
     def __init__(self, params: GndNetParams, slam: SlamParams, frames: list[GroundFrame],
-                 sequences: list[tuple[int, int]], projection: SphericalProjection | None,
-                 device: torch.device | str = "cpu"):
+                 sequences: list[tuple[int, int]], projection: SphericalProjection | None):
         self.params, self.slam_params, self.projection = params, slam, projection
         self.frames, self.sequences = frames, sequences
-        self.model = GndNet(params.model).to(device)
+        self.model = GndNet(params.model).to(frames[0].points.device)
         self._reference: dict[tuple[int, ...], torch.Tensor] = {}
 
     def windows(self) -> list[list[int]]:

@@ -72,7 +72,7 @@ def build_task(params: Params, device: torch.device) -> tuple[GndNetTask, Benchm
     frames, spans = load_frames(bset, bset.split("train"), params.gndnet, params.gndnet.frame_step, device)
     log.info("gndnet: %d training frames (every %d-th scan) of %d sequences on %s", len(frames),
              params.gndnet.frame_step, len(spans), device)
-    return GndNetTask(params.gndnet, params.slam, frames, spans, bset.projection, device), bset
+    return GndNetTask(params.gndnet, params.slam, frames, spans, bset.projection), bset
 
 
 def train_gndnet(params: Params, variant: str, seed: int, out_dir: str | Path, *,

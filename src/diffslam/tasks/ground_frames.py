@@ -64,8 +64,9 @@ def crop_elevation(elevation: np.ndarray, source: GridSpec, target: GridSpec) ->
 
 def make_frame(points: np.ndarray, labels: np.ndarray | None, elevation: np.ndarray, grid: GndNetGridParams,
                image_shape: tuple[int, int] | None, source: str,
-               device: torch.device | str = "cpu") -> GroundFrame:
-    """A `GroundFrame` from numpy arrays: points (N, 4), labels (N,) or None, elevation on the model's grid."""
+               device: torch.device | str | None = None) -> GroundFrame:
+    """A `GroundFrame` from numpy arrays: points (N, 4), labels (N,) or None, elevation on the model's grid;
+    its tensors on `device` (None: where torch puts numpy arrays)."""
     if points.ndim != 2 or points.shape[1] < 4 or not np.isfinite(points[:, :4]).all():
         raise DataError(f"{source}: points must be finite (N, 4) arrays, got shape {points.shape}")
     spec = model_grid(grid)
@@ -77,15 +78,17 @@ def make_frame(points: np.ndarray, labels: np.ndarray | None, elevation: np.ndar
     keep = cells >= 0
     if not keep.any():
         raise DataError(f"{source}: no point of the scan falls on the gndnet grid {spec}")
-    lab = None if labels is None else torch.as_tensor(np.asarray(labels, dtype=np.int8).reshape(-1)).to(device)
-    elev = torch.as_tensor(elevation, dtype=torch.float32).to(device)
-    features = pillar_features(pts[keep], cells[keep], spec).to(device)
-    return GroundFrame(pts.to(device), cells.to(device), lab, elev, image_shape, features, cells[keep].to(device),
-                       source)
+    def on(x: torch.Tensor) -> torch.Tensor:
+        return x if device is None else x.to(device)
+
+    lab = None if labels is None else on(torch.as_tensor(np.asarray(labels, dtype=np.int8).reshape(-1)))
+    features = pillar_features(pts[keep], cells[keep], spec)
+    return GroundFrame(on(pts), on(cells), lab, on(torch.as_tensor(elevation, dtype=torch.float32)), image_shape,
+                       on(features), on(cells[keep]), source)
 
 
 def frames_from_sequence(sequence, data_grid: GridSpec, grid: GndNetGridParams, step: int,
-                         device: torch.device | str = "cpu") -> list[GroundFrame]:
+                         device: torch.device | str | None = None) -> list[GroundFrame]:
     """Every `step`-th frame of a benchmark `Sequence` (dynamic (T, H, W, 5), labels (T, H, W),
     elevation (T, nx, ny) on `data_grid`) as `GroundFrame`s, in time order."""
     elevation = crop_elevation(sequence.elevation, data_grid, model_grid(grid))

@@ -25,8 +25,9 @@ def save(obj: dict, path: str | Path) -> Path:
     return Path(path)
 
 
-def load(path: str | Path, device: torch.device | str = "cpu") -> dict:
-    """Load a checkpoint or final model saved by `save`, tensors onto `device`; `DataError` if missing/corrupt."""
+def load(path: str | Path, device: torch.device | str | None = None) -> dict:
+    """Load a checkpoint or final model saved by `save`, tensors onto `device` (None: where they were saved);
+    `DataError` if missing or corrupt."""
     path = Path(path)
     if not path.is_file():
         raise DataError(f"{path}: no such checkpoint")
@@ -36,7 +37,7 @@ def load(path: str | Path, device: torch.device | str = "cpu") -> dict:
         raise DataError(f"{path}: not a readable checkpoint ({err})") from None
 
 
-def load_model_state(run_dir: str | Path, device: torch.device | str = "cpu") -> tuple[dict, dict]:
+def load_model_state(run_dir: str | Path, device: torch.device | str | None = None) -> tuple[dict, dict]:
     """(state_dict, meta) of a finished run's `model.pt`."""
     obj = load(Path(run_dir) / FINAL_MODEL, device)
     return obj["state_dict"], obj["meta"]

@@ -15,7 +15,8 @@ def _matmul(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
     return a @ b
 
 
-def test_cpu_runs_in_float32_with_a_warning(caplog):
+def test_cpu_runs_in_float32_with_a_warning(caplog, monkeypatch):
+    monkeypatch.setattr(precision, "_warned", set())
     with caplog.at_level(logging.WARNING, logger="diffslam.precision"):
         with precision.autocast(torch.device("cpu"), enabled=True):
             out = _matmul(torch.ones(2, 2), torch.ones(2, 2))

@@ -23,6 +23,7 @@ log = logging.getLogger(__name__)
 F = TypeVar("F", bound=Callable[..., Any])
 
 _settings = {"mixed_precision": False}
+_warned: set[str] = set()
 
 
 def configure(mixed_precision: bool) -> None:
@@ -36,11 +37,13 @@ def enabled_by_default() -> bool:
 
 
 def autocast(device: torch.device, enabled: bool) -> contextlib.AbstractContextManager:
-    """bfloat16 autocast on a CUDA `device` when `enabled`; a no-op context otherwise (CPU: with a warning)."""
+    """bfloat16 autocast on a CUDA `device` when `enabled`; a no-op context otherwise (CPU: warned once)."""
     if not enabled:
         return contextlib.nullcontext()
     if device.type != "cuda":
-        log.warning("runtime.mixed_precision applies to CUDA only; running %s in float32", device)
+        if device.type not in _warned:
+            _warned.add(device.type)
+            log.warning("runtime.mixed_precision applies to CUDA only; running %s in float32", device)
         return contextlib.nullcontext()
     return torch.autocast("cuda", dtype=torch.bfloat16)
 

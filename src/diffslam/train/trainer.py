@@ -148,7 +148,8 @@ def fit(
         optimiser.load_state_dict(state["optimiser"])
         scheduler.load_state_dict(state["scheduler"])
         rows, start = state["curves"], state["epoch"] + 1
-        log.info("%s: resuming after epoch %d from %s", desc, state["epoch"], ckpt_path)
+        if ctx.is_main:
+            log.info("%s: resuming after epoch %d from %s", desc, state["epoch"], ckpt_path)
     losses = distributed.loss_function(task, ctx)
     if ctx.is_main:
         log.info("%s: %d epochs, SLAM epochs %s; %d process(es); writing %s and %s", desc, training.epochs,

@@ -48,8 +48,15 @@ stages:
       - src/diffslam/tasks/gndnet_pipeline.py
       - src/diffslam/slam
       - src/diffslam/train
-    params:
-      - gndnet
+    params:  # every gndnet key but seeds, so that adding a seed trains only the new runs
+      - gndnet.dataset
+      - gndnet.frame_step
+      - gndnet.grid
+      - gndnet.model
+      - gndnet.loss
+      - gndnet.selection
+      - gndnet.slam
+      - gndnet.training
       - slam
       - runtime
     outs:

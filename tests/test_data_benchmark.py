@@ -1,7 +1,6 @@
 """prepare -> open_set -> Sequence: the on-disk format, its completeness rule, and the CLI's error handling."""
 
 import json
-import subprocess
 import sys
 
 import numpy as np
@@ -111,10 +110,28 @@ def test_params_errors_name_the_key(tmp_path):
         load_params(bad)
 
 
-def test_cli_reports_bad_input_in_one_line(tmp_path):
+def test_a_set_given_in_part_keeps_its_defaults(tmp_path):
+    file = tmp_path / "p.yaml"
+    file.write_text(yaml.safe_dump({"data": {"kitti": {"source": "kitti", "path": "/real/kitti"},
+                                             "ard16": {"sensor": {"width": 2048}}}}))
+    data = load_params(file).data
+    assert data.kitti.source == "kitti" and data.kitti.splits["test"] == ["01", "05", "07", "09"]
+    assert data.ard16.sensor.beams == 16 and data.ard16.sensor.width == 2048
+
+
+def test_cli_reports_bad_input_in_one_line(tmp_path, monkeypatch, capsys):
+    from diffslam.cli import main
+
     bad = tmp_path / "p.yaml"
     bad.write_text("data:\n  rooot: x\n")
-    run = subprocess.run([sys.executable, "-m", "diffslam", "prepare", "--params", str(bad)],
-                         capture_output=True, text=True)
-    assert run.returncode == 2
-    assert "data.rooot: unknown key" in run.stderr and "Traceback" not in run.stderr
+    cases = [(["prepare", "--params", str(bad)], "p.yaml: data.rooot: unknown key (did you mean 'root'?)"),
+             (["prepare", "--set", "carla46"], "--set: unknown set(s) ['carla46']"),
+             (["dataset-stats", "--params", str(bad)], "data.rooot: unknown key")]
+    for argv, expected in cases:
+        monkeypatch.setattr(sys, "argv", ["diffslam", *argv])
+        with pytest.raises(SystemExit) as exit_info:
+            main()
+        assert exit_info.value.code == 2
+        err = capsys.readouterr().err
+        assert err.startswith("diffslam: error: ") and err.count("\n") == 1
+        assert expected in err

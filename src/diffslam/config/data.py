@@ -103,6 +103,10 @@ class SetParams(Section):
         return self
 
 
+SET_NAMES = ("carla64", "ard16", "kitti")
+"""The benchmark's sets, in the order `prepare` builds them."""
+
+
 def _names(first: int, last: int, digits: int = 2) -> list[str]:
     return [f"{i:0{digits}d}" for i in range(first, last + 1)]
 
@@ -131,10 +135,26 @@ class DataParams(Section):
         frames={"train": 40, "test": 40},
     )
 
+    @model_validator(mode="before")
+    @classmethod
+    def _complete_sets(cls, values: object) -> object:
+        """A set given in part (e.g. `kitti: {source: kitti, path: ...}`) keeps its defaults for the keys it
+        leaves out, its sensor too; `splits` and `frames`, when given, replace the defaults whole."""
+        if not isinstance(values, dict):
+            return values
+        values = dict(values)
+        for name in SET_NAMES:
+            given = values.get(name)
+            if isinstance(given, dict):
+                default = cls.model_fields[name].default.model_dump()
+                sensor = given.get("sensor")
+                merged = {**default, **given}
+                if isinstance(sensor, dict):
+                    merged["sensor"] = {**default["sensor"], **sensor}
+                values[name] = merged
+        return values
+
     def set_params(self, name: str) -> SetParams:
         """The parameters of set `name` (one of carla64, ard16, kitti)."""
         return getattr(self, name)
 
-
-SET_NAMES = ("carla64", "ard16", "kitti")
-"""The benchmark's sets, in the order `prepare` builds them."""

@@ -42,12 +42,19 @@ class IcpResult:
 
 @dataclass
 class _Target:
-    """A target scan prepared once per ICP call: flattened points, normals, weights and its index."""
+    """A target scan prepared once per ICP call: its index, and per point x, y, z, normal, weight packed in
+    one (B * M, 7) table (weight zero where there is no return or no normal), so that each iteration
+    gathers its correspondences with a single `index_select`."""
 
-    points: torch.Tensor  # (B, M, 3)
-    normals: torch.Tensor  # (B, M, 3)
-    weights: torch.Tensor  # (B, M), zero where there is no return or no normal
+    packed: torch.Tensor  # (B * M, 7)
+    size: int  # M
     index: NearestNeighbourIndex | TorchNearestNeighbourIndex | ProjectiveIndex
+
+    def gather(self, idx: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """(B, N) indices into M -> (points (B, N, 3), normals (B, N, 3), weights (B, N))."""
+        offsets = torch.arange(idx.shape[0], device=idx.device)[:, None] * self.size
+        rows = self.packed.index_select(0, (idx + offsets).reshape(-1)).reshape(*idx.shape, 7)
+        return rows[..., :3], rows[..., 3:6], rows[..., 6]
 
 
 def point_validity(points: torch.Tensor, weights: torch.Tensor | None) -> torch.Tensor:
@@ -90,7 +97,16 @@ def _prepare_target(points, weights, params: IcpParams, projection) -> _Target:
     else:
         nearest = NearestNeighbourIndex if flat.device.type == "cpu" else TorchNearestNeighbourIndex  # GPU: torch
         index = nearest(flat, ok, params.max_distance)
-    return _Target(flat, normals, w, index)
+    packed = torch.cat((flat, normals, w[..., None]), dim=-1).reshape(-1, 7)
+    return _Target(packed, flat.shape[1], index)
+
+
+def _cross(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
+    """Cross product of (..., 3) vectors, written out: several times faster on CPU than `linalg.cross`
+    for the many-point tensors of every iteration."""
+    ax, ay, az = a.unbind(-1)
+    bx, by, bz = b.unbind(-1)
+    return torch.stack((ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx), dim=-1)
 
 
 def _system(T, src, src_w, target: _Target, max_distance: float):
@@ -100,18 +116,17 @@ def _system(T, src, src_w, target: _Target, max_distance: float):
     """
     p = se3.transform_points(T, src)
     idx, found = target.index.associate(p)
-    bidx = torch.arange(src.shape[0], device=src.device)[:, None]
-    d = target.points[bidx, idx]
-    n = target.normals[bidx, idx]
+    d, n, tw = target.gather(idx)
     with torch.no_grad():
-        found = found & ((p - d).norm(dim=-1) < max_distance)
-    w = src_w * target.weights[bidx, idx] * found
+        found = found & (((p - d) ** 2).sum(-1) < max_distance**2)
+    w = src_w * tw * found
     count = w.sum(-1)
     norm = count.clamp_min(1e-9)
     b = ((d - p) * n).sum(-1)
-    A = torch.cat((n, torch.linalg.cross(p, n, dim=-1)), dim=-1)
-    H = (A * w[..., None]).transpose(-1, -2) @ A / norm[:, None, None]
-    g = (A * (w * b)[..., None]).sum(1) / norm[:, None]
+    A = torch.cat((n, _cross(p, n)), dim=-1)
+    Aw = A * w[..., None]
+    H = Aw.transpose(-1, -2) @ A / norm[:, None, None]
+    g = (Aw.transpose(-1, -2) @ b[..., None])[..., 0] / norm[:, None]
     r0 = (w * b * b).sum(-1) / norm
     return H, g, r0, count, (p, d, n, w, norm)
 

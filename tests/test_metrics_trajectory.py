@@ -75,3 +75,12 @@ def test_bad_trajectories_raise_data_error(tmp_path):
     nan[2, 0, 3] = np.nan
     with pytest.raises(DataError, match="NaN"):
         ate(nan, _line(5))
+
+
+def test_tum_file_reads_as_poses(tmp_path):
+    path = tmp_path / "traj.tum"
+    # a 90 degree yaw about z at t = 1: quaternion (qx, qy, qz, qw) = (0, 0, sin 45, cos 45)
+    path.write_text("0.0 1 2 3 0 0 0 1\n1.0 4 5 6 0 0 0.7071067811865476 0.7071067811865476\n")
+    poses = read_poses(path, "tum")
+    assert poses.shape == (2, 4, 4)
+    assert np.allclose(poses[0, :3, 3], [1, 2, 3]) and np.allclose(poses[1, :2, :2], [[0, -1], [1, 0]])

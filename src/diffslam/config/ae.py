@@ -52,14 +52,17 @@ class ModelParams(Section):
 
 class SlamBranchParams(Section):
     """How model outputs enter `slam_loss` on SLAM epochs: the epoch's batches are non-overlapping windows of
-    `window` contiguous scans covering the training frames, `windows_per_batch` windows per batch (the ICP
-    pairs of all windows of a batch are solved together, so wide batches cost little more than narrow ones)."""
+    `window` contiguous scans covering the training frames (in shuffled order), `windows_per_batch` windows per
+    batch; L_model is computed over all their frames, L_slam over the first `slam_windows_per_batch` windows
+    of each batch at every `pixel_stride`-th row and column (the cost of L_slam grows with windows x pixels)."""
 
     window: int = Field(3, ge=2, description="contiguous scans per SLAM window")
     windows_per_batch: int = Field(8, ge=1)
+    slam_windows_per_batch: int | None = Field(2, ge=1, description="L_slam over this many of a batch's windows "
+                                               "(a fresh random subset each epoch; None: all), L_model over all")
     max_windows_per_epoch: int | None = Field(None, ge=1, description="cap on the windows of a SLAM epoch "
                                               "(None: all, so a SLAM epoch visits every frame as a baseline one)")
-    pixel_stride: int = Field(2, ge=1, description="use every n-th row and column of the range image in the SLAM loss")
+    pixel_stride: int = Field(4, ge=1, description="use every n-th row and column of the range image in the SLAM loss")
 
 
 def adam(lr: float = 1e-3) -> OptimiserParams:

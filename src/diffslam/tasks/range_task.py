@@ -19,6 +19,9 @@ from diffslam.errors import DataError
 from diffslam.tasks.range_data import RangeSequences
 from diffslam.tasks.range_losses import range_slam_loss, reconstruction_loss, reference_trajectories
 
+REFERENCE_CHUNK = 32
+"""Windows per batched odometry call when the reference trajectories are computed."""
+
 
 class RangeTask:
     """Trains `model` so that `forward(inputs[i])` reconstructs `targets[i]` (L1), plus gamma * L_slam.
@@ -77,17 +80,20 @@ class RangeTask:
         terms["model"] = sum(terms.values())
         if slam:
             b = len(batch["windows"])
-            windows = targets.view(b, -1, *targets.shape[1:])
-            terms["slam"] = range_slam_loss(pred.view(b, -1, *pred.shape[1:]), windows, self.data.layout, self.slam,
-                                            self.branch, self.references(batch["windows"], windows))
+            k = min(b, self.branch.slam_windows_per_batch or b)
+            windows = targets.view(b, -1, *targets.shape[1:])[:k]
+            terms["slam"] = range_slam_loss(pred.view(b, -1, *pred.shape[1:])[:k], windows, self.data.layout,
+                                            self.slam, self.branch, self.references(batch["windows"][:k]))
         return terms
 
-    def references(self, starts: torch.Tensor, windows: torch.Tensor) -> torch.Tensor:
-        """(B, T, 4, 4) reference trajectories of the target windows starting at `starts`, computed once per
-        window (the targets are fixed, so the odometry on them is the same in every SLAM epoch)."""
-        keys = [int(s) for s in starts]
-        missing = [i for i, k in enumerate(keys) if k not in self._reference]
-        if missing:
-            computed = reference_trajectories(windows[missing], self.data.layout, self.slam, self.branch)
-            self._reference.update({keys[i]: poses for i, poses in zip(missing, computed, strict=True)})
-        return torch.stack([self._reference[k] for k in keys])
+    def references(self, starts: torch.Tensor) -> torch.Tensor:
+        """(B, T, 4, 4) reference trajectories of the target windows starting at `starts`. The targets are
+        fixed, so the odometry on them is the same in every SLAM epoch: on first use it is computed for every
+        window of the training data at once (in chunks of `REFERENCE_CHUNK` windows) and kept."""
+        if not self._reference:
+            every = self.window_starts()
+            for chunk in every.split(REFERENCE_CHUNK):
+                targets = self.data.windows(chunk.tolist(), self.branch.window, self.targets)
+                poses = reference_trajectories(targets, self.data.layout, self.slam, self.branch)
+                self._reference.update({int(k): p for k, p in zip(chunk, poses, strict=True)})
+        return torch.stack([self._reference[int(k)] for k in starts])

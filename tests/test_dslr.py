@@ -102,3 +102,16 @@ def test_chamfer_and_navigation_tables(dslr_runs):
     for name in ("ground_truth", "dynamic_input", "true_static", "baseline_seed0", "slam_seed0"):
         assert np.loadtxt(folder / f"{name}.txt").shape == (8, 12)
     assert reports["carla64"]["0"]["slam_seed0"]["poses"] == 8
+
+
+def test_cli_rejects_an_unknown_variant_and_dataset(tmp_path):
+    from typer.testing import CliRunner
+
+    from diffslam.cli import app
+    from diffslam.errors import ParamsError
+
+    runner = CliRunner()
+    result = runner.invoke(app, ["train", "dslr", "--dataset", "carla64", "--variant", "slamm", "--seed", "0"])
+    assert isinstance(result.exception, ParamsError) and "slamm" in str(result.exception)
+    result = runner.invoke(app, ["train", "dslr-pretrain", "--dataset", "carla65", "--seed", "0"])
+    assert isinstance(result.exception, ParamsError) and "carla65" in str(result.exception)

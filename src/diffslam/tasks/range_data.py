@@ -36,10 +36,6 @@ class RangeSequences:
     def __len__(self) -> int:
         return self.dynamic.shape[0]
 
-    def window_starts(self, window: int) -> list[int]:
-        """First frame index of every window of `window` contiguous frames that lies inside one sequence."""
-        return [s for _, first, stop in self.spans for s in range(first, stop - window + 1)]
-
     def windows(self, starts: list[int], window: int, images: torch.Tensor) -> torch.Tensor:
         """(B, T, 2, h, w): the windows of `images` (a (N, 2, h, w) tensor) starting at `starts`."""
         index = torch.tensor(starts)[:, None] + torch.arange(window)[None, :]

@@ -11,7 +11,7 @@ from diffslam.data.sim.ground import Ground
 from diffslam.data.sim.raycast import cast_terrain
 from diffslam.data.sim.road import Road
 from diffslam.data.sim.terrain import Terrain
-from diffslam.data.sim.world import simulate_sequence
+from diffslam.data.sim.world import build_world, simulate_sequence
 
 SENSOR = SensorParams(beams=32, width=128, max_range=50.0)
 
@@ -106,3 +106,15 @@ def test_terrain_respects_the_slope_bound():
     assert np.hypot(gx, gy).max() <= terrain.max_slope + 1e-9
     h = terrain.height(x, y)
     assert h.max() - h.min() > 2.0  # metres of relief over the area
+
+
+def test_the_ego_lane_is_clear_of_static_objects():
+    """No building, wall or parked car stands where the ego vehicle drives (within 1 m of its footprint)."""
+    world = build_world(DataParams(), SensorParams(), 300, np.random.default_rng(3))
+    boxes = world.static[0]
+    c, s = np.cos(boxes.yaw), np.sin(boxes.yaw)
+    rel = world.poses[:, None, :2, 3] - boxes.centre[None, :, :2]
+    u, v = c * rel[..., 0] + s * rel[..., 1], -s * rel[..., 0] + c * rel[..., 1]
+    assert not ((np.abs(u) < boxes.half[:, 0] + 1) & (np.abs(v) < boxes.half[:, 1] + 1)).any()
+    heading = np.unwrap(np.arctan2(world.poses[:, 1, 0], world.poses[:, 0, 0]))
+    assert np.degrees(np.abs(np.diff(heading)).sum()) > 15  # a drive of this length turns

@@ -46,26 +46,46 @@ def elevation_grid(terrain: HeightField, pose: np.ndarray, grid: GridSpec, itera
     return z.astype(np.float32)
 
 
+@dataclass(frozen=True)
+class World:
+    """Everything one sequence's sweeps are cast against, and the ego drive: `arc` (T,) metres driven along the
+    road and `poses` (T, 4, 4) sensor-to-world at each sweep."""
+
+    road: Road
+    ground: Ground
+    static: list
+    actors: Actors
+    arc: np.ndarray
+    poses: np.ndarray
+
+
+def build_world(data: DataParams, sensor: SensorParams, frames: int, rng: np.random.Generator) -> World:
+    """Draw a world around a drive of `frames` sweeps (at `data.ego.rate_hz`); the road and the sampled terrain
+    reach `sensor.max_range` + 40 m beyond both ends of the drive."""
+    speeds = speed_profile(frames, data.ego, rng)
+    arc = arc_lengths(speeds, data.ego.rate_hz)
+    margin = sensor.max_range + 40.0
+    road = Road.random(-margin, arc[-1] + margin, data.ego, rng, drive_m=float(arc[-1]))
+    ground = Ground.build(Terrain.random(data.terrain, rng), road, data.scene.road_half_width, margin)
+    static = static_scene(road, ground.field, data.scene, rng)
+    actors = Actors.random(road, ground.field, data.scene, frames / data.ego.rate_hz, rng)
+    poses = vehicle_poses(road, ground.field, arc, -data.scene.road_half_width / 2, sensor.height)
+    return World(road, ground, static, actors, arc, poses)
+
+
 def simulate_sequence(data: DataParams, sensor: SensorParams, frames: int, rng: np.random.Generator,
                       desc: str = "") -> SimulatedSequence:
-    """Draw a world and drive `frames` consecutive sweeps (at `data.ego.rate_hz`) through it."""
-    speeds = speed_profile(frames, data.ego, rng)
-    s = arc_lengths(speeds, data.ego.rate_hz)
-    margin = sensor.max_range + 40.0
-    road = Road.random(-margin, s[-1] + margin, data.ego, rng, drive_m=float(s[-1]))
-    ground = Ground.build(Terrain.random(data.terrain, rng), road, data.scene.road_half_width, margin)
-    terrain = ground.field
-    static = static_scene(road, terrain, data.scene, rng)
-    actors = Actors.random(road, terrain, data.scene, frames / data.ego.rate_hz, rng)
-    poses = vehicle_poses(road, terrain, s, -data.scene.road_half_width / 2, sensor.height)
+    """Draw a world (`build_world`) and cast `frames` consecutive sweeps of `sensor` through it."""
+    world = build_world(data, sensor, frames, rng)
     lidar = Lidar(sensor)
     grid = GridSpec(**data.grid.model_dump())
     h, w = lidar.shape
     out = SimulatedSequence(np.empty((frames, h, w, 5), np.float32), np.empty((frames, h, w, 5), np.float32),
-                            np.empty((frames, h, w), np.int8), poses, np.empty((frames, *grid.shape), np.float32))
+                            np.empty((frames, h, w), np.int8), world.poses,
+                            np.empty((frames, *grid.shape), np.float32))
     for i in tqdm(range(frames), desc=desc or "simulate", unit="sweep", leave=False):
         time_s = i / data.ego.rate_hz
         out.dynamic[i], out.static[i], out.labels[i] = lidar.sweep(
-            poses[i], ground, static, actors.at(time_s, s[i]), rng)
-        out.elevation[i] = elevation_grid(terrain, poses[i], grid)
+            world.poses[i], world.ground, world.static, world.actors.at(time_s, world.arc[i]), rng)
+        out.elevation[i] = elevation_grid(world.ground.field, world.poses[i], grid)
     return out

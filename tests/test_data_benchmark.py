@@ -42,6 +42,8 @@ def test_open_set_splits_and_sequences(tiny):
     seq = bset.load("0")
     assert len(seq) == 3 and seq.dynamic.shape == (3, 16, 64, 5) and seq.static.dtype == np.float32
     assert seq.poses.dtype == np.float64 and seq.elevation.shape == (3, 100, 100)
+    first = bset.load("0", max_frames=2)
+    assert len(first) == 2 and np.array_equal(first.dynamic, seq.dynamic[:2])
     frame = seq.frame(1)
     assert isinstance(frame, LidarFrame) and frame.points.shape[1] == 4
     assert len(frame.points) == len(frame.labels) == int((seq.dynamic[1, ..., 3] > 0).sum())

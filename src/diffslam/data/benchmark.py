@@ -133,17 +133,20 @@ class BenchmarkSet:
         except (OSError, ValueError, KeyError) as err:
             raise DataError(f"{file}: cannot read poses: {err}") from None
 
-    def load(self, name: str) -> Sequence:
-        """Read sequence `name` of this set."""
+    def load(self, name: str, max_frames: int | None = None) -> Sequence:
+        """Read sequence `name` of this set, its first `max_frames` frames only if given (the others are not
+        expanded into memory)."""
         arrays = self.load_arrays(name)
+        keep = slice(0, max_frames)
         images = []
         for prefix in ("dyn", "sta"):
-            img = organise(arrays[f"{prefix}_range"], arrays[f"{prefix}_intensity"] / np.float32(255), self.projection)
+            img = organise(arrays[f"{prefix}_range"][keep], arrays[f"{prefix}_intensity"][keep] / np.float32(255),
+                           self.projection)
             if f"{prefix}_xyz" in arrays:
-                img[..., :3] = arrays[f"{prefix}_xyz"]
+                img[..., :3] = arrays[f"{prefix}_xyz"][keep]
             images.append(img)
-        return Sequence(name=name, dynamic=images[0], static=images[1], labels=arrays["labels"],
-                        poses=arrays["poses"], elevation=arrays["elevation"])
+        return Sequence(name=name, dynamic=images[0], static=images[1], labels=arrays["labels"][keep],
+                        poses=arrays["poses"][keep], elevation=arrays["elevation"][keep])
 
 
 def write_meta(set_dir: str | Path, meta: dict) -> Path:

@@ -13,7 +13,7 @@ import numpy as np
 import torch
 
 from diffslam.config.ae import CropParams, PreprocessParams
-from diffslam.data.benchmark import Sequence, organise
+from diffslam.data.benchmark import Sequence
 from diffslam.errors import DataError
 from diffslam.tasks.range_preprocess import RangeLayout, planar_maximum, to_polar
 
@@ -54,24 +54,15 @@ def frames_per_sequence(total: int, sequences: int) -> int:
     return max(1, -(-total // max(sequences, 1)))
 
 
-def _organised(benchmark, arrays: dict, prefix: str, keep: slice) -> np.ndarray:
-    """(T, H, W, 5) scans of the stored `prefix` ("dyn" or "sta") images, frames `keep`."""
-    return organise(arrays[f"{prefix}_range"][keep], arrays[f"{prefix}_intensity"][keep] / np.float32(255),
-                    benchmark.projection)
-
-
 def load_sequences(benchmark, names: list[str], max_frames: int | None = None) -> list[tuple[str, Sequence]]:
     """[(name, Sequence)] of the named sequences of a `BenchmarkSet`, each cut to its first `max_frames` frames
     before xyz is rebuilt (so only the frames used cost memory and time)."""
     out = []
     for name in names:
-        arrays = benchmark.load_arrays(name)
-        keep = slice(0, max_frames)
-        if arrays["dyn_range"][keep].shape[0] == 0:
+        seq = benchmark.load(name, max_frames)
+        if len(seq) == 0:
             raise DataError(f"{benchmark.path}: sequence '{name}' holds no frames")
-        out.append((name, Sequence(name=name, dynamic=_organised(benchmark, arrays, "dyn", keep),
-                                   static=_organised(benchmark, arrays, "sta", keep), labels=arrays["labels"][keep],
-                                   poses=arrays["poses"][keep], elevation=arrays["elevation"][keep])))
+        out.append((name, seq))
     return out
 
 

@@ -46,7 +46,7 @@ def test_open_set_splits_and_sequences(tiny):
     assert len(first) == 2 and np.array_equal(first.dynamic, seq.dynamic[:2])
     frame = seq.frame(1)
     assert isinstance(frame, LidarFrame) and frame.points.shape[1] == 4
-    assert len(frame.points) == len(frame.labels) == int((seq.dynamic[1, ..., 3] > 0).sum())
+    assert len(frame.points) == len(frame.labels) == int(seq.valid[1].sum())
     with pytest.raises(DataError, match="no split 'nope'"):
         bset.split("nope")
     with pytest.raises(DataError, match="no sequence"):
@@ -109,6 +109,9 @@ def test_params_errors_name_the_key(tmp_path):
     bad.write_text(yaml.safe_dump({"data": {"kitti": {"source": "kitti", "splits": {"t": ["00"]},
                                                       "frames": {"t": 0}}}}))
     with pytest.raises(ParamsError, match="needs a path"):
+        load_params(bad)
+    bad.write_text(yaml.safe_dump({"data": {"kitti": {"splits": {"t": ["00"]}, "frames": {"t": 0}}}}))
+    with pytest.raises(ParamsError, match="need a positive frame count"):
         load_params(bad)
 
 

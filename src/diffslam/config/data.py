@@ -100,6 +100,9 @@ class SetParams(Section):
             raise ValueError(f"frames: no frame count for split(s) {missing}")
         if self.source != "synthetic" and not self.path and not self.split_paths:
             raise ValueError(f"source '{self.source}' needs a path")
+        bad = sorted(k for k, v in self.frames.items() if v < 0 or (v == 0 and self.source == "synthetic"))
+        if bad:
+            raise ValueError(f"frames: split(s) {bad} need a positive frame count (0 = all, for real data only)")
         return self
 
 

@@ -52,6 +52,16 @@ class Sequence:
     def __len__(self) -> int:
         return len(self.dynamic)
 
+    @property
+    def valid(self) -> np.ndarray:
+        """(T, H, W) bool: pixels of `dynamic` with a return."""
+        return self.dynamic[..., 3] > 0
+
+    @property
+    def static_valid(self) -> np.ndarray:
+        """(T, H, W) bool: pixels of `static` with a return."""
+        return self.static[..., 3] > 0
+
     def frame(self, i: int) -> LidarFrame:
         """Sweep `i` as a `LidarFrame` (points: the dynamic image's returns, x, y, z, intensity)."""
         img = self.dynamic[i]

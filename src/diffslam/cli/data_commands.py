@@ -58,7 +58,9 @@ def prepare_command(
     data = load_params(params).data
     chosen = _check_sets(sets)
     prepare(data, chosen)
-    figures = _figures(data.root, chosen)
+    # the figures cover every complete set under the root, so rebuilding one set keeps the others' figures
+    present = tuple(n for n in SET_NAMES if n in chosen or (Path(data.root) / n / "meta.json").is_file())
+    figures = _figures(data.root, present)
     write_json(stats_out, figures)
     _print_summary(figures)
     typer.echo(f"wrote {stats_out}")

@@ -65,8 +65,8 @@ def test_verdict_is_computed_from_the_numbers():
     better = verdict(paired_differences(_records(rows([0.6, 0.62, 0.61]))), "table1")
     worse = verdict(paired_differences(_records(rows([0.4, 0.42, 0.41]))), "table1")
     mixed = verdict(paired_differences(_records(rows([0.4, 0.6, 0.5]))), "table1")
-    assert "holds for 1 of 1" in better and "it holds" in better
-    assert "holds for 0 of 1" in worse and "contradicted" in worse
+    assert "results of table1 holds for 1 of the 1 metric(s)" in better and "it holds" in better
+    assert "is contradicted for 1 of the 1" in worse and "holds for" not in worse
     assert "not established" in mixed
     assert "cannot be tested" in verdict(paired_differences(_records(rows([0.6]))[:2]), "table1")
 

@@ -22,6 +22,8 @@ LOWER_IS_BETTER = {"mse": True, "chamfer": True, "ate": True, "rpe_trans": True,
 METRIC_LABELS = {"mse": "MSE", "chamfer": "Chamfer distance", "ate": "ATE", "rpe_trans": "RPE (translation)",
                  "rpe_rot": "RPE (rotation)", "miou": "mIoU", "precision": "precision", "recall": "recall",
                  "frames": "frames"}
+OUTCOME_WORDS = {"holds": "holds", "contradicted": "is contradicted", "not established": "is not established",
+                 "untestable": "cannot be tested"}
 PAIR_KEY = ["table", "dataset", "run", "metric", "seed"]
 GROUP_KEY = ["table", "dataset", "metric"]
 
@@ -101,6 +103,8 @@ def verdict(differences: pd.DataFrame, table: str) -> str:
     if rows.empty:
         return f"{table}: no paired slam/baseline results, so the paper's claim cannot be tested here."
     clauses = "; ".join(_clause(r) for _, r in rows.iterrows())
-    held = int((rows["outcome"] == "holds").sum())
-    return (f"The paper's claim that the SLAM loss improves the results of {table} holds for {held} of "
+    counts = rows["outcome"].value_counts()
+    tally = ", ".join(f"{label} for {int(counts[outcome])}" for outcome, label in OUTCOME_WORDS.items()
+                      if outcome in counts)
+    return (f"The paper's claim that the SLAM loss improves the results of {table} {tally} of the "
             f"{len(rows)} metric(s) here: {clauses}.")

@@ -11,53 +11,55 @@ import numpy as np
 import pandas as pd
 
 
-def plot_curves(curves: dict[str, pd.DataFrame], terms: list[str], slam_column: str = "slam_on") -> plt.Figure:
-    """Per-epoch loss terms of one or more runs (label -> curve frame), the SLAM epochs shaded.
+def plot_curves(curves: dict[str, pd.DataFrame], terms: list[str], slam_column: str = "slam_on",
+                columns: int = 3) -> plt.Figure:
+    """Per-epoch loss terms of one or more runs (label -> curve frame), one panel per term, SLAM epochs shaded.
 
     Each frame needs an `epoch` column, the `terms` columns it has, and a boolean `slam_column` marking
-    the epochs in which the SLAM loss was on (shaded from the first run that has it).
+    the epochs in which the SLAM loss was on (shaded from the first run that has any). A run keeps its
+    colour in every panel.
     """
-    fig, axes = plt.subplots(1, len(terms), figsize=(4.2 * len(terms), 3.2), squeeze=False)
-    shaded = False
-    for label, frame in curves.items():
-        for ax, term in zip(axes[0], terms, strict=False):
+    rows = max(1, -(-len(terms) // columns))
+    width = min(columns, max(len(terms), 1))
+    fig, axes = plt.subplots(rows, width, figsize=(4.2 * width, 3.0 * rows), squeeze=False)
+    panels = axes.ravel()
+    colours = {label: f"C{i % 10}" for i, label in enumerate(curves)}
+    slam_epochs = next((frame.loc[frame[slam_column].astype(bool), "epoch"] for frame in curves.values()
+                        if slam_column in frame and frame[slam_column].astype(bool).any()), None)
+    for ax, term in zip(panels, terms, strict=False):
+        for label, frame in curves.items():
             if term in frame and frame[term].notna().any():
-                ax.plot(frame["epoch"], frame[term], marker=".", label=label)
-        if not shaded and slam_column in frame and frame[slam_column].astype(bool).any():
-            for epoch in frame.loc[frame[slam_column].astype(bool), "epoch"]:
-                for ax in axes[0]:
-                    ax.axvspan(epoch - 0.5, epoch + 0.5, color="tab:orange", alpha=0.15, lw=0)
-            shaded = True
-    for ax, term in zip(axes[0], terms, strict=False):
+                ax.plot(frame["epoch"], frame[term], marker=".", color=colours[label], label=label)
+        for epoch in [] if slam_epochs is None else slam_epochs:
+            ax.axvspan(epoch - 0.5, epoch + 0.5, color="tab:orange", alpha=0.15, lw=0)
         ax.set_title(term)
         ax.set_xlabel("epoch")
         ax.grid(alpha=0.3)
-    axes[0][0].legend(fontsize=8, title="shaded: SLAM epochs" if shaded else None, title_fontsize=7)
+    for ax in panels[len(terms):]:
+        ax.set_visible(False)
+    handles = [plt.Line2D([], [], color=colours[label], marker=".", label=label) for label in curves]
+    title = "shaded: SLAM epochs" if slam_epochs is not None else None
+    panels[0].legend(handles=handles, fontsize=7, title=title, title_fontsize=7)
     fig.tight_layout()
     return fig
 
 
-def _plane(positions: np.ndarray) -> tuple[int, int]:
-    """The two coordinate axes over which the ground-truth path spreads most (x-y for z-up, x-z for KITTI cams)."""
-    spread = positions.max(axis=0) - positions.min(axis=0)
-    a, b = sorted(np.argsort(spread)[-2:])
-    return int(a), int(b)
-
-
-def plot_trajectories(paths: dict[str, np.ndarray], title: str = "", ax: plt.Axes | None = None) -> plt.Figure:
-    """Figure 3 style: (N, 4, 4) poses per label, the first entry taken as ground truth (black, dashed)."""
+def plot_trajectories(paths: dict[str, np.ndarray], title: str = "", ax: plt.Axes | None = None,
+                      plane: str = "xy") -> plt.Figure:
+    """Figure 3 style: (N, 4, 4) poses per label drawn in `plane` (top-down "xy" for z-up poses, "xz" for
+    KITTI's camera frame), the first entry taken as ground truth (black, dashed)."""
     fig = ax.figure if ax is not None else plt.figure(figsize=(4.5, 4.5))
     ax = ax or fig.add_subplot(1, 1, 1)
+    a, b = ("xyz".index(plane[0]), "xyz".index(plane[1]))
     reference = next(iter(paths.values()))[:, :3, 3]
-    a, b = _plane(reference)
     for i, (label, poses) in enumerate(paths.items()):
         xyz = poses[:, :3, 3]
         style = {"color": "k", "ls": "--", "lw": 1.5} if i == 0 else {"lw": 1.2}
         ax.plot(xyz[:, a], xyz[:, b], label=label, **style)
     ax.plot(*reference[0, [a, b]], "ko", ms=4)
     ax.set_aspect("equal", adjustable="datalim")
-    ax.set_xlabel(f"{'xyz'[a]} [m]")
-    ax.set_ylabel(f"{'xyz'[b]} [m]")
+    ax.set_xlabel(f"{plane[0]} [m]")
+    ax.set_ylabel(f"{plane[1]} [m]")
     ax.set_title(title)
     ax.legend(fontsize=7)
     ax.grid(alpha=0.3)

@@ -72,8 +72,9 @@ def main(argv: list[str] | None = None) -> int:
     base, slam = statistics.mean(times["baseline"]), statistics.mean(times["slam"])
     print(f"model {args.model}  device {device}  torch threads {torch.get_num_threads()}  "
           f"epochs each {args.epochs_each}")
-    print(f"baseline epoch   {base:8.2f} s")
-    print(f"SLAM epoch       {slam:8.2f} s")
+    each = {k: " ".join(f"{t:.2f}" for t in v) for k, v in times.items()}
+    print(f"baseline epoch   {base:8.2f} s   (each: {each['baseline']})")
+    print(f"SLAM epoch       {slam:8.2f} s   (each: {each['slam']})")
     print(f"ratio SLAM/base  {slam / base:8.2f}   (target <= 2)")
     return 0
 

@@ -1,7 +1,9 @@
 """End to end: a fresh clone with the smoke profile runs `dvc repro`; every table and every report exists and parses.
 
 The clone runs the committed tree with this checkout's virtual environment (its `src/` first on the path).
-The smoke profile keeps the whole pipeline within about 3 minutes on 2 cores; its numbers mean nothing.
+The smoke profile shrinks every stage (one seed, a few frames, 1-2 epochs; its numbers mean nothing); the
+pipeline's ~30 stages then cost about 5 CPU-minutes, mostly process start-up, so the generous timeout
+allows for a loaded machine.
 """
 
 import os
@@ -36,7 +38,7 @@ def test_smoke_profile_pipeline(tmp_path):
            "PYTHONPATH": str(repo / "src"), "OMP_NUM_THREADS": "1", "TQDM_DISABLE": "1"}
     _run(["git", "clone", "--quiet", str(ROOT), str(repo)], tmp_path, env, 60)
     _run([str(bin_dir / "diffslam"), "profile", "apply", "smoke"], repo, env, 60)
-    _run([str(bin_dir / "dvc"), "repro"], repo, env, 420)
+    _run([str(bin_dir / "dvc"), "repro"], repo, env, 1200)
     for stem in TABLES:
         table = load_table(repo / "tables" / f"{stem}.csv")
         assert set(table["variant"]) >= {"baseline", "slam"}, stem

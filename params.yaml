@@ -169,7 +169,7 @@ dslr:
   datasets: [carla64, ard16, kitti]   # kitti: trains on every sequence but 08, tests on 08 (the paper)
   seeds: [0, 1, 2]
   max_train_frames: 128       # in all; the first frames of each training sequence (contiguous, for SLAM windows)
-  max_eval_frames: 40         # first frames of each test run for the Chamfer distance
+  max_eval_frames: 16         # first frames of each test run for the Chamfer distance
   adversarial_weight: 0.01    # weight of the adversarial BCE beside the L1 to the paired static scan
   preprocess:                 # Caccia: rows 5:45, every 2nd column -> 40 x 256; ARD-16: 16 x 512
     crop:
@@ -211,7 +211,7 @@ ae:
   scans: dynamic              # the autoencoder reconstructs (and its SLAM loss compares with) the dynamic scans
   seeds: [0, 1, 2]
   max_train_frames: 192
-  max_eval_frames: 40
+  max_eval_frames: 16
   preprocess:
     crop:
       carla64: {row_start: 5, row_stop: 45, column_step: 2}

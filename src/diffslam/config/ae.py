@@ -77,7 +77,7 @@ class AEParams(Section):
     scans: Literal["dynamic", "static"] = Field("dynamic", description="which scans the autoencoder reconstructs")
     seeds: list[int] = Field(default_factory=lambda: [0, 1, 2])
     max_train_frames: int = Field(192, ge=1, description="frames in all, the first ones of each training block")
-    max_eval_frames: int = Field(40, ge=1, description="first frames of each run for the Chamfer distance")
+    max_eval_frames: int = Field(16, ge=1, description="first frames of each run for the Chamfer distance")
     preprocess: PreprocessParams = PreprocessParams()
     model: ModelParams = ModelParams()
     training: TrainingParams = TrainingParams(

@@ -34,7 +34,7 @@ class DSLRParams(Section):
     datasets: list[str] = Field(default_factory=lambda: ["carla64", "ard16", "kitti"])
     seeds: list[int] = Field(default_factory=lambda: [0, 1, 2])
     max_train_frames: int = Field(128, ge=1, description="frames in all, the first ones of each training sequence")
-    max_eval_frames: int = Field(40, ge=1, description="first frames of each test run for the Chamfer distance")
+    max_eval_frames: int = Field(16, ge=1, description="first frames of each test run for the Chamfer distance")
     adversarial_weight: float = Field(0.01, ge=0, description="weight of the adversarial BCE beside the L1 to static")
     preprocess: PreprocessParams = PreprocessParams()
     model: ModelParams = ModelParams()

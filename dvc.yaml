@@ -79,6 +79,7 @@ stages:
       - ${data.root}/${gndnet.dataset}
       - models/gndnet/${item.variant}/seed${item.seed}
       - src/diffslam/tasks/gndnet_eval.py
+      - src/diffslam/metrics/ground.py
       - src/diffslam/tasks/ground_frames.py
       - src/diffslam/tasks/gndnet_pipeline.py
     params:

@@ -94,17 +94,17 @@ def test_frame_metrics_count_ground_points_and_cells():
     pred = torch.full((4, 4), -1.0)
     pred[3, 3] = -0.2  # too high in one ground cell: its obstacle point (z 0.5) still above, ground still below
     pred[2, 2] = -0.6  # too high: the static point at z -0.5 becomes ground
-    m = frame_metrics(pred, frame, tau=0.2)
+    m = frame_metrics(pred, frame, GRID, tau=0.2)
     # ground points: (0.5,0.5,-1) TP; (1.5,1.5,-1) TP; static (0.5,0.5,-0.5) FP; static (1.5,1.5,0.5) TN
     assert m["precision"] == pytest.approx(2 / 3) and m["recall"] == 1.0 and m["miou"] == pytest.approx(2 / 3)
     assert m["mse"] == pytest.approx((0.4 ** 2 + 0.8 ** 2) / 2)  # the two cells holding ground points
-    unlabelled = frame_metrics(pred, _frame(None), tau=0.2)
+    unlabelled = frame_metrics(pred, _frame(None), GRID, tau=0.2)
     assert all(math.isnan(v) for v in unlabelled.values())
 
 
 def test_evaluate_frames_averages_over_frames():
     frames = [_frame(np.array([GROUND, STATIC, GROUND, STATIC, UNLABELLED], np.int8))] * 3
-    table = evaluate_frames(lambda fs: torch.full((len(fs), 4, 4), -1.0), frames, tau=0.2, batch_size=2)
+    table = evaluate_frames(lambda fs: torch.full((len(fs), 4, 4), -1.0), frames, GRID, tau=0.2, batch_size=2)
     summary = summarise(table)
     assert summary["frames"] == 3 and summary["mse"] == 0.0 and summary["miou"] == 1.0
 

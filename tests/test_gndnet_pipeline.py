@@ -185,9 +185,10 @@ def test_forward_and_metrics_on_the_gndnet_sample():
     with torch.no_grad():
         pred = model(pillar_batch(frames, grid))
     assert pred.shape == (2, 100, 100) and torch.isfinite(pred).all()
-    truth = summarise(evaluate_frames(lambda fs: torch.stack([f.elevation for f in fs]), frames, 0.2))
+    spec = model_grid(grid)
+    truth = summarise(evaluate_frames(lambda fs: torch.stack([f.elevation for f in fs]), frames, spec, 0.2))
     assert truth["mse"] == 0 and truth["miou"] > 0.99 and truth["frames"] == 2
-    untrained = summarise(evaluate_frames(lambda fs: model(pillar_batch(fs, grid)), frames, 0.2))
+    untrained = summarise(evaluate_frames(lambda fs: model(pillar_batch(fs, grid)), frames, spec, 0.2))
     assert untrained["mse"] > 0 and 0 <= untrained["miou"] <= 1
     ground_share = np.mean([float((f.labels == GROUND).float().mean()) for f in frames])
     assert 0.3 < ground_share < 0.9  # the sample's elevation grid matches its ground points

@@ -1,10 +1,10 @@
-"""GndNet's evaluation protocol on test frames: elevation MSE and ground-class IoU, precision, recall.
+"""GndNet's evaluation protocol on test frames, with `diffslam.metrics.ground` (MSE, ground IoU/precision/recall).
 
-Per frame: MSE of the predicted elevation over the cells that hold true ground points (m^2); a point on
-the grid is predicted ground when z <= h_pred(cell) + tau (GndNet's tau = 0.2 m) and is ground when
-labelled GROUND (points without a label, UNLABELLED, are left out); IoU = TP / (TP + FP + FN), precision =
-TP / (TP + FP), recall = TP / (TP + FN) of the ground class. Each metric is then averaged over the
-frames where it is defined ("mIoU" is that mean IoU, as GndNet reports it).
+Per frame (`diffslam.metrics.ground.frame_scores`): MSE of the predicted elevation over the cells that hold
+true ground points (m^2); a point on the grid is predicted ground when z <= h_pred(cell) + tau (GndNet's
+tau = 0.2 m), true ground when labelled GROUND (UNLABELLED points are left out); IoU, precision and recall of
+the ground class. Each metric is then averaged over the frames where it is defined ("mIoU" is that mean IoU,
+as GndNet reports it). Frames without per-point labels (GndNet's processed format) score NaN.
 """
 
 from __future__ import annotations
@@ -15,45 +15,31 @@ import numpy as np
 import pandas as pd
 import torch
 
-from diffslam.data.frame import GROUND, UNLABELLED
+from diffslam.data.grid import GridSpec
+from diffslam.metrics.ground import frame_scores
 from diffslam.tasks.ground_frames import GroundFrame
 
 METRICS = ("mse", "miou", "precision", "recall")
 
 
-def _ratio(num: float, den: float) -> float:
-    return num / den if den > 0 else math.nan
-
-
-def frame_metrics(pred: torch.Tensor, frame: GroundFrame, tau: float) -> dict[str, float]:
-    """Metrics of one frame with predicted elevation `pred` (nx, ny); NaN where a metric is undefined
-    (segmentation metrics without labels, MSE without true ground cells)."""
-    on_grid = frame.cells >= 0
-    z = frame.points[:, 2]
-    flat_pred, flat_true = pred.flatten(), frame.elevation.flatten()
+def frame_metrics(pred: torch.Tensor, frame: GroundFrame, grid: GridSpec, tau: float) -> dict[str, float]:
+    """Metrics of one frame with predicted elevation `pred` (nx, ny) on `grid`; NaN without labels."""
     if frame.labels is None:
-        return {"mse": math.nan, "miou": math.nan, "precision": math.nan, "recall": math.nan}
-    labelled = on_grid & (frame.labels != UNLABELLED)
-    truth = frame.labels[labelled] == GROUND
-    ground_cells = torch.unique(frame.cells[labelled][truth])
-    known = ground_cells[torch.isfinite(flat_true[ground_cells])]
-    mse = float(((flat_pred[known] - flat_true[known]) ** 2).mean()) if len(known) else math.nan
-    predicted = z[labelled] <= flat_pred[frame.cells[labelled]] + tau
-    tp = float((predicted & truth).sum())
-    fp = float((predicted & ~truth).sum())
-    fn = float((~predicted & truth).sum())
-    return {"mse": mse, "miou": _ratio(tp, tp + fp + fn), "precision": _ratio(tp, tp + fp),
-            "recall": _ratio(tp, tp + fn)}
+        return dict.fromkeys(METRICS, math.nan)
+    scores = frame_scores(frame.points[:, :3].cpu().numpy(), frame.labels.cpu().numpy(), pred.cpu().numpy(),
+                          frame.elevation.cpu().numpy(), grid, tau)
+    return {"mse": scores.mse, "miou": scores.iou, "precision": scores.precision, "recall": scores.recall}
 
 
 @torch.no_grad()
-def evaluate_frames(predict, frames: list[GroundFrame], tau: float, batch_size: int = 8) -> pd.DataFrame:
+def evaluate_frames(predict, frames: list[GroundFrame], grid: GridSpec, tau: float,
+                    batch_size: int = 8) -> pd.DataFrame:
     """One row per frame (source + METRICS); `predict(frames) -> (B, nx, ny)` is the model in eval mode."""
     rows = []
     for k in range(0, len(frames), batch_size):
         chunk = frames[k:k + batch_size]
         for frame, pred in zip(chunk, predict(chunk), strict=True):
-            rows.append({"source": frame.source, **frame_metrics(pred, frame, tau)})
+            rows.append({"source": frame.source, **frame_metrics(pred, frame, grid, tau)})
     return pd.DataFrame(rows, columns=["source", *METRICS])
 
 

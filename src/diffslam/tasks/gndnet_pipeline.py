@@ -31,7 +31,7 @@ from diffslam.models.gndnet import GndNet
 from diffslam.tables import write_results
 from diffslam.tasks.gndnet import GndNetTask
 from diffslam.tasks.gndnet_eval import METRICS, evaluate_frames, summarise
-from diffslam.tasks.ground_frames import GroundFrame, frames_from_sequence, pillar_batch
+from diffslam.tasks.ground_frames import GroundFrame, frames_from_sequence, model_grid, pillar_batch
 from diffslam.train import FitResult, fit, load_model_state, resolve_device, seed_everything
 
 log = logging.getLogger(__name__)
@@ -134,7 +134,7 @@ def evaluate_gndnet(params: Params, run_dir: str | Path, out_json: str | Path | 
     for name in bset.split("test"):
         frames, _ = load_frames(bset, [name], gndnet, 1, device)
         per_frame.append(evaluate_frames(lambda fs: model(pillar_batch(fs, gndnet.grid)), frames,
-                                         gndnet.selection.tau))
+                                         model_grid(gndnet.grid), gndnet.selection.tau))
     table = pd.concat(per_frame, ignore_index=True)
     table["sequence"] = table["source"].str.split("/").str[0]
     result = {

@@ -61,17 +61,22 @@ def _errors(T: torch.Tensor, truth: torch.Tensor) -> tuple[float, float]:
 MOTIONS = [(0.05, 0.02), (0.1, 0.2), (0.2, 0.5), (0.3, 1.0)]
 
 
+@pytest.mark.parametrize("association", ["projective", "nearest"])
 @pytest.mark.parametrize("gate", ["paper", "accept"])
-def test_projective_icp_recovers_known_motions(gate):
-    """Organised scans ray-cast from two poses (different sampling of the same room), batched."""
+def test_organised_icp_recovers_known_motions(gate, association):
+    """Organised scans ray-cast from two poses (different sampling of the same room), batched. Nearest-
+    neighbour pairs of two samplings of a sparse 32-beam room bias the rotation slightly (up to ~0.2 deg),
+    and from 0.3 rad on they fall into a local minimum (26 cm, 1.6 deg) where projective pairs do not; scan
+    rotations of driving data at 10 Hz stay far below that (see IcpParams.association)."""
     target = raycast(torch.eye(4, dtype=torch.float64), PROJ)
-    truths = [_pose(a, t, seed) for seed, (a, t) in enumerate(MOTIONS)]
+    motions = MOTIONS if association == "projective" else MOTIONS[:3]
+    truths = [_pose(a, t, seed) for seed, (a, t) in enumerate(motions)]
     sources = torch.stack([raycast(p, PROJ) for p in truths]).float()
-    params = IcpParams(iterations=30, max_distance=3.0, gate=gate)
+    params = IcpParams(iterations=30, max_distance=3.0, gate=gate, association=association)
     result = icp(sources, target.float().expand(len(truths), -1, -1, -1), config=params, projection=PROJ)
     for T, truth in zip(result.transform, truths, strict=True):
         dt, dr = _errors(T, truth)
-        assert dt < 0.01 and dr < 0.1, (dt, dr)
+        assert dt < 0.01 and dr < (0.1 if association == "projective" else 0.25), (dt, dr)
 
 
 def test_nearest_neighbour_icp_recovers_known_motions_exactly():

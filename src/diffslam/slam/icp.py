@@ -89,7 +89,7 @@ def _prepare_target(points, weights, params: IcpParams, projection) -> _Target:
     normals = normals.reshape(B, -1, 3)
     ok = normal_ok.reshape(B, -1)
     w = ok.to(points.dtype) if weights is None else weights.reshape(B, -1) * ok
-    if organised and projection is not None:
+    if organised and projection is not None and params.association == "projective":
         if (projection.height, projection.width) != tuple(points.shape[1:3]):
             raise DataError(f"projection is {projection.height} x {projection.width} but the scans are "
                             f"{points.shape[1]} x {points.shape[2]}")
@@ -193,7 +193,8 @@ def icp(
     """Register each source scan to its target scan.
 
     source, target: (B, N, 3) clouds (nearest-neighbour association, PCA normals) or (B, H, W, 3) organised
-    range-image points (range-image normals; projective association when `projection` is given), metres.
+    range-image points (range-image normals; projective association when `projection` is given and
+    `association` is "projective", else nearest neighbour over the valid pixels), metres.
     Pixels with no return are zeros. *_weights: (B, N) / (B, H, W) in [0, 1], differentiable.
     init: (B, 4, 4) initial source-to-target transform (identity when None); it gets no gradient.
     Returns an `IcpResult` whose transform maps source points into the target frame.

@@ -114,6 +114,7 @@ slam:
     step_sharpness: 1.0
     nu: 200.0
     backward: unroll
+    association: nearest       # organised scans: nearest (measured better on driving scans) | projective
     normal_neighbours: 20
   loss:
     mode: waypoint

@@ -272,40 +272,23 @@ stages:
       - models/ablations
       - metrics/ablations.csv:
           cache: false
-  figures_gndnet:
+  figures:
     cmd: >-
       diffslam figures gndnet --baseline models/gndnet/baseline/seed${gndnet.seeds[0]}
       --slam models/gndnet/slam/seed${gndnet.seeds[0]} --out reports/figures/gndnet_elevation.npz
-    deps:
-      - ${data.root}/${gndnet.dataset}
-      - models/gndnet/baseline/seed${gndnet.seeds[0]}
-      - models/gndnet/slam/seed${gndnet.seeds[0]}
-      - src/diffslam/reports/samples.py
-    params:
-      - gndnet.dataset
-    outs:
-      - reports/figures/gndnet_elevation.npz:
-          cache: false
-  figures_dslr:
-    cmd: >-
-      diffslam figures dslr --dataset ${dslr.datasets[0]} --baseline models/dslr/${dslr.datasets[0]}/baseline/seed${dslr.seeds[0]}
+      && diffslam figures dslr --dataset ${dslr.datasets[0]}
+      --baseline models/dslr/${dslr.datasets[0]}/baseline/seed${dslr.seeds[0]}
       --slam models/dslr/${dslr.datasets[0]}/slam/seed${dslr.seeds[0]} --out reports/figures/dslr_range_images.npz
-    deps:
-      - ${data.root}/${dslr.datasets[0]}
-      - models/dslr/${dslr.datasets[0]}/baseline/seed${dslr.seeds[0]}
-      - models/dslr/${dslr.datasets[0]}/slam/seed${dslr.seeds[0]}
-      - src/diffslam/reports/samples.py
-    params:
-      - dslr.preprocess
-    outs:
-      - reports/figures/dslr_range_images.npz:
-          cache: false
-  figures_ae:
-    cmd: >-
-      diffslam figures ae --baseline models/ae/${ae.dataset}/baseline/seed${ae.seeds[0]}
+      && diffslam figures ae --baseline models/ae/${ae.dataset}/baseline/seed${ae.seeds[0]}
       --slam models/ae/${ae.dataset}/slam/seed${ae.seeds[0]} --out reports/figures/ae_range_images.npz
     deps:
+      - ${data.root}/${gndnet.dataset}
+      - ${data.root}/${dslr.datasets[0]}
       - ${data.root}/${ae.dataset}
+      - models/gndnet/baseline/seed${gndnet.seeds[0]}
+      - models/gndnet/slam/seed${gndnet.seeds[0]}
+      - models/dslr/${dslr.datasets[0]}/baseline/seed${dslr.seeds[0]}
+      - models/dslr/${dslr.datasets[0]}/slam/seed${dslr.seeds[0]}
       - models/ae/${ae.dataset}/baseline/seed${ae.seeds[0]}
       - models/ae/${ae.dataset}/slam/seed${ae.seeds[0]}
       - src/diffslam/reports/samples.py
@@ -313,6 +296,10 @@ stages:
       - ae.preprocess
       - ae.scans
     outs:
+      - reports/figures/gndnet_elevation.npz:
+          cache: false
+      - reports/figures/dslr_range_images.npz:
+          cache: false
       - reports/figures/ae_range_images.npz:
           cache: false
   report_table1:

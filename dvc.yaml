@@ -293,6 +293,8 @@ stages:
       - models/ae/${ae.dataset}/slam/seed${ae.seeds[0]}
       - src/diffslam/reports/samples.py
     params:
+      - gndnet.dataset
+      - dslr.preprocess
       - ae.preprocess
       - ae.scans
     outs:

@@ -248,12 +248,12 @@ ablations:                    # one factor at a time around the values above; th
   model: gndnet
   seeds: [0]
   base:                       # dotted key -> value set in every ablation run: a shorter schedule than the main runs
-    gndnet.training.epochs: 4
+    gndnet.training.epochs: 3
     gndnet.training.warmup_epochs: 1
-    gndnet.training.slam_every: 1
+    gndnet.training.slam_every: 2
   factors:                    # key: the params key varied; values: the settings (the current value is added)
-    gamma: {key: gndnet.training.gamma, values: [0.1, 10.0]}
-    k: {key: gndnet.training.slam_every, values: [2]}
+    gamma: {key: gndnet.training.gamma, values: [10.0]}
+    k: {key: gndnet.training.slam_every, values: [1]}
     warmup: {key: gndnet.training.warmup_epochs, values: [0]}
     gate: {key: slam.icp.gate, values: [paper, accept]}
     backward: {key: slam.icp.backward, values: [unroll, implicit]}

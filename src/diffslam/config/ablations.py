@@ -25,8 +25,8 @@ class AblationFactor(Section):
 
 def _default_factors() -> dict[str, AblationFactor]:
     return {
-        "gamma": AblationFactor(key="gndnet.training.gamma", values=[0.1, 10.0]),
-        "k": AblationFactor(key="gndnet.training.slam_every", values=[2]),
+        "gamma": AblationFactor(key="gndnet.training.gamma", values=[10.0]),
+        "k": AblationFactor(key="gndnet.training.slam_every", values=[1]),
         "warmup": AblationFactor(key="gndnet.training.warmup_epochs", values=[0]),
         "gate": AblationFactor(key="slam.icp.gate", values=["paper", "accept"]),
         "backward": AblationFactor(key="slam.icp.backward", values=["unroll", "implicit"]),
@@ -36,8 +36,9 @@ def _default_factors() -> dict[str, AblationFactor]:
 
 
 def _default_base() -> dict[str, Setting]:
-    """A shorter GndNet schedule than the main runs (4 epochs, SLAM on from epoch 2), so nine runs fit the budget."""
-    return {"gndnet.training.epochs": 4, "gndnet.training.warmup_epochs": 1, "gndnet.training.slam_every": 1}
+    """A shorter GndNet schedule than the main runs (3 epochs, the SLAM loss in the last), so that the eight
+    runs of the default set cost about one main run each (a SLAM epoch is about 4x a baseline epoch)."""
+    return {"gndnet.training.epochs": 3, "gndnet.training.warmup_epochs": 1, "gndnet.training.slam_every": 2}
 
 
 class AblationsParams(Section):

@@ -206,7 +206,8 @@ dslr:
     batch_size: 8
     optimiser: {name: adam, lr: 0.001, momentum: 0.0, weight_decay: 0.0, lr_step_epochs: 1000, lr_decay: 1.0,
                 grad_clip: null}
-  slam: {window: 3, windows_per_batch: 8, slam_windows_per_batch: 2, max_windows_per_epoch: null, pixel_stride: 4}
+  slam: {window: 3, windows_per_batch: 8, slam_windows_per_batch: 2, max_windows_per_epoch: null, pixel_stride: 4,
+         association: projective}
 ae:
   dataset: carla64
   scans: dynamic              # the autoencoder reconstructs (and its SLAM loss compares with) the dynamic scans
@@ -230,7 +231,8 @@ ae:
     batch_size: 8
     optimiser: {name: adam, lr: 0.001, momentum: 0.0, weight_decay: 0.0, lr_step_epochs: 1000, lr_decay: 1.0,
                 grad_clip: null}
-  slam: {window: 3, windows_per_batch: 8, slam_windows_per_batch: 2, max_windows_per_epoch: null, pixel_stride: 4}
+  slam: {window: 3, windows_per_batch: 8, slam_windows_per_batch: 2, max_windows_per_epoch: null, pixel_stride: 4,
+         association: projective}
 navigation:                   # KISS-ICP on DSLR's translations of each SLAM run (Table 3)
   runs:
     carla64: ['0', '1', '2', '3']

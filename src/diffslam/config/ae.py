@@ -63,6 +63,9 @@ class SlamBranchParams(Section):
     max_windows_per_epoch: int | None = Field(None, ge=1, description="cap on the windows of a SLAM epoch "
                                               "(None: all, so a SLAM epoch visits every frame as a baseline one)")
     pixel_stride: int = Field(4, ge=1, description="use every n-th row and column of the range image in the SLAM loss")
+    association: Literal["projective", "nearest"] = Field(
+        "projective", description="ICP correspondences of the SLAM branch (overrides slam.icp.association): "
+        "'projective' on the range grid (the decoded images are organised) or KD-tree 'nearest'")
 
 
 def adam(lr: float = 1e-3) -> OptimiserParams:

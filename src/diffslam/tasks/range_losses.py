@@ -41,6 +41,11 @@ def _slam_scans(images: torch.Tensor, layout: RangeLayout, stride: int) -> tuple
     return small.to_xyz(images[..., ::stride, ::stride]), small.projection
 
 
+def branch_slam_params(slam: SlamParams, branch: SlamBranchParams) -> SlamParams:
+    """`slam` with the SLAM branch's own ICP association."""
+    return slam.model_copy(update={"icp": slam.icp.model_copy(update={"association": branch.association})})
+
+
 def reference_trajectories(target: torch.Tensor, layout: RangeLayout, slam: SlamParams,
                            branch: SlamBranchParams) -> torch.Tensor:
     """(B, T, 4, 4) odometry on the target windows (no gradient): `range_slam_loss`'s reference, which
@@ -49,7 +54,7 @@ def reference_trajectories(target: torch.Tensor, layout: RangeLayout, slam: Slam
     xyz, projection = _slam_scans(target, layout, s)
     weights = (target[:, :, 0, ::s, ::s] > 0).to(target.dtype)
     with torch.no_grad():
-        return odometry(xyz, weights, config=slam, projection=projection)
+        return odometry(xyz, weights, config=branch_slam_params(slam, branch), projection=projection)
 
 
 def range_slam_loss(pred: torch.Tensor, target: torch.Tensor, layout: RangeLayout, slam: SlamParams,
@@ -60,7 +65,8 @@ def range_slam_loss(pred: torch.Tensor, target: torch.Tensor, layout: RangeLayou
     pred_xyz, projection = _slam_scans(pred, layout, s)
     target_xyz, _ = _slam_scans(target, layout, s)
     weights = (target[:, :, 0, ::s, ::s] > 0).to(pred.dtype)
-    return slam_loss(pred_xyz, target_xyz, weights, weights, config=slam, projection=projection, reference=reference)
+    return slam_loss(pred_xyz, target_xyz, weights, weights, config=branch_slam_params(slam, branch),
+                     projection=projection, reference=reference)
 
 
 def normalised_xyz(polar: torch.Tensor, layout: RangeLayout) -> torch.Tensor:

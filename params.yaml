@@ -180,7 +180,7 @@ dslr:
     min_planar_radius_m: 2.65
     max_range_m: 80.0
     fill_holes: true
-  model: {base_channels: 8, stages: 3, latent: 32}   # DSLR's own: base 64, latent 160
+  model: {base_channels: 16, stages: 3, latent: 128}   # DSLR's own: base 64, latent 160
   discriminator: {hidden: 64, layers: 2}
   autoencoder:                # stage 1 (no SLAM)
     epochs: 4
@@ -206,7 +206,7 @@ dslr:
     batch_size: 8
     optimiser: {name: adam, lr: 0.001, momentum: 0.0, weight_decay: 0.0, lr_step_epochs: 1000, lr_decay: 1.0,
                 grad_clip: null}
-  slam: {window: 3, windows_per_batch: 8, slam_windows_per_batch: 2, max_windows_per_epoch: null, pixel_stride: 4,
+  slam: {window: 3, windows_per_batch: 8, slam_windows_per_batch: 1, max_windows_per_epoch: null, pixel_stride: 1,
          association: projective}
 ae:
   dataset: carla64
@@ -222,16 +222,16 @@ ae:
     min_planar_radius_m: 2.65
     max_range_m: 80.0
     fill_holes: true
-  model: {base_channels: 8, stages: 3, latent: 32}   # Caccia: base 64, latent 128-512
+  model: {base_channels: 16, stages: 3, latent: 128}   # Caccia: base 64, latent 128-512
   training:                   # the paper: SLAM every 10th epoch
-    epochs: 10
-    warmup_epochs: 4
+    epochs: 20
+    warmup_epochs: 8
     slam_every: 3
     gamma: 1.0
     batch_size: 8
     optimiser: {name: adam, lr: 0.001, momentum: 0.0, weight_decay: 0.0, lr_step_epochs: 1000, lr_decay: 1.0,
                 grad_clip: null}
-  slam: {window: 3, windows_per_batch: 8, slam_windows_per_batch: 2, max_windows_per_epoch: null, pixel_stride: 4,
+  slam: {window: 3, windows_per_batch: 8, slam_windows_per_batch: 1, max_windows_per_epoch: null, pixel_stride: 1,
          association: projective}
 navigation:                   # KISS-ICP on DSLR's translations of each SLAM run (Table 3)
   runs:
@@ -254,7 +254,7 @@ ablations:                    # one factor at a time around the values above; th
     gndnet.training.warmup_epochs: 1
     gndnet.training.slam_every: 2
   factors:                    # key: the params key varied; values: the settings (the current value is added)
-    gamma: {key: gndnet.training.gamma, values: [10.0]}
+    gamma: {key: gndnet.training.gamma, values: [0.1, 10.0]}
     k: {key: gndnet.training.slam_every, values: [1]}
     warmup: {key: gndnet.training.warmup_epochs, values: [0]}
     gate: {key: slam.icp.gate, values: [paper, accept]}

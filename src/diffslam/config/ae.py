@@ -45,9 +45,9 @@ class PreprocessParams(Section):
 class ModelParams(Section):
     """Strided-conv encoder / transposed-conv decoder sizes (DCGAN-like, as Caccia and DSLR)."""
 
-    base_channels: int = Field(8, ge=1, description="channels of the first conv; doubled per stride-2 stage")
+    base_channels: int = Field(16, ge=1, description="channels of the first conv; doubled per stride-2 stage")
     stages: int = Field(3, ge=1, description="number of stride-2 conv stages (rows and columns must divide 2^stages)")
-    latent: int = Field(32, ge=1, description="size of the 1 x 1 latent code")
+    latent: int = Field(128, ge=1, description="size of the 1 x 1 latent code (Caccia: 128-512, DSLR: 160)")
 
 
 class SlamBranchParams(Section):
@@ -58,11 +58,14 @@ class SlamBranchParams(Section):
 
     window: int = Field(3, ge=2, description="contiguous scans per SLAM window")
     windows_per_batch: int = Field(8, ge=1)
-    slam_windows_per_batch: int | None = Field(2, ge=1, description="L_slam over this many of a batch's windows "
+    slam_windows_per_batch: int | None = Field(1, ge=1, description="L_slam over this many of a batch's windows "
                                                "(a fresh random subset each epoch; None: all), L_model over all")
     max_windows_per_epoch: int | None = Field(None, ge=1, description="cap on the windows of a SLAM epoch "
                                               "(None: all, so a SLAM epoch visits every frame as a baseline one)")
-    pixel_stride: int = Field(4, ge=1, description="use every n-th row and column of the range image in the SLAM loss")
+    pixel_stride: int = Field(1, ge=1, description="use every n-th row and column of the range image in the SLAM "
+                              "loss. 1 by default: on carla64 static crops (40 x 256, consecutive scans ~1.2 m "
+                              "apart) projective ICP lands a median 1.1 cm (max 2.6 cm) from the true motion at "
+                              "stride 1, but up to 1.2 m off at stride 2 or 4, which makes L_slam noise")
     association: Literal["projective", "nearest"] = Field(
         "projective", description="ICP correspondences of the SLAM branch (overrides slam.icp.association): "
         "'projective' on the range grid (the decoded images are organised) or KD-tree 'nearest'")
@@ -84,7 +87,7 @@ class AEParams(Section):
     preprocess: PreprocessParams = PreprocessParams()
     model: ModelParams = ModelParams()
     training: TrainingParams = TrainingParams(
-        epochs=10, warmup_epochs=4, slam_every=3, gamma=1.0, batch_size=8,
+        epochs=20, warmup_epochs=8, slam_every=3, gamma=1.0, batch_size=8,
         optimiser=adam(),
     )
     slam: SlamBranchParams = SlamBranchParams()

@@ -23,20 +23,20 @@ from diffslam.train import TrainTask, build_optimiser, resolve_device, seed_ever
 
 
 def _gndnet(params: Params, device: torch.device) -> tuple[TrainTask, TrainingParams]:
-    from diffslam.tasks.gndnet_pipeline import build_task
+    from diffslam.experiments.gndnet.pipeline import build_task
 
     return build_task(params, device)[0], params.gndnet.training
 
 
 def _ae(params: Params, device: torch.device) -> tuple[TrainTask, TrainingParams]:
-    from diffslam.tasks.autoencoder import build_task
+    from diffslam.experiments.ae.pipeline import build_task
 
     return build_task(params, device)[0], params.ae.training
 
 
 def _dslr(params: Params, device: torch.device) -> tuple[TrainTask, TrainingParams]:
     """DSLR's adversarial stage (where the SLAM loss enters) on the first of `dslr.datasets`, from fresh weights."""
-    from diffslam.tasks.dslr import build_adversarial_task
+    from diffslam.experiments.dslr.pipeline import build_adversarial_task
 
     return build_adversarial_task(params, params.dslr.datasets[0], device)[0], params.dslr.training
 

@@ -9,13 +9,13 @@ import torch
 from range_fixtures import PROJECTION, make_sequence, make_set, small_params
 
 from diffslam.config import Params
-from diffslam.config.ae import CropParams, ModelParams, PreprocessParams, SlamBranchParams
 from diffslam.config.slam import SlamParams
 from diffslam.errors import DataError, ParamsError
+from diffslam.experiments.range_images.config import CropParams, ModelParams, PreprocessParams, SlamBranchParams
+from diffslam.experiments.range_images.losses import chamfer_per_scan, range_slam_loss, reference_trajectories
+from diffslam.experiments.range_images.preprocess import RangeLayout, fill_row_holes, planar_maximum, to_polar
 from diffslam.models.autoencoder import RangeAutoencoder
-from diffslam.paper import paper_value
-from diffslam.tasks.range_losses import chamfer_per_scan, range_slam_loss, reference_trajectories
-from diffslam.tasks.range_preprocess import RangeLayout, fill_row_holes, planar_maximum, to_polar
+from diffslam.reports.paper import paper_value
 
 CROP = CropParams(row_start=0, row_stop=8, column_step=2)
 PRE = PreprocessParams(min_planar_radius_m=1.0)
@@ -94,7 +94,7 @@ def test_chamfer_per_scan_is_zero_for_identical_scans_and_grows_with_error():
 
 @pytest.fixture(scope="module")
 def ae_runs(tmp_path_factory):
-    from diffslam.tasks.autoencoder import train_autoencoder
+    from diffslam.experiments.ae.pipeline import train_autoencoder
 
     root = tmp_path_factory.mktemp("ae")
     make_set(root / "data", "carla64", {"train": ["00", "01"], "val": ["08"], "test": ["09", "10"], "slam": ["0"]})
@@ -114,7 +114,7 @@ def test_training_follows_the_schedule(ae_runs):
 
 
 def test_evaluation_writes_tables_with_the_papers_keys(ae_runs):
-    from diffslam.tasks.autoencoder import chamfer_summary, evaluate_autoencoder, write_autoencoder_tables
+    from diffslam.experiments.ae.pipeline import chamfer_summary, evaluate_autoencoder, write_autoencoder_tables
 
     root, params = ae_runs
     records = evaluate_autoencoder(params, root / "models")

@@ -12,9 +12,9 @@ import pandas as pd
 import pytest
 import torch
 
-from diffslam.launch import TORCHRUN_ENV
 from diffslam.train import distributed, load_model_state
 from diffslam.train.distributed import DistContext, RankBatchSampler
+from diffslam.train.environment import TORCHRUN_ENV
 
 sys.path.insert(0, str(Path(__file__).parent))
 import distributed_worker as worker  # noqa: E402

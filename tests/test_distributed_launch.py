@@ -9,14 +9,14 @@ import pytest
 import yaml
 from typer.testing import CliRunner
 
-from diffslam import launch, precision
 from diffslam.cli import app
 from diffslam.errors import ParamsError
+from diffslam.train import environment, launch, precision
 
 
 @pytest.fixture
 def no_torchrun_env(monkeypatch):
-    for key in launch.TORCHRUN_ENV:
+    for key in environment.TORCHRUN_ENV:
         monkeypatch.delenv(key, raising=False)
     yield
     precision.configure(False)
@@ -63,7 +63,7 @@ def test_several_processes_relaunch_under_torchrun(tmp_path, no_torchrun_env, ca
 
 
 def test_a_torchrun_child_does_not_relaunch(tmp_path, no_torchrun_env, captured_runs, monkeypatch):
-    for key, value in zip(launch.TORCHRUN_ENV, ("1", "2", "1"), strict=True):
+    for key, value in zip(environment.TORCHRUN_ENV, ("1", "2", "1"), strict=True):
         monkeypatch.setenv(key, value)
     path = _params(tmp_path, device="cpu", nproc=2)
     assert launch.relaunch_under_torchrun(["train", "gndnet", "--params", str(path)]) is None

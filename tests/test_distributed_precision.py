@@ -7,7 +7,7 @@ import logging
 import pytest
 import torch
 
-from diffslam import precision
+from diffslam.train import precision
 
 
 @precision.float32
@@ -17,7 +17,7 @@ def _matmul(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
 
 def test_cpu_runs_in_float32_with_a_warning(caplog, monkeypatch):
     monkeypatch.setattr(precision, "_warned", set())
-    with caplog.at_level(logging.WARNING, logger="diffslam.precision"):
+    with caplog.at_level(logging.WARNING, logger="diffslam.train.precision"):
         with precision.autocast(torch.device("cpu"), enabled=True):
             out = _matmul(torch.ones(2, 2), torch.ones(2, 2))
     assert out.dtype == torch.float32 and "CUDA only" in caplog.text

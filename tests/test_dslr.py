@@ -9,12 +9,12 @@ import torch
 from range_fixtures import make_set, small_params
 
 from diffslam.config import Params
-from diffslam.config.ae import ModelParams
-from diffslam.config.dslr import DiscriminatorParams
 from diffslam.errors import DataError
+from diffslam.experiments.dslr.config import DiscriminatorParams
+from diffslam.experiments.dslr.pipeline import dslr_splits
+from diffslam.experiments.range_images.config import ModelParams
 from diffslam.models.autoencoder import RangeAutoencoder
 from diffslam.models.dslr import DSLR, PairDiscriminator
-from diffslam.tasks.dslr import dslr_splits
 
 
 def test_dslr_modules_shapes_and_encoder_copy():
@@ -49,7 +49,7 @@ def test_kitti_split_trains_on_every_sequence_but_08():
 
 @pytest.fixture(scope="module")
 def dslr_runs(tmp_path_factory):
-    from diffslam.tasks.dslr import pretrain, train_adversarial
+    from diffslam.experiments.dslr.pipeline import pretrain, train_adversarial
 
     root = tmp_path_factory.mktemp("dslr")
     make_set(root / "data", "carla64", {"train": ["00", "01"], "val": ["08"], "test": ["09", "10"], "slam": ["0"]},
@@ -62,7 +62,7 @@ def dslr_runs(tmp_path_factory):
 
 
 def test_adversarial_stage_trains_only_the_dynamic_encoder(dslr_runs):
-    from diffslam.tasks.dslr import load_translator
+    from diffslam.experiments.dslr.pipeline import load_translator
     from diffslam.train import load_model_state
 
     root, _ = dslr_runs
@@ -81,8 +81,8 @@ def test_adversarial_stage_trains_only_the_dynamic_encoder(dslr_runs):
 
 
 def test_chamfer_and_navigation_tables(dslr_runs):
-    from diffslam.tasks.dslr_eval import evaluate_dslr_chamfer, write_dslr_chamfer_tables
-    from diffslam.tasks.dslr_navigation import navigate_dslr, write_navigation_table
+    from diffslam.experiments.dslr.evaluation import evaluate_dslr_chamfer, write_dslr_chamfer_tables
+    from diffslam.experiments.dslr.navigation import navigate_dslr, write_navigation_table
 
     root, params = dslr_runs
     tables = write_dslr_chamfer_tables(evaluate_dslr_chamfer(params, root / "models"), root / "tables",

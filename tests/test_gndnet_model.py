@@ -8,15 +8,15 @@ import numpy as np
 import pytest
 import torch
 
-from diffslam.config.gndnet import GndNetGridParams, GndNetModelParams, GndNetParams, GndNetSelectionParams
 from diffslam.data.frame import GROUND, STATIC, UNLABELLED
 from diffslam.data.grid import GridSpec
 from diffslam.errors import DataError, ParamsError
+from diffslam.experiments.gndnet.config import GndNetGridParams, GndNetModelParams, GndNetParams, GndNetSelectionParams
+from diffslam.experiments.gndnet.evaluation import evaluate_frames, frame_metrics, summarise
+from diffslam.experiments.gndnet.frames import crop_elevation, make_frame
+from diffslam.experiments.gndnet.task import elevation_loss, nonground_weights
 from diffslam.models.gndnet import GndNet
 from diffslam.models.pillars import PillarFeatureNet, encode_scans, pillar_features, point_cells
-from diffslam.tasks.gndnet import elevation_loss, nonground_weights
-from diffslam.tasks.gndnet_eval import evaluate_frames, frame_metrics, summarise
-from diffslam.tasks.ground_frames import crop_elevation, make_frame
 
 GRID = GridSpec(-2.0, 2.0, -2.0, 2.0, 1.0)
 

@@ -16,18 +16,18 @@ from typer.testing import CliRunner
 
 from diffslam.cli import app
 from diffslam.config import Params
-from diffslam.config.gndnet import GndNetGridParams, GndNetParams
 from diffslam.config.slam import SlamParams
 from diffslam.config.training import TrainingParams
 from diffslam.data.benchmark import Sequence, save_sequence, write_meta
 from diffslam.data.frame import GROUND, STATIC
 from diffslam.data.gndnet_format import load_gndnet_frames
+from diffslam.experiments.gndnet.config import GndNetGridParams, GndNetParams
+from diffslam.experiments.gndnet.evaluation import evaluate_frames, summarise
+from diffslam.experiments.gndnet.frames import frames_from_sequence, make_frame, model_grid, pillar_batch
+from diffslam.experiments.gndnet.pipeline import evaluate_gndnet, slam_gradient_check, train_gndnet, write_table1
+from diffslam.experiments.gndnet.task import GndNetTask
 from diffslam.models.gndnet import GndNet
-from diffslam.tables import COLUMNS
-from diffslam.tasks.gndnet import GndNetTask
-from diffslam.tasks.gndnet_eval import evaluate_frames, summarise
-from diffslam.tasks.gndnet_pipeline import evaluate_gndnet, slam_gradient_check, train_gndnet, write_table1
-from diffslam.tasks.ground_frames import frames_from_sequence, make_frame, model_grid, pillar_batch
+from diffslam.reports.tables import COLUMNS
 from diffslam.train import seed_everything
 
 SAMPLE = Path(__file__).resolve().parents[2] / "shared" / "data" / "gndnet-sample"

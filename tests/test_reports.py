@@ -18,7 +18,7 @@ from diffslam.reports import (
     plots,
     verdict,
 )
-from diffslam.tables import write_results
+from diffslam.reports.tables import write_results
 
 COLS = ["table", "dataset", "run", "metric", "variant", "seed", "value"]
 

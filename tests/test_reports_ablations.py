@@ -3,10 +3,10 @@
 import pandas as pd
 import pytest
 
-from diffslam.ablations import get_key, plan, run_ablations, with_overrides
 from diffslam.config import Params
-from diffslam.config.ablations import AblationFactor, AblationsParams
 from diffslam.errors import ParamsError
+from diffslam.experiments.ablations import get_key, plan, run_ablations, with_overrides
+from diffslam.experiments.ablations_config import AblationFactor, AblationsParams
 
 
 def _params(**factors):

@@ -42,7 +42,7 @@ def train_ae_command(variant: VariantOption, seed: SeedOption, resume: ResumeOpt
                      models_root: ModelsOption = Path("models"), metrics_root: MetricsOption = Path("metrics"),
                      params: ParamsOption = DEFAULT_PARAMS) -> None:
     """Train AE_lidar on `ae.dataset`'s training blocks, with or without the SLAM loss."""
-    from diffslam.tasks.autoencoder import train_autoencoder
+    from diffslam.experiments.ae.pipeline import train_autoencoder
 
     _logging()
     out = train_autoencoder(load_params(params), _variant(variant), seed, models_root, metrics_root, resume)
@@ -56,7 +56,7 @@ def train_dslr_pretrain_command(dataset: Annotated[str, typer.Option(help="carla
                                 metrics_root: MetricsOption = Path("metrics"),
                                 params: ParamsOption = DEFAULT_PARAMS) -> None:
     """DSLR stages 1 (autoencoder) and 2 (pair discriminator), shared by both variants of a seed."""
-    from diffslam.tasks.dslr import pretrain
+    from diffslam.experiments.dslr.pipeline import pretrain
 
     _logging()
     out = pretrain(load_params(params), dataset, seed, models_root, metrics_root, resume)
@@ -69,7 +69,7 @@ def train_dslr_command(dataset: Annotated[str, typer.Option(help="carla64, ard16
                        models_root: ModelsOption = Path("models"), metrics_root: MetricsOption = Path("metrics"),
                        params: ParamsOption = DEFAULT_PARAMS) -> None:
     """DSLR stage 3 (the adversarial dynamic encoder), with or without the SLAM loss."""
-    from diffslam.tasks.dslr import train_adversarial
+    from diffslam.experiments.dslr.pipeline import train_adversarial
 
     _logging()
     out = train_adversarial(load_params(params), dataset, _variant(variant), seed, models_root, metrics_root, resume)
@@ -80,7 +80,7 @@ def train_dslr_command(dataset: Annotated[str, typer.Option(help="carla64, ard16
 def evaluate_ae_command(models_root: ModelsOption = Path("models"), metrics_root: MetricsOption = Path("metrics"),
                         tables_root: TablesOption = Path("tables"), params: ParamsOption = DEFAULT_PARAMS) -> None:
     """Chamfer distance of every AE_lidar run on runs 08-14: metrics/ae/chamfer.json, Tables 4 and A2."""
-    from diffslam.tasks.autoencoder import chamfer_summary, evaluate_autoencoder, write_autoencoder_tables
+    from diffslam.experiments.ae.pipeline import chamfer_summary, evaluate_autoencoder, write_autoencoder_tables
 
     _logging()
     records = evaluate_autoencoder(load_params(params), models_root)
@@ -93,7 +93,7 @@ def evaluate_ae_command(models_root: ModelsOption = Path("models"), metrics_root
 def evaluate_dslr_command(models_root: ModelsOption = Path("models"), metrics_root: MetricsOption = Path("metrics"),
                           tables_root: TablesOption = Path("tables"), params: ParamsOption = DEFAULT_PARAMS) -> None:
     """Chamfer distance of every DSLR run on its test runs: metrics/dslr/chamfer.json, Tables 2 and A1."""
-    from diffslam.tasks.dslr_eval import chamfer_json, evaluate_dslr_chamfer, write_dslr_chamfer_tables
+    from diffslam.experiments.dslr.evaluation import chamfer_json, evaluate_dslr_chamfer, write_dslr_chamfer_tables
 
     _logging()
     records = evaluate_dslr_chamfer(load_params(params), models_root)
@@ -109,7 +109,7 @@ def evaluate_navigation_command(models_root: ModelsOption = Path("models"),
                                 params: ParamsOption = DEFAULT_PARAMS) -> None:
     """KISS-ICP on DSLR's translations of each SLAM run (and on the raw dynamic and true static scans):
     trajectories under metrics/trajectories/, metrics/navigation/kiss_icp.json, Table 3."""
-    from diffslam.tasks.dslr_navigation import navigate_dslr, write_navigation_table
+    from diffslam.experiments.dslr.navigation import navigate_dslr, write_navigation_table
 
     _logging()
     records, reports = navigate_dslr(load_params(params), models_root, metrics_root / "trajectories")

@@ -7,7 +7,7 @@ import typer
 
 from diffslam.cli.app import app
 from diffslam.config import DEFAULT_PARAMS, load_params
-from diffslam.profiles import (
+from diffslam.config.profiles import (
     PROFILES_DIR,
     apply_profile,
     available_profiles,
@@ -63,7 +63,7 @@ def ablate(
     """Train and evaluate the ablations of the `ablations` params section, one factor at a time."""
     import logging
 
-    from diffslam.ablations import run_ablations
+    from diffslam.experiments.ablations import run_ablations
 
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
     results = run_ablations(load_params(params), out, models)

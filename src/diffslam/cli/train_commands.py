@@ -14,7 +14,7 @@ import typer
 
 from diffslam.cli.app import app
 from diffslam.config import DEFAULT_PARAMS, load_params
-from diffslam.launch import prepare_training
+from diffslam.train.launch import prepare_training
 
 train_app = typer.Typer(help="Train a model (one variant, one seed); runtime.nproc > 1 runs it under torchrun.",
                         no_args_is_help=True, callback=prepare_training)
@@ -39,7 +39,7 @@ def train_gndnet_command(
     params: ParamsOption = DEFAULT_PARAMS,
 ) -> None:
     """Train GndNet on the train split of `gndnet.dataset`, with or without the SLAM loss."""
-    from diffslam.tasks.gndnet_pipeline import train_gndnet
+    from diffslam.experiments.gndnet.pipeline import train_gndnet
 
     _logging()
     result = train_gndnet(load_params(params), variant, seed, out, curves_path=curves, resume=resume)
@@ -55,7 +55,7 @@ def evaluate_gndnet_command(
     params: ParamsOption = DEFAULT_PARAMS,
 ) -> None:
     """GndNet's protocol (MSE, mIoU, precision, recall, frames) on the test split of `gndnet.dataset`."""
-    from diffslam.tasks.gndnet_pipeline import evaluate_gndnet
+    from diffslam.experiments.gndnet.pipeline import evaluate_gndnet
 
     _logging()
     metrics = evaluate_gndnet(load_params(params), run, out)["metrics"]
@@ -69,7 +69,7 @@ def gndnet_gradient_command(
     params: ParamsOption = DEFAULT_PARAMS,
 ) -> None:
     """|dL_slam/d elevation| with soft and with hard (the paper's) non-ground selection."""
-    from diffslam.tasks.gndnet_pipeline import slam_gradient_check
+    from diffslam.experiments.gndnet.pipeline import slam_gradient_check
 
     _logging()
     result = slam_gradient_check(load_params(params), windows, out)
@@ -86,7 +86,7 @@ def table1_command(
     params: ParamsOption = DEFAULT_PARAMS,
 ) -> None:
     """Table 1 (GndNet with and without the SLAM loss) over the seeds `gndnet.seeds`, in the long form."""
-    from diffslam.tasks.gndnet_pipeline import VARIANTS, write_table1
+    from diffslam.experiments.gndnet.pipeline import VARIANTS, write_table1
 
     seeds = load_params(params).gndnet.seeds
     files = [metrics_dir / f"{variant}_seed{seed}.json" for variant in VARIANTS for seed in seeds]

@@ -9,17 +9,15 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from diffslam.config.ablations import AblationsParams
-from diffslam.config.ae import AEParams
-from diffslam.config.base import Section, read_yaml, validate
+from diffslam.config.base import DEFAULT_PARAMS, Section, read_yaml, validate
 from diffslam.config.data import DataParams
-from diffslam.config.dslr import DSLRParams
-from diffslam.config.gndnet import GndNetParams
-from diffslam.config.navigation import NavigationParams
 from diffslam.config.runtime import RuntimeParams
 from diffslam.config.slam import SlamParams
-
-DEFAULT_PARAMS = Path("params.yaml")
+from diffslam.experiments.ablations_config import AblationsParams
+from diffslam.experiments.ae.config import AEParams
+from diffslam.experiments.dslr.config import DSLRParams
+from diffslam.experiments.dslr.navigation_config import NavigationParams
+from diffslam.experiments.gndnet.config import GndNetParams
 
 
 class Params(Section):

@@ -12,6 +12,8 @@ from pydantic import BaseModel, ConfigDict, ValidationError
 from diffslam.errors import ParamsError
 
 M = TypeVar("M", bound=BaseModel)
+DEFAULT_PARAMS = Path("params.yaml")
+"""The parameter file every command reads unless given `--params`."""
 
 
 class Section(BaseModel):

@@ -1,7 +1,7 @@
 """Parameters of where and how to run: device, number of processes, mixed precision, threads.
 
 `nproc > 1` makes `diffslam train ...` re-execute itself under `torchrun --standalone --nproc_per_node
-nproc` (see `diffslam.launch`), one process per GPU (or per CPU share with gloo); each process trains on
+nproc` (see `diffslam.train.launch`), one process per GPU (or per CPU share with gloo); each process trains on
 its share of every global batch (global batch = nproc x the model's `training.batch_size`).
 """
 

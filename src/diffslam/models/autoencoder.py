@@ -11,8 +11,8 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-from diffslam.config.ae import ModelParams
 from diffslam.errors import ParamsError
+from diffslam.experiments.range_images.config import ModelParams
 
 
 def _bottleneck_size(height: int, width: int, stages: int) -> tuple[int, int]:

@@ -14,7 +14,7 @@ import copy
 import torch
 from torch import nn
 
-from diffslam.config.dslr import DiscriminatorParams
+from diffslam.experiments.dslr.config import DiscriminatorParams
 from diffslam.models.autoencoder import RangeAutoencoder
 
 

@@ -13,7 +13,7 @@ import numpy as np
 import pandas as pd
 
 from diffslam.errors import DataError
-from diffslam.tables import COLUMNS, RECORD_COLUMNS
+from diffslam.reports.tables import COLUMNS, RECORD_COLUMNS
 
 RECORDS_DIR = Path("metrics/records")
 

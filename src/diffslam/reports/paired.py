@@ -14,7 +14,7 @@ import math
 import pandas as pd
 from scipy import stats
 
-from diffslam.paper import paper_value
+from diffslam.reports.paper import paper_value
 
 # Whether a smaller value of a metric is better. Metrics absent here (e.g. frame counts) get no verdict.
 LOWER_IS_BETTER = {"mse": True, "chamfer": True, "ate": True, "rpe_trans": True, "rpe_rot": True,

@@ -35,8 +35,8 @@ def _save(path: str | Path, arrays: dict[str, np.ndarray]) -> Path:
 @torch.no_grad()
 def gndnet_elevation_samples(params: Params, run_dirs: dict[str, Path], out: str | Path, frames: int = 2) -> Path:
     """True and predicted elevation grids of the first test frames; `run_dirs`: variant -> run folder."""
-    from diffslam.tasks.gndnet_pipeline import load_frames, load_gndnet, open_gndnet_set
-    from diffslam.tasks.ground_frames import pillar_batch
+    from diffslam.experiments.gndnet.frames import pillar_batch
+    from diffslam.experiments.gndnet.pipeline import load_frames, load_gndnet, open_gndnet_set
 
     device = resolve_device(params.runtime)
     bset = open_gndnet_set(params)
@@ -54,9 +54,9 @@ def gndnet_elevation_samples(params: Params, run_dirs: dict[str, Path], out: str
 def dslr_range_samples(params: Params, dataset: str, run_dirs: dict[str, Path], out: str | Path,
                        frames: int = 2) -> Path:
     """Dynamic input, DSLR's translations by both variants and the true static scan of the first test frames."""
-    from diffslam.tasks.dslr import dslr_splits, load_translator
-    from diffslam.tasks.dslr_eval import translate
-    from diffslam.tasks.range_data import build_range_sequences, load_sequences
+    from diffslam.experiments.dslr.evaluation import translate
+    from diffslam.experiments.dslr.pipeline import dslr_splits, load_translator
+    from diffslam.experiments.range_images.data import build_range_sequences, load_sequences
 
     device = resolve_device(params.runtime)
     bench = open_set(params.data.root, dataset)
@@ -76,8 +76,8 @@ def dslr_range_samples(params: Params, dataset: str, run_dirs: dict[str, Path], 
 @torch.no_grad()
 def ae_range_samples(params: Params, run_dirs: dict[str, Path], out: str | Path, frames: int = 2) -> Path:
     """The autoencoder's input scans and their reconstructions by both variants, first test frames."""
-    from diffslam.tasks.autoencoder import load_autoencoder, reconstruct
-    from diffslam.tasks.range_data import build_range_sequences, load_sequences
+    from diffslam.experiments.ae.pipeline import load_autoencoder, reconstruct
+    from diffslam.experiments.range_images.data import build_range_sequences, load_sequences
 
     ae = params.ae
     device = resolve_device(params.runtime)

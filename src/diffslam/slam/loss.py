@@ -11,9 +11,9 @@ import torch
 from diffslam.config.slam import SlamParams
 from diffslam.data.projection import SphericalProjection
 from diffslam.errors import DataError
-from diffslam.precision import float32
 from diffslam.slam import se3
 from diffslam.slam.odometry import odometry
+from diffslam.train.precision import float32
 
 
 def waypoint_error(pred: torch.Tensor, ref: torch.Tensor, rotation_weight: float) -> torch.Tensor:

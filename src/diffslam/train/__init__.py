@@ -18,7 +18,7 @@ Contract (stable; other models code against it):
 - Curves CSV columns: see `diffslam.train.curves` (epoch, slam, lr, seconds, batches, skipped, loss_total,
   loss_model, loss_slam, loss_<other terms>).
 - Device: `resolve_device(params.runtime)`; the task puts its model and batches there.
-- Several processes (torchrun; `runtime.nproc > 1` launches it, `diffslam.launch`): every rank calls `fit`
+- Several processes (torchrun; `runtime.nproc > 1` launches it, `diffslam.train.launch`): every rank calls `fit`
   alike; each trains on whole task batches of its own (global batch = world size x batch), gradients averaged
   by DDP, rank 0 writes; see `diffslam.train.distributed`.
 """

@@ -33,7 +33,7 @@ import torch.distributed as dist
 from torch import nn
 from torch.nn.parallel import DistributedDataParallel
 
-from diffslam.launch import under_torchrun
+from diffslam.train.environment import under_torchrun
 from diffslam.train.seeding import derive_seed, seed_everything
 
 log = logging.getLogger(__name__)

@@ -20,10 +20,9 @@ import torch
 from torch import nn
 from tqdm import tqdm
 
-from diffslam import precision
 from diffslam.config.training import TrainingParams
 from diffslam.errors import ParamsError
-from diffslam.train import checkpoint, distributed
+from diffslam.train import checkpoint, distributed, precision
 from diffslam.train.curves import curves_frame, write_curves
 from diffslam.train.schedule import build_optimiser, is_slam_epoch, slam_epochs
 from diffslam.train.seeding import derive_seed, seed_everything
@@ -70,7 +69,7 @@ def train_epoch(task: TrainTask, optimiser: torch.optim.Optimizer, training: Tra
     Under torch.distributed (`dist_ctx` active) this rank trains on its share of the batches
     (`distributed.RankBatchSampler`), `losses` is the DDP-wrapped loss (default `task.losses`), the skip
     of a non-finite batch is decided on all ranks together and the returned means are over all ranks.
-    `mixed_precision`: bfloat16 autocast of the loss computation on CUDA (`diffslam.precision`)."""
+    `mixed_precision`: bfloat16 autocast of the loss computation on CUDA (`diffslam.train.precision`)."""
     ctx = dist_ctx or distributed.DistContext()
     losses = losses or task.losses
     device = next(task.model.parameters()).device

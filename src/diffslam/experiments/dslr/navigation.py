@@ -23,13 +23,13 @@ from diffslam.atomic import atomic_path
 from diffslam.config import Params
 from diffslam.data.benchmark import open_set
 from diffslam.errors import DataError
+from diffslam.experiments.ae.pipeline import VARIANTS, run_dir
+from diffslam.experiments.dslr.evaluation import translate
+from diffslam.experiments.dslr.kiss_icp import kiss_icp_poses
+from diffslam.experiments.dslr.pipeline import load_translator
+from diffslam.experiments.range_images.preprocess import RangeLayout, planar_maximum, to_polar
 from diffslam.metrics.trajectory import trajectory_report, write_kitti_poses
-from diffslam.navigation import kiss_icp_poses
-from diffslam.tables import RECORD_COLUMNS, write_results
-from diffslam.tasks.autoencoder import VARIANTS, run_dir
-from diffslam.tasks.dslr import load_translator
-from diffslam.tasks.dslr_eval import translate
-from diffslam.tasks.range_preprocess import RangeLayout, planar_maximum, to_polar
+from diffslam.reports.tables import RECORD_COLUMNS, write_results
 from diffslam.train import resolve_device
 
 log = logging.getLogger(__name__)

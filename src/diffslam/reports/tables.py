@@ -13,7 +13,7 @@ from pathlib import Path
 import pandas as pd
 
 from diffslam.atomic import atomic_write
-from diffslam.paper import paper_value
+from diffslam.reports.paper import paper_value
 
 KEY = ["table", "dataset", "run", "metric", "variant"]
 COLUMNS = [*KEY, "mean", "std", "n_seeds", "paper"]

@@ -13,11 +13,11 @@ from collections.abc import Callable, Iterator
 import torch
 from torch import nn
 
-from diffslam.config.ae import SlamBranchParams
 from diffslam.config.slam import SlamParams
 from diffslam.errors import DataError
-from diffslam.tasks.range_data import RangeSequences
-from diffslam.tasks.range_losses import range_slam_loss, reconstruction_loss, reference_trajectories
+from diffslam.experiments.range_images.config import SlamBranchParams
+from diffslam.experiments.range_images.data import RangeSequences
+from diffslam.experiments.range_images.losses import range_slam_loss, reconstruction_loss, reference_trajectories
 
 REFERENCE_CHUNK = 32
 """Windows per batched odometry call when the reference trajectories are computed."""

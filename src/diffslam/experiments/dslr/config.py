@@ -10,9 +10,9 @@ from __future__ import annotations
 
 from pydantic import Field
 
-from diffslam.config.ae import ModelParams, PreprocessParams, SlamBranchParams, adam
 from diffslam.config.base import Section
 from diffslam.config.training import TrainingParams
+from diffslam.experiments.range_images.config import ModelParams, PreprocessParams, SlamBranchParams, adam
 
 
 class DiscriminatorParams(Section):

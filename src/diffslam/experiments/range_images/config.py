@@ -1,8 +1,8 @@
-"""Parameters of the range-image autoencoder (AE_lidar, Caccia et al.): preprocessing, model sizes, schedule.
+"""Parameters shared by the range-image models (AE_lidar and DSLR, whose autoencoder is the same network).
 
-The preprocessing and model-size groups are shared with DSLR, whose autoencoder is the same network.
-Defaults are the small CPU profile; the paper's scale is e.g. `model.base_channels: 64`, `model.latent: 160`
-(DSLR) or 128..512 (Caccia), `training.epochs: 100+` (the SLAM loss every 10th epoch), and full data blocks.
+Preprocessing of the scans (Caccia et al.), the autoencoder's sizes, the SLAM branch on range images, and the
+Adam optimiser both use. The paper's scale is e.g. `model.base_channels: 64`, `model.latent: 160` (DSLR) or
+128..512 (Caccia).
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ from typing import Literal
 from pydantic import Field, model_validator
 
 from diffslam.config.base import Section
-from diffslam.config.training import OptimiserParams, TrainingParams
+from diffslam.config.training import OptimiserParams
 
 
 class CropParams(Section):
@@ -74,20 +74,3 @@ class SlamBranchParams(Section):
 def adam(lr: float = 1e-3) -> OptimiserParams:
     """Adam without weight decay or step decay (DCGAN-style autoencoders)."""
     return OptimiserParams(name="adam", lr=lr, momentum=0.0, weight_decay=0.0, lr_step_epochs=1000, lr_decay=1.0)
-
-
-class AEParams(Section):
-    """The `ae` section of params.yaml (AE_lidar on the 64-beam set)."""
-
-    dataset: str = "carla64"
-    scans: Literal["dynamic", "static"] = Field("dynamic", description="which scans the autoencoder reconstructs")
-    seeds: list[int] = Field(default_factory=lambda: [0, 1, 2])
-    max_train_frames: int = Field(192, ge=1, description="frames in all, the first ones of each training block")
-    max_eval_frames: int = Field(16, ge=1, description="first frames of each run for the Chamfer distance")
-    preprocess: PreprocessParams = PreprocessParams()
-    model: ModelParams = ModelParams()
-    training: TrainingParams = TrainingParams(
-        epochs=20, warmup_epochs=8, slam_every=3, gamma=1.0, batch_size=8,
-        optimiser=adam(),
-    )
-    slam: SlamBranchParams = SlamBranchParams()

@@ -12,10 +12,10 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
-from diffslam.config.ae import CropParams, PreprocessParams
 from diffslam.data.benchmark import Sequence
 from diffslam.errors import DataError
-from diffslam.tasks.range_preprocess import RangeLayout, planar_maximum, to_polar
+from diffslam.experiments.range_images.config import CropParams, PreprocessParams
+from diffslam.experiments.range_images.preprocess import RangeLayout, planar_maximum, to_polar
 
 
 @dataclass

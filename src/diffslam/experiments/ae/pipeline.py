@@ -17,19 +17,19 @@ import pandas as pd
 import torch
 
 from diffslam.config import Params
-from diffslam.config.ae import ModelParams
 from diffslam.data.benchmark import open_set
-from diffslam.models.autoencoder import RangeAutoencoder
-from diffslam.tables import write_results
-from diffslam.tasks.range_data import (
+from diffslam.experiments.range_images.config import ModelParams
+from diffslam.experiments.range_images.data import (
     RangeSequences,
     build_range_sequences,
     frames_per_sequence,
     load_sequences,
     normalising_scale,
 )
-from diffslam.tasks.range_losses import chamfer_per_scan
-from diffslam.tasks.range_task import RangeTask
+from diffslam.experiments.range_images.losses import chamfer_per_scan
+from diffslam.experiments.range_images.task import RangeTask
+from diffslam.models.autoencoder import RangeAutoencoder
+from diffslam.reports.tables import write_results
 from diffslam.train import fit, load_model_state, resolve_device, seed_everything
 
 log = logging.getLogger(__name__)

@@ -18,9 +18,9 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
-from diffslam.config.ae import CropParams, PreprocessParams
 from diffslam.data.projection import SphericalProjection, polar_to_xyz
 from diffslam.errors import DataError, ParamsError
+from diffslam.experiments.range_images.config import CropParams, PreprocessParams
 
 
 @dataclass(frozen=True)

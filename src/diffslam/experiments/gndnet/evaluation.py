@@ -16,8 +16,8 @@ import pandas as pd
 import torch
 
 from diffslam.data.grid import GridSpec
+from diffslam.experiments.gndnet.frames import GroundFrame
 from diffslam.metrics.ground import frame_scores
-from diffslam.tasks.ground_frames import GroundFrame
 
 METRICS = ("mse", "miou", "precision", "recall")
 

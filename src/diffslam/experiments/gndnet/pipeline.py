@@ -24,14 +24,14 @@ from tqdm import tqdm
 
 from diffslam.atomic import write_json
 from diffslam.config import Params
-from diffslam.config.gndnet import GndNetParams
 from diffslam.data.benchmark import BenchmarkSet, open_set
 from diffslam.errors import DataError, ParamsError
+from diffslam.experiments.gndnet.config import GndNetParams
+from diffslam.experiments.gndnet.evaluation import METRICS, evaluate_frames, summarise
+from diffslam.experiments.gndnet.frames import GroundFrame, frames_from_sequence, model_grid, pillar_batch
+from diffslam.experiments.gndnet.task import GndNetTask
 from diffslam.models.gndnet import GndNet
-from diffslam.tables import write_results
-from diffslam.tasks.gndnet import GndNetTask
-from diffslam.tasks.gndnet_eval import METRICS, evaluate_frames, summarise
-from diffslam.tasks.ground_frames import GroundFrame, frames_from_sequence, model_grid, pillar_batch
+from diffslam.reports.tables import write_results
 from diffslam.train import FitResult, fit, load_model_state, resolve_device, seed_everything
 
 log = logging.getLogger(__name__)

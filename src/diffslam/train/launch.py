@@ -21,18 +21,17 @@ import subprocess
 import sys
 from pathlib import Path
 
-from diffslam.config import DEFAULT_PARAMS, load_params
+from diffslam.config.base import DEFAULT_PARAMS, read_yaml, validate
 from diffslam.config.runtime import RuntimeParams
 from diffslam.errors import ParamsError
+from diffslam.train.environment import under_torchrun
 
 # torch and the trainer are imported inside the functions: every `diffslam` command loads this module
 # (through the CLI) and most never train.
-TORCHRUN_ENV = ("RANK", "WORLD_SIZE", "LOCAL_RANK")
 
-
-def under_torchrun() -> bool:
-    """Whether this process was started by torchrun (or any launcher setting RANK/WORLD_SIZE/LOCAL_RANK)."""
-    return all(key in os.environ for key in TORCHRUN_ENV)
+def load_runtime(path: Path) -> RuntimeParams:
+    """The `runtime` section of a parameter file (only that section is validated: launching needs no more)."""
+    return validate(RuntimeParams, read_yaml(path).get("runtime") or {}, f"{path}: runtime")
 
 
 def params_path(argv: list[str]) -> Path:
@@ -55,7 +54,7 @@ def apply_runtime(runtime: RuntimeParams) -> None:
     """Per-process settings: torch threads and the mixed-precision default of the trainer."""
     import torch
 
-    from diffslam import precision
+    from diffslam.train import precision
 
     if runtime.threads is not None:
         torch.set_num_threads(runtime.threads)
@@ -79,7 +78,7 @@ def relaunch_under_torchrun(argv: list[str]) -> int | None:
     the command should go on in this process."""
     if "--help" in argv:
         return None
-    runtime = load_params(params_path(argv)).runtime
+    runtime = load_runtime(params_path(argv))
     apply_runtime(runtime)
     if runtime.nproc == 1 or under_torchrun():
         return None

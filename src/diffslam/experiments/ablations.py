@@ -52,7 +52,7 @@ def with_overrides(params: Params, overrides: dict[str, Any]) -> Params:
 
 
 def _gndnet_runner(params: Params, seed: int, out_dir: Path) -> dict[str, float]:
-    from diffslam.tasks.gndnet_pipeline import evaluate_gndnet, train_gndnet
+    from diffslam.experiments.gndnet.pipeline import evaluate_gndnet, train_gndnet
 
     train_gndnet(params, "slam", seed, out_dir, curves_path=out_dir / "curves.csv")
     return evaluate_gndnet(params, out_dir)["metrics"]

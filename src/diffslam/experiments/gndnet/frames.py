@@ -12,9 +12,9 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
-from diffslam.config.gndnet import GndNetGridParams
 from diffslam.data.grid import GridSpec
 from diffslam.errors import DataError, ParamsError
+from diffslam.experiments.gndnet.config import GndNetGridParams
 from diffslam.models.pillars import PillarInput, pillar_features, point_cells
 
 

@@ -18,21 +18,21 @@ import torch
 from torch import nn
 
 from diffslam.config import Params
-from diffslam.config.ae import ModelParams
-from diffslam.config.dslr import DiscriminatorParams
 from diffslam.data.benchmark import open_set
 from diffslam.errors import DataError, ParamsError
-from diffslam.models.autoencoder import RangeAutoencoder
-from diffslam.models.dslr import DSLR, PairDiscriminator
-from diffslam.tasks.autoencoder import curves_file, run_dir
-from diffslam.tasks.range_data import (
+from diffslam.experiments.ae.pipeline import curves_file, run_dir
+from diffslam.experiments.dslr.config import DiscriminatorParams
+from diffslam.experiments.range_images.config import ModelParams
+from diffslam.experiments.range_images.data import (
     RangeSequences,
     build_range_sequences,
     frames_per_sequence,
     load_sequences,
     normalising_scale,
 )
-from diffslam.tasks.range_task import RangeTask
+from diffslam.experiments.range_images.task import RangeTask
+from diffslam.models.autoencoder import RangeAutoencoder
+from diffslam.models.dslr import DSLR, PairDiscriminator
 from diffslam.train import checkpoint, fit, load_model_state, resolve_device, seed_everything
 
 KITTI_TEST = "08"

@@ -15,12 +15,12 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from diffslam.config.ae import SlamBranchParams
 from diffslam.config.slam import SlamParams
 from diffslam.data.projection import SphericalProjection, polar_to_xyz
+from diffslam.experiments.range_images.config import SlamBranchParams
+from diffslam.experiments.range_images.preprocess import RangeLayout
 from diffslam.metrics.chamfer import chamfer_distance
 from diffslam.slam import odometry, slam_loss
-from diffslam.tasks.range_preprocess import RangeLayout
 
 
 def reconstruction_loss(pred: torch.Tensor, target: torch.Tensor) -> torch.Tensor:

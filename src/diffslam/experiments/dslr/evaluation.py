@@ -2,7 +2,7 @@
 
 For every dataset, variant and seed: translate the first `dslr.max_eval_frames` dynamic scans of each test run
 and compare each with its paired static scan by DSLR's Chamfer distance (normalised units; see
-`diffslam.tasks.range_losses`). Table A1 holds the per-run means; Table 2 holds CARLA-64's mean over runs
+`diffslam.experiments.range_images.losses`). Table A1 holds the per-run means; Table 2 holds CARLA-64's mean over runs
 09-14 ("avg_9_14"), ARD-16's run 3 and KITTI's sequence 08.
 """
 
@@ -17,11 +17,11 @@ import torch
 
 from diffslam.config import Params
 from diffslam.data.benchmark import open_set
-from diffslam.tables import RECORD_COLUMNS, write_results
-from diffslam.tasks.autoencoder import VARIANTS, run_dir
-from diffslam.tasks.dslr import dslr_splits, load_translator
-from diffslam.tasks.range_data import build_range_sequences, load_sequences
-from diffslam.tasks.range_losses import chamfer_per_scan
+from diffslam.experiments.ae.pipeline import VARIANTS, run_dir
+from diffslam.experiments.dslr.pipeline import dslr_splits, load_translator
+from diffslam.experiments.range_images.data import build_range_sequences, load_sequences
+from diffslam.experiments.range_images.losses import chamfer_per_scan
+from diffslam.reports.tables import RECORD_COLUMNS, write_results
 from diffslam.train import resolve_device
 
 log = logging.getLogger(__name__)

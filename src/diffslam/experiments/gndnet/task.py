@@ -15,12 +15,12 @@ from __future__ import annotations
 import torch
 import torch.nn.functional as F
 
-from diffslam.config.gndnet import GndNetParams, GndNetSelectionParams
 from diffslam.config.slam import SlamParams
 from diffslam.data.projection import SphericalProjection
+from diffslam.experiments.gndnet.config import GndNetParams, GndNetSelectionParams
+from diffslam.experiments.gndnet.frames import GroundFrame, pillar_batch
 from diffslam.models.gndnet import GndNet
 from diffslam.slam import odometry, slam_loss
-from diffslam.tasks.ground_frames import GroundFrame, pillar_batch
 
 
 def nonground_weights(z: torch.Tensor, h: torch.Tensor, selection: GndNetSelectionParams) -> torch.Tensor:

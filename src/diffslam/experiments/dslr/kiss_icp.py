@@ -14,8 +14,8 @@ from kiss_icp.config import KISSConfig
 from kiss_icp.kiss_icp import KissICP
 from tqdm import tqdm
 
-from diffslam.config.navigation import NavigationParams
 from diffslam.errors import DataError
+from diffslam.experiments.dslr.navigation_config import NavigationParams
 
 
 def kiss_config(params: NavigationParams) -> KISSConfig:

@@ -1,0 +1,33 @@
+"""Parameters of the range-image autoencoder (AE_lidar, Caccia et al.): data, preprocessing, model, schedule.
+
+The preprocessing, model-size and SLAM-branch groups are the shared range-image types
+(`diffslam.experiments.range_images.config`). Defaults are the small CPU profile; the paper's scale is
+`training.epochs: 100+` (the SLAM loss every 10th epoch) and full data blocks.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import Field
+
+from diffslam.config.base import Section
+from diffslam.config.training import TrainingParams
+from diffslam.experiments.range_images.config import ModelParams, PreprocessParams, SlamBranchParams, adam
+
+
+class AEParams(Section):
+    """The `ae` section of params.yaml (AE_lidar on the 64-beam set)."""
+
+    dataset: str = "carla64"
+    scans: Literal["dynamic", "static"] = Field("dynamic", description="which scans the autoencoder reconstructs")
+    seeds: list[int] = Field(default_factory=lambda: [0, 1, 2])
+    max_train_frames: int = Field(192, ge=1, description="frames in all, the first ones of each training block")
+    max_eval_frames: int = Field(16, ge=1, description="first frames of each run for the Chamfer distance")
+    preprocess: PreprocessParams = PreprocessParams()
+    model: ModelParams = ModelParams()
+    training: TrainingParams = TrainingParams(
+        epochs=20, warmup_epochs=8, slam_every=3, gamma=1.0, batch_size=8,
+        optimiser=adam(),
+    )
+    slam: SlamBranchParams = SlamBranchParams()

@@ -166,12 +166,7 @@ gndnet:
       lr_step_epochs: 4
       lr_decay: 0.8
       grad_clip: null
-dslr:
-  datasets: [carla64, ard16, kitti]   # kitti: trains on every sequence but 08, tests on 08 (the paper)
-  seeds: [0, 1, 2]
-  max_train_frames: 128       # in all; the first frames of each training sequence (contiguous, for SLAM windows)
-  max_eval_frames: 16         # first frames of each test run for the Chamfer distance
-  adversarial_weight: 0.01    # weight of the adversarial BCE beside the L1 to the paired static scan
+range_images:                 # shared by AE_lidar and DSLR (the same autoencoder on the same preprocessing)
   preprocess:                 # Caccia: rows 5:45, every 2nd column -> 40 x 256; ARD-16: 16 x 512
     crop:
       carla64: {row_start: 5, row_stop: 45, column_step: 2}
@@ -180,21 +175,24 @@ dslr:
     min_planar_radius_m: 2.65
     max_range_m: 80.0
     fill_holes: true
-  model: {base_channels: 16, stages: 3, latent: 128}   # DSLR's own: base 64, latent 160
+  model: {base_channels: 16, stages: 3, latent: 128}   # DSLR's own: base 64, latent 160; Caccia: base 64, latent 128-512
+  slam:                       # the SLAM branch: windows of contiguous scans; its own ICP association
+    {window: 3, windows_per_batch: 8, slam_windows_per_batch: 1, max_windows_per_epoch: null, pixel_stride: 1,
+     association: projective}
+dslr:
+  datasets: [carla64, ard16, kitti]   # kitti: trains on every sequence but 08, tests on 08 (the paper)
+  seeds: [0, 1, 2]
+  max_train_frames: 128       # in all; the first frames of each training sequence (contiguous, for SLAM windows)
+  max_eval_frames: 16         # first frames of each test run for the Chamfer distance
+  adversarial_weight: 0.01    # weight of the adversarial BCE beside the L1 to the paired static scan
   discriminator: {hidden: 64, layers: 2}
-  autoencoder:                # stage 1 (no SLAM)
+  autoencoder:                # stage 1 (no SLAM loss, so no SLAM schedule)
     epochs: 4
-    warmup_epochs: 4
-    slam_every: 1
-    gamma: 0.0
     batch_size: 8
     optimiser: {name: adam, lr: 0.001, momentum: 0.0, weight_decay: 0.0, lr_step_epochs: 1000, lr_decay: 1.0,
                 grad_clip: null}
-  pair_discriminator:         # stage 2 (no SLAM)
+  pair_discriminator:         # stage 2 (no SLAM loss)
     epochs: 2
-    warmup_epochs: 2
-    slam_every: 1
-    gamma: 0.0
     batch_size: 8
     optimiser: {name: adam, lr: 0.001, momentum: 0.0, weight_decay: 0.0, lr_step_epochs: 1000, lr_decay: 1.0,
                 grad_clip: null}
@@ -206,23 +204,12 @@ dslr:
     batch_size: 8
     optimiser: {name: adam, lr: 0.001, momentum: 0.0, weight_decay: 0.0, lr_step_epochs: 1000, lr_decay: 1.0,
                 grad_clip: null}
-  slam: {window: 3, windows_per_batch: 8, slam_windows_per_batch: 1, max_windows_per_epoch: null, pixel_stride: 1,
-         association: projective}
 ae:
   dataset: carla64
   scans: dynamic              # the autoencoder reconstructs (and its SLAM loss compares with) the dynamic scans
   seeds: [0, 1, 2]
   max_train_frames: 192
   max_eval_frames: 16
-  preprocess:
-    crop:
-      carla64: {row_start: 5, row_stop: 45, column_step: 2}
-      kitti: {row_start: 5, row_stop: 45, column_step: 2}
-      ard16: {row_start: 0, row_stop: 16, column_step: 2}
-    min_planar_radius_m: 2.65
-    max_range_m: 80.0
-    fill_holes: true
-  model: {base_channels: 16, stages: 3, latent: 128}   # Caccia: base 64, latent 128-512
   training:                   # the paper: SLAM every 10th epoch
     epochs: 20
     warmup_epochs: 8
@@ -231,8 +218,6 @@ ae:
     batch_size: 8
     optimiser: {name: adam, lr: 0.001, momentum: 0.0, weight_decay: 0.0, lr_step_epochs: 1000, lr_decay: 1.0,
                 grad_clip: null}
-  slam: {window: 3, windows_per_batch: 8, slam_windows_per_batch: 1, max_windows_per_epoch: null, pixel_stride: 1,
-         association: projective}
 navigation:                   # KISS-ICP on DSLR's translations of each SLAM run (Table 3)
   runs:
     carla64: ['0', '1', '2', '3']

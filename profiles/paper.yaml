@@ -21,17 +21,17 @@ gndnet:
     slam_every: 5
     batch_size: 2
     optimiser: {name: sgd, lr: 0.01, momentum: 0.9, weight_decay: 0.0005, lr_step_epochs: 15, lr_decay: 0.8}
+range_images:
+  model: {base_channels: 64, latent: 160}  # DSLR's and AE_lidar's paper scale
 dslr:
   seeds: [0, 1, 2]
   max_train_frames: 16384
   max_eval_frames: 1024
-  model: {base_channels: 64, latent: 160}
   training: {epochs: 50, warmup_epochs: 15, slam_every: 5}   # the adversarial stage, where the SLAM loss enters
 ae:
   seeds: [0, 1, 2]
   max_train_frames: 16384
   max_eval_frames: 2048
-  model: {base_channels: 64, latent: 160}
   training: {epochs: 150, warmup_epochs: 50, slam_every: 10}  # k from the paper; warm-up from the authors' code
 navigation:
   max_frames: 2048

@@ -20,8 +20,8 @@ dslr:
   max_train_frames: 32
   max_eval_frames: 4
   # enough steps that the decoder's output leaves Tanh's negative start (else the translations hold no points)
-  autoencoder: {epochs: 2, warmup_epochs: 2, batch_size: 4, optimiser: {lr: 0.005}}
-  pair_discriminator: {epochs: 1, warmup_epochs: 1}
+  autoencoder: {epochs: 2, batch_size: 4, optimiser: {lr: 0.005}}
+  pair_discriminator: {epochs: 1}
   training: {epochs: 2, warmup_epochs: 1, slam_every: 1, batch_size: 4}
 ae:
   seeds: [0]

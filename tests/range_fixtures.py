@@ -30,16 +30,20 @@ def schedule(epochs: int, warmup: int, every: int) -> dict:
             "optimiser": {"name": "adam", "lr": 1e-3, "weight_decay": 0.0}}
 
 
+def stage(epochs: int) -> dict:
+    """A pretraining-stage params group (no SLAM schedule): Adam 1e-3, batches of 4."""
+    return {"epochs": epochs, "batch_size": 4, "optimiser": {"name": "adam", "lr": 1e-3, "weight_decay": 0.0}}
+
+
 def small_params(root: Path, datasets: tuple[str, ...] = ("carla64",), seeds: tuple[int, ...] = (0,)) -> dict:
     """Params (as a dict) for tiny AE_lidar / DSLR runs on sets made by `make_set` under `root`."""
     pre = {"crop": dict.fromkeys(("carla64", "ard16", "kitti"), SMALL_CROP), "min_planar_radius_m": 1.0}
     return {
         "data": {"root": str(root)},
+        "range_images": {"preprocess": pre, "model": SMALL_MODEL, "slam": SMALL_BRANCH},
         "dslr": {"datasets": list(datasets), "seeds": list(seeds), "max_train_frames": 16, "max_eval_frames": 8,
-                 "preprocess": pre, "model": SMALL_MODEL, "autoencoder": schedule(1, 1, 1),
-                 "pair_discriminator": schedule(1, 1, 1), "training": schedule(3, 1, 1), "slam": SMALL_BRANCH},
-        "ae": {"seeds": list(seeds), "max_train_frames": 16, "max_eval_frames": 8, "preprocess": pre,
-               "model": SMALL_MODEL, "training": schedule(3, 1, 1), "slam": SMALL_BRANCH},
+                 "autoencoder": stage(1), "pair_discriminator": stage(1), "training": schedule(3, 1, 1)},
+        "ae": {"seeds": list(seeds), "max_train_frames": 16, "max_eval_frames": 8, "training": schedule(3, 1, 1)},
         "navigation": {"runs": {"carla64": ["0"]}, "voxel_size_m": 0.5},
     }
 

@@ -11,8 +11,14 @@ from range_fixtures import PROJECTION, make_sequence, make_set, small_params
 from diffslam.config import Params
 from diffslam.config.slam import SlamParams
 from diffslam.errors import DataError, ParamsError
+from diffslam.experiments.paths import curves_file, run_dir
 from diffslam.experiments.range_images.config import CropParams, ModelParams, PreprocessParams, SlamBranchParams
-from diffslam.experiments.range_images.losses import chamfer_per_scan, range_slam_loss, reference_trajectories
+from diffslam.experiments.range_images.losses import (
+    branch_slam_params,
+    chamfer_per_scan,
+    range_slam_loss,
+    reference_trajectories,
+)
 from diffslam.experiments.range_images.preprocess import RangeLayout, fill_row_holes, planar_maximum, to_polar
 from diffslam.models.autoencoder import RangeAutoencoder
 from diffslam.reports.paper import paper_value
@@ -72,14 +78,21 @@ def test_slam_branch_is_zero_at_the_target_and_differentiable():
     scale = planar_maximum(seq.static, PRE)
     target = torch.from_numpy(to_polar(seq.static, CROP, PRE, scale))[None]
     layout = RangeLayout.from_sensor(PROJECTION, CROP, scale)
-    branch = SlamBranchParams(window=3, pixel_stride=1)
-    assert float(range_slam_loss(target.clone(), target, layout, SlamParams(), branch)) == pytest.approx(0, abs=1e-8)
+    slam = branch_slam_params(SlamParams(), SlamBranchParams(window=3))
+    assert float(range_slam_loss(target.clone(), target, layout, slam, 1)) == pytest.approx(0, abs=1e-8)
     pred = (target + 0.003 * torch.randn_like(target, generator=torch.Generator().manual_seed(0))).requires_grad_()
-    loss = range_slam_loss(pred, target, layout, SlamParams(), branch)
+    loss = range_slam_loss(pred, target, layout, slam, 1)
     loss.backward()
     assert torch.isfinite(loss) and loss > 0 and pred.grad.abs().sum() > 0
-    cached = reference_trajectories(target, layout, SlamParams(), branch)
-    assert float(range_slam_loss(pred, target, layout, SlamParams(), branch, cached)) == pytest.approx(float(loss))
+    cached = reference_trajectories(target, layout, slam, 1)
+    assert float(range_slam_loss(pred, target, layout, slam, 1, cached)) == pytest.approx(float(loss))
+
+
+def test_branch_association_replaces_the_slam_sections_once():
+    slam = SlamParams()
+    resolved = branch_slam_params(slam, SlamBranchParams(association="projective"))
+    assert slam.icp.association == "nearest" and resolved.icp.association == "projective"
+    assert resolved.icp.model_copy(update={"association": "nearest"}) == slam.icp and resolved.loss == slam.loss
 
 
 def test_chamfer_per_scan_is_zero_for_identical_scans_and_grows_with_error():
@@ -100,7 +113,8 @@ def ae_runs(tmp_path_factory):
     make_set(root / "data", "carla64", {"train": ["00", "01"], "val": ["08"], "test": ["09", "10"], "slam": ["0"]})
     params = Params.model_validate(small_params(root / "data"))
     for variant in ("baseline", "slam"):
-        train_autoencoder(params, variant, 0, root / "models", root / "metrics")
+        train_autoencoder(params, variant, 0, run_dir(root / "models/ae/carla64", variant, 0),
+                          curves_file(root / "metrics/curves/ae/carla64", variant, 0))
     return root, params
 
 
@@ -117,7 +131,7 @@ def test_evaluation_writes_tables_with_the_papers_keys(ae_runs):
     from diffslam.experiments.ae.pipeline import chamfer_summary, evaluate_autoencoder, write_autoencoder_tables
 
     root, params = ae_runs
-    records = evaluate_autoencoder(params, root / "models")
+    records = evaluate_autoencoder(params, root / "models/ae/carla64")
     tables = write_autoencoder_tables(records, root / "tables", root / "records")
     t4 = pd.read_csv(root / "tables/table4_ae_chamfer.csv", dtype={"run": str})
     assert set(t4["run"]) == {"avg_9_14"} and t4["paper"].notna().all()

@@ -12,6 +12,7 @@ from diffslam.config import Params
 from diffslam.errors import DataError
 from diffslam.experiments.dslr.config import DiscriminatorParams
 from diffslam.experiments.dslr.pipeline import dslr_splits
+from diffslam.experiments.paths import curves_file, run_dir
 from diffslam.experiments.range_images.config import ModelParams
 from diffslam.models.autoencoder import RangeAutoencoder
 from diffslam.models.dslr import DSLR, PairDiscriminator
@@ -55,9 +56,11 @@ def dslr_runs(tmp_path_factory):
     make_set(root / "data", "carla64", {"train": ["00", "01"], "val": ["08"], "test": ["09", "10"], "slam": ["0"]},
              frames=8)
     params = Params.model_validate(small_params(root / "data"))
-    pretrain(params, "carla64", 0, root / "models", root / "metrics")
+    runs, curves = root / "models/dslr/carla64", root / "metrics/curves/dslr/carla64"
+    pretrain(params, "carla64", 0, runs / "pretrain/seed0", curves / "pretrain/seed0.csv")
     for variant in ("baseline", "slam"):
-        train_adversarial(params, "carla64", variant, 0, root / "models", root / "metrics")
+        train_adversarial(params, "carla64", variant, 0, runs / "pretrain/seed0", run_dir(runs, variant, 0),
+                          curves_file(curves, variant, 0))
     return root, params
 
 
@@ -85,7 +88,7 @@ def test_chamfer_and_navigation_tables(dslr_runs):
     from diffslam.experiments.dslr.navigation import navigate_dslr, write_navigation_table
 
     root, params = dslr_runs
-    tables = write_dslr_chamfer_tables(evaluate_dslr_chamfer(params, root / "models"), root / "tables",
+    tables = write_dslr_chamfer_tables(evaluate_dslr_chamfer(params, root / "models/dslr"), root / "tables",
                                        root / "records")
     t2, a1 = tables["table2"], tables["tableA1"]
     assert set(t2["run"]) == {"avg_9_14"} and t2["paper"].notna().all()
@@ -93,7 +96,7 @@ def test_chamfer_and_navigation_tables(dslr_runs):
     for variant in ("baseline", "slam"):
         runs = a1.loc[a1["variant"] == variant, "mean"]
         assert t2.loc[t2["variant"] == variant, "mean"].item() == pytest.approx(runs.mean())
-    records, reports = navigate_dslr(params, root / "models", root / "traj")
+    records, reports = navigate_dslr(params, root / "models/dslr", root / "traj")
     t3 = write_navigation_table(records, root / "tables", root / "records")
     assert set(t3["variant"]) == {"baseline", "slam", "dynamic_input", "true_static"}
     assert set(t3["metric"]) == {"ate", "rpe_trans", "rpe_rot"} and np.isfinite(t3["mean"]).all()
@@ -111,7 +114,9 @@ def test_cli_rejects_an_unknown_variant_and_dataset(tmp_path):
     from diffslam.errors import ParamsError
 
     runner = CliRunner()
-    result = runner.invoke(app, ["train", "dslr", "--dataset", "carla64", "--variant", "slamm", "--seed", "0"])
+    paths = ["--out", str(tmp_path / "run"), "--curves", str(tmp_path / "curves.csv")]
+    result = runner.invoke(app, ["train", "dslr", "--dataset", "carla64", "--variant", "slamm", "--seed", "0",
+                                 "--pretrained", str(tmp_path / "pretrain"), *paths])
     assert isinstance(result.exception, ParamsError) and "slamm" in str(result.exception)
-    result = runner.invoke(app, ["train", "dslr-pretrain", "--dataset", "carla65", "--seed", "0"])
+    result = runner.invoke(app, ["train", "dslr-pretrain", "--dataset", "carla65", "--seed", "0", *paths])
     assert isinstance(result.exception, ParamsError) and "carla65" in str(result.exception)

@@ -150,12 +150,12 @@ def test_commands_train_evaluate_table1(tiny_params, tmp_path):
     runner = CliRunner()
     run = tmp_path / "run"
     res = runner.invoke(app, ["train", "gndnet", "--variant", "baseline", "--seed", "0", "--out", str(run),
-                              "--params", str(params_file)])
+                              "--curves", str(run / "curves.csv"), "--params", str(params_file)])
     assert res.exit_code == 0, res.output
     res = runner.invoke(app, ["evaluate", "gndnet", "--run", str(run), "--out", str(tmp_path / "baseline_seed0.json"),
                               "--params", str(params_file)])
     assert res.exit_code == 0 and "miou=" in res.output, res.output
-    table1 = ["table1", "--metrics-dir", str(tmp_path), "--out", str(tmp_path / "t.csv"),
+    table1 = ["table", "gndnet", "--metrics-dir", str(tmp_path), "--out", str(tmp_path / "t.csv"),
               "--records", str(tmp_path / "r.csv"), "--params", str(params_file)]
     res = runner.invoke(app, table1)
     assert res.exit_code != 0 and "baseline_seed1.json" in str(res.exception)  # the other runs are missing
@@ -166,7 +166,7 @@ def test_commands_train_evaluate_table1(tiny_params, tmp_path):
     assert res.exit_code == 0, res.output
     assert set(pd.read_csv(tmp_path / "t.csv")["variant"]) == {"baseline", "slam"}
     res = runner.invoke(app, ["train", "gndnet", "--variant", "other", "--seed", "0", "--out", str(run),
-                              "--params", str(params_file)])
+                              "--curves", str(run / "curves.csv"), "--params", str(params_file)])
     assert res.exit_code != 0
 
 

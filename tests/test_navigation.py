@@ -10,8 +10,8 @@ from range_fixtures import make_sequence
 
 from diffslam.data.projection import SphericalProjection
 from diffslam.errors import DataError
+from diffslam.experiments.dslr.config import NavigationParams
 from diffslam.experiments.dslr.kiss_icp import kiss_icp_poses
-from diffslam.experiments.dslr.navigation_config import NavigationParams
 
 KITTI = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "kitti-velodyne-sample"
 

@@ -5,8 +5,8 @@ import pytest
 
 from diffslam.config import Params
 from diffslam.errors import ParamsError
-from diffslam.experiments.ablations import get_key, plan, run_ablations, with_overrides
-from diffslam.experiments.ablations_config import AblationFactor, AblationsParams
+from diffslam.experiments.ablations.config import AblationFactor, AblationsParams
+from diffslam.experiments.ablations.runner import get_key, plan, run_ablations, with_overrides
 
 
 def _params(**factors):

@@ -8,10 +8,9 @@ import sys
 
 from diffslam.cli import (  # noqa: F401  (each module registers its commands)
     data_commands,
-    dslr_commands,
+    experiment_commands,
     report_commands,
     slam_commands,
-    train_commands,
 )
 from diffslam.cli.app import app
 from diffslam.errors import DiffslamError

@@ -1,4 +1,4 @@
-"""Commands for parameters, profiles and reports."""
+"""Commands for parameters, profiles, the ablations, the report notebooks and the README's results."""
 
 from pathlib import Path
 from typing import Annotated
@@ -15,6 +15,7 @@ from diffslam.config.profiles import (
     leaf_keys,
     load_profile,
 )
+from diffslam.reports.render import NOTEBOOKS, REPORTS, parse_parameters, render_report
 
 
 @app.command("check-params")
@@ -63,56 +64,23 @@ def ablate(
     """Train and evaluate the ablations of the `ablations` params section, one factor at a time."""
     import logging
 
-    from diffslam.experiments.ablations import run_ablations
+    from diffslam.experiments.ablations.runner import run_ablations
 
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
     results = run_ablations(load_params(params), out, models)
     typer.echo(results.groupby(["factor", "setting", "metric"], sort=False)["value"].mean().unstack().to_string())
 
 
-figures_app = typer.Typer(help="Figure samples for the reports, from trained models (a pipeline stage).",
-                          no_args_is_help=True)
-app.add_typer(figures_app, name="figures")
-RunOption = Annotated[Path, typer.Option(help="Run folder of the trained model.")]
-OutOption = Annotated[Path, typer.Option(help="The .npz file to write.")]
-FramesOption = Annotated[int, typer.Option(help="Test frames to sample.")]
-
-
-def _log_info() -> None:
-    import logging
-
-    logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
-
-
-@figures_app.command("gndnet")
-def figures_gndnet(baseline: RunOption, slam: RunOption, out: OutOption, frames: FramesOption = 2,
-                   params: Annotated[Path, typer.Option("--params", help="Parameter file.")] = DEFAULT_PARAMS) -> None:
-    """True against predicted elevation grids (without and with the SLAM loss) of the first test frames."""
-    from diffslam.reports.samples import gndnet_elevation_samples
-
-    _log_info()
-    gndnet_elevation_samples(load_params(params), {"baseline": baseline, "slam": slam}, out, frames)
-
-
-@figures_app.command("dslr")
-def figures_dslr(baseline: RunOption, slam: RunOption, out: OutOption, dataset: str = "carla64",
-                 frames: FramesOption = 2,
-                 params: Annotated[Path, typer.Option("--params", help="Parameter file.")] = DEFAULT_PARAMS) -> None:
-    """Range images: dynamic input, DSLR's translations without and with the SLAM loss, true static."""
-    from diffslam.reports.samples import dslr_range_samples
-
-    _log_info()
-    dslr_range_samples(load_params(params), dataset, {"baseline": baseline, "slam": slam}, out, frames)
-
-
-@figures_app.command("ae")
-def figures_ae(baseline: RunOption, slam: RunOption, out: OutOption, frames: FramesOption = 2,
-               params: Annotated[Path, typer.Option("--params", help="Parameter file.")] = DEFAULT_PARAMS) -> None:
-    """Range images: the autoencoder's input and its reconstructions without and with the SLAM loss."""
-    from diffslam.reports.samples import ae_range_samples
-
-    _log_info()
-    ae_range_samples(load_params(params), {"baseline": baseline, "slam": slam}, out, frames)
+@app.command("report")
+def report(name: Annotated[str, typer.Argument(help="Notebook name under notebooks/ (e.g. table1_gndnet).")],
+           parameter: Annotated[list[str] | None, typer.Option(
+               "-p", "--parameter", help="NAME=VALUE for the notebook's parameters cell (repeatable).")] = None,
+           notebooks: Annotated[Path, typer.Option(help="Folder of the report notebooks.")] = NOTEBOOKS,
+           out_dir: Annotated[Path, typer.Option(help="Folder of the executed notebook and its HTML.")] = REPORTS,
+           ) -> None:
+    """Execute a report notebook with papermill (paths as -p parameters) and export it to HTML."""
+    executed, html = render_report(name, parse_parameters(parameter or []), notebooks, out_dir)
+    typer.echo(f"{name}: {executed}, {html}")
 
 
 @app.command("readme-results")

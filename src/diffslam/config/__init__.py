@@ -13,11 +13,11 @@ from diffslam.config.base import DEFAULT_PARAMS, Section, read_yaml, validate
 from diffslam.config.data import DataParams
 from diffslam.config.runtime import RuntimeParams
 from diffslam.config.slam import SlamParams
-from diffslam.experiments.ablations_config import AblationsParams
+from diffslam.experiments.ablations.config import AblationsParams
 from diffslam.experiments.ae.config import AEParams
-from diffslam.experiments.dslr.config import DSLRParams
-from diffslam.experiments.dslr.navigation_config import NavigationParams
+from diffslam.experiments.dslr.config import DSLRParams, NavigationParams
 from diffslam.experiments.gndnet.config import GndNetParams
+from diffslam.experiments.range_images.config import RangeImageParams
 
 
 class Params(Section):
@@ -27,6 +27,7 @@ class Params(Section):
     data: DataParams = DataParams()
     slam: SlamParams = SlamParams()
     gndnet: GndNetParams = GndNetParams()
+    range_images: RangeImageParams = RangeImageParams()
     dslr: DSLRParams = DSLRParams()
     ae: AEParams = AEParams()
     navigation: NavigationParams = NavigationParams()

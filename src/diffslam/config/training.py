@@ -37,3 +37,16 @@ class TrainingParams(Section):
     gamma: float = Field(1.0, ge=0)
     batch_size: int = Field(2, ge=1)
     optimiser: OptimiserParams = OptimiserParams()
+
+
+class PretrainingParams(Section):
+    """A training stage without the SLAM loss (DSLR's stages 1 and 2): epochs, batch size and optimiser only."""
+
+    epochs: int = Field(4, ge=1)
+    batch_size: int = Field(8, ge=1)
+    optimiser: OptimiserParams = OptimiserParams()
+
+    def schedule(self) -> TrainingParams:
+        """The trainer's schedule of this stage: every epoch a warm-up epoch, so L_slam never enters."""
+        return TrainingParams(epochs=self.epochs, warmup_epochs=self.epochs, slam_every=1, gamma=0.0,
+                              batch_size=self.batch_size, optimiser=self.optimiser)

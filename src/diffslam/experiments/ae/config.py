@@ -1,6 +1,6 @@
 """Parameters of the range-image autoencoder (AE_lidar, Caccia et al.): data, preprocessing, model, schedule.
 
-The preprocessing, model-size and SLAM-branch groups are the shared range-image types
+The preprocessing, model sizes and SLAM branch are the `range_images` section, shared with DSLR
 (`diffslam.experiments.range_images.config`). Defaults are the small CPU profile; the paper's scale is
 `training.epochs: 100+` (the SLAM loss every 10th epoch) and full data blocks.
 """
@@ -13,7 +13,7 @@ from pydantic import Field
 
 from diffslam.config.base import Section
 from diffslam.config.training import TrainingParams
-from diffslam.experiments.range_images.config import ModelParams, PreprocessParams, SlamBranchParams, adam
+from diffslam.experiments.range_images.config import adam
 
 
 class AEParams(Section):
@@ -24,10 +24,7 @@ class AEParams(Section):
     seeds: list[int] = Field(default_factory=lambda: [0, 1, 2])
     max_train_frames: int = Field(192, ge=1, description="frames in all, the first ones of each training block")
     max_eval_frames: int = Field(16, ge=1, description="first frames of each run for the Chamfer distance")
-    preprocess: PreprocessParams = PreprocessParams()
-    model: ModelParams = ModelParams()
     training: TrainingParams = TrainingParams(
         epochs=20, warmup_epochs=8, slam_every=3, gamma=1.0, batch_size=8,
         optimiser=adam(),
     )
-    slam: SlamBranchParams = SlamBranchParams()

@@ -18,6 +18,7 @@ import torch
 
 from diffslam.config import Params
 from diffslam.data.benchmark import open_set
+from diffslam.experiments.paths import VARIANTS, run_dir
 from diffslam.experiments.range_images.config import ModelParams
 from diffslam.experiments.range_images.data import (
     RangeSequences,
@@ -26,25 +27,14 @@ from diffslam.experiments.range_images.data import (
     load_sequences,
     normalising_scale,
 )
-from diffslam.experiments.range_images.losses import chamfer_per_scan
+from diffslam.experiments.range_images.losses import branch_slam_params, chamfer_per_scan
 from diffslam.experiments.range_images.task import RangeTask
 from diffslam.models.autoencoder import RangeAutoencoder
 from diffslam.reports.tables import write_results
 from diffslam.train import fit, load_model_state, resolve_device, seed_everything
 
 log = logging.getLogger(__name__)
-VARIANTS = ("baseline", "slam")
 TABLE4_RUNS = ("09", "10", "11", "12", "13", "14")
-
-
-def run_dir(models_root: str | Path, dataset: str, variant: str, seed: int, model: str = "ae") -> Path:
-    """`models/<model>/<dataset>/<variant>/seed<k>/`."""
-    return Path(models_root) / model / dataset / variant / f"seed{seed}"
-
-
-def curves_file(metrics_root: str | Path, dataset: str, variant: str, seed: int, model: str = "ae") -> Path:
-    """`metrics/curves/<model>/<dataset>/<variant>/seed<k>.csv`."""
-    return Path(metrics_root) / "curves" / model / dataset / variant / f"seed{seed}.csv"
 
 
 def scans_of(data: RangeSequences, which: str) -> torch.Tensor:
@@ -54,13 +44,14 @@ def scans_of(data: RangeSequences, which: str) -> torch.Tensor:
 
 def load_training_data(params: Params) -> RangeSequences:
     """The AE's training frames: the first frames of each training block, preprocessed with a fresh scale."""
+    pre = params.range_images.preprocess
     ae = params.ae
     bench = open_set(params.data.root, ae.dataset)
     names = list(bench.split("train"))
     each = frames_per_sequence(ae.max_train_frames, len(names))
     sequences = load_sequences(bench, names, each)
-    scale = normalising_scale(sequences, ae.preprocess, each)
-    return build_range_sequences(sequences, bench.projection, ae.preprocess.crop[ae.dataset], ae.preprocess,
+    scale = normalising_scale(sequences, pre, each)
+    return build_range_sequences(sequences, bench.projection, pre.crop[ae.dataset], pre,
                                  scale, each)
 
 
@@ -70,24 +61,25 @@ def build_task(params: Params, device: torch.device) -> tuple[RangeTask, dict]:
     ae = params.ae
     data = load_training_data(params)
     height, width = data.dynamic.shape[-2:]
-    model = RangeAutoencoder(height, width, ae.model).to(device)
+    model = RangeAutoencoder(height, width, params.range_images.model).to(device)
     images = scans_of(data, ae.scans).to(device)
     meta = {"height": int(height), "width": int(width), "scale_m": data.layout.scale_m, "dataset": ae.dataset,
-            "model": ae.model.model_dump()}
-    return RangeTask(model, model, images, images, data, ae.training.batch_size, ae.slam, params.slam), meta
+            "model": params.range_images.model.model_dump()}
+    task = RangeTask(model, model, images, images, data, ae.training.batch_size, params.range_images.slam,
+                     branch_slam_params(params.slam, params.range_images.slam))
+    return task, meta
 
 
-def train_autoencoder(params: Params, variant: str, seed: int, models_root: str | Path = "models",
-                      metrics_root: str | Path = "metrics", resume: bool = False) -> Path:
-    """Train AE_lidar (`variant` baseline or slam) with `seed`; returns the run folder holding model.pt."""
+def train_autoencoder(params: Params, variant: str, seed: int, out: str | Path, curves_path: str | Path,
+                      resume: bool = False) -> Path:
+    """Train AE_lidar (`variant` baseline or slam) with `seed` into the run folder `out` (model.pt at the
+    end), its per-epoch curves to `curves_path`; returns `out`."""
     ae = params.ae
     seed_everything(seed)
     task, meta = build_task(params, resolve_device(params.runtime))
-    out = run_dir(models_root, ae.dataset, variant, seed)
-    fit(task, ae.training, out, seed=seed, use_slam=variant == "slam", resume=resume,
-        curves_path=curves_file(metrics_root, ae.dataset, variant, seed), meta={**meta, "variant": variant},
-        desc=f"ae {variant} seed{seed}")
-    return out
+    fit(task, ae.training, Path(out), seed=seed, use_slam=variant == "slam", resume=resume,
+        curves_path=Path(curves_path), meta={**meta, "variant": variant}, desc=f"ae {variant} seed{seed}")
+    return Path(out)
 
 
 def load_autoencoder(folder: str | Path, device: torch.device) -> tuple[RangeAutoencoder, dict]:
@@ -110,8 +102,10 @@ def evaluation_runs(bench) -> list[str]:
     return [*bench.split("val"), *bench.split("test")]
 
 
-def evaluate_autoencoder(params: Params, models_root: str | Path = "models") -> pd.DataFrame:
-    """Per-seed Chamfer records (table tableA2, runs 08..14, and table4 avg_9_14) of every trained run."""
+def evaluate_autoencoder(params: Params, runs_root: str | Path) -> pd.DataFrame:
+    """Per-seed Chamfer records (table tableA2, runs 08..14, and table4 avg_9_14) of every trained run under
+    `runs_root` (`<runs_root>/<variant>/seed<k>/`, e.g. models/ae/carla64)."""
+    pre = params.range_images.preprocess
     ae = params.ae
     device = resolve_device(params.runtime)
     bench = open_set(params.data.root, ae.dataset)
@@ -120,8 +114,8 @@ def evaluate_autoencoder(params: Params, models_root: str | Path = "models") -> 
     rows = []
     for variant in VARIANTS:
         for seed in ae.seeds:
-            model, meta = load_autoencoder(run_dir(models_root, ae.dataset, variant, seed), device)
-            data = build_range_sequences(sequences, bench.projection, ae.preprocess.crop[ae.dataset], ae.preprocess,
+            model, meta = load_autoencoder(run_dir(runs_root, variant, seed), device)
+            data = build_range_sequences(sequences, bench.projection, pre.crop[ae.dataset], pre,
                                          meta["scale_m"], ae.max_eval_frames)
             per_run = {}
             for name in runs:
@@ -154,8 +148,8 @@ def chamfer_summary(records: pd.DataFrame) -> dict:
     return out
 
 
-def write_autoencoder_tables(records: pd.DataFrame, tables_root: str | Path = "tables",
-                             records_root: str | Path = "metrics/records") -> dict[str, pd.DataFrame]:
+def write_autoencoder_tables(records: pd.DataFrame, tables_root: str | Path,
+                             records_root: str | Path) -> dict[str, pd.DataFrame]:
     """tables/table4_ae_chamfer.csv and tables/tableA2_ae_chamfer_runs.csv with their per-seed records."""
     out = {}
     for table, stem in (("table4", "table4_ae_chamfer"), ("tableA2", "tableA2_ae_chamfer_runs")):

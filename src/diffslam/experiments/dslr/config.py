@@ -1,9 +1,10 @@
-"""Parameters of DSLR (Kumar et al., AAAI 2021): model sizes and its three training stages.
+"""Parameters of DSLR (Kumar et al., AAAI 2021): its three training stages, and navigation on its translations.
 
 Stage 1 (`autoencoder`) trains the autoencoder on static and dynamic scans, stage 2 (`discriminator`) the pair
 discriminator on its latents, stage 3 (`training`, the adversarial stage) the dynamic-scan encoder; the SLAM
-loss enters only there (warm-up, every k-th epoch, gamma). The paper: 50 adversarial epochs, warm-up 15,
-k = 5 (7 SLAM epochs), latent 160, 64 base channels.
+loss enters only there (warm-up, every k-th epoch, gamma), so stages 1-2 have no SLAM fields. The autoencoder's
+sizes, the preprocessing and the SLAM branch are the shared `range_images` section. The paper: 50 adversarial
+epochs, warm-up 15, k = 5 (7 SLAM epochs), latent 160, 64 base channels.
 """
 
 from __future__ import annotations
@@ -11,8 +12,8 @@ from __future__ import annotations
 from pydantic import Field
 
 from diffslam.config.base import Section
-from diffslam.config.training import TrainingParams
-from diffslam.experiments.range_images.config import ModelParams, PreprocessParams, SlamBranchParams, adam
+from diffslam.config.training import PretrainingParams, TrainingParams
+from diffslam.experiments.range_images.config import adam
 
 
 class DiscriminatorParams(Section):
@@ -22,10 +23,9 @@ class DiscriminatorParams(Section):
     layers: int = Field(2, ge=1)
 
 
-def _stage(epochs: int) -> TrainingParams:
+def _stage(epochs: int) -> PretrainingParams:
     """A stage without the SLAM loss (stages 1 and 2)."""
-    return TrainingParams(epochs=epochs, warmup_epochs=epochs, slam_every=1, gamma=0.0, batch_size=8,
-                          optimiser=adam())
+    return PretrainingParams(epochs=epochs, batch_size=8, optimiser=adam())
 
 
 class DSLRParams(Section):
@@ -36,11 +36,28 @@ class DSLRParams(Section):
     max_train_frames: int = Field(128, ge=1, description="frames in all, the first ones of each training sequence")
     max_eval_frames: int = Field(16, ge=1, description="first frames of each test run for the Chamfer distance")
     adversarial_weight: float = Field(0.01, ge=0, description="weight of the adversarial BCE beside the L1 to static")
-    preprocess: PreprocessParams = PreprocessParams()
-    model: ModelParams = ModelParams()
     discriminator: DiscriminatorParams = DiscriminatorParams()
-    autoencoder: TrainingParams = _stage(4)
-    pair_discriminator: TrainingParams = _stage(2)
+    autoencoder: PretrainingParams = _stage(4)
+    pair_discriminator: PretrainingParams = _stage(2)
     training: TrainingParams = TrainingParams(epochs=6, warmup_epochs=2, slam_every=2, gamma=1.0, batch_size=8,
                                               optimiser=adam())
-    slam: SlamBranchParams = SlamBranchParams()
+
+
+class NavigationParams(Section):
+    """The `navigation` section of params.yaml: KISS-ICP (an independent odometry, not the differentiable one
+    used in training) on the metric clouds of DSLR's translations, the raw dynamic and the true static scans
+    (Table 3)."""
+
+    runs: dict[str, list[str]] = Field(
+        default_factory=lambda: {"carla64": ["0", "1", "2", "3"], "ard16": ["3"]},
+        description="SLAM runs per dataset",
+    )
+    max_frames: int = Field(150, ge=2, description="frames of each run given to KISS-ICP (the first ones)")
+    max_range_m: float = Field(80.0, gt=0)
+    min_range_m: float = Field(2.0, ge=0)
+    voxel_size_m: float = Field(1.0, gt=0, description="KISS-ICP map voxel; its default is max_range / 100")
+    max_points_per_voxel: int = Field(20, ge=1)
+    initial_threshold_m: float = Field(2.0, gt=0)
+    min_motion_th_m: float = Field(0.1, ge=0)
+    rpe_delta: int = Field(1, ge=1, description="RPE pair spacing in frames")
+    align: str = Field("se3", pattern="^(se3|sim3|origin|none)$", description="trajectory alignment before ATE")

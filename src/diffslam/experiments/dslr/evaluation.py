@@ -17,8 +17,8 @@ import torch
 
 from diffslam.config import Params
 from diffslam.data.benchmark import open_set
-from diffslam.experiments.ae.pipeline import VARIANTS, run_dir
 from diffslam.experiments.dslr.pipeline import dslr_splits, load_translator
+from diffslam.experiments.paths import VARIANTS, run_dir
 from diffslam.experiments.range_images.data import build_range_sequences, load_sequences
 from diffslam.experiments.range_images.losses import chamfer_per_scan
 from diffslam.reports.tables import RECORD_COLUMNS, write_results
@@ -35,8 +35,10 @@ def translate(model, dynamic: torch.Tensor, batch_size: int = 32) -> torch.Tenso
     return torch.cat([model.translate(chunk.to(device)).to(dynamic.device) for chunk in dynamic.split(batch_size)])
 
 
-def evaluate_dslr_chamfer(params: Params, models_root: str | Path = "models") -> pd.DataFrame:
-    """Per-seed records of Tables A1 (per test run) and 2 for every dataset, variant and seed."""
+def evaluate_dslr_chamfer(params: Params, models_root: str | Path) -> pd.DataFrame:
+    """Per-seed records of Tables A1 (per test run) and 2 for every dataset, variant and seed, from the runs
+    `<models_root>/<dataset>/<variant>/seed<k>/` (`models_root`: DSLR's models folder, e.g. models/dslr)."""
+    pre = params.range_images.preprocess
     dslr = params.dslr
     device = resolve_device(params.runtime)
     rows = []
@@ -46,9 +48,9 @@ def evaluate_dslr_chamfer(params: Params, models_root: str | Path = "models") ->
         sequences = load_sequences(bench, test, dslr.max_eval_frames)
         for variant in VARIANTS:
             for seed in dslr.seeds:
-                model, meta = load_translator(run_dir(models_root, dataset, variant, seed, model="dslr"), device)
-                data = build_range_sequences(sequences, bench.projection, dslr.preprocess.crop[dataset],
-                                             dslr.preprocess, meta["scale_m"], dslr.max_eval_frames)
+                model, meta = load_translator(run_dir(Path(models_root) / dataset, variant, seed), device)
+                data = build_range_sequences(sequences, bench.projection, pre.crop[dataset],
+                                             pre, meta["scale_m"], dslr.max_eval_frames)
                 per_run = {}
                 for name in test:
                     dynamic, static, _ = data.sequence(name)
@@ -70,8 +72,8 @@ def chamfer_json(records: pd.DataFrame) -> dict:
     return out
 
 
-def write_dslr_chamfer_tables(records: pd.DataFrame, tables_root: str | Path = "tables",
-                              records_root: str | Path = "metrics/records") -> dict[str, pd.DataFrame]:
+def write_dslr_chamfer_tables(records: pd.DataFrame, tables_root: str | Path,
+                              records_root: str | Path) -> dict[str, pd.DataFrame]:
     """tables/table2_dslr_chamfer.csv and tables/tableA1_dslr_chamfer_runs.csv with their per-seed records."""
     out = {}
     for table, stem in (("table2", "table2_dslr_chamfer"), ("tableA1", "tableA1_dslr_chamfer_runs")):

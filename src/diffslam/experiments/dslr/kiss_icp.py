@@ -15,7 +15,7 @@ from kiss_icp.kiss_icp import KissICP
 from tqdm import tqdm
 
 from diffslam.errors import DataError
-from diffslam.experiments.dslr.navigation_config import NavigationParams
+from diffslam.experiments.dslr.config import NavigationParams
 
 
 def kiss_config(params: NavigationParams) -> KISSConfig:

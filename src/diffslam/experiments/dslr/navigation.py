@@ -23,10 +23,10 @@ from diffslam.atomic import atomic_path
 from diffslam.config import Params
 from diffslam.data.benchmark import open_set
 from diffslam.errors import DataError
-from diffslam.experiments.ae.pipeline import VARIANTS, run_dir
 from diffslam.experiments.dslr.evaluation import translate
 from diffslam.experiments.dslr.kiss_icp import kiss_icp_poses
 from diffslam.experiments.dslr.pipeline import load_translator
+from diffslam.experiments.paths import VARIANTS, run_dir
 from diffslam.experiments.range_images.preprocess import RangeLayout, planar_maximum, to_polar
 from diffslam.metrics.trajectory import trajectory_report, write_kitti_poses
 from diffslam.reports.tables import RECORD_COLUMNS, write_results
@@ -66,9 +66,12 @@ def _metric_points(polar: torch.Tensor, layout: RangeLayout) -> np.ndarray:
     return xyz
 
 
-def navigate_dslr(params: Params, models_root: str | Path = "models",
-                  trajectories_root: str | Path = "metrics/trajectories") -> tuple[pd.DataFrame, dict]:
-    """Per-seed records of Table 3 and the full trajectory reports (metrics JSON) of every run and variant."""
+def navigate_dslr(params: Params, models_root: str | Path,
+                  trajectories_root: str | Path) -> tuple[pd.DataFrame, dict]:
+    """Per-seed records of Table 3 and the full trajectory reports (metrics JSON) of every run and variant,
+    from the runs `<models_root>/<dataset>/<variant>/seed<k>/` (e.g. models/dslr); KITTI-format trajectories
+    under `trajectories_root`."""
+    pre = params.range_images.preprocess
     nav, dslr = params.navigation, params.dslr
     device = resolve_device(params.runtime)
     rows, reports = [], {}
@@ -76,8 +79,8 @@ def navigate_dslr(params: Params, models_root: str | Path = "models",
         if dataset not in dslr.datasets:
             raise DataError(f"navigation.runs: dataset '{dataset}' is not among dslr.datasets {dslr.datasets}")
         bench = open_set(params.data.root, dataset)
-        crop = dslr.preprocess.crop[dataset]
-        models = {(v, s): load_translator(run_dir(models_root, dataset, v, s, model="dslr"), device)
+        crop = pre.crop[dataset]
+        models = {(v, s): load_translator(run_dir(Path(models_root) / dataset, v, s), device)
                   for v in VARIANTS for s in dslr.seeds}
         for run in runs:
             seq = bench.load(run)
@@ -89,14 +92,14 @@ def navigate_dslr(params: Params, models_root: str | Path = "models",
             folder = Path(trajectories_root) / dataset / run
             save_trajectory(folder / "ground_truth.txt", truth)
             trajectories = {}
-            scale = planar_maximum(seq.static[:n], dslr.preprocess)
+            scale = planar_maximum(seq.static[:n], pre)
             layout = RangeLayout.from_sensor(bench.projection, crop, scale)
             for name, scans in (("dynamic_input", seq.dynamic[:n]), ("true_static", seq.static[:n])):
-                polar = torch.from_numpy(to_polar(scans, crop, dslr.preprocess, scale, f"{dataset}/{run}"))
+                polar = torch.from_numpy(to_polar(scans, crop, pre, scale, f"{dataset}/{run}"))
                 trajectories[(name, 0)] = kiss_icp_poses(_metric_points(polar, layout), nav, desc=f"{run} {name}")
             for (variant, seed), (model, meta) in models.items():
                 layout = RangeLayout.from_sensor(bench.projection, crop, meta["scale_m"])
-                dynamic = torch.from_numpy(to_polar(seq.dynamic[:n], crop, dslr.preprocess, meta["scale_m"]))
+                dynamic = torch.from_numpy(to_polar(seq.dynamic[:n], crop, pre, meta["scale_m"]))
                 points = _metric_points(translate(model, dynamic), layout)
                 trajectories[(variant, seed)] = kiss_icp_poses(points, nav, desc=f"{run} {variant} seed{seed}")
             for (variant, seed), poses in trajectories.items():
@@ -111,8 +114,8 @@ def navigate_dslr(params: Params, models_root: str | Path = "models",
     return pd.DataFrame(rows, columns=RECORD_COLUMNS), reports
 
 
-def write_navigation_table(records: pd.DataFrame, tables_root: str | Path = "tables",
-                           records_root: str | Path = "metrics/records") -> pd.DataFrame:
+def write_navigation_table(records: pd.DataFrame, tables_root: str | Path,
+                           records_root: str | Path) -> pd.DataFrame:
     """tables/table3_dslr_slam.csv and its per-seed records."""
     stem = "table3_dslr_slam"
     return write_results(records, Path(tables_root) / f"{stem}.csv", Path(records_root) / f"{stem}.csv")

@@ -20,7 +20,6 @@ from torch import nn
 from diffslam.config import Params
 from diffslam.data.benchmark import open_set
 from diffslam.errors import DataError, ParamsError
-from diffslam.experiments.ae.pipeline import curves_file, run_dir
 from diffslam.experiments.dslr.config import DiscriminatorParams
 from diffslam.experiments.range_images.config import ModelParams
 from diffslam.experiments.range_images.data import (
@@ -30,6 +29,7 @@ from diffslam.experiments.range_images.data import (
     load_sequences,
     normalising_scale,
 )
+from diffslam.experiments.range_images.losses import branch_slam_params
 from diffslam.experiments.range_images.task import RangeTask
 from diffslam.models.autoencoder import RangeAutoencoder
 from diffslam.models.dslr import DSLR, PairDiscriminator
@@ -51,15 +51,16 @@ def dslr_splits(bench, dataset: str) -> tuple[list[str], list[str]]:
 
 def load_dslr_training(params: Params, dataset: str) -> RangeSequences:
     """The training frames of `dataset`: the first frames of each training sequence, with a fresh scale."""
+    pre = params.range_images.preprocess
     dslr = params.dslr
-    if dataset not in dslr.preprocess.crop:
-        raise ParamsError(f"dslr.preprocess.crop: no crop for dataset '{dataset}'")
+    if dataset not in pre.crop:
+        raise ParamsError(f"range_images.preprocess.crop: no crop for dataset '{dataset}'")
     bench = open_set(params.data.root, dataset)
     names, _ = dslr_splits(bench, dataset)
     each = frames_per_sequence(dslr.max_train_frames, len(names))
     sequences = load_sequences(bench, names, each)
-    scale = normalising_scale(sequences, dslr.preprocess, each)
-    return build_range_sequences(sequences, bench.projection, dslr.preprocess.crop[dataset], dslr.preprocess,
+    scale = normalising_scale(sequences, pre, each)
+    return build_range_sequences(sequences, bench.projection, pre.crop[dataset], pre,
                                  scale, each)
 
 
@@ -102,7 +103,8 @@ class AdversarialTask(RangeTask):
         self._code: torch.Tensor | None = None
         device = next(dslr.parameters()).device
         super().__init__(dslr.dynamic_encoder, self._translate, data.dynamic.to(device), data.static.to(device),
-                         data, params.dslr.training.batch_size, params.dslr.slam, params.slam)
+                         data, params.dslr.training.batch_size, params.range_images.slam,
+                         branch_slam_params(params.slam, params.range_images.slam))
 
     def _translate(self, dynamic: torch.Tensor) -> torch.Tensor:
         self._code = self.dslr.dynamic_encoder(dynamic)
@@ -124,7 +126,7 @@ def _freeze(module: nn.Module) -> None:
 def _meta(data: RangeSequences, dataset: str, params: Params) -> dict:
     height, width = data.dynamic.shape[-2:]
     return {"dataset": dataset, "height": int(height), "width": int(width), "scale_m": data.layout.scale_m,
-            "model": params.dslr.model.model_dump(), "discriminator": params.dslr.discriminator.model_dump()}
+            "model": params.range_images.model.model_dump(), "discriminator": params.dslr.discriminator.model_dump()}
 
 
 def build_dslr(meta: dict) -> DSLR:
@@ -134,28 +136,29 @@ def build_dslr(meta: dict) -> DSLR:
     return DSLR(ae, PairDiscriminator(model.latent, DiscriminatorParams(**meta["discriminator"])))
 
 
-def pretrain(params: Params, dataset: str, seed: int, models_root: str | Path = "models",
-             metrics_root: str | Path = "metrics", resume: bool = False) -> Path:
-    """Stages 1 and 2 for `dataset` and `seed` into `models/dslr/<dataset>/pretrain/seed<k>/`."""
+def pretrain(params: Params, dataset: str, seed: int, out: str | Path, curves_path: str | Path,
+             resume: bool = False) -> Path:
+    """Stages 1 and 2 for `dataset` and `seed` into the run folder `out` (`autoencoder/`, `discriminator/`);
+    their curves beside `curves_path` as `<stem>_autoencoder.csv` and `<stem>_discriminator.csv`."""
     device = resolve_device(params.runtime)
     data = load_dslr_training(params, dataset)
     meta = _meta(data, dataset, params)
     seed_everything(seed)
     model = build_dslr(meta).to(device)
-    out = run_dir(models_root, dataset, "pretrain", seed, model="dslr")
-    curves = curves_file(metrics_root, dataset, "pretrain", seed, model="dslr")
+    out, curves = Path(out), Path(curves_path)
     dynamic, static = data.dynamic.to(device), data.static.to(device)
     both = torch.cat((dynamic, static))
     stage1 = RangeTask(model.autoencoder, model.autoencoder, both, both, data,
-                       params.dslr.autoencoder.batch_size, params.dslr.slam, params.slam)
-    fit(stage1, params.dslr.autoencoder, out / "autoencoder", seed=seed, use_slam=False, resume=resume,
+                       params.dslr.autoencoder.batch_size, params.range_images.slam,
+                       branch_slam_params(params.slam, params.range_images.slam))
+    fit(stage1, params.dslr.autoencoder.schedule(), out / "autoencoder", seed=seed, use_slam=False, resume=resume,
         curves_path=curves.with_name(f"{curves.stem}_autoencoder.csv"), meta=meta,
         desc=f"dslr {dataset} seed{seed} autoencoder")
     _freeze(model.autoencoder)
     stage2 = DiscriminatorTask(model.discriminator, model.autoencoder, dynamic, static,
                                params.dslr.pair_discriminator.batch_size)
-    fit(stage2, params.dslr.pair_discriminator, out / "discriminator", seed=seed, use_slam=False, resume=resume,
-        curves_path=curves.with_name(f"{curves.stem}_discriminator.csv"), meta=meta,
+    fit(stage2, params.dslr.pair_discriminator.schedule(), out / "discriminator", seed=seed, use_slam=False,
+        resume=resume, curves_path=curves.with_name(f"{curves.stem}_discriminator.csv"), meta=meta,
         desc=f"dslr {dataset} seed{seed} discriminator")
     return out
 
@@ -182,16 +185,15 @@ def build_adversarial_task(params: Params, dataset: str, device: torch.device,
     return AdversarialTask(model, data, params), model, meta
 
 
-def train_adversarial(params: Params, dataset: str, variant: str, seed: int, models_root: str | Path = "models",
-                      metrics_root: str | Path = "metrics", resume: bool = False) -> Path:
-    """Stage 3 (`variant` baseline or slam) from the pretrained stages; writes `dslr.pt` (the whole model)."""
-    pre = run_dir(models_root, dataset, "pretrain", seed, model="dslr")
+def train_adversarial(params: Params, dataset: str, variant: str, seed: int, pretrained: str | Path,
+                      out: str | Path, curves_path: str | Path, resume: bool = False) -> Path:
+    """Stage 3 (`variant` baseline or slam) from the stages 1-2 run folder `pretrained` into the run folder
+    `out`, which also gets `dslr.pt` (the whole model); its curves to `curves_path`."""
     seed_everything(seed)
-    task, model, meta = build_adversarial_task(params, dataset, resolve_device(params.runtime), pre)
-    out = run_dir(models_root, dataset, variant, seed, model="dslr")
+    task, model, meta = build_adversarial_task(params, dataset, resolve_device(params.runtime), Path(pretrained))
+    out = Path(out)
     fit(task, params.dslr.training, out, seed=seed, use_slam=variant == "slam", resume=resume,
-        curves_path=curves_file(metrics_root, dataset, variant, seed, model="dslr"), meta={**meta, "variant": variant},
-        desc=f"dslr {dataset} {variant} seed{seed}")
+        curves_path=Path(curves_path), meta={**meta, "variant": variant}, desc=f"dslr {dataset} {variant} seed{seed}")
     checkpoint.save({"state_dict": model.state_dict(), "meta": {**meta, "variant": variant, "seed": seed}},
                     out / TRANSLATOR)
     return out

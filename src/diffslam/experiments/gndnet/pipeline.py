@@ -25,18 +25,18 @@ from tqdm import tqdm
 from diffslam.atomic import write_json
 from diffslam.config import Params
 from diffslam.data.benchmark import BenchmarkSet, open_set
-from diffslam.errors import DataError, ParamsError
+from diffslam.errors import DataError
 from diffslam.experiments.gndnet.config import GndNetParams
 from diffslam.experiments.gndnet.evaluation import METRICS, evaluate_frames, summarise
 from diffslam.experiments.gndnet.frames import GroundFrame, frames_from_sequence, model_grid, pillar_batch
 from diffslam.experiments.gndnet.task import GndNetTask
+from diffslam.experiments.paths import check_variant
 from diffslam.models.gndnet import GndNet
 from diffslam.reports.tables import write_results
 from diffslam.train import FitResult, fit, load_model_state, resolve_device, seed_everything
 
 log = logging.getLogger(__name__)
 
-VARIANTS = ("baseline", "slam")
 TABLE_KEY = {"table": "table1", "dataset": "semantickitti", "run": "test"}
 
 
@@ -78,8 +78,7 @@ def build_task(params: Params, device: torch.device) -> tuple[GndNetTask, Benchm
 def train_gndnet(params: Params, variant: str, seed: int, out_dir: str | Path, *,
                  curves_path: str | Path | None = None, resume: bool = False) -> FitResult:
     """Train GndNet `variant` ("baseline" or "slam") with `seed` on the train split into `out_dir`."""
-    if variant not in VARIANTS:
-        raise ParamsError(f"variant '{variant}': expected one of {VARIANTS}")
+    check_variant(variant)
     seed_everything(seed)
     task, bset = build_task(params, resolve_device(params.runtime))
     meta = {"model": "gndnet", "variant": variant, "gndnet": params.gndnet.model_dump(),

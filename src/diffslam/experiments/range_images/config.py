@@ -67,10 +67,20 @@ class SlamBranchParams(Section):
                               "apart) projective ICP lands a median 1.1 cm (max 2.6 cm) from the true motion at "
                               "stride 1, but up to 1.2 m off at stride 2 or 4, which makes L_slam noise")
     association: Literal["projective", "nearest"] = Field(
-        "projective", description="ICP correspondences of the SLAM branch (overrides slam.icp.association): "
+        "projective", description="ICP correspondences of the SLAM branch (replaces slam.icp.association when a "
+        "range-image task is built): "
         "'projective' on the range grid (the decoded images are organised) or KD-tree 'nearest'")
 
 
 def adam(lr: float = 1e-3) -> OptimiserParams:
     """Adam without weight decay or step decay (DCGAN-style autoencoders)."""
     return OptimiserParams(name="adam", lr=lr, momentum=0.0, weight_decay=0.0, lr_step_epochs=1000, lr_decay=1.0)
+
+
+class RangeImageParams(Section):
+    """The `range_images` section of params.yaml: what AE_lidar and DSLR share (their autoencoder is the same
+    network on the same preprocessing, and their SLAM branches draw windows alike)."""
+
+    preprocess: PreprocessParams = PreprocessParams()
+    model: ModelParams = ModelParams()
+    slam: SlamBranchParams = SlamBranchParams()

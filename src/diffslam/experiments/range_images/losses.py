@@ -42,31 +42,34 @@ def _slam_scans(images: torch.Tensor, layout: RangeLayout, stride: int) -> tuple
 
 
 def branch_slam_params(slam: SlamParams, branch: SlamBranchParams) -> SlamParams:
-    """`slam` with the SLAM branch's own ICP association."""
+    """`slam` with the SLAM branch's own ICP association (`branch.association` replaces
+    `slam.icp.association`): resolved once, when a range-image task is built."""
     return slam.model_copy(update={"icp": slam.icp.model_copy(update={"association": branch.association})})
 
 
 def reference_trajectories(target: torch.Tensor, layout: RangeLayout, slam: SlamParams,
-                           branch: SlamBranchParams) -> torch.Tensor:
+                           pixel_stride: int) -> torch.Tensor:
     """(B, T, 4, 4) odometry on the target windows (no gradient): `range_slam_loss`'s reference, which
-    depends only on the targets, so callers may compute it once and pass it again."""
-    s = branch.pixel_stride
+    depends only on the targets, so callers may compute it once and pass it again. `slam`: the SLAM
+    branch's resolved parameters (`branch_slam_params`)."""
+    s = pixel_stride
     xyz, projection = _slam_scans(target, layout, s)
     weights = (target[:, :, 0, ::s, ::s] > 0).to(target.dtype)
     with torch.no_grad():
-        return odometry(xyz, weights, config=branch_slam_params(slam, branch), projection=projection)
+        return odometry(xyz, weights, config=slam, projection=projection)
 
 
 def range_slam_loss(pred: torch.Tensor, target: torch.Tensor, layout: RangeLayout, slam: SlamParams,
-                    branch: SlamBranchParams, reference: torch.Tensor | None = None) -> torch.Tensor:
-    """L_slam of (B, T, 2, h, w) predicted windows against target windows (normalised polar images);
+                    pixel_stride: int, reference: torch.Tensor | None = None) -> torch.Tensor:
+    """L_slam of (B, T, 2, h, w) predicted windows against target windows (normalised polar images) at every
+    `pixel_stride`-th row and column; `slam`: the branch's resolved parameters (`branch_slam_params`);
     `reference`: the targets' (B, T, 4, 4) `reference_trajectories` if already known."""
-    s = branch.pixel_stride
+    s = pixel_stride
     pred_xyz, projection = _slam_scans(pred, layout, s)
     target_xyz, _ = _slam_scans(target, layout, s)
     weights = (target[:, :, 0, ::s, ::s] > 0).to(pred.dtype)
-    return slam_loss(pred_xyz, target_xyz, weights, weights, config=branch_slam_params(slam, branch),
-                     projection=projection, reference=reference)
+    return slam_loss(pred_xyz, target_xyz, weights, weights, config=slam, projection=projection,
+                     reference=reference)
 
 
 def normalised_xyz(polar: torch.Tensor, layout: RangeLayout) -> torch.Tensor:

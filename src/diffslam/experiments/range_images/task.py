@@ -30,6 +30,8 @@ class RangeTask:
     forward: (B, 2, h, w) inputs -> (B, 2, h, w) predictions, through `model` (and any frozen parts).
     inputs, targets: (N, 2, h, w) normalised polar images on the training device; frames of `data.spans`
              index them for SLAM windows (frames beyond the spans are used by baseline batches only).
+    branch:  how SLAM windows are drawn; slam: the SLAM loss's parameters with the branch's overrides
+             already applied (`branch_slam_params`).
     """
 
     def __init__(self, model: nn.Module, forward: Callable[[torch.Tensor], torch.Tensor], inputs: torch.Tensor,
@@ -83,7 +85,8 @@ class RangeTask:
             k = min(b, self.branch.slam_windows_per_batch or b)
             windows = targets.view(b, -1, *targets.shape[1:])[:k]
             terms["slam"] = range_slam_loss(pred.view(b, -1, *pred.shape[1:])[:k], windows, self.data.layout,
-                                            self.slam, self.branch, self.references(batch["windows"][:k]))
+                                            self.slam, self.branch.pixel_stride,
+                                            self.references(batch["windows"][:k]))
         return terms
 
     def references(self, starts: torch.Tensor) -> torch.Tensor:
@@ -94,6 +97,6 @@ class RangeTask:
             every = self.window_starts()
             for chunk in every.split(REFERENCE_CHUNK):
                 targets = self.data.windows(chunk.tolist(), self.branch.window, self.targets)
-                poses = reference_trajectories(targets, self.data.layout, self.slam, self.branch)
+                poses = reference_trajectories(targets, self.data.layout, self.slam, self.branch.pixel_stride)
                 self._reference.update({int(k): p for k, p in zip(chunk, poses, strict=True)})
         return torch.stack([self._reference[int(k)] for k in starts])

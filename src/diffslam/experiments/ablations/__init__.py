@@ -1,0 +1,1 @@
+"""The ablations of the SLAM loss: one factor at a time around the defaults, on GndNet (`diffslam ablate`)."""

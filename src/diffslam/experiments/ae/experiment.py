@@ -1,0 +1,63 @@
+"""AE_lidar's command-line entry points, registered as the `ae` experiment: `diffslam train ae`,
+`diffslam evaluate ae` (the Chamfer distance of every run, Tables 4 and A2) and `diffslam figures ae`."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from diffslam.atomic import write_json
+from diffslam.config import DEFAULT_PARAMS, load_params
+from diffslam.experiments.options import (
+    CurvesOption,
+    FramesOption,
+    ParamsOption,
+    RecordsOption,
+    ResumeOption,
+    RunOption,
+    RunOutOption,
+    SamplesOutOption,
+    SeedOption,
+    TablesOption,
+    VariantOption,
+    log_to_stderr,
+)
+from diffslam.experiments.paths import check_variant
+from diffslam.experiments.registry import Experiment, register
+
+
+def train(variant: VariantOption, seed: SeedOption, out: RunOutOption, curves: CurvesOption,
+          resume: ResumeOption = False, params: ParamsOption = DEFAULT_PARAMS) -> None:
+    """Train AE_lidar on `ae.dataset`'s training blocks, with or without the SLAM loss."""
+    from diffslam.experiments.ae.pipeline import train_autoencoder
+
+    log_to_stderr()
+    train_autoencoder(load_params(params), check_variant(variant), seed, out, curves, resume)
+    typer.echo(f"ae {variant} seed {seed}: model in {out}")
+
+
+def evaluate(runs: Annotated[Path, typer.Option(help="Folder of the runs, <variant>/seed<k>/ (models/ae/<dataset>).")],
+             out: Annotated[Path, typer.Option(help="Metrics JSON to write.")], tables: TablesOption,
+             records: RecordsOption, params: ParamsOption = DEFAULT_PARAMS) -> None:
+    """Chamfer distance of every AE_lidar run on runs 08-14: the metrics JSON, Tables 4 and A2."""
+    from diffslam.experiments.ae.pipeline import chamfer_summary, evaluate_autoencoder, write_autoencoder_tables
+
+    log_to_stderr()
+    per_seed = evaluate_autoencoder(load_params(params), runs)
+    write_json(out, chamfer_summary(per_seed))
+    typer.echo(write_autoencoder_tables(per_seed, tables, records)["table4"].to_string(index=False))
+
+
+def figures(baseline: RunOption, slam: RunOption, out: SamplesOutOption, frames: FramesOption = 2,
+            params: ParamsOption = DEFAULT_PARAMS) -> None:
+    """Range images: the autoencoder's input and its reconstructions without and with the SLAM loss."""
+    from diffslam.experiments.ae.figures import ae_range_samples
+
+    log_to_stderr()
+    ae_range_samples(load_params(params), {"baseline": baseline, "slam": slam}, out, frames)
+
+
+EXPERIMENT = register(Experiment("ae", {"train": {"ae": train}, "evaluate": {"ae": evaluate},
+                                        "figures": {"ae": figures}}))

@@ -1,0 +1,38 @@
+"""AE_lidar's figure samples: `input`, `baseline`, `slam` (F, h, w) planar-distance channel of the polar range
+images (normalised units) of the first test frames."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from diffslam.config import Params
+from diffslam.data.benchmark import open_set
+from diffslam.experiments.ae.pipeline import load_autoencoder, reconstruct
+from diffslam.experiments.figures import save_samples
+from diffslam.experiments.paths import VARIANTS
+from diffslam.experiments.range_images.data import build_range_sequences, load_sequences
+from diffslam.train import resolve_device
+
+
+@torch.no_grad()
+def ae_range_samples(params: Params, run_dirs: dict[str, Path], out: str | Path, frames: int = 2) -> Path:
+    """The autoencoder's input scans and their reconstructions by both variants, first test frames."""
+    pre = params.range_images.preprocess
+    ae = params.ae
+    device = resolve_device(params.runtime)
+    bench = open_set(params.data.root, ae.dataset)
+    name = bench.split("test")[0]
+    sequences = load_sequences(bench, [name])
+    arrays: dict[str, np.ndarray] = {}
+    for variant in VARIANTS:
+        model, meta = load_autoencoder(run_dirs[variant], device)
+        data = build_range_sequences(sequences, bench.projection, pre.crop[ae.dataset], pre,
+                                     meta["scale_m"], frames)
+        dynamic, static, _ = data.sequence(name)
+        images = dynamic if ae.scans == "dynamic" else static
+        arrays["input"] = images[:, 0].numpy()
+        arrays[variant] = reconstruct(model, images)[:, 0].numpy()
+    return save_samples(out, {k: arrays[k] for k in ("input", "baseline", "slam")})

@@ -1,0 +1,95 @@
+"""DSLR's command-line entry points, registered as the `dslr` experiment: `diffslam train dslr-pretrain`
+(stages 1-2), `train dslr` (stage 3, per variant), `evaluate dslr` (Tables 2, A1), `evaluate navigation`
+(KISS-ICP on the translations, Table 3) and `figures dslr`."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from diffslam.atomic import write_json
+from diffslam.config import DEFAULT_PARAMS, load_params
+from diffslam.experiments.options import (
+    CurvesOption,
+    FramesOption,
+    ParamsOption,
+    RecordsOption,
+    ResumeOption,
+    RunOption,
+    RunOutOption,
+    SamplesOutOption,
+    SeedOption,
+    TablesOption,
+    VariantOption,
+    log_to_stderr,
+)
+from diffslam.experiments.paths import check_variant
+from diffslam.experiments.registry import Experiment, register
+
+DatasetOption = Annotated[str, typer.Option(help="carla64, ard16 or kitti.")]
+ModelsOption = Annotated[Path, typer.Option(help="DSLR's models folder, <dataset>/<variant>/seed<k>/ (models/dslr).")]
+MetricsOutOption = Annotated[Path, typer.Option(help="Metrics JSON to write.")]
+
+
+def pretrain(dataset: DatasetOption, seed: SeedOption, out: RunOutOption,
+             curves: Annotated[Path, typer.Option(help="Curves path: <stem>_autoencoder.csv and "
+                                                  "<stem>_discriminator.csv are written beside it.")],
+             resume: ResumeOption = False, params: ParamsOption = DEFAULT_PARAMS) -> None:
+    """DSLR stages 1 (autoencoder) and 2 (pair discriminator), shared by both variants of a seed."""
+    from diffslam.experiments.dslr.pipeline import pretrain as pretrain_stages
+
+    log_to_stderr()
+    pretrain_stages(load_params(params), dataset, seed, out, curves, resume)
+    typer.echo(f"dslr {dataset} pretrain seed {seed}: models in {out}")
+
+
+def train(dataset: DatasetOption, variant: VariantOption, seed: SeedOption,
+          pretrained: Annotated[Path, typer.Option(help="Run folder of the stages 1-2 (dslr-pretrain).")],
+          out: RunOutOption, curves: CurvesOption, resume: ResumeOption = False,
+          params: ParamsOption = DEFAULT_PARAMS) -> None:
+    """DSLR stage 3 (the adversarial dynamic encoder), with or without the SLAM loss."""
+    from diffslam.experiments.dslr.pipeline import train_adversarial
+
+    log_to_stderr()
+    train_adversarial(load_params(params), dataset, check_variant(variant), seed, pretrained, out, curves, resume)
+    typer.echo(f"dslr {dataset} {variant} seed {seed}: model in {out}")
+
+
+def evaluate(models: ModelsOption, out: MetricsOutOption, tables: TablesOption, records: RecordsOption,
+             params: ParamsOption = DEFAULT_PARAMS) -> None:
+    """Chamfer distance of every DSLR run on its test runs: the metrics JSON, Tables 2 and A1."""
+    from diffslam.experiments.dslr.evaluation import chamfer_json, evaluate_dslr_chamfer, write_dslr_chamfer_tables
+
+    log_to_stderr()
+    per_seed = evaluate_dslr_chamfer(load_params(params), models)
+    write_json(out, chamfer_json(per_seed))
+    typer.echo(write_dslr_chamfer_tables(per_seed, tables, records)["table2"].to_string(index=False))
+
+
+def navigation(models: ModelsOption, out: MetricsOutOption,
+               trajectories: Annotated[Path, typer.Option(help="Folder of the KITTI-format trajectories.")],
+               tables: TablesOption, records: RecordsOption, params: ParamsOption = DEFAULT_PARAMS) -> None:
+    """KISS-ICP on DSLR's translations of each SLAM run (and on the raw dynamic and true static scans):
+    the trajectories, the metrics JSON, Table 3."""
+    from diffslam.experiments.dslr.navigation import navigate_dslr, write_navigation_table
+
+    log_to_stderr()
+    per_seed, reports = navigate_dslr(load_params(params), models, trajectories)
+    write_json(out, reports)
+    typer.echo(write_navigation_table(per_seed, tables, records).to_string(index=False))
+
+
+def figures(baseline: RunOption, slam: RunOption, out: SamplesOutOption, dataset: DatasetOption = "carla64",
+            frames: FramesOption = 2, params: ParamsOption = DEFAULT_PARAMS) -> None:
+    """Range images: dynamic input, DSLR's translations without and with the SLAM loss, true static."""
+    from diffslam.experiments.dslr.figures import dslr_range_samples
+
+    log_to_stderr()
+    dslr_range_samples(load_params(params), dataset, {"baseline": baseline, "slam": slam}, out, frames)
+
+
+EXPERIMENT = register(Experiment("dslr", {
+    "train": {"dslr-pretrain": pretrain, "dslr": train},
+    "evaluate": {"dslr": evaluate, "navigation": navigation}, "figures": {"dslr": figures}}))

@@ -1,0 +1,38 @@
+"""DSLR's figure samples: `dynamic`, `baseline`, `slam`, `static` (F, h, w) planar-distance channel of the
+polar range images (normalised units of the preprocessing; 0 where no return) of the first test frames."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from diffslam.config import Params
+from diffslam.data.benchmark import open_set
+from diffslam.experiments.dslr.evaluation import translate
+from diffslam.experiments.dslr.pipeline import dslr_splits, load_translator
+from diffslam.experiments.figures import save_samples
+from diffslam.experiments.paths import VARIANTS
+from diffslam.experiments.range_images.data import build_range_sequences, load_sequences
+from diffslam.train import resolve_device
+
+
+@torch.no_grad()
+def dslr_range_samples(params: Params, dataset: str, run_dirs: dict[str, Path], out: str | Path,
+                       frames: int = 2) -> Path:
+    """Dynamic input, DSLR's translations by both variants and the true static scan of the first test frames."""
+    pre = params.range_images.preprocess
+    device = resolve_device(params.runtime)
+    bench = open_set(params.data.root, dataset)
+    _, test = dslr_splits(bench, dataset)
+    sequences = load_sequences(bench, test[:1])
+    arrays: dict[str, np.ndarray] = {}
+    for variant in VARIANTS:
+        model, meta = load_translator(run_dirs[variant], device)
+        data = build_range_sequences(sequences, bench.projection, pre.crop[dataset],
+                                     pre, meta["scale_m"], frames)
+        dynamic, static, _ = data.sequence(test[0])
+        arrays["dynamic"], arrays["static"] = dynamic[:, 0].numpy(), static[:, 0].numpy()
+        arrays[variant] = translate(model, dynamic)[:, 0].numpy()
+    return save_samples(out, {k: arrays[k] for k in ("dynamic", "baseline", "slam", "static")})

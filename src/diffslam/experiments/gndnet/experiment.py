@@ -1,0 +1,85 @@
+"""GndNet's command-line entry points, registered as the `gndnet` experiment: `diffslam train gndnet`,
+`diffslam evaluate gndnet` (and `gndnet-gradient`, the soft/hard selection check), `table gndnet`, `figures gndnet`."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from diffslam.config import DEFAULT_PARAMS, load_params
+from diffslam.experiments.options import (
+    CurvesOption,
+    FramesOption,
+    ParamsOption,
+    ResumeOption,
+    RunOption,
+    RunOutOption,
+    SamplesOutOption,
+    SeedOption,
+    VariantOption,
+    log_to_stderr,
+)
+from diffslam.experiments.paths import VARIANTS
+from diffslam.experiments.registry import Experiment, register
+
+
+def train(variant: VariantOption, seed: SeedOption, out: RunOutOption, curves: CurvesOption,
+          resume: ResumeOption = False, params: ParamsOption = DEFAULT_PARAMS) -> None:
+    """Train GndNet on the train split of `gndnet.dataset`, with or without the SLAM loss."""
+    from diffslam.experiments.gndnet.pipeline import train_gndnet
+
+    log_to_stderr()
+    result = train_gndnet(load_params(params), variant, seed, out, curves_path=curves, resume=resume)
+    last = result.curves.iloc[-1]
+    typer.echo(f"gndnet {variant} seed {seed}: {len(result.curves)} epochs, last loss_total "
+               f"{last['loss_total']:.4g}; model in {out}")
+
+
+def evaluate(run: RunOption, out: Annotated[Path, typer.Option(help="Metrics JSON to write.")],
+             params: ParamsOption = DEFAULT_PARAMS) -> None:
+    """GndNet's protocol (MSE, mIoU, precision, recall, frames) on the test split of `gndnet.dataset`."""
+    from diffslam.experiments.gndnet.pipeline import evaluate_gndnet
+
+    log_to_stderr()
+    metrics = evaluate_gndnet(load_params(params), run, out)["metrics"]
+    typer.echo(" ".join(f"{k}={v:.4g}" for k, v in metrics.items()))
+
+
+def gradient(out: Annotated[Path, typer.Option(help="JSON to write.")],
+             windows: Annotated[int, typer.Option(help="Training windows to measure.")] = 4,
+             params: ParamsOption = DEFAULT_PARAMS) -> None:
+    """|dL_slam/d elevation| with soft and with hard (the paper's) non-ground selection."""
+    from diffslam.experiments.gndnet.pipeline import slam_gradient_check
+
+    log_to_stderr()
+    result = slam_gradient_check(load_params(params), windows, out)
+    for mode, value in result["selection"].items():
+        typer.echo(f"{mode}: mean |dL_slam/dh| = {value['grad_norm_mean']:.4g}")
+
+
+def table(metrics_dir: Annotated[Path, typer.Option(help="Folder of the runs' <variant>_seed<k>.json.")],
+          out: Annotated[Path, typer.Option(help="Long-form table CSV.")],
+          records: Annotated[Path, typer.Option(help="Per-seed records CSV.")],
+          params: ParamsOption = DEFAULT_PARAMS) -> None:
+    """Table 1 (GndNet with and without the SLAM loss) over the seeds `gndnet.seeds`, in the long form."""
+    from diffslam.experiments.gndnet.pipeline import write_table1
+
+    seeds = load_params(params).gndnet.seeds
+    files = [metrics_dir / f"{variant}_seed{seed}.json" for variant in VARIANTS for seed in seeds]
+    typer.echo(write_table1(files, out, records).to_string(index=False))
+
+
+def figures(baseline: RunOption, slam: RunOption, out: SamplesOutOption, frames: FramesOption = 2,
+            params: ParamsOption = DEFAULT_PARAMS) -> None:
+    """True against predicted elevation grids (without and with the SLAM loss) of the first test frames."""
+    from diffslam.experiments.gndnet.figures import gndnet_elevation_samples
+
+    log_to_stderr()
+    gndnet_elevation_samples(load_params(params), {"baseline": baseline, "slam": slam}, out, frames)
+
+
+EXPERIMENT = register(Experiment("gndnet", {
+    "train": {"gndnet": train}, "evaluate": {"gndnet": evaluate, "gndnet-gradient": gradient},
+    "table": {"gndnet": table}, "figures": {"gndnet": figures}}))

@@ -1,0 +1,31 @@
+"""GndNet's figure samples: `true`, `baseline`, `slam` (F, nx, ny) elevation grids in metres (sensor frame;
+NaN where unknown) of the first test frames."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from diffslam.config import Params
+from diffslam.experiments.figures import save_samples
+from diffslam.experiments.gndnet.frames import pillar_batch
+from diffslam.experiments.gndnet.pipeline import load_frames, load_gndnet, open_gndnet_set
+from diffslam.experiments.paths import VARIANTS
+from diffslam.train import resolve_device
+
+
+@torch.no_grad()
+def gndnet_elevation_samples(params: Params, run_dirs: dict[str, Path], out: str | Path, frames: int = 2) -> Path:
+    """True and predicted elevation grids of the first test frames; `run_dirs`: variant -> run folder."""
+    device = resolve_device(params.runtime)
+    bset = open_gndnet_set(params)
+    arrays: dict[str, np.ndarray] = {}
+    for variant in VARIANTS:
+        model, gndnet, _ = load_gndnet(run_dirs[variant], device)
+        test, _ = load_frames(bset, bset.split("test")[:1], gndnet, 1, device)
+        test = test[:frames]
+        arrays["true"] = torch.stack([f.elevation for f in test]).cpu().numpy()
+        arrays[variant] = model(pillar_batch(test, gndnet.grid)).cpu().numpy()
+    return save_samples(out, arrays)

@@ -1,0 +1,61 @@
+"""Executing a report notebook: papermill runs `notebooks/<name>.ipynb` with the given parameters into
+`<out_dir>/<name>.ipynb`, and nbconvert exports it to `<out_dir>/<name>.html` (the pipeline's report stages).
+
+The notebooks read only files the pipeline wrote (tables, records, curves, trajectories, figure samples);
+every path they read reaches them as a papermill parameter, so that dvc.yaml names each one once.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from diffslam.errors import ParamsError
+
+NOTEBOOKS = Path("notebooks")
+REPORTS = Path("reports")
+
+
+def parameter_value(text: str) -> object:
+    """A command-line value as papermill's own `-p` reads it: int, float, True/False, None, else the string."""
+    special = {"True": True, "False": False, "None": None}
+    if text in special:
+        return special[text]
+    for kind in (int, float):
+        try:
+            return kind(text)
+        except ValueError:
+            pass
+    return text
+
+
+def parse_parameters(pairs: list[str]) -> dict[str, object]:
+    """`["name=value", ...]` -> {name: value} (values typed by `parameter_value`); a `ParamsError` naming
+    the bad pair otherwise."""
+    values = {}
+    for pair in pairs:
+        name, sep, value = pair.partition("=")
+        if not sep or not name.isidentifier():
+            raise ParamsError(f"-p {pair!r}: expected NAME=VALUE with NAME a Python identifier")
+        values[name] = parameter_value(value)
+    return values
+
+
+def render_report(name: str, parameters: dict[str, object], notebooks: Path = NOTEBOOKS,
+                  out_dir: Path = REPORTS) -> tuple[Path, Path]:
+    """Execute the notebook `name` with `parameters` and export it; returns the (notebook, HTML) paths."""
+    import nbformat
+    import papermill
+    from nbconvert import HTMLExporter
+
+    source = Path(notebooks) / f"{name}.ipynb"
+    if not source.is_file():
+        known = sorted(p.stem for p in Path(notebooks).glob("*.ipynb"))
+        raise ParamsError(f"{source}: no such report notebook (known: {', '.join(known) or 'none'})")
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    executed, html = out_dir / f"{name}.ipynb", out_dir / f"{name}.html"
+    papermill.execute_notebook(str(source), str(executed), parameters=parameters, kernel_name="python3",
+                               log_output=True, progress_bar=False)
+    body, _ = HTMLExporter().from_notebook_node(nbformat.read(executed, as_version=4))
+    html.write_text(body, encoding="utf-8")
+    return executed, html

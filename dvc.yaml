@@ -1,13 +1,19 @@
 # The whole pipeline: `dvc repro` (or `make repro`) regenerates every table of the paper.
 # Stage commands call the `diffslam` console command of the project's virtual environment
 # (`make repro` puts .venv/bin first on PATH; run `. .venv/bin/activate` before calling dvc yourself).
+# Conventions (tests/test_pipeline.py checks them):
+# - every path a command reads or writes is spelled on its command line, once;
+# - source deps are folders (the experiment's package, slam/, train/, ...) holding every module the command
+#   imports, so that a code change cannot leave a stale output;
+# - `params` lists the exact keys a stage reads (keys used in ${...} are tracked by DVC itself);
+# - every per-epoch curve is declared as a plot; every report notebook runs through `diffslam report NAME`.
 stages:
-  # --- data (issue: foundation) ---
+  # --- data ---
   prepare:
     cmd: diffslam prepare --params params.yaml --stats-out metrics/dataset.json
     deps:
       - src/diffslam/data
-      - src/diffslam/config/data.py
+      - src/diffslam/config
     params:
       - data
     outs:
@@ -15,11 +21,10 @@ stages:
       - metrics/dataset.json:
           cache: false
   dataset_report:
-    cmd: >-
-      papermill -k python3 --log-output --no-progress-bar notebooks/dataset.ipynb reports/dataset.ipynb
-      -p root ${data.root} -p stats_path metrics/dataset.json && jupyter nbconvert --to html reports/dataset.ipynb
+    cmd: diffslam report dataset -p root=${data.root} -p stats_path=metrics/dataset.json
     deps:
       - notebooks/dataset.ipynb
+      - src/diffslam/reports
       - ${data.root}
       - metrics/dataset.json
     outs:
@@ -27,13 +32,10 @@ stages:
           cache: false
       - reports/dataset.html:
           cache: false
-  # --- differentiable SLAM checks ---
   # --- GndNet: Table 1 ---
   train_gndnet:
     matrix:
-      variant:
-        - baseline
-        - slam
+      variant: [baseline, slam]
       seed: ${gndnet.seeds}
     cmd: >-
       diffslam train gndnet --variant ${item.variant} --seed ${item.seed}
@@ -41,11 +43,16 @@ stages:
       --curves metrics/curves/gndnet/${item.variant}_seed${item.seed}.csv
     deps:
       - ${data.root}/${gndnet.dataset}
+      - src/diffslam/experiments/__init__.py
+      - src/diffslam/experiments/common
+      - src/diffslam/experiments/gndnet
+      - src/diffslam/models/__init__.py
       - src/diffslam/models/gndnet.py
       - src/diffslam/models/pillars.py
-      - src/diffslam/tasks/gndnet.py
-      - src/diffslam/tasks/ground_frames.py
-      - src/diffslam/tasks/gndnet_pipeline.py
+      - src/diffslam/config
+      - src/diffslam/data
+      - src/diffslam/metrics
+      - src/diffslam/reports
       - src/diffslam/slam
       - src/diffslam/train
     params:  # every gndnet key but seeds, so that adding a seed trains only the new runs
@@ -68,35 +75,57 @@ stages:
           y: loss_total
   evaluate_gndnet:
     matrix:
-      variant:
-        - baseline
-        - slam
+      variant: [baseline, slam]
       seed: ${gndnet.seeds}
     cmd: >-
       diffslam evaluate gndnet --run models/gndnet/${item.variant}/seed${item.seed}
       --out metrics/gndnet/${item.variant}_seed${item.seed}.json
     deps:
-      - ${data.root}/${gndnet.dataset}
       - models/gndnet/${item.variant}/seed${item.seed}
-      - src/diffslam/tasks/gndnet_eval.py
-      - src/diffslam/metrics/ground.py
-      - src/diffslam/tasks/ground_frames.py
-      - src/diffslam/tasks/gndnet_pipeline.py
-    params:
+      - ${data.root}/${gndnet.dataset}
+      - src/diffslam/experiments/__init__.py
+      - src/diffslam/experiments/common
+      - src/diffslam/experiments/gndnet
+      - src/diffslam/models/__init__.py
+      - src/diffslam/models/gndnet.py
+      - src/diffslam/models/pillars.py
+      - src/diffslam/config
+      - src/diffslam/data
+      - src/diffslam/metrics
+      - src/diffslam/reports
+      - src/diffslam/slam
+      - src/diffslam/train
+    params:  # the model's own gndnet and slam parameters travel in its run folder
       - gndnet.dataset
       - runtime
     metrics:
       - metrics/gndnet/${item.variant}_seed${item.seed}.json:
           cache: false
   gndnet_slam_gradient:
-    cmd: diffslam gndnet-gradient --out metrics/gndnet_slam_gradient.json
+    cmd: diffslam evaluate gndnet-gradient --out metrics/gndnet_slam_gradient.json
     deps:
       - ${data.root}/${gndnet.dataset}
-      - src/diffslam/tasks/gndnet.py
-      - src/diffslam/tasks/gndnet_pipeline.py
+      - src/diffslam/experiments/__init__.py
+      - src/diffslam/experiments/common
+      - src/diffslam/experiments/gndnet
+      - src/diffslam/models/__init__.py
+      - src/diffslam/models/gndnet.py
+      - src/diffslam/models/pillars.py
+      - src/diffslam/config
+      - src/diffslam/data
+      - src/diffslam/metrics
+      - src/diffslam/reports
       - src/diffslam/slam
+      - src/diffslam/train
     params:
-      - gndnet
+      - gndnet.dataset
+      - gndnet.frame_step
+      - gndnet.grid
+      - gndnet.model
+      - gndnet.loss
+      - gndnet.selection
+      - gndnet.slam
+      - gndnet.training
       - slam
       - runtime
     metrics:
@@ -104,13 +133,23 @@ stages:
           cache: false
   table1_gndnet:
     cmd: >-
-      diffslam table1 --metrics-dir metrics/gndnet --out tables/table1_gndnet.csv
+      diffslam table gndnet --metrics-dir metrics/gndnet --out tables/table1_gndnet.csv
       --records metrics/records/table1_gndnet.csv
     deps:
       - metrics/gndnet
-      - src/diffslam/tasks/gndnet_pipeline.py
-      - src/diffslam/tables.py
-      - src/diffslam/paper.py
+      - ${data.root}/${gndnet.dataset}
+      - src/diffslam/experiments/__init__.py
+      - src/diffslam/experiments/common
+      - src/diffslam/experiments/gndnet
+      - src/diffslam/models/__init__.py
+      - src/diffslam/models/gndnet.py
+      - src/diffslam/models/pillars.py
+      - src/diffslam/config
+      - src/diffslam/data
+      - src/diffslam/metrics
+      - src/diffslam/reports
+      - src/diffslam/slam
+      - src/diffslam/train
     params:
       - gndnet.seeds
     outs:
@@ -118,40 +157,68 @@ stages:
           cache: false
       - metrics/records/table1_gndnet.csv:
           cache: false
-  # --- DSLR and AE_lidar: Tables 2, 3, 4, A1, A2 ---
+  # --- AE_lidar: Tables 4, A2 ---
   train_ae:
     matrix:
       variant: [baseline, slam]
       seed: ${ae.seeds}
-    cmd: diffslam train ae --variant ${item.variant} --seed ${item.seed}
+    cmd: >-
+      diffslam train ae --variant ${item.variant} --seed ${item.seed}
+      --out models/ae/${ae.dataset}/${item.variant}/seed${item.seed}
+      --curves metrics/curves/ae/${ae.dataset}/${item.variant}/seed${item.seed}.csv
     deps:
       - ${data.root}/${ae.dataset}
+      - src/diffslam/experiments/__init__.py
+      - src/diffslam/experiments/common
+      - src/diffslam/experiments/ae
+      - src/diffslam/experiments/range_images
+      - src/diffslam/models/__init__.py
       - src/diffslam/models/autoencoder.py
-      - src/diffslam/tasks/autoencoder.py
-      - src/diffslam/tasks/range_data.py
-      - src/diffslam/tasks/range_losses.py
-      - src/diffslam/tasks/range_preprocess.py
-      - src/diffslam/tasks/range_task.py
+      - src/diffslam/config
+      - src/diffslam/data
+      - src/diffslam/metrics
+      - src/diffslam/reports
       - src/diffslam/slam
       - src/diffslam/train
     params:
-      - ae
+      - ae.scans
+      - ae.max_train_frames
+      - ae.training
+      - range_images
       - slam
       - runtime
     outs:
       - models/ae/${ae.dataset}/${item.variant}/seed${item.seed}
+    plots:
       - metrics/curves/ae/${ae.dataset}/${item.variant}/seed${item.seed}.csv:
           cache: false
+          x: epoch
+          y: loss_total
   evaluate_ae:
-    cmd: diffslam evaluate ae
+    cmd: >-
+      diffslam evaluate ae --runs models/ae/${ae.dataset} --out metrics/ae/chamfer.json
+      --tables tables --records metrics/records
     deps:
+      - models/ae/${ae.dataset}
       - ${data.root}/${ae.dataset}
-      - models/ae
-      - src/diffslam/tasks/autoencoder.py
-      - src/diffslam/tasks/range_losses.py
-      - src/diffslam/metrics/chamfer.py
+      - src/diffslam/experiments/__init__.py
+      - src/diffslam/experiments/common
+      - src/diffslam/experiments/ae
+      - src/diffslam/experiments/range_images
+      - src/diffslam/models/__init__.py
+      - src/diffslam/models/autoencoder.py
+      - src/diffslam/config
+      - src/diffslam/data
+      - src/diffslam/metrics
+      - src/diffslam/reports
+      - src/diffslam/slam
+      - src/diffslam/train
     params:
-      - ae
+      - ae.scans
+      - ae.seeds
+      - ae.max_eval_frames
+      - range_images.preprocess
+      - runtime
     outs:
       - metrics/ae/chamfer.json:
           cache: false
@@ -163,63 +230,116 @@ stages:
           cache: false
       - metrics/records/tableA2_ae_chamfer_runs.csv:
           cache: false
+  # --- DSLR: Tables 2, 3, A1 ---
   dslr_pretrain:
     matrix:
       dataset: ${dslr.datasets}
       seed: ${dslr.seeds}
-    cmd: diffslam train dslr-pretrain --dataset ${item.dataset} --seed ${item.seed}
+    cmd: >-
+      diffslam train dslr-pretrain --dataset ${item.dataset} --seed ${item.seed}
+      --out models/dslr/${item.dataset}/pretrain/seed${item.seed}
+      --curves metrics/curves/dslr/${item.dataset}/pretrain/seed${item.seed}.csv
     deps:
-      - ${data.root}/${item.dataset}
+      - ${data.root}
+      - src/diffslam/experiments/__init__.py
+      - src/diffslam/experiments/common
+      - src/diffslam/experiments/dslr
+      - src/diffslam/experiments/range_images
+      - src/diffslam/models/__init__.py
       - src/diffslam/models/autoencoder.py
       - src/diffslam/models/dslr.py
-      - src/diffslam/tasks/dslr.py
-      - src/diffslam/tasks/range_data.py
-      - src/diffslam/tasks/range_losses.py
-      - src/diffslam/tasks/range_preprocess.py
-      - src/diffslam/tasks/range_task.py
+      - src/diffslam/config
+      - src/diffslam/data
+      - src/diffslam/metrics
+      - src/diffslam/reports
+      - src/diffslam/slam
       - src/diffslam/train
-    params:
-      - dslr
+    params:  # stages 1-2 have no SLAM loss: neither `slam` nor the SLAM branch
+      - dslr.max_train_frames
+      - dslr.discriminator
+      - dslr.autoencoder
+      - dslr.pair_discriminator
+      - range_images.preprocess
+      - range_images.model
       - runtime
     outs:
       - models/dslr/${item.dataset}/pretrain/seed${item.seed}
+    plots:
       - metrics/curves/dslr/${item.dataset}/pretrain/seed${item.seed}_autoencoder.csv:
           cache: false
+          x: epoch
+          y: loss_total
       - metrics/curves/dslr/${item.dataset}/pretrain/seed${item.seed}_discriminator.csv:
           cache: false
+          x: epoch
+          y: loss_total
   train_dslr:
     matrix:
       dataset: ${dslr.datasets}
       variant: [baseline, slam]
       seed: ${dslr.seeds}
-    cmd: diffslam train dslr --dataset ${item.dataset} --variant ${item.variant} --seed ${item.seed}
+    cmd: >-
+      diffslam train dslr --dataset ${item.dataset} --variant ${item.variant} --seed ${item.seed}
+      --pretrained models/dslr/${item.dataset}/pretrain/seed${item.seed}
+      --out models/dslr/${item.dataset}/${item.variant}/seed${item.seed}
+      --curves metrics/curves/dslr/${item.dataset}/${item.variant}/seed${item.seed}.csv
     deps:
-      - ${data.root}/${item.dataset}
       - models/dslr/${item.dataset}/pretrain/seed${item.seed}
+      - ${data.root}
+      - src/diffslam/experiments/__init__.py
+      - src/diffslam/experiments/common
+      - src/diffslam/experiments/dslr
+      - src/diffslam/experiments/range_images
+      - src/diffslam/models/__init__.py
+      - src/diffslam/models/autoencoder.py
       - src/diffslam/models/dslr.py
-      - src/diffslam/tasks/dslr.py
-      - src/diffslam/tasks/range_task.py
-      - src/diffslam/tasks/range_losses.py
+      - src/diffslam/config
+      - src/diffslam/data
+      - src/diffslam/metrics
+      - src/diffslam/reports
       - src/diffslam/slam
       - src/diffslam/train
-    params:
-      - dslr
+    params:  # the model sizes come with the pretrained run folder
+      - dslr.max_train_frames
+      - dslr.adversarial_weight
+      - dslr.training
+      - range_images.preprocess
+      - range_images.slam
       - slam
       - runtime
     outs:
       - models/dslr/${item.dataset}/${item.variant}/seed${item.seed}
+    plots:
       - metrics/curves/dslr/${item.dataset}/${item.variant}/seed${item.seed}.csv:
           cache: false
+          x: epoch
+          y: loss_total
   evaluate_dslr:
-    cmd: diffslam evaluate dslr
+    cmd: >-
+      diffslam evaluate dslr --models models/dslr --out metrics/dslr/chamfer.json
+      --tables tables --records metrics/records
     deps:
-      - ${data.root}
       - models/dslr
-      - src/diffslam/tasks/dslr_eval.py
-      - src/diffslam/tasks/range_losses.py
-      - src/diffslam/metrics/chamfer.py
+      - ${data.root}
+      - src/diffslam/experiments/__init__.py
+      - src/diffslam/experiments/common
+      - src/diffslam/experiments/dslr
+      - src/diffslam/experiments/range_images
+      - src/diffslam/models/__init__.py
+      - src/diffslam/models/autoencoder.py
+      - src/diffslam/models/dslr.py
+      - src/diffslam/config
+      - src/diffslam/data
+      - src/diffslam/metrics
+      - src/diffslam/reports
+      - src/diffslam/slam
+      - src/diffslam/train
     params:
-      - dslr
+      - dslr.datasets
+      - dslr.seeds
+      - dslr.max_eval_frames
+      - range_images.preprocess
+      - runtime
     outs:
       - metrics/dslr/chamfer.json:
           cache: false
@@ -232,16 +352,31 @@ stages:
       - metrics/records/tableA1_dslr_chamfer_runs.csv:
           cache: false
   navigate_dslr:
-    cmd: diffslam evaluate navigation
+    cmd: >-
+      diffslam evaluate navigation --models models/dslr --out metrics/navigation/kiss_icp.json
+      --trajectories metrics/trajectories --tables tables --records metrics/records
     deps:
-      - ${data.root}
       - models/dslr
-      - src/diffslam/navigation.py
-      - src/diffslam/tasks/dslr_navigation.py
-      - src/diffslam/metrics/trajectory.py
+      - ${data.root}
+      - src/diffslam/experiments/__init__.py
+      - src/diffslam/experiments/common
+      - src/diffslam/experiments/dslr
+      - src/diffslam/experiments/range_images
+      - src/diffslam/models/__init__.py
+      - src/diffslam/models/autoencoder.py
+      - src/diffslam/models/dslr.py
+      - src/diffslam/config
+      - src/diffslam/data
+      - src/diffslam/metrics
+      - src/diffslam/reports
+      - src/diffslam/slam
+      - src/diffslam/train
     params:
-      - dslr
+      - dslr.datasets
+      - dslr.seeds
+      - range_images.preprocess
       - navigation
+      - runtime
     outs:
       - metrics/trajectories:
           cache: false
@@ -251,16 +386,22 @@ stages:
           cache: false
       - metrics/records/table3_dslr_slam.csv:
           cache: false
-  # --- reports ---
-  # Each report notebook is executed by papermill (its `parameters` cell gets the paths) and exported to HTML.
-  # The notebooks read only tables, per-seed records, curves, trajectories and figure samples (no training).
+  # --- ablations of the SLAM loss (on GndNet) ---
   ablations:
     cmd: diffslam ablate --params params.yaml --out metrics/ablations.csv --models models/ablations
     deps:
+      - src/diffslam/experiments/ablations
       - ${data.root}/${gndnet.dataset}
-      - src/diffslam/ablations.py
-      - src/diffslam/tasks
-      - src/diffslam/models
+      - src/diffslam/experiments/__init__.py
+      - src/diffslam/experiments/common
+      - src/diffslam/experiments/gndnet
+      - src/diffslam/models/__init__.py
+      - src/diffslam/models/gndnet.py
+      - src/diffslam/models/pillars.py
+      - src/diffslam/config
+      - src/diffslam/data
+      - src/diffslam/metrics
+      - src/diffslam/reports
       - src/diffslam/slam
       - src/diffslam/train
     params:
@@ -272,43 +413,94 @@ stages:
       - models/ablations
       - metrics/ablations.csv:
           cache: false
-  figures:
+  # --- figure samples (from trained models; the notebooks never train or run a model) ---
+  figures_gndnet:
     cmd: >-
       diffslam figures gndnet --baseline models/gndnet/baseline/seed${gndnet.seeds[0]}
       --slam models/gndnet/slam/seed${gndnet.seeds[0]} --out reports/figures/gndnet_elevation.npz
-      && diffslam figures dslr --dataset ${dslr.datasets[0]}
-      --baseline models/dslr/${dslr.datasets[0]}/baseline/seed${dslr.seeds[0]}
-      --slam models/dslr/${dslr.datasets[0]}/slam/seed${dslr.seeds[0]} --out reports/figures/dslr_range_images.npz
-      && diffslam figures ae --baseline models/ae/${ae.dataset}/baseline/seed${ae.seeds[0]}
-      --slam models/ae/${ae.dataset}/slam/seed${ae.seeds[0]} --out reports/figures/ae_range_images.npz
     deps:
-      - ${data.root}/${gndnet.dataset}
-      - ${data.root}/${dslr.datasets[0]}
-      - ${data.root}/${ae.dataset}
       - models/gndnet/baseline/seed${gndnet.seeds[0]}
       - models/gndnet/slam/seed${gndnet.seeds[0]}
-      - models/dslr/${dslr.datasets[0]}/baseline/seed${dslr.seeds[0]}
-      - models/dslr/${dslr.datasets[0]}/slam/seed${dslr.seeds[0]}
-      - models/ae/${ae.dataset}/baseline/seed${ae.seeds[0]}
-      - models/ae/${ae.dataset}/slam/seed${ae.seeds[0]}
-      - src/diffslam/reports/samples.py
+      - ${data.root}/${gndnet.dataset}
+      - src/diffslam/experiments/__init__.py
+      - src/diffslam/experiments/common
+      - src/diffslam/experiments/gndnet
+      - src/diffslam/models/__init__.py
+      - src/diffslam/models/gndnet.py
+      - src/diffslam/models/pillars.py
+      - src/diffslam/config
+      - src/diffslam/data
+      - src/diffslam/metrics
+      - src/diffslam/reports
+      - src/diffslam/slam
+      - src/diffslam/train
     params:
       - gndnet.dataset
-      - dslr.preprocess
-      - ae.preprocess
-      - ae.scans
+      - runtime
     outs:
       - reports/figures/gndnet_elevation.npz:
           cache: false
+  figures_dslr:
+    cmd: >-
+      diffslam figures dslr --dataset ${dslr.datasets[0]}
+      --baseline models/dslr/${dslr.datasets[0]}/baseline/seed${dslr.seeds[0]}
+      --slam models/dslr/${dslr.datasets[0]}/slam/seed${dslr.seeds[0]} --out reports/figures/dslr_range_images.npz
+    deps:
+      - models/dslr/${dslr.datasets[0]}/baseline/seed${dslr.seeds[0]}
+      - models/dslr/${dslr.datasets[0]}/slam/seed${dslr.seeds[0]}
+      - ${data.root}
+      - src/diffslam/experiments/__init__.py
+      - src/diffslam/experiments/common
+      - src/diffslam/experiments/dslr
+      - src/diffslam/experiments/range_images
+      - src/diffslam/models/__init__.py
+      - src/diffslam/models/autoencoder.py
+      - src/diffslam/models/dslr.py
+      - src/diffslam/config
+      - src/diffslam/data
+      - src/diffslam/metrics
+      - src/diffslam/reports
+      - src/diffslam/slam
+      - src/diffslam/train
+    params:
+      - range_images.preprocess
+      - runtime
+    outs:
       - reports/figures/dslr_range_images.npz:
           cache: false
+  figures_ae:
+    cmd: >-
+      diffslam figures ae --baseline models/ae/${ae.dataset}/baseline/seed${ae.seeds[0]}
+      --slam models/ae/${ae.dataset}/slam/seed${ae.seeds[0]} --out reports/figures/ae_range_images.npz
+    deps:
+      - models/ae/${ae.dataset}/baseline/seed${ae.seeds[0]}
+      - models/ae/${ae.dataset}/slam/seed${ae.seeds[0]}
+      - ${data.root}/${ae.dataset}
+      - src/diffslam/experiments/__init__.py
+      - src/diffslam/experiments/common
+      - src/diffslam/experiments/ae
+      - src/diffslam/experiments/range_images
+      - src/diffslam/models/__init__.py
+      - src/diffslam/models/autoencoder.py
+      - src/diffslam/config
+      - src/diffslam/data
+      - src/diffslam/metrics
+      - src/diffslam/reports
+      - src/diffslam/slam
+      - src/diffslam/train
+    params:
+      - ae.scans
+      - range_images.preprocess
+      - runtime
+    outs:
       - reports/figures/ae_range_images.npz:
           cache: false
+  # --- reports: each notebook executed by `diffslam report NAME` (papermill; every path a -p parameter) ---
   report_table1:
     cmd: >-
-      papermill -k python3 --log-output --no-progress-bar notebooks/table1_gndnet.ipynb reports/table1_gndnet.ipynb
-      -p table_path tables/table1_gndnet.csv -p records_path metrics/records/table1_gndnet.csv
-      -p seed ${gndnet.seeds[0]} && jupyter nbconvert --to html reports/table1_gndnet.ipynb
+      diffslam report table1_gndnet -p table_path=tables/table1_gndnet.csv
+      -p records_path=metrics/records/table1_gndnet.csv -p curves_dir=metrics/curves/gndnet
+      -p seed=${gndnet.seeds[0]} -p elevation_path=reports/figures/gndnet_elevation.npz
     deps:
       - notebooks/table1_gndnet.ipynb
       - src/diffslam/reports
@@ -323,9 +515,10 @@ stages:
           cache: false
   report_table2:
     cmd: >-
-      papermill -k python3 --log-output --no-progress-bar notebooks/table2_dslr.ipynb reports/table2_dslr.ipynb
-      -p table2_path tables/table2_dslr_chamfer.csv -p tableA1_path tables/tableA1_dslr_chamfer_runs.csv
-      -p seed ${dslr.seeds[0]} && jupyter nbconvert --to html reports/table2_dslr.ipynb
+      diffslam report table2_dslr -p table2_path=tables/table2_dslr_chamfer.csv
+      -p records2_path=metrics/records/table2_dslr_chamfer.csv -p tableA1_path=tables/tableA1_dslr_chamfer_runs.csv
+      -p recordsA1_path=metrics/records/tableA1_dslr_chamfer_runs.csv -p curves_dir=metrics/curves/dslr
+      -p seed=${dslr.seeds[0]} -p range_path=reports/figures/dslr_range_images.npz
     deps:
       - notebooks/table2_dslr.ipynb
       - src/diffslam/reports
@@ -342,9 +535,9 @@ stages:
           cache: false
   report_table3:
     cmd: >-
-      papermill -k python3 --log-output --no-progress-bar notebooks/table3_navigation.ipynb
-      reports/table3_navigation.ipynb -p table_path tables/table3_dslr_slam.csv -p seed ${dslr.seeds[0]}
-      && jupyter nbconvert --to html reports/table3_navigation.ipynb
+      diffslam report table3_navigation -p table_path=tables/table3_dslr_slam.csv
+      -p records_path=metrics/records/table3_dslr_slam.csv -p trajectories_dir=metrics/trajectories
+      -p seed=${dslr.seeds[0]}
     deps:
       - notebooks/table3_navigation.ipynb
       - src/diffslam/reports
@@ -358,9 +551,10 @@ stages:
           cache: false
   report_table4:
     cmd: >-
-      papermill -k python3 --log-output --no-progress-bar notebooks/table4_ae.ipynb reports/table4_ae.ipynb
-      -p table4_path tables/table4_ae_chamfer.csv -p tableA2_path tables/tableA2_ae_chamfer_runs.csv
-      -p seed ${ae.seeds[0]} && jupyter nbconvert --to html reports/table4_ae.ipynb
+      diffslam report table4_ae -p table4_path=tables/table4_ae_chamfer.csv
+      -p records4_path=metrics/records/table4_ae_chamfer.csv -p tableA2_path=tables/tableA2_ae_chamfer_runs.csv
+      -p recordsA2_path=metrics/records/tableA2_ae_chamfer_runs.csv -p curves_dir=metrics/curves/ae
+      -p seed=${ae.seeds[0]} -p range_path=reports/figures/ae_range_images.npz
     deps:
       - notebooks/table4_ae.ipynb
       - src/diffslam/reports
@@ -376,9 +570,7 @@ stages:
       - reports/table4_ae.html:
           cache: false
   report_overview:
-    cmd: >-
-      papermill -k python3 --log-output --no-progress-bar notebooks/overview.ipynb reports/overview.ipynb
-      && jupyter nbconvert --to html reports/overview.ipynb
+    cmd: diffslam report overview -p tables_dir=tables -p records_dir=metrics/records
     deps:
       - notebooks/overview.ipynb
       - src/diffslam/reports
@@ -400,10 +592,7 @@ stages:
       - reports/overview.html:
           cache: false
   report_ablations:
-    cmd: >-
-      papermill -k python3 --log-output --no-progress-bar notebooks/ablations.ipynb reports/ablations.ipynb
-      -p results_path metrics/ablations.csv
-      && jupyter nbconvert --to html reports/ablations.ipynb
+    cmd: diffslam report ablations -p results_path=metrics/ablations.csv
     deps:
       - notebooks/ablations.ipynb
       - src/diffslam/reports

@@ -11,7 +11,7 @@ from range_fixtures import PROJECTION, make_sequence, make_set, small_params
 from diffslam.config import Params
 from diffslam.config.slam import SlamParams
 from diffslam.errors import DataError, ParamsError
-from diffslam.experiments.paths import curves_file, run_dir
+from diffslam.experiments.common.paths import curves_file, run_dir
 from diffslam.experiments.range_images.config import CropParams, ModelParams, PreprocessParams, SlamBranchParams
 from diffslam.experiments.range_images.losses import (
     branch_slam_params,

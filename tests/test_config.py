@@ -1,9 +1,17 @@
-"""params.yaml loading: the committed file validates, and bad keys give errors naming file and key."""
+"""params.yaml: the committed file validates and restates the code's defaults; bad keys give errors naming file
+and key."""
+
+import shutil
+from pathlib import Path
 
 import pytest
+import yaml
 
-from diffslam.config import load_params
+from diffslam.config import Params, load_params
+from diffslam.config.profiles import apply_profile, leaf_keys
 from diffslam.errors import ParamsError
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_committed_params_validate():
@@ -20,3 +28,17 @@ def test_unknown_top_level_key_is_named(tmp_path):
 def test_missing_file_is_named(tmp_path):
     with pytest.raises(ParamsError, match="no such parameter file"):
         load_params(tmp_path / "absent.yaml")
+
+
+def test_params_yaml_restates_exactly_the_code_defaults(tmp_path):
+    """One source of truth: the code's defaults. params.yaml (at the default profile) lists every key of
+    `Params` with its default value, nothing more, so a new field needs its line in params.yaml."""
+    params = tmp_path / "params.yaml"
+    shutil.copy(ROOT / "params.yaml", params)
+    apply_profile("default", params, ROOT / "profiles")
+    listed = leaf_keys(yaml.safe_load(params.read_text()))
+    defaults = leaf_keys(Params().model_dump(mode="json"))
+    assert sorted(set(defaults) - set(listed)) == [], "keys missing from params.yaml"
+    assert sorted(set(listed) - set(defaults)) == [], "keys of params.yaml the code does not define"
+    differ = {k: (listed[k], defaults[k]) for k in defaults if yaml.safe_load(yaml.safe_dump(defaults[k])) != listed[k]}
+    assert differ == {}, "params.yaml values that differ from the code's defaults"

@@ -10,9 +10,9 @@ from range_fixtures import make_set, small_params
 
 from diffslam.config import Params
 from diffslam.errors import DataError
+from diffslam.experiments.common.paths import curves_file, run_dir
 from diffslam.experiments.dslr.config import DiscriminatorParams
 from diffslam.experiments.dslr.pipeline import dslr_splits
-from diffslam.experiments.paths import curves_file, run_dir
 from diffslam.experiments.range_images.config import ModelParams
 from diffslam.models.autoencoder import RangeAutoencoder
 from diffslam.models.dslr import DSLR, PairDiscriminator

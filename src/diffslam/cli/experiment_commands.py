@@ -1,5 +1,5 @@
 """The experiments' command groups: `diffslam train|evaluate|table|figures <command>`, one sub-command per
-command an experiment registers (`diffslam.experiments.registry`).
+command an experiment registers (`diffslam.experiments.common.registry`).
 
 `train` runs `prepare_training` first, which re-executes the command under torchrun when
 `runtime.nproc > 1`.
@@ -11,7 +11,7 @@ import typer
 
 from diffslam.cli.app import app
 from diffslam.experiments import catalogue  # noqa: F401  (registers the built-in experiments)
-from diffslam.experiments.registry import Experiment, registered
+from diffslam.experiments.common.registry import Experiment, registered
 from diffslam.train.launch import prepare_training
 
 GROUP_HELP = {

@@ -10,7 +10,7 @@ import typer
 
 from diffslam.atomic import write_json
 from diffslam.config import DEFAULT_PARAMS, load_params
-from diffslam.experiments.options import (
+from diffslam.experiments.common.options import (
     CurvesOption,
     FramesOption,
     ParamsOption,
@@ -24,8 +24,8 @@ from diffslam.experiments.options import (
     VariantOption,
     log_to_stderr,
 )
-from diffslam.experiments.paths import check_variant
-from diffslam.experiments.registry import Experiment, register
+from diffslam.experiments.common.paths import check_variant
+from diffslam.experiments.common.registry import Experiment, register
 
 
 def train(variant: VariantOption, seed: SeedOption, out: RunOutOption, curves: CurvesOption,

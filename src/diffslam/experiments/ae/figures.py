@@ -11,8 +11,8 @@ import torch
 from diffslam.config import Params
 from diffslam.data.benchmark import open_set
 from diffslam.experiments.ae.pipeline import load_autoencoder, reconstruct
-from diffslam.experiments.figures import save_samples
-from diffslam.experiments.paths import VARIANTS
+from diffslam.experiments.common.figures import save_samples
+from diffslam.experiments.common.paths import VARIANTS
 from diffslam.experiments.range_images.data import build_range_sequences, load_sequences
 from diffslam.train import resolve_device
 

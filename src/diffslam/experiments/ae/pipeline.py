@@ -18,7 +18,7 @@ import torch
 
 from diffslam.config import Params
 from diffslam.data.benchmark import open_set
-from diffslam.experiments.paths import VARIANTS, run_dir
+from diffslam.experiments.common.paths import VARIANTS, run_dir
 from diffslam.experiments.range_images.config import ModelParams
 from diffslam.experiments.range_images.data import (
     RangeSequences,

@@ -17,8 +17,8 @@ import torch
 
 from diffslam.config import Params
 from diffslam.data.benchmark import open_set
+from diffslam.experiments.common.paths import VARIANTS, run_dir
 from diffslam.experiments.dslr.pipeline import dslr_splits, load_translator
-from diffslam.experiments.paths import VARIANTS, run_dir
 from diffslam.experiments.range_images.data import build_range_sequences, load_sequences
 from diffslam.experiments.range_images.losses import chamfer_per_scan
 from diffslam.reports.tables import RECORD_COLUMNS, write_results

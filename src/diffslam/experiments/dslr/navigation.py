@@ -23,10 +23,10 @@ from diffslam.atomic import atomic_path
 from diffslam.config import Params
 from diffslam.data.benchmark import open_set
 from diffslam.errors import DataError
+from diffslam.experiments.common.paths import VARIANTS, run_dir
 from diffslam.experiments.dslr.evaluation import translate
 from diffslam.experiments.dslr.kiss_icp import kiss_icp_poses
 from diffslam.experiments.dslr.pipeline import load_translator
-from diffslam.experiments.paths import VARIANTS, run_dir
 from diffslam.experiments.range_images.preprocess import RangeLayout, planar_maximum, to_polar
 from diffslam.metrics.trajectory import trajectory_report, write_kitti_poses
 from diffslam.reports.tables import RECORD_COLUMNS, write_results

@@ -9,7 +9,7 @@ from typing import Annotated
 import typer
 
 from diffslam.config import DEFAULT_PARAMS, load_params
-from diffslam.experiments.options import (
+from diffslam.experiments.common.options import (
     CurvesOption,
     FramesOption,
     ParamsOption,
@@ -21,8 +21,8 @@ from diffslam.experiments.options import (
     VariantOption,
     log_to_stderr,
 )
-from diffslam.experiments.paths import VARIANTS
-from diffslam.experiments.registry import Experiment, register
+from diffslam.experiments.common.paths import VARIANTS
+from diffslam.experiments.common.registry import Experiment, register
 
 
 def train(variant: VariantOption, seed: SeedOption, out: RunOutOption, curves: CurvesOption,

@@ -26,11 +26,11 @@ from diffslam.atomic import write_json
 from diffslam.config import Params
 from diffslam.data.benchmark import BenchmarkSet, open_set
 from diffslam.errors import DataError
+from diffslam.experiments.common.paths import check_variant
 from diffslam.experiments.gndnet.config import GndNetParams
 from diffslam.experiments.gndnet.evaluation import METRICS, evaluate_frames, summarise
 from diffslam.experiments.gndnet.frames import GroundFrame, frames_from_sequence, model_grid, pillar_batch
 from diffslam.experiments.gndnet.task import GndNetTask
-from diffslam.experiments.paths import check_variant
 from diffslam.models.gndnet import GndNet
 from diffslam.reports.tables import write_results
 from diffslam.train import FitResult, fit, load_model_state, resolve_device, seed_everything

@@ -1,0 +1,169 @@
+"""dvc.yaml's conventions: every module a stage's command runs lies under the stage's deps, every curve is a
+plot, every notebook runs through `diffslam report`, and stages name exact param keys that exist.
+
+The modules a command runs: the imports its function's body makes and the module-level imports it uses,
+then everything those modules import (at any level), with their packages' `__init__`s. Exempt are modules
+that hold no computation (`diffslam/__init__.py`, `errors.py`, `atomic.py`) and the params schemas of
+other experiments that `diffslam.config` composes into `Params` (`experiments/<x>/config.py` and their
+package markers): their values reach a stage only through params.yaml, whose keys DVC tracks.
+"""
+
+from __future__ import annotations
+
+import ast
+import importlib.util
+import inspect
+import shlex
+import textwrap
+from pathlib import Path
+
+import pytest
+import typer
+
+from diffslam.cli import app
+from diffslam.config import Params, load_params
+
+ROOT = Path(__file__).resolve().parents[2]
+SRC = ROOT / "src"
+EXEMPT = {"diffslam", "diffslam.errors", "diffslam.atomic", "diffslam.experiments"}
+
+
+def _stages() -> list:
+    from dvc.repo import Repo
+
+    with Repo(str(ROOT)) as repo:
+        return list(repo.index.stages)
+
+
+STAGES = _stages()
+
+
+def _command_function(argv: list[str]):
+    """The typer function `diffslam <argv...>` calls (a top-level command or a group's sub-command)."""
+    group: typer.Typer = app
+    for word in argv:
+        for info in group.registered_commands:
+            name = info.name or info.callback.__name__.replace("_", "-")
+            if name == word:
+                return info.callback
+        groups = {g.name: g.typer_instance for g in group.registered_groups}
+        if word not in groups:
+            raise AssertionError(f"`diffslam {' '.join(argv)}`: no command '{word}'")
+        group = groups[word]
+    raise AssertionError(f"`diffslam {' '.join(argv)}` names a group, not a command")
+
+
+def _imports(tree: ast.AST, package: str) -> set[str]:
+    """Module names imported anywhere in `tree` (both a `from X import y`'s X and X.y, which may be a module)."""
+    found = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            found |= {alias.name for alias in node.names}
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                parts = package.split(".")[: len(package.split(".")) - node.level + 1]
+                base = ".".join([*parts, base] if base else parts)
+            found.add(base)
+            found |= {f"{base}.{alias.name}" for alias in node.names}
+    return {name for name in found if name.split(".")[0] == "diffslam" and _is_module(name)}
+
+
+def _is_module(name: str) -> bool:
+    """Whether `name` is an importable module (not a function or class imported from one)."""
+    try:
+        return importlib.util.find_spec(name) is not None
+    except ModuleNotFoundError:
+        return False
+
+
+def _entry_modules(function) -> set[str]:
+    """The modules `function` imports in its body, and the modules of the module-level names it uses."""
+    module = inspect.getmodule(function)
+    body = ast.parse(textwrap.dedent(inspect.getsource(function)))
+    body.body[0].decorator_list = []  # `@app.command` registers the function; the stage does not run it
+    used = {node.id for node in ast.walk(body) if isinstance(node, ast.Name)}
+    modules = _imports(body, module.__package__)
+    for node in ast.parse(inspect.getsource(module)).body:
+        if isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("diffslam"):
+            for alias in node.names:
+                if (alias.asname or alias.name) in used:
+                    modules |= {node.module, f"{node.module}.{alias.name}"} & _imports(node, module.__package__)
+    return modules
+
+
+def _closure(modules: set[str]) -> set[str]:
+    """`modules`, everything they import (transitively) and every enclosing package."""
+    todo, seen = list(modules), set()
+    while todo:
+        name = todo.pop()
+        if name in seen:
+            continue
+        seen.add(name)
+        parts = name.split(".")
+        todo += [".".join(parts[:i]) for i in range(1, len(parts))]
+        spec = importlib.util.find_spec(name)
+        package = name if spec.submodule_search_locations else name.rpartition(".")[0]
+        todo += list(_imports(ast.parse(Path(spec.origin).read_text()), package))
+    return seen
+
+
+def _exempt(name: str) -> bool:
+    parts = name.split(".")
+    schema = parts[:2] == ["diffslam", "experiments"] and (parts[-1] == "config" or len(parts) == 3)
+    return name in EXEMPT or schema
+
+
+def _covered(path: Path, deps: list[Path]) -> bool:
+    return any(path == dep or dep in path.parents for dep in deps)
+
+
+def _diffslam_commands(cmd: str) -> list[list[str]]:
+    """The `diffslam ...` command words (up to the first option) of each `&&` part of a stage command."""
+    out = []
+    for part in cmd.split("&&"):
+        words = shlex.split(part)
+        if words and words[0] == "diffslam":
+            out.append([w for w in words[1:3] if not w.startswith("-")][: 2])
+    return out
+
+
+@pytest.mark.parametrize("stage", STAGES, ids=lambda s: s.addressing)
+def test_every_module_a_stage_runs_lies_under_its_deps(stage):
+    deps = [Path(d.fs_path).resolve() for d in stage.deps]
+    commands = _diffslam_commands(stage.cmd)
+    assert commands, f"{stage.addressing}: the command does not call diffslam"
+    for argv in commands:
+        function = _command_function(argv if argv[0] in {"train", "evaluate", "table", "figures"} else argv[:1])
+        for name in sorted(_closure(_entry_modules(function))):
+            if _exempt(name):
+                continue
+            origin = Path(importlib.util.find_spec(name).origin).resolve()
+            assert _covered(origin, deps), (f"{stage.addressing}: `diffslam {' '.join(argv)}` imports {name} "
+                                            f"({origin.relative_to(ROOT)}), which no dep covers")
+
+
+def _has_key(params: Params, dotted: str) -> bool:
+    value = params
+    for part in dotted.split("."):
+        if not hasattr(value, "model_fields") or part not in type(value).model_fields:
+            return False
+        value = getattr(value, part)
+    return True
+
+
+@pytest.mark.parametrize("stage", STAGES, ids=lambda s: s.addressing)
+def test_stage_params_are_keys_of_params_yaml(stage):
+    params = load_params(ROOT / "params.yaml")
+    for dep in stage.params:
+        for key in dep.params:
+            assert _has_key(params, key), f"{stage.addressing}: params key '{key}' is not in params.yaml"
+
+
+def test_every_curve_is_a_plot_and_every_notebook_a_report_stage():
+    plots = {Path(o.def_path).as_posix() for s in STAGES for o in s.outs if o.plot}
+    curves = {Path(o.def_path).as_posix() for s in STAGES for o in s.outs if "metrics/curves/" in o.def_path}
+    assert curves and curves == plots
+    reports = {shlex.split(s.cmd)[2] for s in STAGES if s.cmd.startswith("diffslam report ")}
+    assert reports == {p.stem for p in (ROOT / "notebooks").glob("*.ipynb")}
+    assert not [s.addressing for s in STAGES if "papermill" in s.cmd or "nbconvert" in s.cmd]

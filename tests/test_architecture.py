@@ -1,0 +1,68 @@
+"""The package's structure: no import circles (deferred, function-level imports included), and the core (slam,
+data, train, metrics, reports) imports no experiment, so that an experiment package can be added or removed
+without touching the core."""
+
+from __future__ import annotations
+
+import ast
+import importlib.util
+from pathlib import Path
+
+PACKAGE = Path(__file__).resolve().parents[1] / "src" / "diffslam"
+CORE = ("slam", "data", "train", "metrics", "reports")
+
+
+def _module_name(path: Path) -> str:
+    parts = path.relative_to(PACKAGE.parent).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def _is_module(name: str) -> bool:
+    try:
+        return importlib.util.find_spec(name) is not None
+    except ModuleNotFoundError:
+        return False
+
+
+def _imports(path: Path, top_level_only: bool) -> set[str]:
+    """diffslam modules imported by the file (`from X import y` counts as X.y when that is a module, else X)."""
+    tree = ast.parse(path.read_text())
+    nodes = tree.body if top_level_only else list(ast.walk(tree))
+    found = set()
+    for node in nodes:
+        if isinstance(node, ast.Import):
+            found |= {a.name for a in node.names if a.name.startswith("diffslam")}
+        elif isinstance(node, ast.ImportFrom) and node.level == 0 and (node.module or "").startswith("diffslam"):
+            for alias in node.names:
+                sub = f"{node.module}.{alias.name}"
+                found.add(sub if _is_module(sub) else node.module)
+    return found
+
+
+MODULES = {_module_name(p): p for p in PACKAGE.rglob("*.py")}
+
+
+def test_no_import_circles_even_through_deferred_imports():
+    graph = {name: _imports(path, top_level_only=False) & MODULES.keys() for name, path in MODULES.items()}
+    state: dict[str, int] = {}
+
+    def visit(name: str, trail: list[str]) -> None:
+        state[name] = 1
+        for target in sorted(graph[name]):
+            if state.get(target) == 1:
+                cycle = trail[trail.index(target):] + [target] if target in trail else [name, target]
+                raise AssertionError("import circle: " + " -> ".join(cycle))
+            if target not in state:
+                visit(target, [*trail, target])
+        state[name] = 2
+
+    for name in sorted(graph):
+        if name not in state:
+            visit(name, [name])
+
+
+def test_the_core_imports_no_experiment():
+    offenders = [f"{name} imports {target}" for name, path in MODULES.items()
+                 if name.split(".")[1:2] and name.split(".")[1] in CORE
+                 for target in _imports(path, top_level_only=False) if target.startswith("diffslam.experiments")]
+    assert not offenders, offenders

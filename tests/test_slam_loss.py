@@ -34,7 +34,7 @@ CONFIG = SlamParams(icp=IcpParams(iterations=8))
 
 def test_odometry_recovers_the_window_trajectories():
     scans, poses = _windows()
-    est = odometry(scans, config=CONFIG, projection=PROJ)
+    est = odometry(scans, config=CONFIG.icp, projection=PROJ)
     assert est.shape == (2, 3, 4, 4)
     assert torch.equal(est[:, 0], torch.eye(4).expand(2, 4, 4))
     for b in range(2):
@@ -134,7 +134,7 @@ def test_bad_shapes_raise_data_error():
 def test_a_cached_reference_gives_the_same_loss():
     scans, _ = _windows(B=1)
     pred = scans * 1.01
-    ref = odometry(scans, config=CONFIG, projection=PROJ)
+    ref = odometry(scans, config=CONFIG.icp, projection=PROJ)
     direct = slam_loss(pred, scans, config=CONFIG, projection=PROJ)
     cached = slam_loss(pred, scans, config=CONFIG, projection=PROJ, reference=ref)
     assert torch.equal(direct, cached) and direct > 0

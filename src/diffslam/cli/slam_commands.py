@@ -79,7 +79,7 @@ def register(
     params: ParamsOpt = DEFAULT_PARAMS,
 ) -> None:
     """Print the 4 x 4 transform that maps SOURCE into TARGET's frame (point-to-plane soft-LM ICP)."""
-    config = _slam_params(params)
+    config = _slam_params(params).icp
     src, tgt = _tensor(_read_scan(source, voxel)), _tensor(_read_scan(target, voxel))
     guess = None if init is None else torch.from_numpy(_read_transform(init)).float()[None]
     with torch.no_grad():
@@ -106,7 +106,7 @@ def odometry_command(
     files = sorted(p for p in scans_dir.iterdir() if p.suffix.lower() in FORMATS)
     if len(files) < 2:
         raise DataError(f"{scans_dir}: {len(files)} scan files ({', '.join(FORMATS)}); odometry needs 2")
-    config = _slam_params(params)
+    config = _slam_params(params).icp
     scans = (_tensor(_read_scan(f, voxel)) for f in tqdm(files, desc="odometry", unit="scan"))
     poses = np.stack([p.double().numpy() for p in odometry_sequence(scans, config=config)])
     with atomic_path(out) as tmp:

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import torch
 
-from diffslam.config.slam import IcpParams, SlamParams
+from diffslam.config.slam import IcpParams
 from diffslam.data.projection import SphericalProjection
 from diffslam.errors import DataError
 from diffslam.slam import se3
@@ -173,11 +173,9 @@ def _warn_if_degenerate(count: torch.Tensor, H: torch.Tensor) -> None:
                       "unconstrained along some directions", RuntimeWarning, stacklevel=3)
 
 
-def resolve_icp_params(config: IcpParams | SlamParams | None) -> IcpParams:
-    """The ICP parameters from either section (None -> defaults)."""
-    if config is None:
-        return IcpParams()
-    return config.icp if isinstance(config, SlamParams) else config
+def resolve_icp_params(config: IcpParams | None) -> IcpParams:
+    """The ICP parameters (None -> defaults)."""
+    return IcpParams() if config is None else config
 
 
 def icp(
@@ -187,7 +185,7 @@ def icp(
     target_weights: torch.Tensor | None = None,
     *,
     init: torch.Tensor | None = None,
-    config: IcpParams | SlamParams | None = None,
+    config: IcpParams | None = None,
     projection: SphericalProjection | None = None,
 ) -> IcpResult:
     """Register each source scan to its target scan.

@@ -73,8 +73,8 @@ def slam_loss(
     else:
         with torch.no_grad():
             ref = odometry(target_scans.detach(), None if target_weights is None else target_weights.detach(),
-                           config=config, projection=projection)
-    pred = odometry(pred_scans, pred_weights, config=config, projection=projection)
+                           config=config.icp, projection=projection)
+    pred = odometry(pred_scans, pred_weights, config=config.icp, projection=projection)
     if config.loss.mode == "waypoint":
         per_window = waypoint_error(pred, ref, config.loss.rotation_weight)
     else:

@@ -6,7 +6,7 @@ from collections.abc import Iterable, Iterator
 
 import torch
 
-from diffslam.config.slam import SlamParams
+from diffslam.config.slam import IcpParams
 from diffslam.data.projection import SphericalProjection
 from diffslam.errors import DataError
 from diffslam.slam import se3
@@ -17,7 +17,7 @@ def odometry(
     scans: torch.Tensor,
     weights: torch.Tensor | None = None,
     *,
-    config: SlamParams | None = None,
+    config: IcpParams | None = None,
     projection: SphericalProjection | None = None,
 ) -> torch.Tensor:
     """Trajectories of B windows of T scans.
@@ -50,7 +50,7 @@ def odometry(
     return torch.stack(poses, dim=1)
 
 
-def odometry_sequence(scans: Iterable[torch.Tensor], *, config: SlamParams | None = None) -> Iterator[torch.Tensor]:
+def odometry_sequence(scans: Iterable[torch.Tensor], *, config: IcpParams | None = None) -> Iterator[torch.Tensor]:
     """Poses of a stream of unorganised scans of any sizes ((N_t, 3) tensors, metres), one at a time.
 
     The same chaining as `odometry` (scan t to scan t-1, constant-velocity guess), for sequences too long

@@ -136,7 +136,7 @@ class GndNetTask:
         missing = [i for i, key in enumerate(keys) if key not in self._reference]
         if missing:
             with torch.no_grad():
-                ref = odometry(scans[missing], w_true[missing], config=self.slam_params, projection=projection)
+                ref = odometry(scans[missing], w_true[missing], config=self.slam_params.icp, projection=projection)
             self._reference.update({keys[i]: r for i, r in zip(missing, ref, strict=True)})
         reference = torch.stack([self._reference[key] for key in keys])
         return slam_loss(scans, scans, w_pred, w_true, config=self.slam_params, projection=projection,

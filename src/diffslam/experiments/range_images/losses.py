@@ -56,7 +56,7 @@ def reference_trajectories(target: torch.Tensor, layout: RangeLayout, slam: Slam
     xyz, projection = _slam_scans(target, layout, s)
     weights = (target[:, :, 0, ::s, ::s] > 0).to(target.dtype)
     with torch.no_grad():
-        return odometry(xyz, weights, config=slam, projection=projection)
+        return odometry(xyz, weights, config=slam.icp, projection=projection)
 
 
 def range_slam_loss(pred: torch.Tensor, target: torch.Tensor, layout: RangeLayout, slam: SlamParams,

@@ -8,7 +8,7 @@ SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 export DVC_NO_ANALYTICS := 1
 export PATH := $(abspath $(BIN)):$(PATH)
 
-.PHONY: install repro test lint bench clean-venv
+.PHONY: install repro test test-fast lint bench clean-venv
 
 install: $(STAMP)
 
@@ -25,8 +25,13 @@ $(STAMP): pyproject.toml
 repro: $(STAMP)
 	$(BIN)/dvc repro
 
+# Everything, the end-to-end smoke pipeline and the multi-process tests included.
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
+
+# The fast loop: all but the tests marked `slow` (end to end, multi-process, model training runs).
+test-fast: $(STAMP)
+	$(BIN)/python -m pytest -q -m "not slow"
 
 lint: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks

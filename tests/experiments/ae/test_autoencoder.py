@@ -6,7 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 import torch
-from range_fixtures import PROJECTION, make_sequence, make_set, small_params
+from helpers.range_data import PROJECTION, make_sequence, make_set, small_params
 
 from diffslam.config import Params
 from diffslam.config.slam import SlamParams

@@ -11,7 +11,7 @@ from diffslam.config import Params, load_params
 from diffslam.config.profiles import apply_profile, leaf_keys
 from diffslam.errors import ParamsError
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def test_committed_params_validate():

@@ -18,10 +18,9 @@ import pytest
 from diffslam.reports import load_records, load_table, records_path
 from diffslam.reports.load import load_ablations
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 TABLES = ["table1_gndnet", "table2_dslr_chamfer", "tableA1_dslr_chamfer_runs", "table3_dslr_slam",
           "table4_ae_chamfer", "tableA2_ae_chamfer_runs"]
-REPORTS = ["table1_gndnet", "table2_dslr", "table3_navigation", "table4_ae", "overview", "ablations"]
 
 
 def _run(args: list[str], cwd: Path, env: dict, timeout: float) -> subprocess.CompletedProcess:
@@ -30,6 +29,7 @@ def _run(args: list[str], cwd: Path, env: dict, timeout: float) -> subprocess.Co
     return result
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(shutil.which("git") is None, reason="needs git")
 def test_smoke_profile_pipeline(tmp_path):
     repo = tmp_path / "repo"
@@ -44,7 +44,7 @@ def test_smoke_profile_pipeline(tmp_path):
         assert set(table["variant"]) >= {"baseline", "slam"}, stem
         load_records(records_path(repo / "tables" / f"{stem}.csv", repo / "metrics" / "records"))
     load_ablations(repo / "metrics" / "ablations.csv")
-    for name in REPORTS:
+    for name in sorted(p.stem for p in (repo / "notebooks").glob("*.ipynb")):  # every notebook is a report stage
         book = nbformat.read(repo / "reports" / f"{name}.ipynb", as_version=4)
         errors = [o for c in book.cells for o in c.get("outputs", []) if o.get("output_type") == "error"]
         assert not errors, f"{name}: {errors[0]}"

@@ -2,20 +2,13 @@
 
 from pathlib import Path
 
-import papermill
 import pytest
-from report_fixtures import write_fake_outputs
 
+from diffslam.errors import ParamsError
 from diffslam.reports.notebook import find_curves, find_trajectories, loss_terms, slam_flag, table_report
+from diffslam.reports.render import parse_parameters, render_report
 
-NOTEBOOKS = Path(__file__).resolve().parents[1] / "notebooks"
-
-
-@pytest.fixture(scope="module")
-def outputs(tmp_path_factory):
-    root = tmp_path_factory.mktemp("outputs")
-    write_fake_outputs(root)
-    return root
+NOTEBOOKS = Path(__file__).resolve().parents[2] / "notebooks"
 
 
 def test_helpers_find_curves_and_trajectories(outputs):
@@ -42,12 +35,21 @@ def test_every_notebook_has_a_parameters_cell():
         assert any("parameters" in c.metadata.get("tags", []) for c in cells), path.name
 
 
-def test_overview_notebook_executes(outputs):
-    out = outputs / "reports" / "overview.ipynb"
-    papermill.execute_notebook(str(NOTEBOOKS / "overview.ipynb"), str(out), kernel_name="python3",
-                               cwd=str(outputs), progress_bar=False)
-    text = out.read_text()
+def test_overview_notebook_executes_through_the_report_runner(outputs):
+    parameters = parse_parameters([f"tables_dir={outputs / 'tables'}", f"records_dir={outputs / 'metrics/records'}"])
+    executed, html = render_report("overview", parameters, NOTEBOOKS, outputs / "reports")
+    text = executed.read_text()
     assert "**table3.** The paper" in text and "image/png" in text
+    assert html.stat().st_size > 0 and "<html" in html.read_text()[:2000].lower()
+
+
+def test_report_parameters_are_typed_like_papermills_and_bad_ones_named():
+    assert parse_parameters(["seed=0", "gamma=0.5", "path=tables/t.csv", "flag=True"]) == {
+        "seed": 0, "gamma": 0.5, "path": "tables/t.csv", "flag": True}
+    with pytest.raises(ParamsError, match="'seed'"):
+        parse_parameters(["seed"])
+    with pytest.raises(ParamsError, match="no such report notebook"):
+        render_report("absent", {}, NOTEBOOKS)
 
 
 def test_readme_results_block_is_filled_from_the_tables(outputs, tmp_path):

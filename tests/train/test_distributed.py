@@ -70,6 +70,7 @@ def _assert_same_run(got: Path, want: Path) -> None:
         torch.testing.assert_close(a[key], b[key], rtol=1e-4, atol=1e-5, msg=key)
 
 
+@pytest.mark.slow
 def test_two_gloo_processes_match_one_process_with_the_same_global_batch(tmp_path):
     env = {**os.environ, "OMP_NUM_THREADS": "1"}
     for key in TORCHRUN_ENV:

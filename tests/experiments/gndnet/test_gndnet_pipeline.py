@@ -11,7 +11,7 @@ import pandas as pd
 import pytest
 import torch
 import yaml
-from gndnet_fixtures import GRID, PROJECTION, tiny_sequence
+from helpers.gndnet_data import GRID, PROJECTION, tiny_sequence
 from typer.testing import CliRunner
 
 from diffslam.cli import app
@@ -30,7 +30,7 @@ from diffslam.models.gndnet import GndNet
 from diffslam.reports.tables import COLUMNS
 from diffslam.train import seed_everything
 
-SAMPLE = Path(__file__).resolve().parents[2] / "shared" / "data" / "gndnet-sample"
+SAMPLE = Path(__file__).resolve().parents[4] / "shared" / "data" / "gndnet-sample"
 TINY_GRID = GndNetGridParams(x_min=-8, x_max=8, y_min=-8, y_max=8, z_min=-4, z_max=3)
 
 

@@ -6,14 +6,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from range_fixtures import make_sequence
+from helpers.range_data import make_sequence
 
 from diffslam.data.projection import SphericalProjection
 from diffslam.errors import DataError
 from diffslam.experiments.dslr.config import NavigationParams
 from diffslam.experiments.dslr.kiss_icp import kiss_icp_poses
 
-KITTI = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "kitti-velodyne-sample"
+KITTI = Path(__file__).resolve().parents[4] / "shared" / "data" / "kitti-velodyne-sample"
 
 
 @pytest.mark.skipif(not KITTI.is_dir(), reason="shared KITTI sample absent")

@@ -9,7 +9,7 @@ import torch
 from diffslam.config.slam import IcpParams, SlamParams
 from diffslam.slam import slam_loss
 
-EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "own_model.py"
+EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "own_model.py"
 
 
 def _example():

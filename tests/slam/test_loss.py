@@ -8,7 +8,7 @@ import pytest
 import torch
 from evo.core import metrics
 from evo.core.trajectory import PosePath3D
-from room_fixtures import raycast
+from helpers.room import raycast
 
 from diffslam.config.slam import IcpParams, LossParams, SlamParams
 from diffslam.data.projection import SphericalProjection

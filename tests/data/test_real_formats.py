@@ -19,7 +19,7 @@ from diffslam.data.projection import SphericalProjection
 from diffslam.data.scan_io import read_scan
 from diffslam.errors import DataError
 
-SHARED = Path(__file__).resolve().parents[2] / "shared" / "data"
+SHARED = Path(__file__).resolve().parents[3] / "shared" / "data"
 KITTI_SAMPLE = SHARED / "kitti-velodyne-sample"
 GNDNET_SAMPLE = SHARED / "gndnet-sample"
 HDL64 = SphericalProjection.uniform(64, 2.0, -24.8, 512)

@@ -12,7 +12,7 @@ from diffslam.config import Params, load_params
 from diffslam.config.profiles import apply_profile, available_profiles, effective_overlay, leaf_keys, load_profile
 from diffslam.errors import ParamsError
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 PROFILES = ROOT / "profiles"
 
 

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
-from room_fixtures import raycast
+from helpers.room import raycast
 
 from diffslam.config.slam import IcpParams
 from diffslam.data.projection import SphericalProjection
@@ -17,7 +17,7 @@ from diffslam.slam import icp, se3
 from diffslam.slam.association import ProjectiveIndex, organise
 from diffslam.slam.normals import pca_normals, range_image_normals
 
-KITTI = Path(__file__).resolve().parents[2] / "shared" / "data" / "kitti-velodyne-sample"
+KITTI = Path(__file__).resolve().parents[3] / "shared" / "data" / "kitti-velodyne-sample"
 PROJ = SphericalProjection.uniform(32, 10.0, -30.0, 256)
 
 

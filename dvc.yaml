@@ -25,6 +25,7 @@ stages:
     deps:
       - notebooks/dataset.ipynb
       - src/diffslam/reports
+      - src/diffslam/data
       - ${data.root}
       - metrics/dataset.json
     outs:

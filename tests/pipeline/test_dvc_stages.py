@@ -11,6 +11,7 @@ package markers): their values reach a stage only through params.yaml, whose key
 from __future__ import annotations
 
 import ast
+import functools
 import importlib.util
 import inspect
 import shlex
@@ -77,6 +78,12 @@ def _is_module(name: str) -> bool:
         return False
 
 
+@functools.cache
+def _modules_run_by(function) -> frozenset[str]:
+    """The closure of `function`'s entry modules (many stages share a command: computed once each)."""
+    return frozenset(_closure(_entry_modules(function)))
+
+
 def _entry_modules(function) -> set[str]:
     """The modules `function` imports in its body, and the modules of the module-level names it uses."""
     module = inspect.getmodule(function)
@@ -135,7 +142,7 @@ def test_every_module_a_stage_runs_lies_under_its_deps(stage):
     assert commands, f"{stage.addressing}: the command does not call diffslam"
     for argv in commands:
         function = _command_function(argv if argv[0] in {"train", "evaluate", "table", "figures"} else argv[:1])
-        for name in sorted(_closure(_entry_modules(function))):
+        for name in sorted(_modules_run_by(function)):
             if _exempt(name):
                 continue
             origin = Path(importlib.util.find_spec(name).origin).resolve()

@@ -35,6 +35,7 @@ def test_every_notebook_has_a_parameters_cell():
         assert any("parameters" in c.metadata.get("tags", []) for c in cells), path.name
 
 
+@pytest.mark.slow
 def test_overview_notebook_executes_through_the_report_runner(outputs):
     parameters = parse_parameters([f"tables_dir={outputs / 'tables'}", f"records_dir={outputs / 'metrics/records'}"])
     executed, html = render_report("overview", parameters, NOTEBOOKS, outputs / "reports")

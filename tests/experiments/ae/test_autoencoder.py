@@ -118,6 +118,7 @@ def ae_runs(tmp_path_factory):
     return root, params
 
 
+@pytest.mark.slow
 def test_training_follows_the_schedule(ae_runs):
     root, _ = ae_runs
     slam = pd.read_csv(root / "metrics/curves/ae/carla64/slam/seed0.csv")
@@ -127,6 +128,7 @@ def test_training_follows_the_schedule(ae_runs):
     assert (root / "models/ae/carla64/slam/seed0/model.pt").is_file()
 
 
+@pytest.mark.slow
 def test_evaluation_writes_tables_with_the_papers_keys(ae_runs):
     from diffslam.experiments.ae.pipeline import chamfer_summary, evaluate_autoencoder, write_autoencoder_tables
 

@@ -64,6 +64,7 @@ def dslr_runs(tmp_path_factory):
     return root, params
 
 
+@pytest.mark.slow
 def test_adversarial_stage_trains_only_the_dynamic_encoder(dslr_runs):
     from diffslam.experiments.dslr.pipeline import load_translator
     from diffslam.train import load_model_state
@@ -83,6 +84,7 @@ def test_adversarial_stage_trains_only_the_dynamic_encoder(dslr_runs):
     assert "loss_accuracy" in disc
 
 
+@pytest.mark.slow
 def test_chamfer_and_navigation_tables(dslr_runs):
     from diffslam.experiments.dslr.evaluation import evaluate_dslr_chamfer, write_dslr_chamfer_tables
     from diffslam.experiments.dslr.navigation import navigate_dslr, write_navigation_table

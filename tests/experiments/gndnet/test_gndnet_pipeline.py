@@ -94,6 +94,7 @@ def tiny_params(tmp_path_factory) -> Params:
                                   "slam": {"icp": {"iterations": 3}}})
 
 
+@pytest.mark.slow
 def test_train_evaluate_and_table1(tiny_params, tmp_path):
     files = []
     for variant in ("baseline", "slam"):
@@ -121,6 +122,7 @@ def test_slam_gradient_check_reports_zero_only_for_hard_selection(tiny_params, t
     assert json.loads((tmp_path / "grad.json").read_text())["data"]["set"] == "kitti"
 
 
+@pytest.mark.slow
 def test_gndnet_resume_is_identical_to_an_uninterrupted_run(tiny_params, tmp_path, monkeypatch):
     straight = train_gndnet(tiny_params, "slam", 0, tmp_path / "a").curves
     original = GndNetTask.batches
@@ -144,6 +146,7 @@ def test_gndnet_resume_is_identical_to_an_uninterrupted_run(tiny_params, tmp_pat
     pd.testing.assert_frame_equal(straight[cols], resumed[cols])
 
 
+@pytest.mark.slow
 def test_commands_train_evaluate_table1(tiny_params, tmp_path):
     params_file = tmp_path / "params.yaml"
     params_file.write_text(yaml.safe_dump(tiny_params.model_dump()))

@@ -45,7 +45,7 @@ class IcpParams(Section):
         "pixels; range-image normals) or 'projective' (the target pixel a source point projects into, needs "
         "the projection). Default 'nearest': on the synthetic kitti set's static points, scan pairs 1-2 m "
         "apart, it lands 1-8 cm from the true motion after 10-20 iterations, 'projective' 18-50 cm (projective "
-        "pairs do better on large rotations, >= 0.3 rad, of a sparse room: tests/test_slam_icp.py)",
+        "pairs do better on large rotations, >= 0.3 rad, of a sparse room: tests/slam/test_icp.py)",
     )
     normal_neighbours: int = Field(20, ge=3, description="k of the k-nearest-neighbour PCA normals (clouds)")
 

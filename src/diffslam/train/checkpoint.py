@@ -3,41 +3,85 @@
 A run folder holds `checkpoint.pt` (everything to resume after the last finished epoch: model,
 optimiser, scheduler, curves so far, run identity) and, when the run is complete, `model.pt`
 (the final model's weights and the run's metadata, what evaluation loads).
+
+A checkpoint may come from anywhere (a shared run folder, a download), so it is never unpickled with
+code execution: files are read with `torch.load(weights_only=True)`, which rebuilds only tensors and
+plain containers and refuses any other object. The metadata (`meta`, `identity`, `curves`) is stored as
+JSON text inside the file, so it is plain data by construction and readable without torch.
 """
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import torch
 
 from diffslam.atomic import atomic_path
-from diffslam.errors import DataError
+from diffslam.errors import DataError, ParamsError
 
 CHECKPOINT = "checkpoint.pt"
 FINAL_MODEL = "model.pt"
+JSON_KEYS = ("meta", "identity", "curves")
+"""Top-level entries stored as JSON text (metadata); the others (state dicts) are stored as tensors."""
+_JSON_INDEX = "__json_keys__"
 
 
 def save(obj: dict, path: str | Path) -> Path:
-    """torch.save `obj` to `path` atomically."""
+    """torch.save `obj` to `path` atomically, its `JSON_KEYS` entries as JSON text."""
+    payload = {k: json.dumps(v) if k in JSON_KEYS else v for k, v in obj.items()}
+    payload[_JSON_INDEX] = [k for k in obj if k in JSON_KEYS]
     with atomic_path(path) as tmp:
-        torch.save(obj, tmp)
+        torch.save(payload, tmp)
     return Path(path)
 
 
 def load(path: str | Path, device: torch.device | str | None = None) -> dict:
     """Load a checkpoint or final model saved by `save`, tensors onto `device` (None: where they were saved);
-    `DataError` if missing or corrupt."""
+    `DataError` if missing, corrupt, or holding anything but tensors and plain data (never executed)."""
     path = Path(path)
     if not path.is_file():
         raise DataError(f"{path}: no such checkpoint")
     try:
-        return torch.load(path, map_location=device, weights_only=False)
-    except Exception as err:  # torch raises many types for a corrupt file
-        raise DataError(f"{path}: not a readable checkpoint ({err})") from None
+        obj = torch.load(path, map_location=device, weights_only=True)
+    except Exception as err:  # torch raises many types for a corrupt or refused file
+        reason = (str(err).strip().splitlines() or [type(err).__name__])[0]
+        raise DataError(f"{path}: not a readable checkpoint of diffslam (refused: {reason})") from None
+    if not isinstance(obj, dict):
+        raise DataError(f"{path}: not a checkpoint of diffslam (holds a {type(obj).__name__}, not a dict)")
+    try:
+        for key in obj.pop(_JSON_INDEX, []):
+            obj[key] = json.loads(obj[key])
+    except (KeyError, TypeError, json.JSONDecodeError) as err:
+        raise DataError(f"{path}: malformed checkpoint metadata ({err!r})") from None
+    return obj
 
 
 def load_model_state(run_dir: str | Path, device: torch.device | str | None = None) -> tuple[dict, dict]:
     """(state_dict, meta) of a finished run's `model.pt`."""
-    obj = load(Path(run_dir) / FINAL_MODEL, device)
+    path = Path(run_dir) / FINAL_MODEL
+    obj = load(path, device)
+    if not isinstance(obj.get("state_dict"), dict) or not isinstance(obj.get("meta"), dict):
+        raise DataError(f"{path}: not a final model (needs 'state_dict' and 'meta')")
     return obj["state_dict"], obj["meta"]
+
+
+def _flatten(obj: object, prefix: str = "") -> dict[str, object]:
+    if isinstance(obj, dict):
+        out: dict[str, object] = {}
+        for key, value in obj.items():
+            out.update(_flatten(value, f"{prefix}{key}."))
+        return out
+    return {prefix[:-1]: obj}
+
+
+def check_resume_identity(stored: dict, requested: dict, path: str | Path) -> None:
+    """`ParamsError` naming every key whose value differs between a checkpoint's run identity (seed, use_slam,
+    training params) and the one asked to resume: an optimiser state or schedule of other parameters would
+    silently continue the old run under the new run's name. Compared as JSON, as the checkpoint stores it."""
+    old, new = _flatten(stored), _flatten(json.loads(json.dumps(requested)))
+    differing = sorted(k for k in old.keys() | new.keys() if old.get(k, "<absent>") != new.get(k, "<absent>"))
+    if differing:
+        changes = ", ".join(f"{k} {old.get(k, '<absent>')!r} (asked {new.get(k, '<absent>')!r})" for k in differing)
+        raise ParamsError(f"{path}: cannot resume, the checkpoint was written with other parameters: {changes}; "
+                          "resume with the same parameters or train without --resume")

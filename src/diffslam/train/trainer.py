@@ -22,7 +22,6 @@ from tqdm import tqdm
 
 from diffslam import precision
 from diffslam.config.training import TrainingParams
-from diffslam.errors import ParamsError
 from diffslam.train import checkpoint, distributed
 from diffslam.train.curves import curves_frame, write_curves
 from diffslam.train.schedule import build_optimiser, is_slam_epoch, slam_epochs
@@ -121,7 +120,7 @@ def fit(
     """Train `task.model` for `training.epochs` epochs into `out_dir`.
 
     use_slam: False for the baseline (never a SLAM epoch); True adds gamma * L_slam on the schedule's epochs.
-    resume:   continue after the last epoch in `out_dir/checkpoint.pt` (same seed and use_slam required);
+    resume:   continue after the last epoch in `out_dir/checkpoint.pt` (same seed, use_slam, training params);
               on CPU the result is identical to an uninterrupted run. Without it an existing run is overwritten.
     curves_path: where the per-epoch CSV goes (default `out_dir/curves.csv`); rewritten after every epoch.
     meta:     stored with the final model (e.g. the params needed to rebuild it for evaluation).
@@ -141,9 +140,7 @@ def fit(
     ckpt_path = out_dir / checkpoint.CHECKPOINT
     if resume and ckpt_path.is_file():
         state = checkpoint.load(ckpt_path, next(task.model.parameters()).device)
-        if (state["identity"]["seed"], state["identity"]["use_slam"]) != (seed, use_slam):
-            raise ParamsError(f"{ckpt_path}: checkpoint is of seed {state['identity']['seed']}, use_slam "
-                              f"{state['identity']['use_slam']}; asked to resume seed {seed}, use_slam {use_slam}")
+        checkpoint.check_resume_identity(state["identity"], identity, ckpt_path)
         task.model.load_state_dict(state["model"])
         optimiser.load_state_dict(state["optimiser"])
         scheduler.load_state_dict(state["scheduler"])

@@ -154,3 +154,26 @@ def test_prepare_imports_real_sets(tmp_path):
     seq = open_set(tmp_path / "bench", "ard16").load("3")
     np.testing.assert_allclose(seq.static[..., :3], xyz, atol=1e-6)  # real points keep their exact xyz
     assert len(open_set(tmp_path / "bench", "kitti").load("05")) == 2
+
+
+def test_a_failed_prepare_keeps_the_valid_set(tmp_path):
+    _kitti_tree(tmp_path / "kitti")
+    kitti = {"source": "kitti", "path": str(tmp_path / "kitti"), "splits": {"test": ["05"]}, "frames": {"test": 2}}
+    params = {"data": {"root": str(tmp_path / "bench"), "kitti": kitti}}
+    (tmp_path / "p.yaml").write_text(yaml.safe_dump(params))
+    prepare(load_params(tmp_path / "p.yaml").data, ("kitti",))
+    before = {p.name: p.read_bytes() for p in (tmp_path / "bench" / "kitti").iterdir()}
+    # a source that does not exist: refused before anything is touched, naming the key
+    params["data"]["kitti"]["path"] = str(tmp_path / "nowhere")
+    (tmp_path / "p.yaml").write_text(yaml.safe_dump(params))
+    with pytest.raises(DataError, match=r"nowhere: no such folder of kitti data \(data.kitti.path"):
+        prepare(load_params(tmp_path / "p.yaml").data, ("kitti",))
+    # a source that fails half-way (a truncated scan): the old set stays, no half-built folder is left
+    params["data"]["kitti"]["path"] = str(tmp_path / "kitti")
+    (tmp_path / "p.yaml").write_text(yaml.safe_dump(params))
+    (tmp_path / "kitti" / "sequences" / "05" / "velodyne" / "000001.bin").write_bytes(b"\0" * 10)
+    with pytest.raises(DataError, match="000001.bin: truncated"):
+        prepare(load_params(tmp_path / "p.yaml").data, ("kitti",))
+    assert {p.name: p.read_bytes() for p in (tmp_path / "bench" / "kitti").iterdir()} == before
+    assert sorted(p.name for p in (tmp_path / "bench").iterdir()) == ["kitti"]
+    assert len(open_set(tmp_path / "bench", "kitti").load("05")) == 2

@@ -1,12 +1,15 @@
 """Building the benchmark described by params `data`: simulate (or import) each set into `root/<set>/`.
 
-A set's meta.json is removed before its sequences are (re)written and written again last, so a killed
-`prepare` leaves a set that `open_set` refuses rather than one that looks complete.
+A set is built in a hidden folder beside the old one (`root/.<set>.building`), its meta.json written last, and
+swapped in only when complete: a failed or killed `prepare` (a missing source, a corrupt file, an interrupt)
+leaves the previous set as it was. Imported sets' source folders are checked before anything is simulated.
 """
 
 from __future__ import annotations
 
 import logging
+import os
+import shutil
 import zlib
 from pathlib import Path
 
@@ -18,6 +21,7 @@ from diffslam.data.grid import GridSpec
 from diffslam.data.importers import import_sequence
 from diffslam.data.sim.lidar import projection_of
 from diffslam.data.sim.world import simulate_sequence
+from diffslam.data.validate import require_dir
 
 log = logging.getLogger(__name__)
 
@@ -48,29 +52,58 @@ def _meta(data: DataParams, set_name: str, sp: SetParams, frames: dict[str, int]
     }
 
 
+def check_source(set_name: str, sp: SetParams) -> None:
+    """`DataError` naming the key and folder when an imported set's source folder is missing."""
+    if sp.source == "synthetic":
+        return
+    for split in sp.splits:
+        folder = sp.split_paths.get(split, sp.path)
+        key = f"data.{set_name}.split_paths.{split}" if split in sp.split_paths else f"data.{set_name}.path"
+        require_dir(folder, f"folder of {sp.source} data ({key}, source '{sp.source}')")
+
+
+def _swap_in(build_dir: Path, set_dir: Path) -> None:
+    """Replace `set_dir` by the complete `build_dir` (the old set is moved aside, then removed)."""
+    old = set_dir.with_name(f".{set_dir.name}.old")
+    shutil.rmtree(old, ignore_errors=True)
+    if set_dir.exists():
+        os.replace(set_dir, old)
+    os.replace(build_dir, set_dir)
+    shutil.rmtree(old, ignore_errors=True)
+
+
 def prepare_set(data: DataParams, set_name: str) -> Path:
-    """Build one set under `data.root`; returns its folder."""
+    """Build one set under `data.root`, beside the existing one, and swap it in when complete; returns its folder."""
     sp = data.set_params(set_name)
+    check_source(set_name, sp)
     set_dir = Path(data.root) / set_name
-    set_dir.mkdir(parents=True, exist_ok=True)
-    (set_dir / "meta.json").unlink(missing_ok=True)
-    frames: dict[str, int] = {}
-    for split, names in sp.splits.items():
-        for name in names:
-            if name in frames:
-                continue
-            if sp.source == "synthetic":
-                seq = _synthetic(data, set_name, sp, split, name)
-            else:
-                seq = import_sequence(sp, split, name, GridSpec(**data.grid.model_dump()))
-            save_sequence(set_dir / f"{name}.npz", seq, store_xyz=sp.source != "synthetic")
-            frames[name] = len(seq)
-            log.info("wrote %s (%d frames)", set_dir / f"{name}.npz", len(seq))
-    write_meta(set_dir, _meta(data, set_name, sp, frames))
-    log.info("wrote %s", set_dir / "meta.json")
+    build_dir = set_dir.with_name(f".{set_name}.building")
+    shutil.rmtree(build_dir, ignore_errors=True)
+    build_dir.mkdir(parents=True)
+    try:
+        frames: dict[str, int] = {}
+        for split, names in sp.splits.items():
+            for name in names:
+                if name in frames:
+                    continue
+                if sp.source == "synthetic":
+                    seq = _synthetic(data, set_name, sp, split, name)
+                else:
+                    seq = import_sequence(sp, split, name, GridSpec(**data.grid.model_dump()))
+                save_sequence(build_dir / f"{name}.npz", seq, store_xyz=sp.source != "synthetic")
+                frames[name] = len(seq)
+                log.info("built %s (%d frames)", set_dir / f"{name}.npz", len(seq))
+        write_meta(build_dir, _meta(data, set_name, sp, frames))
+    except BaseException:
+        shutil.rmtree(build_dir, ignore_errors=True)
+        raise
+    _swap_in(build_dir, set_dir)
+    log.info("wrote %s", set_dir)
     return set_dir
 
 
 def prepare(data: DataParams, sets: tuple[str, ...] = SET_NAMES) -> list[Path]:
-    """Build every set of `sets` (all three by default)."""
+    """Build every set of `sets` (all three by default); every imported set's source is checked first."""
+    for name in sets:
+        check_source(name, data.set_params(name))
     return [prepare_set(data, name) for name in sets]

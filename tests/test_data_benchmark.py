@@ -80,10 +80,14 @@ def test_incomplete_set_is_refused(tiny, tmp_path):
         open_set(tmp_path, "ard16").load("3")
 
 
-def test_rebuilding_invalidates_the_set_first(tiny, monkeypatch):
-    """A prepare killed mid-set leaves no meta.json, so the set reads as absent, not complete."""
+def test_a_killed_rebuild_keeps_the_previous_set(tiny, monkeypatch):
+    """A prepare killed mid-set builds beside the old set: the old one still opens, unchanged, and no
+    half-built folder is left."""
     data, _ = tiny
     import diffslam.data.prepare as prep
+
+    set_dir = open_set(data.root, "ard16").path
+    before = {p.name: p.read_bytes() for p in set_dir.iterdir()}
 
     def killed(*args, **kwargs):
         raise KeyboardInterrupt
@@ -91,11 +95,13 @@ def test_rebuilding_invalidates_the_set_first(tiny, monkeypatch):
     monkeypatch.setattr(prep, "save_sequence", killed)
     with pytest.raises(KeyboardInterrupt):
         prep.prepare_set(data, "ard16")
-    with pytest.raises(DataError, match="no such file"):
-        open_set(data.root, "ard16")
+    assert {p.name: p.read_bytes() for p in set_dir.iterdir()} == before
+    assert not any(p.name.startswith(".") for p in set_dir.parent.iterdir())
     monkeypatch.undo()
+    (set_dir / "stale.npz").write_bytes(b"left from another configuration")
     prep.prepare_set(data, "ard16")
     assert open_set(data.root, "ard16").split("test") == ["3"]
+    assert not (set_dir / "stale.npz").exists()
 
 
 def test_params_errors_name_the_key(tmp_path):

@@ -1,9 +1,10 @@
 """Reading one LiDAR scan from disk as (N, 4) float32 x, y, z, intensity, whatever its file format.
 
 Formats: KITTI velodyne `.bin` (float32 x, y, z, reflectance records of 16 bytes), `.npy` ((N, >= 3) floats;
-a missing 4th column reads as intensity 0), `.ply` and `.pcd` (through Open3D; intensity 0, or the red
-channel of the colours where present). Every problem (missing file, truncated `.bin`, wrong shape or dtype,
-NaN/inf, an empty scan) is a `DataError` naming the file.
+a missing 4th column reads as intensity 0), `.ply` and `.pcd` (through Open3D, once their header has been checked
+against their body by `diffslam.data.cloud_headers`; intensity 0, or the red channel of the colours where present).
+Every problem (missing file, truncated file, wrong shape or dtype, NaN/inf, an empty scan) is a `DataError` naming
+the file.
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from diffslam.data.cloud_headers import pcd_point_count, ply_vertex_count
 from diffslam.data.validate import check_points, load_npy, require_file
 from diffslam.errors import DataError
 
@@ -44,10 +46,14 @@ def read_open3d(path: str | Path) -> np.ndarray:
     import open3d as o3d
 
     path = require_file(path, "scan file")
-    cloud = o3d.io.read_point_cloud(str(path))
+    announced = ply_vertex_count(path) if path.suffix.lower() == ".ply" else pcd_point_count(path)
+    if announced == 0:
+        raise DataError(f"{path}: empty scan (the header announces no points)")
+    cloud = o3d.io.read_point_cloud(str(path), format=path.suffix.lower()[1:], remove_nan_points=False,
+                                    remove_infinite_points=False)
     xyz = np.asarray(cloud.points)
-    if len(xyz) == 0:
-        raise DataError(f"{path}: empty scan (no points, or not a readable point cloud)")
+    if len(xyz) != announced:
+        raise DataError(f"{path}: the header announces {announced} points, but {len(xyz)} could be read")
     intensity = np.asarray(cloud.colors)[:, :1] if cloud.has_colors() else np.zeros((len(xyz), 1))
     return check_points(np.concatenate((xyz, intensity), axis=1), path)
 

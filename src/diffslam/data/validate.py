@@ -8,6 +8,10 @@ import numpy as np
 
 from diffslam.errors import DataError
 
+MAX_COORDINATE = 1e9
+"""Largest |x|, |y|, |z| (m) a point may have: beyond any survey coordinate, and far enough from float32's
+limit (3.4e38) that squared distances between points stay finite."""
+
 
 def require_file(path: str | Path, what: str = "file") -> Path:
     """`path` as a Path; `DataError` if it is not an existing file."""
@@ -47,7 +51,15 @@ def check_points(points: np.ndarray, source: str | Path, min_columns: int = 4) -
     bad = ~np.isfinite(points[:, :4]).all(axis=1)
     if bad.any():
         raise DataError(f"{source}: {int(bad.sum())} point(s) hold NaN or inf (first at row {int(np.argmax(bad))})")
-    return np.ascontiguousarray(points[:, :4], dtype=np.float32)
+    far = (np.abs(points[:, :3]) > MAX_COORDINATE).any(axis=1)
+    if far.any():
+        raise DataError(f"{source}: {int(far.sum())} point(s) lie beyond {MAX_COORDINATE:.0e} m (first at row "
+                        f"{int(np.argmax(far))}); coordinates must be metres")
+    with np.errstate(over="ignore"):
+        out = np.ascontiguousarray(points[:, :4], dtype=np.float32)
+    if not np.isfinite(out).all():
+        raise DataError(f"{source}: values beyond the float32 range (intensity or coordinates)")
+    return out
 
 
 def check_shape(array: np.ndarray, shape: tuple, source: str | Path, what: str) -> np.ndarray:

@@ -106,3 +106,67 @@ def test_bad_files_give_one_line_errors(tmp_path, monkeypatch, capsys, problem):
     code, _, err = _run(monkeypatch, capsys, "register", bad, good)
     assert code == 2
     assert err.count("\n") == 1 and str(bad) in err and err.startswith("diffslam: error:")
+
+
+def _one_line_error(monkeypatch, capsys, *args) -> str:
+    code, _, err = _run(monkeypatch, capsys, *args)
+    assert code == 2 and err.startswith("diffslam: error:") and err.count("\n") == 1, err
+    return err
+
+
+def _trajectory(tmp_path, name, n=5, edit=None) -> str:
+    rows = np.stack([_motion(0.05 * i, [i, 0.1 * i * i, 0])[:3].reshape(-1) for i in range(n)])
+    lines = [" ".join(f"{v:.9f}" for v in row) for row in rows]
+    if edit:
+        edit(lines)
+    (tmp_path / name).write_text("\n".join(lines) + "\n")
+    return str(tmp_path / name)
+
+
+def test_traj_metrics_errors_name_the_file_and_line(tmp_path, monkeypatch, capsys):
+    ref = _trajectory(tmp_path, "ref.txt")
+
+    def skew(lines):
+        lines[2] = "1.999 " + lines[2].split(" ", 1)[1]
+
+    def cut(lines):
+        lines[3] = lines[3].rsplit(" ", 2)[0]
+
+    err = _one_line_error(monkeypatch, capsys, "traj-metrics", _trajectory(tmp_path, "skew.txt", edit=skew), ref)
+    assert "skew.txt: line 3: not a rigid transform" in err
+    err = _one_line_error(monkeypatch, capsys, "traj-metrics", _trajectory(tmp_path, "cut.txt", edit=cut), ref)
+    assert "cut.txt: line 4: 10 numbers, a kitti pose has 12" in err
+    err = _one_line_error(monkeypatch, capsys, "traj-metrics", _trajectory(tmp_path, "short.txt", n=3), ref)
+    assert "short.txt has 3 poses but" in err and "ref.txt has 5" in err
+    (tmp_path / "q.tum").write_text("0 1 2 3 0 0 0 1\n1 1 2 3 0 0 0 2\n")
+    err = _one_line_error(monkeypatch, capsys, "traj-metrics", tmp_path / "q.tum", tmp_path / "q.tum",
+                          "--format", "tum")
+    assert "q.tum: line 2: quaternion of norm 2" in err
+
+
+@pytest.mark.parametrize(("voxel", "message"), [("1e-9", "--voxel 1e-09 is too small for"), ("-1", "--voxel: must"),
+                                                ("nan", "--voxel: must")])
+def test_bad_voxel_sizes_are_refused(tmp_path, monkeypatch, capsys, voxel, message):
+    np.save(tmp_path / "a.npy", _scene(20))
+    err = _one_line_error(monkeypatch, capsys, "register", tmp_path / "a.npy", tmp_path / "a.npy", "--voxel", voxel)
+    assert message in err
+
+
+@pytest.mark.parametrize(("values", "message"), [
+    ([1.999, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0], "transform: not a rigid transform"),
+    ([np.nan] + [0.0] * 15, "the transform holds NaN or inf"),
+    ([-1.0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0], "det R = -1"),
+])
+def test_a_non_rigid_init_is_refused(tmp_path, monkeypatch, capsys, values, message):
+    np.save(tmp_path / "a.npy", _scene(20))
+    np.savetxt(tmp_path / "init.txt", np.array(values)[None])
+    err = _one_line_error(monkeypatch, capsys, "register", tmp_path / "a.npy", tmp_path / "a.npy",
+                          "--init", tmp_path / "init.txt")
+    assert f"{tmp_path / 'init.txt'}: " in err and message in err
+
+
+def test_chamfer_names_the_file_of_points_beyond_float32(tmp_path, monkeypatch, capsys):
+    np.save(tmp_path / "a.npy", _scene(20))
+    np.save(tmp_path / "big.npy", np.full((20, 3), 1e39))
+    err = _one_line_error(monkeypatch, capsys, "chamfer", tmp_path / "a.npy", tmp_path / "big.npy")
+    assert "big.npy: 20 point(s) lie beyond" in err

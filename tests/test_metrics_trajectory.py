@@ -84,3 +84,24 @@ def test_tum_file_reads_as_poses(tmp_path):
     poses = read_poses(path, "tum")
     assert poses.shape == (2, 4, 4)
     assert np.allclose(poses[0, :3, 3], [1, 2, 3]) and np.allclose(poses[1, :2, :2], [[0, -1], [1, 0]])
+
+
+def test_non_rigid_poses_are_data_errors_and_rounded_ones_are_projected():
+    skew = _line(5)
+    skew[2, 0, 0] = 1.999
+    with pytest.raises(DataError, match="estimate: pose 2: not a rigid transform"):
+        ate(skew, _line(5))
+    with pytest.raises(DataError, match="est.txt: pose 2: not a rigid transform"):
+        rpe(skew, _line(5), names=("est.txt", "ref.txt"))
+    rounded = _line(5)
+    rounded[:, :3, :3] = np.round(np.stack([_yaw_pose(0.3, [0, 0, 0])[:3, :3]] * 5), 4)
+    assert ate(rounded, rounded, "none")["rot"]["max"] == pytest.approx(0.0, abs=1e-6)
+
+
+def test_kitti_file_skips_comments_and_names_bad_lines(tmp_path):
+    path = tmp_path / "t.txt"
+    path.write_text("# a comment\n\n" + " ".join(map(str, np.eye(4)[:3].ravel())) + "\n1 2 x 4 5 6 7 8 9 10 11 12\n")
+    with pytest.raises(DataError, match=r"t.txt: line 4: not numbers"):
+        read_poses(path)
+    path.write_text(" ".join(map(str, np.eye(4)[:3].ravel())) + "\n")
+    assert read_poses(path).shape == (1, 4, 4)

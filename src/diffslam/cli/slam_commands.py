@@ -23,9 +23,9 @@ from diffslam.cli.app import app
 from diffslam.config import DEFAULT_PARAMS, load_params
 from diffslam.config.slam import SlamParams
 from diffslam.data.scan_io import FORMATS, read_scan
-from diffslam.errors import DataError
+from diffslam.errors import DataError, ParamsError
 from diffslam.metrics.chamfer import chamfer_distance
-from diffslam.metrics.trajectory import read_poses, trajectory_report, write_kitti_poses
+from diffslam.metrics.trajectory import read_poses, rigid_poses, trajectory_report, write_kitti_poses
 from diffslam.slam.icp import icp
 from diffslam.slam.odometry import odometry_sequence
 
@@ -38,12 +38,27 @@ def _slam_params(path: Path) -> SlamParams:
     return load_params(path).slam if path.is_file() else SlamParams()
 
 
+MAX_VOXELS_PER_AXIS = 2**20
+"""Open3D indexes voxels with int32 per axis; a voxel this much smaller than the scan's extent is refused."""
+
+
+def _check_voxel(voxel: float) -> float:
+    """`--voxel` as given; `ParamsError` unless it is a finite number >= 0."""
+    if not np.isfinite(voxel) or voxel < 0:
+        raise ParamsError(f"--voxel: must be a finite size in metres >= 0 (0: no downsampling), got {voxel}")
+    return voxel
+
+
 def _read_scan(path: Path, voxel: float = 0.0, min_points: int = 6) -> np.ndarray:
     """(N, 3) float64 points of a scan file (`diffslam.data.scan_io`), all-zero points dropped, optionally
     voxel-downsampled; `DataError` naming the file when missing, malformed or too small."""
     points = read_scan(path)[:, :3].astype(np.float64)
     points = points[np.abs(points).sum(1) > 0]
-    if voxel > 0 and len(points):
+    if _check_voxel(voxel) > 0 and len(points):
+        extent = float(np.ptp(points, axis=0).max())
+        if extent / voxel > MAX_VOXELS_PER_AXIS:
+            raise ParamsError(f"--voxel {voxel:g} is too small for {path}: its extent of {extent:.3g} m would span "
+                              f"more than {MAX_VOXELS_PER_AXIS} voxels")
         cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
         points = np.asarray(cloud.voxel_down_sample(voxel).points)
     if len(points) < min_points:
@@ -52,17 +67,22 @@ def _read_scan(path: Path, voxel: float = 0.0, min_points: int = 6) -> np.ndarra
 
 
 def _read_transform(path: Path) -> np.ndarray:
-    """A 4 x 4 transform from a text (16 or 12 numbers) or .npy file."""
+    """A rigid 4 x 4 transform from a text (16 or 12 numbers) or .npy file; `DataError` naming the file when
+    it is unreadable, of another size, not finite or not rigid (see `diffslam.metrics.trajectory.rigid_poses`)."""
     if not path.is_file():
         raise DataError(f"{path}: no such transform file")
     try:
-        values = np.load(path) if path.suffix == ".npy" else np.loadtxt(path, ndmin=1)
-    except (ValueError, OSError) as err:
+        values = np.load(path, allow_pickle=False) if path.suffix == ".npy" else np.loadtxt(path, ndmin=1)
+        values = np.asarray(values, dtype=np.float64).reshape(-1)
+    except (ValueError, TypeError, OSError, EOFError, UnicodeDecodeError) as err:
         raise DataError(f"{path}: not a readable transform: {err}") from None
-    values = np.asarray(values, dtype=np.float64).reshape(-1)
-    if values.size not in (12, 16) or not np.isfinite(values).all():
-        raise DataError(f"{path}: expected 12 or 16 finite numbers (a 3 x 4 or 4 x 4 transform), got {values.size}")
-    return np.vstack((values.reshape(-1, 4)[:3], [0, 0, 0, 1]))
+    if values.size not in (12, 16):
+        raise DataError(f"{path}: expected 12 or 16 numbers (a 3 x 4 or 4 x 4 transform), got {values.size}")
+    if not np.isfinite(values).all():
+        raise DataError(f"{path}: the transform holds NaN or inf")
+    rows = values.reshape(-1, 4)
+    return rigid_poses(np.vstack((rows, [0, 0, 0, 1]))[None] if len(rows) == 3 else rows[None], str(path),
+                       ["transform"])[0]
 
 
 def _tensor(points: np.ndarray) -> torch.Tensor:
@@ -128,7 +148,7 @@ def traj_metrics(
         raise DataError(f"--format: unknown trajectory format '{fmt}' (kitti, tum)")
     if align not in ("se3", "sim3", "origin", "none"):
         raise DataError(f"--align: unknown alignment '{align}' (se3, sim3, origin, none)")
-    report = trajectory_report(read_poses(est, fmt), read_poses(ref, fmt), align, delta)
+    report = trajectory_report(read_poses(est, fmt), read_poses(ref, fmt), align, delta, (str(est), str(ref)))
     typer.echo(json.dumps(report, indent=2))
 
 

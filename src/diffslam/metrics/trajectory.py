@@ -3,6 +3,10 @@
 Trajectories are (T, 4, 4) arrays of poses (sensor to world), associated by index. Statistics are evo's
 rmse, mean, median, std, min, max; translation in metres, rotation in degrees.
 APE: E_i = inv(P_est_i) P_ref_i after alignment; RPE: the error of the relative motions `delta` frames apart.
+
+Every pose must be rigid: a rotation part within `ROTATION_TOL` of orthonormal with determinant +1 (rounding
+in a text file) is projected onto the nearest rotation, anything further is a `DataError` naming the file (or
+the trajectory) and the line (or pose); evo itself would fail deep inside on such a pose.
 """
 
 from __future__ import annotations
@@ -15,29 +19,53 @@ import numpy as np
 from evo.core import metrics
 from evo.core.geometry import GeometryException
 from evo.core.trajectory import PosePath3D
-from evo.tools import file_interface
 
+from diffslam.data.validate import MAX_COORDINATE
 from diffslam.errors import DataError
 
 Alignment = Literal["se3", "sim3", "origin", "none"]
 STATISTICS = ("rmse", "mean", "median", "std", "min", "max")
+ROTATION_TOL = 1e-3
+"""Largest |R^T R - I| (max entry) and |det R - 1| of a pose that is taken as a rounded rotation."""
+
+
+def rigid_poses(poses: np.ndarray, name: str, labels: list[str] | None = None) -> np.ndarray:
+    """(T, 4, 4) float64 copies of `poses` with their rotations projected onto SO(3); `DataError` naming `name`
+    and the pose's label (default "pose i") when one is not finite, not rigid or too far away."""
+    poses = np.array(poses, dtype=np.float64)
+    if poses.ndim != 3 or poses.shape[1:] != (4, 4):
+        raise DataError(f"{name}: expected (T, 4, 4) poses, got shape {poses.shape}")
+    labels = labels or [f"pose {i}" for i in range(len(poses))]
+    bad = ~np.isfinite(poses).all(axis=(1, 2))
+    if bad.any():
+        raise DataError(f"{name}: {labels[int(np.argmax(bad))]}: poses hold NaN or inf")
+    far = np.abs(poses[:, :3, 3]).max(axis=1, initial=0) > MAX_COORDINATE
+    if far.any():
+        raise DataError(f"{name}: {labels[int(np.argmax(far))]}: position beyond {MAX_COORDINATE:.0e} m")
+    rot = poses[:, :3, :3]
+    gram = np.abs(np.transpose(rot, (0, 2, 1)) @ rot - np.eye(3)).max(axis=(1, 2), initial=0)
+    det = np.linalg.det(rot) if len(rot) else np.zeros(0)
+    row = np.abs(poses[:, 3] - [0, 0, 0, 1]).max(axis=1, initial=0)
+    bad = (gram > ROTATION_TOL) | (np.abs(det - 1) > ROTATION_TOL) | (row > 0)
+    if bad.any():
+        i = int(np.argmax(bad))
+        raise DataError(f"{name}: {labels[i]}: not a rigid transform (|R^T R - I| = {gram[i]:.3g}, det R = "
+                        f"{det[i]:.6g}, last row {poses[i, 3].tolist()})")
+    u, _, vt = np.linalg.svd(rot)
+    poses[:, :3, :3] = u @ vt
+    return poses
 
 
 def _path(poses: np.ndarray, name: str) -> PosePath3D:
-    poses = np.asarray(poses, dtype=np.float64)
-    if poses.ndim != 3 or poses.shape[1:] != (4, 4):
-        raise DataError(f"{name}: expected (T, 4, 4) poses, got shape {poses.shape}")
-    if not np.isfinite(poses).all():
-        raise DataError(f"{name}: poses hold NaN or inf")
-    return PosePath3D(poses_se3=list(poses))
+    return PosePath3D(poses_se3=list(rigid_poses(poses, name)))
 
 
-def _pair(est: np.ndarray, ref: np.ndarray) -> tuple[PosePath3D, PosePath3D]:
-    est_path, ref_path = _path(est, "estimate"), _path(ref, "reference")
+def _pair(est: np.ndarray, ref: np.ndarray, names: tuple[str, str]) -> tuple[PosePath3D, PosePath3D]:
+    est_path, ref_path = _path(est, names[0]), _path(ref, names[1])
     if est_path.num_poses != ref_path.num_poses:
-        raise DataError(f"estimate has {est_path.num_poses} poses but reference has {ref_path.num_poses}")
+        raise DataError(f"{names[0]} has {est_path.num_poses} poses but {names[1]} has {ref_path.num_poses}")
     if est_path.num_poses < 2:
-        raise DataError("trajectories need at least 2 poses")
+        raise DataError(f"{names[0]}, {names[1]}: trajectories need at least 2 poses")
     return est_path, ref_path
 
 
@@ -61,9 +89,14 @@ def align(est: PosePath3D, ref: PosePath3D, alignment: Alignment) -> PosePath3D:
     return est
 
 
-def ate(est: np.ndarray, ref: np.ndarray, align_mode: Alignment = "se3") -> dict[str, dict[str, float]]:
-    """Absolute trajectory error: {'trans': stats in m, 'rot': stats in deg} after `align_mode` alignment."""
-    est_path, ref_path = _pair(est, ref)
+NAMES = ("estimate", "reference")
+
+
+def ate(est: np.ndarray, ref: np.ndarray, align_mode: Alignment = "se3",
+        names: tuple[str, str] = NAMES) -> dict[str, dict[str, float]]:
+    """Absolute trajectory error: {'trans': stats in m, 'rot': stats in deg} after `align_mode` alignment.
+    `names` (e.g. the files) name the trajectories in errors."""
+    est_path, ref_path = _pair(est, ref, names)
     est_path = align(est_path, ref_path, align_mode)
     out = {}
     for key, relation in (("trans", metrics.PoseRelation.translation_part),
@@ -74,9 +107,10 @@ def ate(est: np.ndarray, ref: np.ndarray, align_mode: Alignment = "se3") -> dict
     return out
 
 
-def rpe(est: np.ndarray, ref: np.ndarray, delta: int = 1) -> dict[str, dict[str, float]]:
+def rpe(est: np.ndarray, ref: np.ndarray, delta: int = 1,
+        names: tuple[str, str] = NAMES) -> dict[str, dict[str, float]]:
     """Relative pose error over pairs `delta` frames apart: {'trans': stats in m, 'rot': stats in deg}."""
-    est_path, ref_path = _pair(est, ref)
+    est_path, ref_path = _pair(est, ref, names)
     if delta < 1 or delta >= est_path.num_poses:
         raise DataError(f"RPE delta {delta} must be in [1, {est_path.num_poses - 1}]")
     out = {}
@@ -88,10 +122,11 @@ def rpe(est: np.ndarray, ref: np.ndarray, delta: int = 1) -> dict[str, dict[str,
     return out
 
 
-def trajectory_report(est: np.ndarray, ref: np.ndarray, align_mode: Alignment = "se3", delta: int = 1) -> dict:
+def trajectory_report(est: np.ndarray, ref: np.ndarray, align_mode: Alignment = "se3", delta: int = 1,
+                      names: tuple[str, str] = NAMES) -> dict:
     """Flat JSON-ready summary: ate_rmse_m, rpe_trans_rmse_m, rpe_rot_rmse_deg and every other statistic,
     named `{ate|ate_rot|rpe_trans|rpe_rot}_{statistic}_{m|deg}`."""
-    a, r = ate(est, ref, align_mode), rpe(est, ref, delta)
+    a, r = ate(est, ref, align_mode, names), rpe(est, ref, delta, names)
     out: dict[str, float | str | int] = {"align": align_mode, "delta": delta, "poses": len(est)}
     for prefix, stats, unit in (("ate", a["trans"], "m"), ("ate_rot", a["rot"], "deg"),
                                 ("rpe_trans", r["trans"], "m"), ("rpe_rot", r["rot"], "deg")):
@@ -99,20 +134,62 @@ def trajectory_report(est: np.ndarray, ref: np.ndarray, align_mode: Alignment = 
     return out
 
 
+def _tum_rows_to_poses(rows: np.ndarray, path: Path, lines: list[int]) -> np.ndarray:
+    """t x y z qx qy qz qw rows -> (T, 4, 4); `DataError` naming the line of a quaternion that is not unit."""
+    q = rows[:, 4:8]
+    norm = np.linalg.norm(q, axis=1)
+    bad = np.abs(norm - 1) > ROTATION_TOL
+    if bad.any():
+        i = int(np.argmax(bad))
+        raise DataError(f"{path}: line {lines[i]}: quaternion of norm {norm[i]:.6g}, not a unit quaternion")
+    x, y, z, w = (q / norm[:, None]).T
+    poses = np.tile(np.eye(4), (len(rows), 1, 1))
+    poses[:, :3, :3] = np.stack([
+        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], -1),
+        np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], -1),
+        np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], -1)], 1)
+    poses[:, :3, 3] = rows[:, 1:4]
+    return poses
+
+
 def read_poses(path: str | Path, fmt: Literal["kitti", "tum"] = "kitti") -> np.ndarray:
-    """Read a KITTI (12 numbers a line) or TUM (t x y z qx qy qz qw) trajectory file -> (T, 4, 4)."""
+    """Read a KITTI (12 numbers a line: the 3 x 4 pose, row-major) or TUM (t x y z qx qy qz qw) trajectory file
+    -> (T, 4, 4) rigid poses. Blank lines and lines starting with '#' are skipped; any other problem is a
+    `DataError` naming the file and the line."""
     path = Path(path)
     if not path.is_file():
         raise DataError(f"{path}: no such trajectory file")
+    if fmt not in ("kitti", "tum"):
+        raise DataError(f"{path}: unknown trajectory format '{fmt}' (kitti, tum)")
     try:
-        traj = (file_interface.read_kitti_poses_file(str(path)) if fmt == "kitti"
-                else file_interface.read_tum_trajectory_file(str(path)))
-    except Exception as err:  # evo raises its own FileInterfaceException and numpy errors
-        raise DataError(f"{path}: not a valid {fmt} trajectory file: {err}") from None
-    poses = np.stack(traj.poses_se3) if traj.num_poses else np.zeros((0, 4, 4))
-    if len(poses) == 0 or not np.isfinite(poses).all():
-        raise DataError(f"{path}: no poses, or poses with NaN/inf")
-    return poses
+        text = path.read_text()
+    except (OSError, UnicodeDecodeError) as err:
+        raise DataError(f"{path}: not a readable text file ({err})") from None
+    width = 12 if fmt == "kitti" else 8
+    rows, lines = [], []
+    for number, line in enumerate(text.splitlines(), start=1):
+        words = line.split()
+        if not words or words[0].startswith("#"):
+            continue
+        if len(words) != width:
+            raise DataError(f"{path}: line {number}: {len(words)} numbers, a {fmt} pose has {width}")
+        try:
+            values = [float(w) for w in words]
+        except ValueError:
+            raise DataError(f"{path}: line {number}: not numbers ({line.strip()[:60]!r})") from None
+        if not np.isfinite(values).all():
+            raise DataError(f"{path}: line {number}: NaN or inf")
+        rows.append(values)
+        lines.append(number)
+    if not rows:
+        raise DataError(f"{path}: no poses")
+    table = np.array(rows)
+    if fmt == "kitti":
+        poses = np.tile(np.eye(4), (len(rows), 1, 1))
+        poses[:, :3] = table.reshape(-1, 3, 4)
+    else:
+        poses = _tum_rows_to_poses(table, path, lines)
+    return rigid_poses(poses, str(path), [f"line {n}" for n in lines])
 
 
 def write_kitti_poses(path: str | Path, poses: np.ndarray) -> None:

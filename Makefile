@@ -4,23 +4,36 @@ PYTHON ?= python3
 VENV ?= .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-stamp
+# The whole resolved environment, every package pinned (refresh with `make lock`; README: installing without it).
+LOCK := requirements.lock
+TORCH := torch==2.13.0
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 export DVC_NO_ANALYTICS := 1
 export PATH := $(abspath $(BIN)):$(PATH)
 
-.PHONY: install repro test lint bench clean-venv
+.PHONY: install lock repro test lint bench clean-venv
 
 install: $(STAMP)
 
 # Open3D needs libusb-1.0 at import time; install the Debian package when the library is missing.
 # torch==2.13.0 first: a CPU build lies on disk, and an unpinned torch would pull a multi-GB CUDA build.
-$(STAMP): pyproject.toml
+# Then the lock's exact versions, then the package itself without resolving anything more (--no-deps).
+$(STAMP): pyproject.toml $(LOCK)
 	@ldconfig -p | grep -q 'libusb-1.0.so' || { $(SUDO) apt-get update -qq && $(SUDO) apt-get install -y -qq libusb-1.0-0; }
 	@[ -x $(BIN)/python ] || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
-	$(BIN)/python -m pip install -q torch==2.13.0
-	$(BIN)/python -m pip install -q -e '.[dev]'
+	$(BIN)/python -m pip install -q $(TORCH)
+	$(BIN)/python -m pip install -q -r $(LOCK)
+	$(BIN)/python -m pip install -q --no-deps -e .
 	@touch $(STAMP)
+
+# Re-resolve pyproject.toml's dependencies (and the dev extra) to their newest releases, torch held at $(TORCH)
+# (the CPU build pip finds on this machine), and rewrite the lock; pip-tools runs in the venv, outside the lock.
+lock:
+	@[ -x $(BIN)/python ] || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install -q pip-tools
+	CUSTOM_COMPILE_COMMAND='make lock' $(BIN)/pip-compile --quiet --upgrade --extra dev --strip-extras \
+		--allow-unsafe --no-emit-index-url --no-emit-find-links -c <(echo '$(TORCH)') -o $(LOCK) pyproject.toml
 
 repro: $(STAMP)
 	$(BIN)/dvc repro

@@ -146,3 +146,44 @@ def test_cli_reports_bad_input_in_one_line(tmp_path, monkeypatch, capsys):
         err = capsys.readouterr().err
         assert err.startswith("diffslam: error: ") and err.count("\n") == 1
         assert expected in err
+
+
+def _copy_set(tiny, tmp_path):
+    src = open_set(tiny[0].root, "ard16").path
+    (tmp_path / "ard16").mkdir()
+    for file in src.iterdir():
+        (tmp_path / "ard16" / file.name).write_bytes(file.read_bytes())
+    return tmp_path / "ard16"
+
+
+def test_a_truncated_npz_in_a_valid_set_is_a_data_error(tiny, tmp_path):
+    set_dir = _copy_set(tiny, tmp_path)
+    whole = (set_dir / "3.npz").read_bytes()
+    for cut in (len(whole) // 2, len(whole) - 100, 200):
+        (set_dir / "3.npz").write_bytes(whole[:cut])
+        with pytest.raises(DataError, match=r"3.npz: cannot read sequence"):
+            open_set(tmp_path, "ard16").load("3")
+        with pytest.raises(DataError, match=r"3.npz: cannot read"):
+            open_set(tmp_path, "ard16").load_poses("3")
+
+
+@pytest.mark.parametrize(("key", "value", "message"), [
+    ("dyn_range", np.nan, r"3.npz: 'dyn_range' holds NaN or inf"),
+    ("sta_range", np.inf, r"3.npz: 'sta_range' holds NaN or inf"),
+    ("poses", None, r"3.npz: 'poses' is \(2, 3, 4\)"),
+    ("labels", "text", r"3.npz: 'labels' has dtype <U4"),
+])
+def test_bad_arrays_inside_an_npz_name_the_file_and_key(tiny, tmp_path, key, value, message):
+    set_dir = _copy_set(tiny, tmp_path)
+    with np.load(set_dir / "3.npz") as z:
+        arrays = {k: z[k] for k in z.files}
+    if key == "poses":
+        arrays[key] = arrays[key][:, :3]
+    elif value == "text":
+        arrays[key] = np.full(arrays[key].shape, "text")
+    else:
+        arrays[key] = arrays[key].copy()
+        arrays[key].flat[5] = value
+    np.savez(set_dir / "3.npz", **arrays)
+    with pytest.raises(DataError, match=message):
+        open_set(tmp_path, "ard16").load("3")

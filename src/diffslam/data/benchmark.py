@@ -16,6 +16,7 @@ also store `dyn_xyz`, `sta_xyz` (T, H, W, 3) float32, since real points do not l
 from __future__ import annotations
 
 import json
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -29,6 +30,10 @@ from diffslam.data.projection import SphericalProjection
 from diffslam.errors import DataError
 
 FORMAT_VERSION = 1
+NPZ_ERRORS = (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile)
+"""What numpy raises for a missing, truncated or malformed .npz (pickled members are refused, never loaded)."""
+FINITE_KEYS = ("dyn_range", "sta_range", "dyn_xyz", "sta_xyz")
+"""Stored arrays that must be finite (poses and elevation are NaN where unknown)."""
 
 
 @dataclass
@@ -120,16 +125,25 @@ class BenchmarkSet:
             raise DataError(f"{self.path}: set '{self.name}' has no sequence '{name}'")
         file = self.path / f"{name}.npz"
         try:
-            with np.load(file) as z:
+            with np.load(file, allow_pickle=False) as z:
                 arrays = {k: z[k] for k in z.files}
-        except (OSError, ValueError, KeyError) as err:
-            raise DataError(f"{file}: cannot read sequence: {err}") from None
+        except NPZ_ERRORS as err:
+            raise DataError(f"{file}: cannot read sequence ({type(err).__name__}: {err})") from None
         h, w = self.projection.height, self.projection.width
-        shape = (self.frames[name], h, w)
-        for key in ("dyn_range", "dyn_intensity", "sta_range", "sta_intensity", "labels"):
-            if key not in arrays or arrays[key].shape != shape:
-                got = arrays[key].shape if key in arrays else "missing"
+        n = self.frames[name]
+        shapes = {key: (n, h, w) for key in ("dyn_range", "dyn_intensity", "sta_range", "sta_intensity", "labels")}
+        shapes.update(poses=(n, 4, 4), elevation=(n, None, None))  # a GndNet import keeps its files' grid
+        shapes.update({key: (n, h, w, 3) for key in ("dyn_xyz", "sta_xyz") if key in arrays})
+        for key, shape in shapes.items():
+            got = arrays[key].shape if key in arrays else "missing"
+            fits = got != "missing" and len(got) == len(shape)
+            if not fits or any(s not in (None, g) for s, g in zip(shape, got, strict=True)):
                 raise DataError(f"{file}: '{key}' is {got}, expected shape {shape}")
+            if not np.issubdtype(arrays[key].dtype, np.number):
+                raise DataError(f"{file}: '{key}' has dtype {arrays[key].dtype}, expected numbers")
+        for key in FINITE_KEYS:
+            if key in arrays and not np.isfinite(arrays[key]).all():
+                raise DataError(f"{file}: '{key}' holds NaN or inf")
         return arrays
 
     def load_poses(self, name: str) -> np.ndarray:
@@ -138,10 +152,13 @@ class BenchmarkSet:
             raise DataError(f"{self.path}: set '{self.name}' has no sequence '{name}'")
         file = self.path / f"{name}.npz"
         try:
-            with np.load(file) as z:
-                return z["poses"]
-        except (OSError, ValueError, KeyError) as err:
-            raise DataError(f"{file}: cannot read poses: {err}") from None
+            with np.load(file, allow_pickle=False) as z:
+                poses = z["poses"]
+        except NPZ_ERRORS as err:
+            raise DataError(f"{file}: cannot read poses ({type(err).__name__}: {err})") from None
+        if poses.shape != (self.frames[name], 4, 4) or not np.issubdtype(poses.dtype, np.number):
+            raise DataError(f"{file}: 'poses' is {poses.shape} {poses.dtype}, expected ({self.frames[name]}, 4, 4)")
+        return poses
 
     def load(self, name: str, max_frames: int | None = None) -> Sequence:
         """Read sequence `name` of this set, its first `max_frames` frames only if given (the others are not
@@ -176,12 +193,13 @@ def open_set(root: str | Path, set_name: str) -> BenchmarkSet:
         projection = SphericalProjection(tuple(sensor["elevation_deg"]), int(sensor["width"]))
         splits = {k: list(v) for k, v in meta["splits"].items()}
         frames = {k: int(v) for k, v in meta["frames"].items()}
-    except (json.JSONDecodeError, KeyError, TypeError, ValueError) as err:
+        grid_spec = GridSpec(**grid)
+    except (json.JSONDecodeError, UnicodeDecodeError, KeyError, TypeError, ValueError, AttributeError) as err:
         raise DataError(f"{meta_file}: malformed set metadata ({err!r})") from None
     missing = [n for n in frames if not (path / f"{n}.npz").is_file()]
     if missing:
         raise DataError(f"{path}: incomplete set, sequence files missing: {missing}")
-    return BenchmarkSet(path, set_name, projection, GridSpec(**grid), splits, frames, meta)
+    return BenchmarkSet(path, set_name, projection, grid_spec, splits, frames, meta)
 
 
 __all__ = ["BenchmarkSet", "Sequence", "open_set", "organise", "save_sequence", "write_meta"]

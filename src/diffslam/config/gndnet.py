@@ -9,10 +9,12 @@ from __future__ import annotations
 
 from typing import Literal
 
-from pydantic import Field, model_validator
+from pydantic import Field, field_validator, model_validator
+from pydantic_core import PydanticCustomError
 
 from diffslam.config.base import Section
-from diffslam.config.training import OptimiserParams, TrainingParams
+from diffslam.config.data import SET_NAMES
+from diffslam.config.training import OptimiserParams, TrainingParams, require_slam_epoch
 
 
 class GndNetGridParams(Section):
@@ -91,3 +93,13 @@ class GndNetParams(Section):
     selection: GndNetSelectionParams = GndNetSelectionParams()
     slam: GndNetSlamParams = GndNetSlamParams()
     training: TrainingParams = Field(default_factory=_default_training)
+
+    @field_validator("dataset")
+    @classmethod
+    def _known_set(cls, value: str) -> str:
+        if value not in SET_NAMES:
+            raise PydanticCustomError("unknown_set", "unknown set '{value}' (known: {known})",
+                                      {"value": value, "known": ", ".join(SET_NAMES)})
+        return value
+
+    _slam_epoch = field_validator("training")(require_slam_epoch)

@@ -11,6 +11,7 @@ from __future__ import annotations
 from typing import Literal
 
 from pydantic import Field
+from pydantic_core import PydanticCustomError
 
 from diffslam.config.base import Section
 
@@ -37,3 +38,14 @@ class TrainingParams(Section):
     gamma: float = Field(1.0, ge=0)
     batch_size: int = Field(2, ge=1)
     optimiser: OptimiserParams = OptimiserParams()
+
+
+def require_slam_epoch(training: TrainingParams) -> TrainingParams:
+    """`training` unchanged; a validation error when its schedule has no SLAM epoch (warm-up as long as the run),
+    for the sections whose "slam" variant is trained with it: that variant would train exactly as the baseline."""
+    if training.warmup_epochs >= training.epochs:
+        raise PydanticCustomError(
+            "no_slam_epoch", "warmup_epochs ({warmup}) >= epochs ({epochs}): the slam variant would have no SLAM "
+            "epoch and train exactly as the baseline; set warmup_epochs below epochs",
+            {"warmup": training.warmup_epochs, "epochs": training.epochs})
+    return training

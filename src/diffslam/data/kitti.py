@@ -8,6 +8,8 @@ for the left camera; `calib.txt`'s `Tr` (velodyne to camera) brings them into th
 
 from __future__ import annotations
 
+import io
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -51,15 +53,26 @@ def to_frame_labels(semantic: np.ndarray) -> np.ndarray:
     return out
 
 
+def _text(path: Path) -> str:
+    try:
+        return path.read_text()
+    except (OSError, UnicodeDecodeError) as err:
+        raise DataError(f"{path}: not a readable text file ({err})") from None
+
+
 def read_calib_tr(path: str | Path) -> np.ndarray:
     """(4, 4) velodyne-to-camera transform `Tr` from a KITTI `calib.txt`."""
     path = require_file(path, "calibration file")
-    for line in path.read_text().splitlines():
+    for number, line in enumerate(_text(path).splitlines(), start=1):
         key, _, values = line.partition(":")
         if key.strip() == "Tr":
-            numbers = np.array(values.split(), dtype=float)
+            try:
+                numbers = np.array(values.split(), dtype=float)
+            except ValueError:
+                raise DataError(f"{path}: line {number}: Tr holds something other than numbers") from None
             if numbers.size != 12:
                 raise DataError(f"{path}: Tr has {numbers.size} numbers, expected 12")
+            check_finite(numbers, path, "Tr")
             tr = np.eye(4)
             tr[:3] = numbers.reshape(3, 4)
             return tr
@@ -70,9 +83,13 @@ def read_poses(poses_path: str | Path, calib_path: str | Path) -> np.ndarray:
     """(T, 4, 4) velodyne-to-world poses from KITTI camera poses (3 x 4 row-major per line) and `Tr`."""
     poses_path = require_file(poses_path, "poses file")
     try:
-        rows = np.loadtxt(poses_path, ndmin=2)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)  # numpy's "input contained no data": refused below
+            rows = np.loadtxt(io.StringIO(_text(poses_path)), ndmin=2)
     except ValueError as err:
         raise DataError(f"{poses_path}: not a table of numbers ({err})") from None
+    if rows.size == 0:
+        raise DataError(f"{poses_path}: no poses")
     if rows.shape[1] != 12:
         raise DataError(f"{poses_path}: {rows.shape[1]} numbers per line, expected 12")
     check_finite(rows, poses_path, "poses")

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import logging
+import warnings
 from pathlib import Path
 from typing import Annotated
 
@@ -72,7 +73,9 @@ def _read_transform(path: Path) -> np.ndarray:
     if not path.is_file():
         raise DataError(f"{path}: no such transform file")
     try:
-        values = np.load(path, allow_pickle=False) if path.suffix == ".npy" else np.loadtxt(path, ndmin=1)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)  # numpy's "input contained no data": refused below
+            values = np.load(path, allow_pickle=False) if path.suffix == ".npy" else np.loadtxt(path, ndmin=1)
         values = np.asarray(values, dtype=np.float64).reshape(-1)
     except (ValueError, TypeError, OSError, EOFError, UnicodeDecodeError) as err:
         raise DataError(f"{path}: not a readable transform: {err}") from None
@@ -127,8 +130,9 @@ def odometry_command(
     if len(files) < 2:
         raise DataError(f"{scans_dir}: {len(files)} scan files ({', '.join(FORMATS)}); odometry needs 2")
     config = _slam_params(params)
-    scans = (_tensor(_read_scan(f, voxel)) for f in tqdm(files, desc="odometry", unit="scan"))
-    poses = np.stack([p.double().numpy() for p in odometry_sequence(scans, config=config)])
+    with tqdm(files, desc="odometry", unit="scan") as bar:  # closed before an error is printed
+        scans = (_tensor(_read_scan(f, voxel)) for f in bar)
+        poses = np.stack([p.double().numpy() for p in odometry_sequence(scans, config=config)])
     with atomic_path(out) as tmp:
         write_kitti_poses(tmp, poses)
     log.info("wrote %d poses to %s", len(poses), out)

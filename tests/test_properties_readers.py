@@ -19,8 +19,12 @@ from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
 from diffslam.data.benchmark import open_set
+from diffslam.data.dslr_format import load_dslr_block
+from diffslam.data.gndnet_format import load_gndnet_frames
+from diffslam.data.grid import GridSpec
 from diffslam.data.kitti import read_calib_tr, read_label
 from diffslam.data.kitti import read_poses as read_kitti_camera_poses
+from diffslam.data.projection import SphericalProjection
 from diffslam.data.scan_io import read_scan
 from diffslam.errors import DataError
 from diffslam.metrics.trajectory import read_poses
@@ -225,3 +229,42 @@ def test_any_meta_json_bytes(tiny_set, content):
             open_set(root, "s")
         except DataError as err:
             assert str(err).startswith(str(root / "s")), str(err)
+
+
+BLOCKS = hnp.arrays(st.sampled_from([np.float32, np.float64, np.int16, "<U2"]),
+                    st.one_of(st.just((2, 4, 8, 4)), st.just((2, 2, 4, 8)), st.just((1, 4, 8, 4)),
+                              hnp.array_shapes(min_dims=0, max_dims=4, min_side=0, max_side=4)))
+
+
+@BOUNDED
+@given(BLOCKS, BLOCKS)
+def test_any_dslr_block_pair(static, dynamic):
+    projection = SphericalProjection.uniform(4, 2.0, -2.0, 8)
+    with tempfile.TemporaryDirectory() as folder:
+        root = Path(folder)
+        np.save(root / "s3.npy", static)
+        np.save(root / "d3.npy", dynamic)
+        try:
+            seq = load_dslr_block(root, "3", projection, GridSpec())
+        except DataError as err:
+            assert str(err).startswith(str(root)), str(err)
+            return
+        assert seq.dynamic.shape[1:] == (4, 8, 5) and np.isfinite(seq.dynamic).all() and np.isfinite(seq.static).all()
+
+
+@BOUNDED
+@given(ARRAYS, st.one_of(ARRAYS, hnp.arrays(np.float64, st.just((100, 100)), elements=NUMBERS)))
+def test_any_gndnet_frame(points, elevation):
+    with tempfile.TemporaryDirectory() as folder:
+        root = Path(folder)
+        (root / "reduced_velo").mkdir()
+        (root / "gnd_labels").mkdir()
+        np.save(root / "reduced_velo" / "000000.npy", points)
+        np.save(root / "gnd_labels" / "000000.npy", elevation)
+        try:
+            frames = load_gndnet_frames(root)
+        except DataError as err:
+            assert str(err).startswith(str(root)), str(err)
+            return
+        assert np.isfinite(frames[0].points).all() and frames[0].elevation.shape == (100, 100)
+        assert np.isfinite(frames[0].elevation).all()

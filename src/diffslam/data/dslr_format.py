@@ -30,8 +30,9 @@ def block_files(root: str | Path, name: str) -> tuple[Path, Path]:
     return require_file(root / f"s{index}.npy", "DSLR block"), require_file(root / f"d{index}.npy", "DSLR block")
 
 
+@np.errstate(over="ignore", invalid="ignore")  # values beyond float32 become inf, refused at the end
 def block_to_images(block: np.ndarray, projection: SphericalProjection, source: Path) -> np.ndarray:
-    """(N, H, W, 5) float32 images from a block in either layout."""
+    """(N, H, W, 5) float32 images from a block in either layout; `DataError` naming `source` unless finite."""
     h, w = projection.height, projection.width
     if block.ndim == 4 and block.shape[1:] == (h, w, 4):
         xyz, intensity = block[..., :3].astype(np.float32), block[..., 3].astype(np.float32)
@@ -44,12 +45,11 @@ def block_to_images(block: np.ndarray, projection: SphericalProjection, source: 
     else:
         raise DataError(f"{source}: block of shape {block.shape}, expected (N, {h}, {w}, 4) or (N, 2, {h}, {w}) "
                         "(set the set's sensor beams/width to the data's)")
-    check_finite(xyz, source, "block")
     out = np.empty((*xyz.shape[:-1], 5), np.float32)
     out[..., :3] = xyz
     out[..., 3] = np.linalg.norm(xyz, axis=-1)
     out[..., 4] = intensity
-    return out
+    return check_finite(out, source, "block (beyond float32's range)")
 
 
 def load_dslr_block(root: str | Path, name: str, projection: SphericalProjection, grid: GridSpec,
@@ -59,8 +59,11 @@ def load_dslr_block(root: str | Path, name: str, projection: SphericalProjection
     try:
         static = np.load(static_file, mmap_mode="r", allow_pickle=False)[:limit]
         dynamic = np.load(dynamic_file, mmap_mode="r", allow_pickle=False)[:limit]
-    except (OSError, ValueError) as err:
+    except (OSError, ValueError, EOFError, IndexError) as err:  # IndexError: a 0-d array
         raise DataError(f"{static_file.parent}: unreadable DSLR block '{name}' ({err})") from None
+    for file, block in ((static_file, static), (dynamic_file, dynamic)):
+        if not np.issubdtype(block.dtype, np.number) or np.issubdtype(block.dtype, np.complexfloating):
+            raise DataError(f"{file}: block of dtype {block.dtype}, expected real numbers")
     if len(static) != len(dynamic):
         raise DataError(f"{dynamic_file}: {len(dynamic)} scans, but {static_file.name} has {len(static)}")
     sta = block_to_images(np.asarray(static), projection, static_file)

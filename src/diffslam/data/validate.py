@@ -72,7 +72,9 @@ def check_shape(array: np.ndarray, shape: tuple, source: str | Path, what: str) 
 
 
 def check_finite(array: np.ndarray, source: str | Path, what: str) -> np.ndarray:
-    """`DataError` if `array` holds NaN or inf."""
+    """`DataError` if `array` is not of real numbers or holds NaN or inf."""
+    if not np.issubdtype(array.dtype, np.number) or np.issubdtype(array.dtype, np.complexfloating):
+        raise DataError(f"{source}: {what} of dtype {array.dtype}, expected real numbers")
     if not np.isfinite(array).all():
         raise DataError(f"{source}: {what} holds NaN or inf")
     return array

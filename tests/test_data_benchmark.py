@@ -1,7 +1,9 @@
 """prepare -> open_set -> Sequence: the on-disk format, its completeness rule, and the CLI's error handling."""
 
 import json
+import os
 import sys
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -187,3 +189,32 @@ def test_bad_arrays_inside_an_npz_name_the_file_and_key(tiny, tmp_path, key, val
     np.savez(set_dir / "3.npz", **arrays)
     with pytest.raises(DataError, match=message):
         open_set(tmp_path, "ard16").load("3")
+
+
+def test_a_swap_killed_between_its_renames_is_undone_by_the_next_prepare(tiny, monkeypatch):
+    data, _ = tiny
+    import diffslam.data.prepare as prep
+
+    set_dir = open_set(data.root, "ard16").path
+    before = {p.name: p.read_bytes() for p in set_dir.iterdir()}
+    renames = []
+
+    def killed_after_first(src, dst):
+        if renames:
+            raise KeyboardInterrupt
+        renames.append(src)
+        os.replace(src, dst)
+
+    monkeypatch.setattr(prep, "os", SimpleNamespace(replace=killed_after_first))  # prepare's renames only
+    with pytest.raises(KeyboardInterrupt):
+        prep.prepare_set(data, "ard16")
+    monkeypatch.undo()
+    assert not set_dir.exists()  # the old set is aside, the new one not yet in place
+
+    def killed(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(prep, "save_sequence", killed)
+    with pytest.raises(KeyboardInterrupt):
+        prep.prepare_set(data, "ard16")  # fails too, but first puts the old set back
+    assert {p.name: p.read_bytes() for p in set_dir.iterdir()} == before

@@ -62,9 +62,13 @@ def check_source(set_name: str, sp: SetParams) -> None:
         require_dir(folder, f"folder of {sp.source} data ({key}, source '{sp.source}')")
 
 
+def _aside(set_dir: Path) -> Path:
+    return set_dir.with_name(f".{set_dir.name}.old")
+
+
 def _swap_in(build_dir: Path, set_dir: Path) -> None:
     """Replace `set_dir` by the complete `build_dir` (the old set is moved aside, then removed)."""
-    old = set_dir.with_name(f".{set_dir.name}.old")
+    old = _aside(set_dir)
     shutil.rmtree(old, ignore_errors=True)
     if set_dir.exists():
         os.replace(set_dir, old)
@@ -77,6 +81,8 @@ def prepare_set(data: DataParams, set_name: str) -> Path:
     sp = data.set_params(set_name)
     check_source(set_name, sp)
     set_dir = Path(data.root) / set_name
+    if _aside(set_dir).is_dir() and not set_dir.exists():  # a swap killed between its two renames
+        os.replace(_aside(set_dir), set_dir)
     build_dir = set_dir.with_name(f".{set_name}.building")
     shutil.rmtree(build_dir, ignore_errors=True)
     build_dir.mkdir(parents=True)

@@ -47,12 +47,25 @@ class IcpParams(Section):
         "apart, it lands 1-8 cm from the true motion after 10-20 iterations, 'projective' 18-50 cm (projective "
         "pairs do better on large rotations, >= 0.3 rad, of a sparse room: tests/test_slam_icp.py)",
     )
+    window: int = Field(
+        1, ge=1, description="k of the projective association's k x k pixel window (odd): each source point "
+        "takes the nearest valid target point among the k x k pixels around the one it projects into "
+        "(1: that pixel only, the classic projective ICP)",
+    )
+    organised_normals: Literal["differences", "window"] = Field(
+        "differences",
+        description="normals of organised scans: 'differences' (cross product of the right and lower "
+        "neighbour's differences) or 'window' (PCA over the normal_window x normal_window pixels)",
+    )
+    normal_window: int = Field(5, ge=3, description="k of the k x k window of the 'window' normals (odd)")
     normal_neighbours: int = Field(20, ge=3, description="k of the k-nearest-neighbour PCA normals (clouds)")
 
     @model_validator(mode="after")
     def _lambda_order(self) -> IcpParams:
         if self.lambda_min > self.lambda_max:
             raise ValueError("lambda_min must not exceed lambda_max")
+        if self.window % 2 == 0 or self.normal_window % 2 == 0:
+            raise ValueError("window and normal_window must be odd (a window centred on a pixel)")
         return self
 
 

@@ -1,9 +1,12 @@
 """Data association for ICP: which target point each (transformed) source point is paired with.
 
-Two kinds, built once per target scan and queried every iteration:
+Kinds, built once per target scan and queried every iteration:
 - `NearestNeighbourIndex`: unorganised clouds, a KD-tree (scipy's cKDTree) over the target's valid points;
 - `ProjectiveIndex`: organised range images, the source point is projected into the target's pixel grid
-  with a `SphericalProjection` and paired with the target point in that pixel.
+  with a `SphericalProjection` and paired with the target point in that pixel;
+- `WindowIndex`: organised range images, the source point is projected likewise and paired with the nearest
+  valid target point in the k x k pixel window around that pixel (azimuth wraps, beams do not): as cheap as
+  projection and fully vectorised in torch, but robust to the pixel shifts of noisy or moving scans.
 Indices carry no gradient; the caller gathers target points and normals with them, which do.
 """
 
@@ -67,8 +70,8 @@ class ProjectiveIndex:
         self._lo = float(sorted_el[0]) - spacing
         self._hi = float(sorted_el[-1]) + spacing
 
-    def associate(self, query: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """query: (B, N, 3) source points in the target frame -> (indices (B, N) into H*W, found (B, N))."""
+    def pixels(self, query: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """query: (B, N, 3) points in the target frame -> (row (B, N), column (B, N) int64, inside (B, N))."""
         with torch.no_grad():
             q = query.detach()
             planar = torch.hypot(q[..., 0], q[..., 1])
@@ -77,9 +80,57 @@ class ProjectiveIndex:
             col = torch.floor((1.0 - az / math.pi) * 0.5 * self.width).long().clamp_(0, self.width - 1)
             row = self._rows[torch.searchsorted(self._mid.to(el.dtype), el.contiguous())]
             inside = (el >= self._lo) & (el <= self._hi) & ((planar > 0) | (q[..., 2] != 0))
-            idx = row * self.width + col
-            found = inside & torch.gather(self.valid, 1, idx)
-        return idx, found
+        return row, col, inside
+
+    def associate(self, query: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """query: (B, N, 3) source points in the target frame -> (indices (B, N) into H*W, found (B, N))."""
+        row, col, inside = self.pixels(query)
+        idx = row * self.width + col
+        return idx, inside & torch.gather(self.valid, 1, idx)
+
+
+class WindowIndex:
+    """Nearest valid target point within `max_distance` among the k x k target pixels centred on the pixel a
+    source point projects into, for organised targets flattened to (B, H*W, 3).
+
+    Rows beyond the image are empty, columns wrap around in azimuth. Candidates are gathered as one
+    (B, N, k*k) block per query, so the search costs k*k gathers per point and no Python loop; k = 1 is
+    `ProjectiveIndex` plus the distance gate. Indices carry no gradient.
+    """
+
+    def __init__(self, target: torch.Tensor, valid: torch.Tensor, projection: SphericalProjection,
+                 window: int, max_distance: float):
+        """target: (B, H*W, 3) metres; valid: (B, H*W) bool; window: odd k >= 1."""
+        self.pixel = ProjectiveIndex(valid, projection)
+        self.target = target.detach()
+        self.valid = valid.detach()
+        self.max_distance = max_distance
+        r = window // 2
+        dev = target.device
+        d = torch.arange(-r, r + 1, device=dev)
+        self._drow = d.repeat_interleave(len(d))  # (k*k,) row offsets
+        self._dcol = d.repeat(len(d))  # (k*k,) column offsets
+        self.height = valid.shape[1] // projection.width
+
+    def associate(self, query: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """query: (B, N, 3) source points in the target frame -> (indices (B, N) into H*W, found (B, N))."""
+        row, col, inside = self.pixel.pixels(query)
+        width = self.pixel.width
+        with torch.no_grad():
+            rows = row[..., None] + self._drow  # (B, N, k*k)
+            cols = (col[..., None] + self._dcol) % width
+            on_image = (rows >= 0) & (rows < self.height) & inside[..., None]
+            cand = rows.clamp(0, self.height - 1) * width + cols
+            B, N, K = cand.shape
+            flat = cand.reshape(B, N * K)
+            pts = torch.gather(self.target, 1, flat[..., None].expand(B, N * K, 3)).reshape(B, N, K, 3)
+            d2 = (pts - query.detach()[:, :, None]).square_().sum(-1)
+            ok = on_image & torch.gather(self.valid, 1, flat).reshape(B, N, K)
+            d2.masked_fill_(~ok, float("inf"))
+            best, arg = d2.min(-1)
+            idx = torch.gather(cand, -1, arg[..., None])[..., 0]
+            found = best < self.max_distance**2
+        return torch.where(found, idx, torch.zeros_like(idx)), found
 
 
 def organise(points: torch.Tensor, projection: SphericalProjection) -> torch.Tensor:

@@ -22,8 +22,8 @@ from diffslam.config.slam import IcpParams, SlamParams
 from diffslam.data.projection import SphericalProjection
 from diffslam.errors import DataError
 from diffslam.slam import se3
-from diffslam.slam.association import NearestNeighbourIndex, ProjectiveIndex
-from diffslam.slam.normals import pca_normals, range_image_normals
+from diffslam.slam.association import NearestNeighbourIndex, ProjectiveIndex, WindowIndex
+from diffslam.slam.normals import pca_normals, range_image_normals, window_normals
 from diffslam.slam.torch_neighbours import TorchNearestNeighbourIndex
 
 MIN_CORRESPONDENCES = 6.0  # a 6-DoF solve needs at least six (weighted) correspondences
@@ -48,7 +48,7 @@ class _Target:
 
     packed: torch.Tensor  # (B * M, 7)
     size: int  # M
-    index: NearestNeighbourIndex | TorchNearestNeighbourIndex | ProjectiveIndex
+    index: NearestNeighbourIndex | TorchNearestNeighbourIndex | ProjectiveIndex | WindowIndex
 
     def gather(self, idx: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         """(B, N) indices into M -> (points (B, N, 3), normals (B, N, 3), weights (B, N))."""
@@ -82,8 +82,12 @@ def check_scans(points: torch.Tensor, weights: torch.Tensor | None, name: str) -
 def _prepare_target(points, weights, params: IcpParams, projection) -> _Target:
     valid = point_validity(points, weights)
     organised = points.ndim == 4
-    normals, normal_ok = (range_image_normals(points, valid) if organised
-                          else pca_normals(points, valid, params.normal_neighbours))
+    if not organised:
+        normals, normal_ok = pca_normals(points, valid, params.normal_neighbours)
+    elif params.organised_normals == "window":
+        normals, normal_ok = window_normals(points, valid, params.normal_window)
+    else:
+        normals, normal_ok = range_image_normals(points, valid)
     B = points.shape[0]
     flat = points.reshape(B, -1, 3)
     normals = normals.reshape(B, -1, 3)
@@ -93,7 +97,8 @@ def _prepare_target(points, weights, params: IcpParams, projection) -> _Target:
         if (projection.height, projection.width) != tuple(points.shape[1:3]):
             raise DataError(f"projection is {projection.height} x {projection.width} but the scans are "
                             f"{points.shape[1]} x {points.shape[2]}")
-        index = ProjectiveIndex(ok, projection)
+        index = (ProjectiveIndex(ok, projection) if params.window == 1
+                 else WindowIndex(flat, ok, projection, params.window, params.max_distance))
     else:
         nearest = NearestNeighbourIndex if flat.device.type == "cpu" else TorchNearestNeighbourIndex  # GPU: torch
         index = nearest(flat, ok, params.max_distance)

@@ -1,8 +1,9 @@
 """Surface normals of LiDAR scans, differentiable with respect to the points.
 
-Two sources: the neighbouring pixels of an organised range image (cross product of the horizontal and
-vertical differences), and principal component analysis of the k nearest neighbours of an unorganised
-cloud. Normals are unit vectors with arbitrary sign (point-to-plane residuals do not depend on it); a
+Three sources: the neighbouring pixels of an organised range image (cross product of the horizontal and
+vertical differences), principal component analysis (PCA) of the k x k pixel window of an organised range
+image (`window_normals`: robust to range noise, no search, box sums), and PCA of the k nearest neighbours of an
+unorganised cloud. Normals are unit vectors with arbitrary sign (point-to-plane residuals do not depend on it); a
 validity mask marks points whose normal could not be formed.
 """
 
@@ -56,21 +57,32 @@ def knn_indices(points: np.ndarray, valid: np.ndarray, k: int, workers: int = 1)
     return out
 
 
+def _cross(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
+    """Cross product of (..., 3) vectors written out (several times faster on CPU than `linalg.cross`)."""
+    ax, ay, az = a.unbind(-1)
+    bx, by, bz = b.unbind(-1)
+    return torch.stack((ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx), dim=-1)
+
+
 def smallest_eigenvector(cov: torch.Tensor) -> torch.Tensor:
     """(..., 3, 3) symmetric PSD matrices -> (..., 3) unit eigenvectors of the smallest eigenvalue.
 
     Closed form (trigonometric eigenvalues, then the largest cross product of two rows of C - lambda I),
-    several times faster than a batched `eigh` on many small matrices. No gradient is intended here.
+    several times faster than a batched `eigh` on many small matrices; determinant and cross products are
+    written out element-wise (faster on CPU than `det` / `linalg.cross` on many tiny matrices). No gradient
+    is intended here.
     """
     eye = torch.eye(3, dtype=cov.dtype, device=cov.device)
     q = torch.diagonal(cov, dim1=-2, dim2=-1).sum(-1) / 3
     shifted = cov - q[..., None, None] * eye
     p = torch.sqrt((shifted * shifted).sum((-1, -2)) / 6).clamp_min(1e-30)
-    r = (torch.linalg.det(shifted / p[..., None, None]) / 2).clamp(-1, 1)
+    (a, b, c), (_, e, f), (_, _, i) = (row.unbind(-1) for row in (shifted / p[..., None, None]).unbind(-2))
+    det = a * (e * i - f * f) - b * (b * i - c * f) + c * (b * f - c * e)
+    r = (det / 2).clamp(-1, 1)
     lam = q + 2 * p * torch.cos(torch.acos(r) / 3 + 2 * torch.pi / 3)
     m = cov - lam[..., None, None] * eye
     rows = m.unbind(-2)
-    cands = torch.stack([torch.linalg.cross(rows[i], rows[j], dim=-1) for i, j in ((0, 1), (0, 2), (1, 2))], -2)
+    cands = torch.stack([_cross(rows[i], rows[j]) for i, j in ((0, 1), (0, 2), (1, 2))], -2)
     best = (cands * cands).sum(-1).argmax(-1)
     v = torch.gather(cands, -2, best[..., None, None].expand(*best.shape, 1, 3))[..., 0, :]
     return v / v.norm(dim=-1, keepdim=True).clamp_min(1e-30)
@@ -80,10 +92,8 @@ def pca_normals(points: torch.Tensor, valid: torch.Tensor, k: int) -> tuple[torc
     """Normals of unorganised clouds from the PCA of the k nearest neighbours.
 
     points: (B, N, 3) metres; valid: (B, N) bool. Neighbour indices come from a KD-tree on the CPU (chunked
-    torch distances on other devices, `torch_neighbours`) and carry no gradient. The normal is the
-    covariance's smallest-eigenvalue eigenvector n0 (found without gradient),
-    refined by one differentiable power step n = normalise((tr(C) I - C) n0): equal to n0 in value, but
-    with gradients that stay finite when eigenvalues coincide (where eigh's backward divides by zero).
+    torch distances on other devices, `torch_neighbours`) and carry no gradient; the normal is `_pca`'s,
+    with the eigenvector's exact gradient.
     Returns (normals (B, N, 3), valid (B, N)); fewer than 3 neighbours or a degenerate patch -> invalid.
     """
     B, N, _ = points.shape
@@ -96,19 +106,93 @@ def pca_normals(points: torch.Tensor, valid: torch.Tensor, k: int) -> tuple[torc
     else:  # GPU: chunked torch distances on the device, no host round trip
         idx_t = knn_indices_torch(points, valid, k)
     have = idx_t >= 0
-    enough = have.sum(-1) >= 3
     gather = idx_t.clamp_min(0)
     nbrs = points[torch.arange(B, device=points.device)[:, None, None], gather]  # (B, N, k, 3)
-    wk = have.to(points.dtype)[..., None]
-    count = wk.sum(-2).clamp_min(1)
+    return _pca(nbrs, have.to(points.dtype), valid & (have.sum(-1) >= 3))
+
+
+def _pca(nbrs: torch.Tensor, wk: torch.Tensor, valid: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """Normals of (..., k, 3) neighbourhoods with (..., k) weights in [0, 1], where `valid` (...): the
+    weighted covariance's smallest-eigenvalue eigenvector (`_normal_of_covariance`)."""
+    wk = wk[..., None]
+    count = wk.sum(-2).clamp_min(1e-9)
     mean = (nbrs * wk).sum(-2) / count
-    centred = (nbrs - mean[..., None, :]) * wk
+    centred = (nbrs - mean[..., None, :]) * wk.sqrt()
     cov = centred.transpose(-1, -2) @ centred / count[..., None]
+    return _normal_of_covariance(cov, valid)
+
+
+def _symmetric_inverse(m: torch.Tensor) -> torch.Tensor:
+    """(..., 3, 3) symmetric positive definite matrices -> their inverses (adjugate over determinant,
+    written out: many tiny matrices are far faster this way than through `linalg.inv` on CPU)."""
+    (a, b, c), (_, e, f), (_, _, i) = (row.unbind(-1) for row in m.unbind(-2))
+    A, B, C = e * i - f * f, c * f - b * i, b * f - c * e
+    E, F, K = a * i - c * c, b * c - a * f, a * e - b * b
+    det = (a * A + b * B + c * C)[..., None, None]
+    adj = torch.stack((torch.stack((A, B, C), -1), torch.stack((B, E, F), -1), torch.stack((C, F, K), -1)), -2)
+    return adj / det
+
+
+def _normal_of_covariance(cov: torch.Tensor, valid: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """(..., 3, 3) covariances -> (unit normals (..., 3), valid (...)), with the exact eigenvector gradient.
+
+    The value is the smallest-eigenvalue eigenvector n0 (closed form, no gradient). The gradient is the
+    eigenvector's first-order perturbation dn = -(C - l0 I)^+ dC n0, written as n0 - J (C - C.detached) n0
+    with the constant J = (I - n0 n0^T) (C - l0 I + tr(C) n0 n0^T)^-1 (the added n0 n0^T term makes the
+    matrix invertible and is projected out again). Where the two smallest eigenvalues nearly coincide the
+    true derivative is unbounded; a floor of 1e-9 tr(C) on the gap keeps it finite there.
+    """
     with torch.no_grad():
-        n0 = smallest_eigenvector(cov.detach().double()).to(points.dtype)
-    trace = torch.diagonal(cov, dim1=-2, dim2=-1).sum(-1)
-    eye = torch.eye(3, dtype=points.dtype, device=points.device)
-    refined = ((trace[..., None, None] * eye - cov) @ n0[..., None])[..., 0]
-    ok = valid & enough & (trace > 1e-12)
-    n = _safe_normalise(refined, ok)
-    return n, ok & (n.abs().sum(-1) > 0)
+        c = cov.detach().double()
+        n0 = smallest_eigenvector(c)
+        trace = torch.diagonal(c, dim1=-2, dim2=-1).sum(-1)
+        lam0 = (n0 * (c @ n0[..., None])[..., 0]).sum(-1)
+        eye = torch.eye(3, dtype=c.dtype, device=c.device)
+        outer = n0[..., :, None] * n0[..., None, :]
+        floor = (1e-9 * trace + 1e-30)[..., None, None]
+        m = c - lam0[..., None, None] * eye + trace[..., None, None] * outer + floor * eye
+        jac = ((eye - outer) @ _symmetric_inverse(m)).to(cov.dtype)
+        n0 = n0.to(cov.dtype)
+    delta = cov - cov.detach()
+    n = n0 - (jac @ (delta @ n0[..., None]))[..., 0]
+    ok = valid & (trace.to(cov.dtype) > 1e-12) & torch.isfinite(jac).flatten(-2).all(-1)
+    return torch.where(ok[..., None], n, torch.zeros_like(n)), ok
+
+
+def _box_sum(image: torch.Tensor, window: int) -> torch.Tensor:
+    """(..., H, W, C) -> the sum over each pixel's k x k window (azimuth W wraps, rows beyond the image
+    count as zero): separable, a cumulative sum and one difference per axis, differentiable."""
+    r = window // 2
+    W = image.shape[-2]
+    wrapped = torch.cat((image[..., W - r:, :], image, image[..., :r, :]), dim=-2)
+    zero_col = torch.zeros_like(wrapped[..., :1, :])
+    cum = torch.cat((zero_col, wrapped.cumsum(-2)), dim=-2)
+    rows = cum[..., window:, :] - cum[..., :-window, :]  # (..., H, W, C)
+    pad = torch.zeros_like(rows[..., :r + 1, :, :])
+    cum = torch.cat((pad, rows, pad[..., :r, :, :]), dim=-3).cumsum(-3)
+    return cum[..., window:, :, :] - cum[..., :-window, :, :]
+
+
+def window_normals(points: torch.Tensor, valid: torch.Tensor, window: int) -> tuple[torch.Tensor, torch.Tensor]:
+    """Normals of organised scans from the PCA of each pixel's k x k window of valid pixels.
+
+    points: (..., H, W, 3) metres; valid: (..., H, W) bool. The window's count, sum and sum of outer
+    products come from box sums (O(k) work per pixel, no neighbour tensor), in float64 so that the
+    covariance sum / n - mean mean^T keeps a planar patch's millimetre variance at 80 m; fewer than 3
+    valid pixels, or a degenerate patch, -> invalid. Returns (normals (..., H, W, 3), valid (..., H, W)).
+    """
+    p = points.double() * valid[..., None]
+    x, y, z = p.unbind(-1)
+    moments = torch.stack((valid.double(), x, y, z, x * x, x * y, x * z, y * y, y * z, z * z), dim=-1)
+    sums = _box_sum(moments, window)
+    count = sums[..., 0].clamp_min(1e-9)
+    mean = sums[..., 1:4] / count[..., None]
+    second = sums[..., 4:] / count[..., None]
+    mx, my, mz = mean.unbind(-1)
+    sxx, sxy, sxz, syy, syz, szz = second.unbind(-1)
+    cov = torch.stack((
+        torch.stack((sxx - mx * mx, sxy - mx * my, sxz - mx * mz), -1),
+        torch.stack((sxy - mx * my, syy - my * my, syz - my * mz), -1),
+        torch.stack((sxz - mx * mz, syz - my * mz, szz - mz * mz), -1)), -2)
+    normals, ok = _normal_of_covariance(cov, valid & (sums[..., 0] >= 3))
+    return normals.to(points.dtype), ok

@@ -2,13 +2,18 @@
 
 On the real KITTI pairs (scan i+1 registered to scan i) voxel-downsampled to about 10,000 points:
 1. time per pair: Open3D (normals + 10 iterations), ours forward, forward+backward (unroll, implicit);
-   targets: forward <= 2x Open3D, forward+backward <= 5x Open3D;
+   targets: forward <= 1.0x Open3D, forward+backward <= 2x Open3D;
 2. autograd memory of unroll and implicit at 10 and 40 iterations (CUDA: peak allocated memory; CPU: bytes
    the graph saves for backward); target: implicit flat in the number of iterations;
 3. the step gates `paper` and `accept`: distance to Open3D's converged solution after 3, 5, 10 iterations;
-4. the training case: `slam_loss` on a window of 4 organised 40 x 256 scans (projective association).
+4. the training case: one SLAM batch of the profile's (`--params`) own windows (GndNet's strided kitti scans
+   with soft non-ground weights; AE/DSLR's carla64 crops), on simulated scans: `slam_loss` against a cached
+   reference as training runs it, forward and forward+backward time (and the ratio to today's association)
+   and autograd memory, per association (today's, window 3, window 3 + PCA normals), unroll / implicit and
+   1, 2, 4 x `--iterations`.
 
 Usage: .venv/bin/python benchmarks/bench_icp.py [--data DIR] [--voxel 0.5] [--repeats 3] [--device cpu|cuda]
+       [--params params.yaml] [--windows-only]
 """
 
 from __future__ import annotations
@@ -23,10 +28,11 @@ import numpy as np
 import open3d as o3d
 import torch
 
+from diffslam.config import DEFAULT_PARAMS, load_params
 from diffslam.config.slam import IcpParams, SlamParams
 from diffslam.data.projection import SphericalProjection
-from diffslam.slam import icp, slam_loss
-from diffslam.slam.association import organise
+from diffslam.data.sim.world import simulate_sequence
+from diffslam.slam import icp, odometry, slam_loss
 
 DEFAULT_DATA = Path(__file__).resolve().parents[2] / "shared" / "data" / "kitti-velodyne-sample"
 REG = o3d.pipelines.registration
@@ -113,6 +119,81 @@ def pose_error(T: np.ndarray, ref: np.ndarray) -> tuple[float, float]:
     return float(np.linalg.norm(E[:3, 3])), math.degrees(math.acos(np.clip((np.trace(E[:3, :3]) - 1) / 2, -1, 1)))
 
 
+def profile_windows(params_path: Path) -> dict[str, tuple[torch.Tensor, torch.Tensor, SphericalProjection, IcpParams]]:
+    """The SLAM windows that the default profile's training feeds to `slam_loss`, on simulated scans:
+    name -> (points (B, T, h, w, 3), weights (B, T, h, w), projection, the task's ICP parameters).
+
+    GndNet: `gndnet.slam.windows_per_batch` windows of `gndnet.slam.window` scans of the kitti sensor at
+    every `row_stride`-th beam and `col_stride`-th column, with soft non-ground weights (z above the
+    sensor-height ground plane); AE/DSLR: `ae.slam.slam_windows_per_batch` windows of `ae.slam.window` scans
+    of the carla64 crop (rows 5:45, every 2nd column), association `ae.slam.association`."""
+    params = load_params(params_path)
+    out = {}
+    g = params.gndnet.slam
+    sensor = params.data.set_params(params.gndnet.dataset).sensor
+    full = SphericalProjection.uniform(sensor.beams, sensor.fov_up_deg, sensor.fov_down_deg, sensor.width)
+    seq = simulate_sequence(params.data, sensor, g.window * g.windows_per_batch, np.random.default_rng(0))
+    width = sensor.width // g.col_stride
+    pts = torch.from_numpy(seq.dynamic[:, :: g.row_stride, g.col_stride // 2 :: g.col_stride, :3][:, :, :width])
+    pts = pts.reshape(g.windows_per_batch, g.window, *pts.shape[1:]).float()
+    sel = params.gndnet.selection
+    weights = torch.sigmoid((pts[..., 2] + sensor.height - sel.tau) / sel.temperature) * (pts.abs().sum(-1) > 0)
+    out["gndnet"] = (pts, weights, SphericalProjection(full.elevation_deg[:: g.row_stride], width), params.slam.icp)
+    a = params.ae.slam
+    sensor = params.data.set_params(params.ae.dataset).sensor
+    full = SphericalProjection.uniform(sensor.beams, sensor.fov_up_deg, sensor.fov_down_deg, sensor.width)
+    crop = params.ae.preprocess.crop[params.ae.dataset]
+    windows = a.slam_windows_per_batch or a.windows_per_batch
+    seq = simulate_sequence(params.data, sensor, a.window * windows, np.random.default_rng(1))
+    pts = torch.from_numpy(seq.static[:, crop.row_start:crop.row_stop, :: crop.column_step, :3]).float()
+    pts = pts[:, :: a.pixel_stride, :: a.pixel_stride].reshape(windows, a.window, *pts.shape[1:])
+    proj = SphericalProjection(full.elevation_deg[crop.row_start:crop.row_stop:a.pixel_stride],
+                               pts.shape[3])
+    icp_params = params.slam.icp.model_copy(update={"association": a.association})
+    out["ae / dslr"] = (pts, (pts.abs().sum(-1) > 0).float(), proj, icp_params)
+    return out
+
+
+def slam_window_figures(params_path: Path, iterations: int, repeats: int, device: torch.device) -> None:
+    """Time and autograd memory of one SLAM batch as training runs it (`slam_loss` against a cached
+    reference, gradient to the predicted points and weights), per association, backward and iterations."""
+    print(f"\nSLAM batches of the profile {params_path} (simulated scans)")
+    print("| task | points | association | backward | iterations | forward ms | fwd+bwd ms | x today unroll fwd+bwd | "
+          "graph memory MiB |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for task, (pts, weights, proj, icp_params) in profile_windows(params_path).items():
+        pts, weights = pts.to(device), weights.to(device)
+        variants = [("today: " + icp_params.association, {})]
+        variants += [("window 3", {"association": "projective", "window": 3}),
+                     ("window 3 + PCA normals", {"association": "projective", "window": 3,
+                                                 "organised_normals": "window"})]
+        today = None  # forward+backward ms of today's association, unroll
+        for name, update in variants:
+            for backward in ("unroll", "implicit"):
+                for its in sorted({iterations, 2 * iterations, 4 * iterations}):
+                    config = SlamParams(icp=icp_params.model_copy(update={**update, "backward": backward,
+                                                                          "iterations": its}))
+                    with torch.no_grad():
+                        ref = odometry(pts, weights, config=config, projection=proj)
+                    noisy = pts + 0.02 * torch.randn(pts.shape, generator=torch.Generator().manual_seed(0)).to(device)
+
+                    def loss(config=config, ref=ref, noisy=noisy, pts=pts, weights=weights, proj=proj):
+                        p = noisy.clone().requires_grad_(True)
+                        w = weights.clone().requires_grad_(True)
+                        return slam_loss(p, pts, w, weights, config=config, projection=proj, reference=ref)
+
+                    mib = graph_bytes(loss, device) / 2**20
+                    if its != iterations:
+                        print(f"| {task} | {tuple(pts.shape)} | {name} | {backward} | {its} | | | | {mib:.1f} |")
+                        continue
+                    with torch.no_grad():
+                        fwd = timed(loss, repeats)[0]
+                    both = timed(lambda loss=loss: loss().backward(), repeats)[0]
+                    today = today or both
+                    print(f"| {task} | {tuple(pts.shape)} | {name} | {backward} | {its} | {fwd:.0f} | {both:.0f} | "
+                          f"{both / today:.2f} | {mib:.1f} |", flush=True)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--data", type=Path, default=DEFAULT_DATA)
@@ -120,8 +201,14 @@ def main() -> None:
     parser.add_argument("--iterations", type=int, default=10)
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--device", default="cuda" if torch.cuda.is_available() else "cpu")
+    parser.add_argument("--params", type=Path, default=DEFAULT_PARAMS, help="the profile of the SLAM windows")
+    parser.add_argument("--windows-only", action="store_true", help="only the profile's SLAM windows (4.)")
     args = parser.parse_args()
     device = torch.device(args.device)
+    torch.manual_seed(0)
+    if args.windows_only:
+        slam_window_figures(args.params, args.iterations, args.repeats, device)
+        return
     raw = load_scans(args.data)
     scans = [downsample(p, args.voxel) for p in raw]
     pairs = [(scans[i + 1], scans[i]) for i in range(len(scans) - 1)]
@@ -140,7 +227,7 @@ def main() -> None:
     o3d_wall, o3d_cpu = np.mean(rows["open3d"], axis=0)
     print("\n| method | wall ms per pair | x Open3D (wall) | CPU ms per pair | x Open3D (CPU) | target |")
     print("|---|---|---|---|---|---|")
-    targets = {"open3d": "", "ours forward": "<= 2", "ours fwd+bwd unroll": "<= 5", "ours fwd+bwd implicit": "<= 5"}
+    targets = {"open3d": "", "ours forward": "<= 1", "ours fwd+bwd unroll": "<= 2", "ours fwd+bwd implicit": "<= 2"}
     for name, values in rows.items():
         wall, cpu = np.mean(values, axis=0)
         print(f"| {name} | {wall:.1f} | {wall / o3d_wall:.2f} | {cpu:.1f} | {cpu / o3d_cpu:.2f} | {targets[name]} |")
@@ -172,28 +259,8 @@ def main() -> None:
             dt, dr = np.mean(errs, axis=0)
             print(f"| {gate} | {sharpness:g} | {iterations} | {dt * 100:.2f} | {dr:.3f} | {np.mean(resid):.2f} |")
 
-    # 4. the training case: slam_loss on organised 40 x 256 windows
-    kitti64 = SphericalProjection.uniform(64, 2.0, -24.8, 512)
-    crop = SphericalProjection(kitti64.elevation_deg[5:45], 256)
-    window = torch.stack([organise(torch.from_numpy(p).float(), kitti64)[5:45, ::2] for p in raw[:4]])[None]
-    window = window.to(device)
-    print(f"\nslam_loss on a window of 4 organised 40 x 256 scans ({int((window.abs().sum(-1) > 0).sum())} returns)")
-    print("| backward | forward wall ms | forward CPU ms | forward+backward wall ms | forward+backward CPU ms |")
-    print("|---|---|---|---|---|")
-    noise = 0.02 * torch.randn(window.shape, generator=torch.Generator().manual_seed(0)).to(device)
-    for mode in ("unroll", "implicit"):
-        config = SlamParams(icp=base.model_copy(update={"backward": mode}))
-        with torch.no_grad():
-            fwd = timed(lambda config=config: slam_loss(window + noise, window, config=config, projection=crop),
-                        args.repeats)
-
-        def train_step(config=config):
-            pred = (window + noise).requires_grad_(True)
-            slam_loss(pred, window, config=config, projection=crop).backward()
-
-        both = timed(train_step, args.repeats)
-        print(f"| {mode} | {fwd[0]:.0f} | {fwd[1]:.0f} | {both[0]:.0f} | {both[1]:.0f} |")
-
+    # 4. the training case: the default profile's SLAM windows
+    slam_window_figures(args.params, args.iterations, args.repeats, device)
 
 if __name__ == "__main__":
     main()

@@ -32,9 +32,12 @@ def _windows(B: int = 2, T: int = 3) -> tuple[torch.Tensor, list[list[torch.Tens
 CONFIG = SlamParams(icp=IcpParams(iterations=8))
 
 
-def test_odometry_recovers_the_window_trajectories():
+@pytest.mark.parametrize("pairs", ["sequential", "batched"])
+@pytest.mark.parametrize("window", [1, 3])
+def test_odometry_recovers_the_window_trajectories(pairs, window):
     scans, poses = _windows()
-    est = odometry(scans, config=CONFIG, projection=PROJ)
+    config = SlamParams(icp=IcpParams(iterations=8, pairs=pairs, window=window, association="projective"))
+    est = odometry(scans, config=config, projection=PROJ)
     assert est.shape == (2, 3, 4, 4)
     assert torch.equal(est[:, 0], torch.eye(4).expand(2, 4, 4))
     for b in range(2):

@@ -59,6 +59,12 @@ class IcpParams(Section):
     )
     normal_window: int = Field(5, ge=3, description="k of the k x k window of the 'window' normals (odd)")
     normal_neighbours: int = Field(20, ge=3, description="k of the k-nearest-neighbour PCA normals (clouds)")
+    pairs: Literal["sequential", "batched"] = Field(
+        "sequential",
+        description="odometry over windows: 'sequential' (one ICP call per step t over all windows, started "
+        "from the previous step's motion) or 'batched' (all B x (T-1) pairs of the windows in one ICP call, "
+        "started from the identity: no per-step Python loop, each scan prepared as a target once)",
+    )
 
     @model_validator(mode="after")
     def _lambda_order(self) -> IcpParams:

@@ -93,43 +93,55 @@ class WindowIndex:
     """Nearest valid target point within `max_distance` among the k x k target pixels centred on the pixel a
     source point projects into, for organised targets flattened to (B, H*W, 3).
 
-    Rows beyond the image are empty, columns wrap around in azimuth. Candidates are gathered as one
-    (B, N, k*k) block per query, so the search costs k*k gathers per point and no Python loop; k = 1 is
-    `ProjectiveIndex` plus the distance gate. Indices carry no gradient.
+    Rows beyond the image are empty, columns wrap around in azimuth. The target is stored once per call as
+    a padded image (r = k // 2 wrapped columns each side, r empty rows above and below, empty pixels moved
+    far away), as three coordinate planes, so that each query costs k*k flat gathers and no masking, and
+    no Python loop; k = 1 is `ProjectiveIndex` plus the distance gate. Indices carry no gradient.
     """
+
+    FAR = 1e6  # metres: where empty pixels of the padded target are put (never within max_distance)
 
     def __init__(self, target: torch.Tensor, valid: torch.Tensor, projection: SphericalProjection,
                  window: int, max_distance: float):
         """target: (B, H*W, 3) metres; valid: (B, H*W) bool; window: odd k >= 1."""
         self.pixel = ProjectiveIndex(valid, projection)
-        self.target = target.detach()
-        self.valid = valid.detach()
         self.max_distance = max_distance
         r = window // 2
+        B = target.shape[0]
+        H, W = valid.shape[1] // projection.width, projection.width
         dev = target.device
-        d = torch.arange(-r, r + 1, device=dev)
-        self._drow = d.repeat_interleave(len(d))  # (k*k,) row offsets
-        self._dcol = d.repeat(len(d))  # (k*k,) column offsets
-        self.height = valid.shape[1] // projection.width
+        with torch.no_grad():
+            pts = torch.where(valid[..., None], target.detach(), torch.full_like(target, self.FAR))
+            ids = torch.arange(H * W, device=dev).reshape(H, W)
+            cols = torch.arange(-r, W + r, device=dev) % W
+            image = pts.reshape(B, H, W, 3)[:, :, cols]  # (B, H, W + 2r, 3), columns wrapped
+            ids = ids[:, cols]
+            far = torch.full_like(image[:, :r], self.FAR)
+            image = torch.cat((far, image, far), 1)
+            ids = torch.cat((torch.zeros_like(ids[:r]), ids, torch.zeros_like(ids[:r])), 0)
+        self.padded_width = W + 2 * r
+        self.size = (H + 2 * r) * self.padded_width
+        self.planes = image.reshape(-1, 3).T.contiguous()  # (3, B * size)
+        self.ids = ids.reshape(-1)  # padded pixel -> pixel of the H*W image
+        d = torch.arange(window, device=dev)
+        self.offsets = (d[:, None] * self.padded_width + d[None, :]).reshape(-1)  # (k*k,)
 
     def associate(self, query: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """query: (B, N, 3) source points in the target frame -> (indices (B, N) into H*W, found (B, N))."""
         row, col, inside = self.pixel.pixels(query)
-        width = self.pixel.width
         with torch.no_grad():
-            rows = row[..., None] + self._drow  # (B, N, k*k)
-            cols = (col[..., None] + self._dcol) % width
-            on_image = (rows >= 0) & (rows < self.height) & inside[..., None]
-            cand = rows.clamp(0, self.height - 1) * width + cols
-            B, N, K = cand.shape
-            flat = cand.reshape(B, N * K)
-            pts = torch.gather(self.target, 1, flat[..., None].expand(B, N * K, 3)).reshape(B, N, K, 3)
-            d2 = (pts - query.detach()[:, :, None]).square_().sum(-1)
-            ok = on_image & torch.gather(self.valid, 1, flat).reshape(B, N, K)
-            d2.masked_fill_(~ok, float("inf"))
+            B, N = row.shape
+            base = row * self.padded_width + col + torch.arange(B, device=row.device)[:, None] * self.size
+            cand = (base[..., None] + self.offsets).reshape(-1)  # (B * N * K,) into the padded planes
+            q = query.detach()
+            d2 = None
+            for axis in range(3):
+                diff = self.planes[axis].index_select(0, cand).view(B, N, -1) - q[..., axis, None]
+                d2 = diff * diff if d2 is None else d2.addcmul_(diff, diff)
             best, arg = d2.min(-1)
-            idx = torch.gather(cand, -1, arg[..., None])[..., 0]
-            found = best < self.max_distance**2
+            pixel = torch.gather(cand.view(B, N, -1), -1, arg[..., None])[..., 0] % self.size
+            idx = self.ids[pixel]
+            found = inside & (best < self.max_distance**2)
         return torch.where(found, idx, torch.zeros_like(idx)), found
 
 

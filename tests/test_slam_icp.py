@@ -49,7 +49,8 @@ def test_organised_icp_recovers_known_motions(gate, association):
     motions = MOTIONS if association == "projective" else MOTIONS[:3]
     truths = [_pose(a, t, seed) for seed, (a, t) in enumerate(motions)]
     sources = torch.stack([raycast(p, PROJ) for p in truths]).float()
-    params = IcpParams(iterations=30, max_distance=3.0, gate=gate, association=association)
+    params = IcpParams(iterations=30, max_distance=3.0, gate=gate, association=association,
+                       organised_normals="differences")  # window normals: tests/test_slam_window.py
     result = icp(sources, target.float().expand(len(truths), -1, -1, -1), config=params, projection=PROJ)
     for T, truth in zip(result.transform, truths, strict=True):
         dt, dr = _errors(T, truth)

@@ -36,7 +36,8 @@ CONFIG = SlamParams(icp=IcpParams(iterations=8))
 @pytest.mark.parametrize("window", [1, 3])
 def test_odometry_recovers_the_window_trajectories(pairs, window):
     scans, poses = _windows()
-    config = SlamParams(icp=IcpParams(iterations=8, pairs=pairs, window=window, association="projective"))
+    config = SlamParams(icp=IcpParams(iterations=8, pairs=pairs, window=window, association="projective",
+                                      organised_normals="differences"))
     est = odometry(scans, config=config, projection=PROJ)
     assert est.shape == (2, 3, 4, 4)
     assert torch.equal(est[:, 0], torch.eye(4).expand(2, 4, 4))

@@ -53,9 +53,12 @@ class IcpParams(Section):
         "(1: that pixel only, the classic projective ICP)",
     )
     organised_normals: Literal["differences", "window"] = Field(
-        "differences",
+        "window",
         description="normals of organised scans: 'differences' (cross product of the right and lower "
-        "neighbour's differences) or 'window' (PCA over the normal_window x normal_window pixels)",
+        "neighbour's differences) or 'window' (PCA over the normal_window x normal_window pixels). Default "
+        "'window': on benchmarks/bench_slam_branch.py's carla64 crops (22 pairs, 10 iterations, identity "
+        "start) projective ICP's median step-length error with range noise 0.2 m is 2.4 % with these "
+        "normals and 22.2 % with 'differences' (blurred scans 3.0 % vs 4.1 %, targets 1.0 % vs 1.2 %)",
     )
     normal_window: int = Field(5, ge=3, description="k of the k x k window of the 'window' normals (odd)")
     normal_neighbours: int = Field(20, ge=3, description="k of the k-nearest-neighbour PCA normals (clouds)")

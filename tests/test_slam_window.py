@@ -186,3 +186,22 @@ def test_normal_gradients_match_finite_differences(kind):
         fd = float((f(scan + eps * v) - f(scan - eps * v)) / (2 * eps))
     analytic = float((x.grad * v).sum())
     assert abs(fd - analytic) <= 1e-5 * max(1.0, abs(fd)), (fd, analytic)
+
+
+def test_implicit_graph_of_windowed_icp_does_not_grow_with_iterations():
+    target = raycast(torch.eye(4, dtype=torch.float64), PROJ)[None].float()
+    source = raycast(_pose(0.03, 0.15, 7), PROJ)[None].float()
+    sizes = {}
+    for iterations in (3, 12):
+        saved: list[int] = []
+
+        def pack(t, saved=saved):
+            saved.append(t.numel())
+            return t
+
+        src = source.clone().requires_grad_(True)
+        params = IcpParams(iterations=iterations, backward="implicit", association="projective", window=3)
+        with torch.autograd.graph.saved_tensors_hooks(pack, lambda t: t):
+            icp(src, target, config=params, projection=PROJ)
+        sizes[iterations] = sum(saved)
+    assert sizes[3] == sizes[12] > 0

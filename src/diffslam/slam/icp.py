@@ -198,8 +198,9 @@ def icp(
     """Register each source scan to its target scan.
 
     source, target: (B, N, 3) clouds (nearest-neighbour association, PCA normals) or (B, H, W, 3) organised
-    range-image points (range-image normals; projective association when `projection` is given and
-    `association` is "projective", else nearest neighbour over the valid pixels), metres.
+    range-image points (normals per `organised_normals`: PCA over a pixel window or pixel differences;
+    projective association when `projection` is given and `association` is "projective", over a
+    `window` x `window` pixel search when window > 1, else nearest neighbour over the valid pixels), metres.
     Pixels with no return are zeros. *_weights: (B, N) / (B, H, W) in [0, 1], differentiable.
     init: (B, 4, 4) initial source-to-target transform (identity when None); it gets no gradient.
     Returns an `IcpResult` whose transform maps source points into the target frame.

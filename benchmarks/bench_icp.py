@@ -8,9 +8,9 @@ On the real KITTI pairs (scan i+1 registered to scan i) voxel-downsampled to abo
 3. the step gates `paper` and `accept`: distance to Open3D's converged solution after 3, 5, 10 iterations;
 4. the training case: one SLAM batch of the profile's (`--params`) own windows (GndNet's strided kitti scans
    with soft non-ground weights; AE/DSLR's carla64 crops), on simulated scans: `slam_loss` against a cached
-   reference as training runs it, forward and forward+backward time (and the ratio to today's association)
-   and autograd memory, per association (today's, window 3, window 3 + PCA normals), unroll / implicit and
-   1, 2, 4 x `--iterations`.
+   reference as training runs it, forward and forward+backward time (and the ratio to the pre-issue-13 choice:
+   the profile's association with difference normals, unroll) and autograd memory, per association and
+   normals, unroll / implicit and 1, 2, 4 x `--iterations` (memory only for 2 and 4 x).
 
 Usage: .venv/bin/python benchmarks/bench_icp.py [--data DIR] [--voxel 0.5] [--repeats 3] [--device cpu|cuda]
        [--params params.yaml] [--windows-only]
@@ -158,16 +158,19 @@ def slam_window_figures(params_path: Path, iterations: int, repeats: int, device
     """Time and autograd memory of one SLAM batch as training runs it (`slam_loss` against a cached
     reference, gradient to the predicted points and weights), per association, backward and iterations."""
     print(f"\nSLAM batches of the profile {params_path} (simulated scans)")
-    print("| task | points | association | backward | iterations | forward ms | fwd+bwd ms | x today unroll fwd+bwd | "
+    print("| task | points | association | backward | iterations | forward ms | fwd+bwd ms | x before unroll fwd+bwd | "
           "graph memory MiB |")
     print("|---|---|---|---|---|---|---|---|---|")
     for task, (pts, weights, proj, icp_params) in profile_windows(params_path).items():
         pts, weights = pts.to(device), weights.to(device)
-        variants = [("today: " + icp_params.association, {})]
-        variants += [("window 3", {"association": "projective", "window": 3}),
-                     ("window 3 + PCA normals", {"association": "projective", "window": 3,
-                                                 "organised_normals": "window"})]
-        today = None  # forward+backward ms of today's association, unroll
+        variants = [(f"before: {icp_params.association}, difference normals",
+                     {"organised_normals": "differences", "window": 1}),
+                    (f"default: {icp_params.association}, PCA normals", {"organised_normals": "window"}),
+                    ("projective, PCA normals", {"association": "projective", "window": 1,
+                                                 "organised_normals": "window"}),
+                    ("window 3, PCA normals", {"association": "projective", "window": 3,
+                                               "organised_normals": "window"})]
+        today = None  # forward+backward ms of the first variant (before issue 13), unroll
         for name, update in variants:
             for backward in ("unroll", "implicit"):
                 for its in sorted({iterations, 2 * iterations, 4 * iterations}):

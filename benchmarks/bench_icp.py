@@ -158,8 +158,8 @@ def slam_window_figures(params_path: Path, iterations: int, repeats: int, device
     """Time and autograd memory of one SLAM batch as training runs it (`slam_loss` against a cached
     reference, gradient to the predicted points and weights), per association, backward and iterations."""
     print(f"\nSLAM batches of the profile {params_path} (simulated scans)")
-    print("| task | points | association | backward | iterations | forward ms | fwd+bwd ms | x before unroll fwd+bwd | "
-          "graph memory MiB |")
+    print("| task | points | association | backward | iterations | forward CPU ms | fwd+bwd CPU ms | "
+          "x before unroll fwd+bwd | graph memory MiB |")
     print("|---|---|---|---|---|---|---|---|---|")
     for task, (pts, weights, proj, icp_params) in profile_windows(params_path).items():
         pts, weights = pts.to(device), weights.to(device)
@@ -190,8 +190,8 @@ def slam_window_figures(params_path: Path, iterations: int, repeats: int, device
                         print(f"| {task} | {tuple(pts.shape)} | {name} | {backward} | {its} | | | | {mib:.1f} |")
                         continue
                     with torch.no_grad():
-                        fwd = timed(loss, repeats)[0]
-                    both = timed(lambda loss=loss: loss().backward(), repeats)[0]
+                        fwd = timed(loss, repeats)[1]  # CPU time: wall time swings with the machine's load
+                    both = timed(lambda loss=loss: loss().backward(), repeats)[1]
                     today = today or both
                     print(f"| {task} | {tuple(pts.shape)} | {name} | {backward} | {its} | {fwd:.0f} | {both:.0f} | "
                           f"{both / today:.2f} | {mib:.1f} |", flush=True)

@@ -5,7 +5,7 @@ Scans: sequences of the synthetic benchmark (`diffslam.data.sim`, the default pa
 the static sweeps through the AE/DSLR preprocessing (rows 5:45, every 2nd column -> 40 x 256, holes filled,
 then back to metric xyz): exactly the target scans of the AE/DSLR SLAM branch. Degradations of those scans,
 like what a model outputs: independent range noise (sigma 0.05, 0.1, 0.2 m along each ray), a low-pass
-range image (3 x 3 box blur of the polar image, azimuth wrapping), 30 % of the pixels dropped at random.
+range image (3 x 3 and 7 x 7 box blur of the polar image, azimuth wrapping), 30 % of the pixels dropped at random.
 Each consecutive pair (scan t registered to scan t-1, both from the same condition, identity start, all pairs
 of a condition in one batched ICP call) is compared with the true relative sensor pose:
   length error = | |t_est| - |t_true| | / |t_true|  (target: median <= 20 %)
@@ -24,7 +24,7 @@ Model outputs (`--outputs DIR`): every `*.npz` file of DIR is one sequence of a 
 The width W of the projection is taken from `points`; consecutive scans are registered pairwise as above.
 
     OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_slam_branch.py [--frames 12] [--sequences 2]
-        [--iterations 10] [--outputs DIR]
+        [--iterations 10] [--outputs DIR] [--only CONDITION]
 """
 
 from __future__ import annotations
@@ -56,10 +56,11 @@ METHODS: dict[str, dict] = {
 }
 
 
-def blur(polar: torch.Tensor) -> torch.Tensor:
-    """(T, 2, h, w) polar images -> 3 x 3 box-blurred (azimuth wraps, rows replicate): a low-pass output."""
-    padded = F.pad(F.pad(polar, (1, 1, 0, 0), mode="circular"), (0, 0, 1, 1), mode="replicate")
-    return F.avg_pool2d(padded, 3, stride=1)
+def blur(polar: torch.Tensor, k: int = 3) -> torch.Tensor:
+    """(T, 2, h, w) polar images -> k x k box-blurred (azimuth wraps, rows replicate): a low-pass output."""
+    r = k // 2
+    padded = F.pad(F.pad(polar, (r, r, 0, 0), mode="circular"), (0, 0, r, r), mode="replicate")
+    return F.avg_pool2d(padded, k, stride=1)
 
 
 def range_noise(xyz: torch.Tensor, sigma: float, g: torch.Generator) -> torch.Tensor:
@@ -128,7 +129,8 @@ def simulated_conditions(frames: int, sequences: int) -> tuple[dict[str, torch.T
     conditions = {"targets": xyz}
     for sigma in (0.05, 0.1, 0.2):
         conditions[f"range noise {sigma} m"] = range_noise(xyz, sigma, g)
-    conditions["blurred 3x3"] = layout.to_xyz(blur(polar.flatten(0, 1)).view_as(polar))
+    for k in (3, 7):
+        conditions[f"blurred {k}x{k}"] = layout.to_xyz(blur(polar.flatten(0, 1), k).view_as(polar))
     conditions["30% dropped"] = dropout(xyz, 0.3, g)
     return conditions, torch.cat(truths), layout.projection
 
@@ -169,6 +171,7 @@ def main() -> None:
     parser.add_argument("--sequences", type=int, default=2, help="simulated sequences")
     parser.add_argument("--iterations", type=int, default=10)
     parser.add_argument("--outputs", type=Path, default=None, help="folder of model-output .npz files")
+    parser.add_argument("--only", default="", help="only the simulated conditions whose name contains this")
     args = parser.parse_args()
     torch.manual_seed(0)
     print(f"ICP {args.iterations} iterations, identity start, torch threads {torch.get_num_threads()}")
@@ -178,6 +181,8 @@ def main() -> None:
     if args.sequences > 0:
         conditions, truth, projection = simulated_conditions(args.frames, args.sequences)
         for name, scans in conditions.items():
+            if args.only not in name:
+                continue
             report(name, scans, None, truth, projection, args.iterations)
     if args.outputs is not None:
         for name, scans, weights, truth, projection in npz_conditions(args.outputs):

@@ -205,3 +205,14 @@ def test_implicit_graph_of_windowed_icp_does_not_grow_with_iterations():
             icp(src, target, config=params, projection=PROJ)
         sizes[iterations] = sum(saved)
     assert sizes[3] == sizes[12] > 0
+
+
+@pytest.mark.skipif(not torch.cuda.is_available(), reason="needs CUDA")
+def test_windowed_icp_on_cuda_matches_cpu():
+    """The same torch code on both devices: the windowed association and window normals agree."""
+    target = raycast(torch.eye(4, dtype=torch.float64), PROJ)[None]
+    source = raycast(_pose(0.05, 0.3, 9), PROJ)[None]
+    params = IcpParams(iterations=15, association="projective", window=3, organised_normals="window")
+    cpu = icp(source, target, config=params, projection=PROJ).transform
+    gpu = icp(source.cuda(), target.cuda(), config=params, projection=PROJ).transform.cpu()
+    assert torch.allclose(cpu, gpu, atol=1e-8)

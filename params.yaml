@@ -16,16 +16,24 @@ data:
     cell: 1.0
   terrain:
     hills: 4
-    hill_wavelength_m: [120.0, 400.0]
-    max_slope: 0.08
+    hill_wavelength_m: [30.0, 120.0]
+    max_slope: 0.12
     bumps: 4
     bump_wavelength_m: [6.0, 20.0]
     bump_amplitude_m: 0.05
+  roadside:
+    camber: 0.02
+    curb_height_m: [0.1, 0.2]
+    driveways_per_100m: 2.0
+    ditch_depth_m: 0.5
+    bank_height_m: 2.5
+    bank_slope: 0.33
+    bank_wavelength_m: [60.0, 200.0]
   scene:
     road_half_width: 4.0
     sidewalk_width: 3.0
     buildings_per_100m: 9.0
-    building_gap_prob: 0.3
+    building_gap_prob: 0.5
     poles_per_100m: 5.0
     trees_per_100m: 5.0
     parked_cars_per_100m: 3.0
@@ -36,6 +44,8 @@ data:
     speed_range: [6.0, 12.0]
     turns_per_100m: 1.0
     max_turn_deg: 90.0
+    min_turn_radius_m: 12.0
+    max_lateral_accel: 3.0
     rate_hz: 10.0
   carla64:
     source: synthetic

@@ -10,6 +10,7 @@ from diffslam.data.grid import GridSpec
 from diffslam.data.sim.ground import Ground
 from diffslam.data.sim.raycast import cast_terrain
 from diffslam.data.sim.road import Road
+from diffslam.data.sim.roadside import Roadside
 from diffslam.data.sim.terrain import Terrain
 from diffslam.data.sim.world import build_world, simulate_sequence
 
@@ -78,10 +79,13 @@ def test_ground_returns_match_the_elevation_grid(seq):
 
 
 def test_terrain_ray_hits_lie_on_the_surface():
+    """Also across curbs, ditches and banks: the marching bound holds for the whole ground field."""
     rng = np.random.default_rng(0)
-    terrain = Terrain.random(DataParams().terrain, rng)
-    road = Road.random(-100, 100, DataParams().ego, rng)
-    field = Ground.build(terrain, road, 4.0, 60.0).field
+    data = DataParams()
+    terrain = Terrain.random(data.terrain, rng)
+    road = Road.random(-100, 100, data.ego, rng)
+    roadside = Roadside.random(road, data.scene, data.roadside, rng)
+    field = Ground.build(terrain, road, 4.0, 60.0, roadside=roadside).field
     origin = np.array([0.0, 0.0, field.height(0.0, 0.0) + 1.7])
     el = np.deg2rad(rng.uniform(-25, 2, 2000))
     az = rng.uniform(-np.pi, np.pi, 2000)

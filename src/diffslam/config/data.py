@@ -45,14 +45,27 @@ class GridParams(Section):
 
 
 class TerrainParams(Section):
-    """The height field: a few long swells (hills) plus short bumps, all smooth sinusoids."""
+    """The height field: a few swells (hills: crests and sags within the sensor's 20 m) plus short bumps, all
+    smooth sinusoids. The road's cross-section is added on top (`RoadsideParams`)."""
 
     hills: int = Field(4, ge=0, description="number of long sinusoids")
-    hill_wavelength_m: tuple[float, float] = (120.0, 400.0)
-    max_slope: float = Field(0.08, ge=0, description="bound on the summed hill slopes (rise over run)")
+    hill_wavelength_m: tuple[float, float] = (30.0, 120.0)
+    max_slope: float = Field(0.12, ge=0, description="bound on the summed hill slopes (rise over run)")
     bumps: int = Field(4, ge=0, description="number of short sinusoids")
     bump_wavelength_m: tuple[float, float] = (6.0, 20.0)
     bump_amplitude_m: float = Field(0.05, ge=0)
+
+
+class RoadsideParams(Section):
+    """The road's cross-section (`diffslam.data.sim.roadside`): camber, curbs, driveways, ditches and banks."""
+
+    camber: float = Field(0.02, ge=0, description="cross fall of the lanes from the crown, rise over run")
+    curb_height_m: tuple[float, float] = (0.1, 0.2)
+    driveways_per_100m: float = Field(2.0, ge=0, description="per side: curb lowered to the road, with ramps")
+    ditch_depth_m: float = Field(0.5, ge=0, description="deepest ditch behind the sidewalk")
+    bank_height_m: float = Field(2.5, ge=0, description="highest cutting / deepest embankment beside the road")
+    bank_slope: float = Field(0.33, gt=0, description="rise over run of a bank")
+    bank_wavelength_m: tuple[float, float] = (60.0, 200.0)
 
 
 class SceneParams(Section):
@@ -61,7 +74,7 @@ class SceneParams(Section):
     road_half_width: float = Field(4.0, gt=0)
     sidewalk_width: float = Field(3.0, ge=0)
     buildings_per_100m: float = Field(9.0, ge=0, description="per side of the road")
-    building_gap_prob: float = Field(0.3, ge=0, le=1, description="share of building slots left open or walled")
+    building_gap_prob: float = Field(0.5, ge=0, le=1, description="share of building slots left open or walled")
     poles_per_100m: float = Field(5.0, ge=0, description="per side")
     trees_per_100m: float = Field(5.0, ge=0, description="per side")
     parked_cars_per_100m: float = Field(3.0, ge=0, description="per side")
@@ -71,11 +84,13 @@ class SceneParams(Section):
 
 
 class EgoParams(Section):
-    """The ego vehicle's drive: speed varies smoothly, the road turns."""
+    """The ego vehicle's drive: speed varies smoothly, the road turns, the driver slows for bends."""
 
     speed_range: tuple[float, float] = (6.0, 12.0)
     turns_per_100m: float = Field(1.0, ge=0, description="along the driven part of the road")
     max_turn_deg: float = Field(90.0, ge=0)
+    min_turn_radius_m: float = Field(12.0, gt=0, description="tightest bend of the road's centreline")
+    max_lateral_accel: float = Field(3.0, gt=0, description="m/s^2; the ego slows for bends to stay within it")
     rate_hz: float = Field(10.0, gt=0, description="sweeps per second; consecutive frames are consecutive sweeps")
 
 
@@ -121,6 +136,7 @@ class DataParams(Section):
     seed: int = 0
     grid: GridParams = GridParams()
     terrain: TerrainParams = TerrainParams()
+    roadside: RoadsideParams = RoadsideParams()
     scene: SceneParams = SceneParams()
     ego: EgoParams = EgoParams()
     carla64: SetParams = SetParams(

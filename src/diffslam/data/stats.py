@@ -1,5 +1,6 @@
 """Realism figures of a prepared set: label shares of the returns, how much of the static scene the actors
-hide, and how far and how much the sequences drive and turn."""
+hide, how far and how much the sequences drive and turn, and how far from a plane the ground is in the
+sensor frame (what makes GndNet's task a real one)."""
 
 from __future__ import annotations
 
@@ -7,6 +8,11 @@ import numpy as np
 
 from diffslam.data.benchmark import BenchmarkSet
 from diffslam.data.frame import DYNAMIC, GROUND, STATIC
+from diffslam.data.grid import GridSpec
+
+ELEVATION_HALF_M = 20.0
+"""The ground figures use the cells within this many metres (in x and in y) of the sensor: GndNet's grid here."""
+ELEVATION_KEYS = ("elevation_std_m", "elevation_plane_rms_m", "elevation_constant_rms_m")
 
 
 def trajectory_figures(poses: np.ndarray, rate_hz: float) -> dict[str, float]:
@@ -23,8 +29,43 @@ def trajectory_figures(poses: np.ndarray, rate_hz: float) -> dict[str, float]:
             "pitch_std_deg": float(np.degrees(pitch.std())), "roll_std_deg": float(np.degrees(roll.std()))}
 
 
-def sequence_figures(arrays: dict[str, np.ndarray], rate_hz: float) -> dict[str, float]:
-    """Figures of one sequence's stored arrays (see `BenchmarkSet.load_arrays`)."""
+def central_cells(grid: GridSpec, half_m: float = ELEVATION_HALF_M) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(mask (nx, ny) bool, x (nx, ny), y (nx, ny)): the cells whose centres lie within `half_m` of the sensor."""
+    xc, yc = grid.centres()
+    x, y = np.meshgrid(xc, yc, indexing="ij")
+    return (np.abs(x) < half_m) & (np.abs(y) < half_m), x, y
+
+
+def elevation_figures(elevation: np.ndarray, grid: GridSpec, constant: np.ndarray | None = None) -> dict[str, float]:
+    """How far from flat the ground is, over the central cells of (T, nx, ny) sensor-frame elevations (m, NaN
+    unknown): `elevation_std_m` the mean over frames of its spread (std over cells), `elevation_plane_rms_m`
+    the RMS about each frame's least-squares plane (what no plane fit can capture), and
+    `elevation_constant_rms_m` the RMS about `constant` (nx, ny), the set's mean map (a constant predictor's
+    error); NaN where not computable."""
+    mask, x, y = central_cells(grid)
+    out = dict.fromkeys(ELEVATION_KEYS, float("nan"))
+    z = elevation[:, mask].astype(np.float64)
+    known = np.isfinite(z)
+    if not known.any():
+        return out
+    out["elevation_std_m"] = float(np.nanmean([f[k].std() for f, k in zip(z, known, strict=True) if k.any()]))
+    design = np.stack((x[mask], y[mask], np.ones(mask.sum())), axis=1)
+    residuals = []
+    for f, k in zip(z, known, strict=True):
+        if k.sum() >= 3:
+            coef, *_ = np.linalg.lstsq(design[k], f[k], rcond=None)
+            residuals.append(f[k] - design[k] @ coef)
+    if residuals:
+        out["elevation_plane_rms_m"] = float(np.sqrt(np.mean(np.concatenate(residuals) ** 2)))
+    if constant is not None:
+        out["elevation_constant_rms_m"] = float(np.sqrt(np.nanmean((z - constant[mask]) ** 2)))
+    return out
+
+
+def sequence_figures(arrays: dict[str, np.ndarray], rate_hz: float, grid: GridSpec | None = None,
+                     constant: np.ndarray | None = None) -> dict[str, float]:
+    """Figures of one sequence's stored arrays (see `BenchmarkSet.load_arrays`); the ground figures
+    (`elevation_figures`) where `grid` is given."""
     labels, dyn, sta = arrays["labels"], arrays["dyn_range"] > 0, arrays["sta_range"] > 0
     returns = max(int(dyn.sum()), 1)
     hidden = (labels == DYNAMIC) & sta
@@ -39,19 +80,42 @@ def sequence_figures(arrays: dict[str, np.ndarray], rate_hz: float) -> dict[str,
         "hidden_static_share_mean": float(hidden_share.mean()),
         "hidden_static_share_median": float(np.median(hidden_share)),
         **trajectory_figures(arrays["poses"], rate_hz),
+        **(elevation_figures(arrays["elevation"], grid, constant) if grid is not None else {}),
     }
 
 
+def mean_elevation(bset: BenchmarkSet) -> np.ndarray:
+    """(nx, ny) the mean elevation of each cell over every frame of the set (NaN where never known)."""
+    total, count = 0.0, 0.0
+    for name in bset.frames:
+        with np.load(bset.path / f"{name}.npz") as arrays:
+            e = arrays["elevation"].astype(np.float64)
+        total = total + np.nansum(e, axis=0)
+        count = count + np.isfinite(e).sum(axis=0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(count > 0, total / np.maximum(count, 1), np.nan)
+
+
 def set_figures(bset: BenchmarkSet) -> dict[str, dict[str, float]]:
-    """{sequence name: figures} for every sequence of the set."""
+    """{sequence name: figures} for every sequence of the set; the constant map of the ground figures is the
+    set's mean elevation (`mean_elevation`)."""
     rate = float(bset.meta.get("rate_hz", 10.0))
-    return {name: sequence_figures(bset.load_arrays(name), rate) for name in bset.frames}
+    constant = mean_elevation(bset)
+    return {name: sequence_figures(bset.load_arrays(name), rate, bset.grid, constant) for name in bset.frames}
 
 
 def summarise(per_sequence: dict[str, dict[str, float]]) -> dict[str, float]:
-    """Frame-weighted means of the shares over a set's sequences, and the total number of frames."""
+    """Frame-weighted means of the shares and of the ground figures over a set's sequences (RMS figures
+    combined as RMS), and the total number of frames."""
     frames = np.array([f["frames"] for f in per_sequence.values()], float)
     out = {"sequences": len(per_sequence), "frames": int(frames.sum())}
     for key in ("ground_share", "static_share", "dynamic_share", "hidden_static_share_mean", "returns_per_frame"):
         out[key] = float(np.average([f[key] for f in per_sequence.values()], weights=frames))
+    for key in ELEVATION_KEYS:
+        values = np.array([f.get(key, np.nan) for f in per_sequence.values()], float)
+        ok = np.isfinite(values)
+        if ok.any():
+            squared = key.endswith("rms_m")
+            mean = np.average(values[ok] ** 2 if squared else values[ok], weights=frames[ok])
+            out[key] = float(np.sqrt(mean) if squared else mean)
     return out

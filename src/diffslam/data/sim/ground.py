@@ -1,5 +1,6 @@
-"""The ground under one sequence's world: the terrain sampled over the area the sensor can see, and a
-raster of where the road surface is (it returns less light than the verges)."""
+"""The ground under one sequence's world: the terrain plus the road's cross-section (camber, curbs, sidewalks,
+ditches, banks: `roadside`) sampled over the area the sensor can see, and a raster of where the road surface
+is (it returns less light than the verges)."""
 
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from diffslam.data.sim.road import Road
+from diffslam.data.sim.roadside import Roadside
 from diffslam.data.sim.terrain import HeightField, Terrain
 
 
@@ -20,9 +22,12 @@ class Ground:
     road: np.ndarray
 
     @classmethod
-    def build(cls, terrain: Terrain, road: Road, half_width: float, margin: float, cell: float = 0.5) -> Ground:
-        """Sample the terrain over the road's bounding box grown by `margin` metres and rasterise the road."""
-        field = HeightField.sample(terrain, road.xy.min(0) - margin, road.xy.max(0) + margin, cell)
+    def build(cls, terrain: Terrain, road: Road, half_width: float, margin: float, cell: float = 0.5,
+              roadside: Roadside | None = None, around: np.ndarray | None = None) -> Ground:
+        """Sample the terrain (plus `roadside`'s cross-section, where given) over the bounding box of `around`
+        (P, 2) world points (default: the road's centreline) grown by `margin` metres, and rasterise the road."""
+        box = road.xy if around is None else around
+        field = HeightField.sample(terrain, box.min(0) - margin, box.max(0) + margin, cell, roadside)
         mask = np.zeros(field.heights.shape, dtype=bool)
         r = int(np.ceil(half_width / cell))
         di, dj = np.meshgrid(np.arange(-r, r + 1), np.arange(-r, r + 1), indexing="ij")

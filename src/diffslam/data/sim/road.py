@@ -1,7 +1,8 @@
 """The road: a smooth planar centreline with turns, parameterised by arc length s (metres).
 
-Curvature is a sum of smooth bumps (one per turn); heading is its integral, position the heading's integral.
-Lateral offsets are measured to the left of the driving direction.
+Curvature is a sum of smooth bumps (one per turn), clipped so that no bend is tighter than
+`EgoParams.min_turn_radius_m` (overlapping bumps would otherwise make hairpins a car cannot take); heading is
+its integral, position the heading's integral. Lateral offsets are measured to the left of the driving direction.
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ class Road:
     s0: float
     xy: np.ndarray
     heading: np.ndarray
+    curvature: np.ndarray  # (S,) 1/metres, positive turning left
 
     @classmethod
     def random(cls, s_min: float, s_max: float, params: EgoParams, rng: np.random.Generator,
@@ -44,16 +46,22 @@ class Road:
             width = rng.uniform(20.0, 40.0) / 4.0  # the sigma of a bump that turns over about 4 sigma
             angle = np.deg2rad(rng.uniform(0.3, 1.0) * params.max_turn_deg) * rng.choice([-1.0, 1.0])
             curvature += angle * np.exp(-0.5 * ((s - centre) / width) ** 2) / (width * np.sqrt(2 * np.pi))
+        curvature = np.clip(curvature, -1.0 / params.min_turn_radius_m, 1.0 / params.min_turn_radius_m)
         heading = np.cumsum(curvature) * STEP_M + rng.uniform(0, 2 * np.pi)
         heading -= heading[np.searchsorted(s, 0.0)] - rng.uniform(0, 2 * np.pi)
         step = np.stack((np.cos(heading), np.sin(heading)), axis=1) * STEP_M
         xy = np.cumsum(step, axis=0)
         xy -= xy[np.searchsorted(s, 0.0)]
-        return cls(float(s[0]), xy, heading)
+        return cls(float(s[0]), xy, heading, curvature)
 
     @property
     def s_max(self) -> float:
         return self.s0 + (len(self.heading) - 1) * STEP_M
+
+    def curvature_at(self, s: np.ndarray) -> np.ndarray:
+        """Curvature (1/m) of the centreline at arc lengths `s` (nearest sample)."""
+        i = np.clip(np.round((np.asarray(s, dtype=float) - self.s0) / STEP_M), 0, len(self.heading) - 1)
+        return self.curvature[i.astype(np.int64)]
 
     def pose2d(self, s: np.ndarray, lateral: np.ndarray | float = 0.0) -> tuple[np.ndarray, np.ndarray]:
         """(xy (..., 2), heading (...)) at arc lengths `s`, offset `lateral` metres to the left."""
@@ -72,3 +80,7 @@ class Road:
     def distance_to(self, xy: np.ndarray) -> np.ndarray:
         """(N,) distance (metres) from points (N, 2) to the nearest centreline sample (within STEP_M / 2)."""
         return self._tree.query(xy)[0]
+
+    def nearest_sample(self, xy: np.ndarray) -> np.ndarray:
+        """(N,) int64 index of the centreline sample nearest to each point (N, 2)."""
+        return self._tree.query(xy)[1]

@@ -1,5 +1,8 @@
 """The static scene along the road: buildings or walls, poles, trees and parked cars on both sides.
 
+Objects stand on the ground field (terrain plus the road's cross-section): poles, trees and pedestrians on the
+raised sidewalk, parked cars in the parking strip, buildings on their lowest ground behind the sidewalk.
+
 Cross-section of the road (lateral offsets from the centreline, metres, mirrored on the left): driving lanes
 in [0, w] (w = road_half_width), a parking strip [w, w + 2], a sidewalk [w + 2, w + 2 + sidewalk], then
 buildings set back 0.5-4 m further. Objects are spaced along the road at the densities of `SceneParams`.
@@ -33,6 +36,19 @@ def _place(road: Road, terrain: Terrain, s: np.ndarray, lateral: np.ndarray):
     return xy, heading, terrain.height(xy[:, 0], xy[:, 1])
 
 
+def _footprint_low(terrain: Terrain, xy: np.ndarray, heading: np.ndarray, size: np.ndarray,
+                   ground: np.ndarray) -> np.ndarray:
+    """(N,) the lowest terrain height under the corners and centre of boxes of `size` (N, >=2) at `xy`: a
+    building on a bank or beside a ditch stands on its lowest ground, leaving no gap under a wall."""
+    c, s = np.cos(heading), np.sin(heading)
+    low = ground
+    for sx, sy in ((-1, -1), (-1, 1), (1, -1), (1, 1)):
+        u, v = sx * size[:, 0] / 2, sy * size[:, 1] / 2
+        corner = xy + np.stack((c * u - s * v, s * u + c * v), axis=1)
+        low = np.minimum(low, terrain.height(corner[:, 0], corner[:, 1]))
+    return low
+
+
 def _off_road(road: Road, xy: np.ndarray, clearance: float) -> np.ndarray:
     """Mask of positions at least `clearance` metres from the centreline (a turn elsewhere can bring the road
     back near an object)."""
@@ -59,6 +75,7 @@ def static_scene(road: Road, terrain: Terrain, p: SceneParams, rng: np.random.Ge
         setback = np.where(wall, 0.3, rng.uniform(0.5, 4.0, n))
         lateral = side * (w + PARKING_M + walk + setback + size[:, 1] / 2)
         xy, heading, ground = _place(road, terrain, s, lateral)
+        ground = _footprint_low(terrain, xy, heading, size, ground)
         ok = _off_road(road, xy, w + PARKING_M + walk)
         boxes.append(shapes.blocks(xy[ok], heading[ok], ground[ok], size[ok],
                                    np.where(wall, 0.45, rng.uniform(0.35, 0.65, n))[ok]))

@@ -67,12 +67,21 @@ class Terrain:
         return gx, gy
 
 
+def slope_bound(heights: np.ndarray, cell: float) -> float:
+    """Upper bound of |grad h| of the bilinear interpolant of `heights` (nx, ny) sampled every `cell` metres:
+    its x (y) derivative is a blend of the cell's x (y) differences."""
+    gx = np.abs(np.diff(heights, axis=0)).max(initial=0.0) / cell
+    gy = np.abs(np.diff(heights, axis=1)).max(initial=0.0) / cell
+    return float(np.hypot(gx, gy))
+
+
 @dataclass(frozen=True)
 class HeightField:
     """A terrain sampled on a regular grid (`cell` metres from `origin` (2,)), read by bilinear interpolation.
 
     The ray caster reads heights many times per sweep; a lookup is several times cheaper than summing the
-    sinusoids. `max_slope` is the analytic field's bound, which the interpolant never exceeds.
+    sinusoids. `max_slope` bounds the interpolant's slope everywhere (its largest cell differences), which the
+    ray caster's marching relies on.
     """
 
     heights: np.ndarray  # (nx, ny) metres
@@ -81,12 +90,17 @@ class HeightField:
     max_slope: float
 
     @classmethod
-    def sample(cls, terrain: Terrain, lo: np.ndarray, hi: np.ndarray, cell: float = 0.5) -> HeightField:
-        """Sample `terrain` over the world box [lo, hi] (2,) metres."""
+    def sample(cls, terrain: Terrain, lo: np.ndarray, hi: np.ndarray, cell: float = 0.5,
+               offset=None) -> HeightField:
+        """Sample `terrain` over the world box [lo, hi] (2,) metres, plus `offset.raster(x, y, cell)` (nx, ny)
+        metres where given (the road's cross-section, `diffslam.data.sim.roadside.Roadside`)."""
         xs = np.arange(lo[0], hi[0] + cell, cell)
         ys = np.arange(lo[1], hi[1] + cell, cell)
         x, y = np.meshgrid(xs, ys, indexing="ij")
-        return cls(terrain.height(x, y), np.array([xs[0], ys[0]]), cell, terrain.max_slope)
+        heights = terrain.height(x, y)
+        if offset is not None:
+            heights = heights + offset.raster(x, y, cell)
+        return cls(heights, np.array([xs[0], ys[0]]), cell, slope_bound(heights, cell))
 
     def _cells(self, x: np.ndarray, y: np.ndarray):
         nx, ny = self.heights.shape

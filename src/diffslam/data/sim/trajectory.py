@@ -1,5 +1,5 @@
-"""The ego vehicle's drive: a smoothly varying speed along the road's right lane, 6-DoF sensor poses whose
-pitch and roll follow the terrain under the wheels."""
+"""The ego vehicle's drive: a smoothly varying speed along the road's right lane, slowed for bends as a driver
+would, and 6-DoF sensor poses whose pitch and roll follow the ground under the wheels."""
 
 from __future__ import annotations
 
@@ -11,6 +11,10 @@ from diffslam.data.sim.terrain import Terrain
 
 WHEELBASE_M = 2.8
 TRACK_M = 1.6
+BRAKE_MPS2 = 2.0
+"""Deceleration of the ego vehicle before a bend (a gentle brake)."""
+ACCEL_MPS2 = 1.5
+"""Acceleration of the ego vehicle out of a bend."""
 
 
 def speed_profile(frames: int, params: EgoParams, rng: np.random.Generator) -> np.ndarray:
@@ -24,6 +28,28 @@ def speed_profile(frames: int, params: EgoParams, rng: np.random.Generator) -> n
 def arc_lengths(speeds: np.ndarray, rate_hz: float) -> np.ndarray:
     """(T,) distance driven (metres) at each sweep, starting at 0."""
     return np.concatenate(([0.0], np.cumsum(0.5 * (speeds[1:] + speeds[:-1]) / rate_hz)))
+
+
+def curve_limited_arc(road: Road, speeds: np.ndarray, params: EgoParams) -> np.ndarray:
+    """(T,) distance driven (metres) at each sweep by a driver who follows `speeds` (T,) m/s but keeps the lateral
+    acceleration v^2 |kappa| within `params.max_lateral_accel`: braking at BRAKE_MPS2 early enough for each bend,
+    accelerating out of it at ACCEL_MPS2 at most.
+
+    Without it a 90-degree bend of 12 m radius is taken at 12 m/s: 57 deg/s of yaw, 6 degrees between 10 Hz
+    sweeps and 1.2 g sideways, which no car does and which KISS-ICP's constant-velocity prediction cannot follow.
+    """
+    step = (road.s_max - road.s0) / (len(road.curvature) - 1)
+    limit = np.sqrt(params.max_lateral_accel / np.maximum(np.abs(road.curvature), 1e-9))
+    for i in range(len(limit) - 2, -1, -1):  # v(s)^2 <= v(s + ds)^2 + 2 a ds: braking distance before a bend
+        limit[i] = min(limit[i], np.sqrt(limit[i + 1] ** 2 + 2 * BRAKE_MPS2 * step))
+    arc = np.zeros(len(speeds))
+    v_prev = speeds[0]
+    for t in range(len(speeds) - 1):
+        k = int(np.clip(round((arc[t] - road.s0) / step), 0, len(limit) - 1))
+        v = min(speeds[t], limit[k], v_prev + ACCEL_MPS2 / params.rate_hz)
+        arc[t + 1] = arc[t] + v / params.rate_hz
+        v_prev = v
+    return arc
 
 
 def rotation(yaw: np.ndarray, pitch: np.ndarray, roll: np.ndarray) -> np.ndarray:

@@ -17,9 +17,10 @@ from diffslam.data.sim.actors import Actors
 from diffslam.data.sim.ground import Ground
 from diffslam.data.sim.lidar import Lidar
 from diffslam.data.sim.road import Road
+from diffslam.data.sim.roadside import Roadside
 from diffslam.data.sim.scene import static_scene
 from diffslam.data.sim.terrain import HeightField, Terrain
-from diffslam.data.sim.trajectory import arc_lengths, speed_profile, vehicle_poses
+from diffslam.data.sim.trajectory import arc_lengths, curve_limited_arc, speed_profile, vehicle_poses
 
 
 @dataclass
@@ -60,13 +61,20 @@ class World:
 
 
 def build_world(data: DataParams, sensor: SensorParams, frames: int, rng: np.random.Generator) -> World:
-    """Draw a world around a drive of `frames` sweeps (at `data.ego.rate_hz`); the road and the sampled terrain
-    reach `sensor.max_range` + 40 m beyond both ends of the drive."""
+    """Draw a world around a drive of `frames` sweeps (at `data.ego.rate_hz`); the road reaches
+    `sensor.max_range` + 40 m beyond both ends of the drive at the profile's speeds (the drive, slowed for
+    bends, ends before that), the sampled ground `sensor.max_range` + 10 m beyond the drive."""
     speeds = speed_profile(frames, data.ego, rng)
     arc = arc_lengths(speeds, data.ego.rate_hz)
     margin = sensor.max_range + 40.0
     road = Road.random(-margin, arc[-1] + margin, data.ego, rng, drive_m=float(arc[-1]))
-    ground = Ground.build(Terrain.random(data.terrain, rng), road, data.scene.road_half_width, margin)
+    arc = curve_limited_arc(road, speeds, data.ego)
+    terrain = Terrain.random(data.terrain, rng)
+    roadside = Roadside.random(road, data.scene, data.roadside, rng)
+    # the ground is sampled where the sensor can see it: within its range (and a car length) of the drive
+    drive_xy, _ = road.pose2d(arc)
+    ground = Ground.build(terrain, road, data.scene.road_half_width, sensor.max_range + 10.0, roadside=roadside,
+                          around=drive_xy)
     static = static_scene(road, ground.field, data.scene, rng)
     actors = Actors.random(road, ground.field, data.scene, frames / data.ego.rate_hz, rng)
     poses = vehicle_poses(road, ground.field, arc, -data.scene.road_half_width / 2, sensor.height)
@@ -74,16 +82,20 @@ def build_world(data: DataParams, sensor: SensorParams, frames: int, rng: np.ran
 
 
 def simulate_sequence(data: DataParams, sensor: SensorParams, frames: int, rng: np.random.Generator,
-                      desc: str = "") -> SimulatedSequence:
-    """Draw a world (`build_world`) and cast `frames` consecutive sweeps of `sensor` through it."""
+                      desc: str = "", sweeps: int | None = None) -> SimulatedSequence:
+    """Draw a world (`build_world`) for a drive of `frames` sweeps of `sensor` and cast them.
+
+    `sweeps` < `frames` casts only the first ones: the same world and the same first sweeps as the whole
+    sequence (each sweep draws its noise after the previous one), for benchmarks on part of a long run."""
     world = build_world(data, sensor, frames, rng)
+    n = frames if sweeps is None else min(sweeps, frames)
     lidar = Lidar(sensor)
     grid = GridSpec(**data.grid.model_dump())
     h, w = lidar.shape
-    out = SimulatedSequence(np.empty((frames, h, w, 5), np.float32), np.empty((frames, h, w, 5), np.float32),
-                            np.empty((frames, h, w), np.int8), world.poses,
-                            np.empty((frames, *grid.shape), np.float32))
-    for i in tqdm(range(frames), desc=desc or "simulate", unit="sweep", leave=False):
+    out = SimulatedSequence(np.empty((n, h, w, 5), np.float32), np.empty((n, h, w, 5), np.float32),
+                            np.empty((n, h, w), np.int8), world.poses[:n],
+                            np.empty((n, *grid.shape), np.float32))
+    for i in tqdm(range(n), desc=desc or "simulate", unit="sweep", leave=False):
         time_s = i / data.ego.rate_hz
         out.dynamic[i], out.static[i], out.labels[i] = lidar.sweep(
             world.poses[i], world.ground, world.static, world.actors.at(time_s, world.arc[i]), rng)

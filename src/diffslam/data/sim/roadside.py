@@ -58,6 +58,8 @@ class Roadside:
 
     @classmethod
     def random(cls, road: Road, scene: SceneParams, p: RoadsideParams, rng: np.random.Generator) -> Roadside:
+        """Draw each side's curb height, driveways (Poisson along the road), ditch depth and the slow waves in
+        s that set where ditches run and how high the bank stands."""
         length = road.s_max - road.s0
         curb = rng.uniform(*p.curb_height_m, 2)
         driveways = [rng.uniform(road.s0, road.s_max, rng.poisson(p.driveways_per_100m * length / 100))

@@ -9,7 +9,7 @@ from torch import nn
 
 from diffslam.config.training import OptimiserParams, TrainingParams
 from diffslam.errors import ParamsError
-from diffslam.train import fit, is_slam_epoch, load_model_state, seed_everything, slam_epochs
+from diffslam.train import Validation, fit, is_slam_epoch, load_model_state, seed_everything, slam_epochs
 
 
 class LineTask:
@@ -59,9 +59,10 @@ def test_fit_writes_curves_and_model(tmp_path):
     result = fit(task, _training(), tmp_path / "run", seed=0, use_slam=True, meta={"name": "line"})
     curves = pd.read_csv(tmp_path / "run" / "curves.csv")
     assert list(curves["epoch"]) == [1, 2, 3, 4, 5, 6]
-    assert list(curves["slam"]) == [0, 0, 0, 1, 0, 1]
-    assert curves["loss_slam"].isna().tolist() == [True, True, True, False, True, False]
-    assert list(curves["batches"]) == [4, 4, 4, 2, 4, 2]
+    # without a validator the window epoch 6 (the last) is dropped: both variants end on a model-only epoch
+    assert list(curves["slam"]) == [0, 0, 0, 1, 0, 0] and list(curves["windows"]) == [0, 0, 0, 1, 0, 0]
+    assert curves["loss_slam"].isna().tolist() == [True, True, True, False, True, True]
+    assert list(curves["batches"]) == [4, 4, 4, 2, 4, 4]
     assert list(curves["lr"]) == pytest.approx([0.05, 0.05, 0.025, 0.025, 0.0125, 0.0125])
     assert (curves["seconds"] > 0).all()
     assert curves["loss_model"].iloc[-1] < curves["loss_model"].iloc[0]
@@ -69,6 +70,7 @@ def test_fit_writes_curves_and_model(tmp_path):
     assert (slam_rows["loss_total"] - slam_rows["loss_model"] - 0.5 * slam_rows["loss_slam"]).abs().max() < 1e-5
     state, meta = load_model_state(tmp_path / "run")
     assert meta["name"] == "line" and meta["seed"] == 0 and meta["use_slam"] is True
+    assert meta["selected_epoch"] == 6 and meta["checkpoint_rule"] == "final epoch"
     assert torch.equal(state["2.bias"], task.model[2].bias.detach())
     assert len(result.curves) == 6
 
@@ -121,3 +123,96 @@ def test_non_finite_batches_are_skipped(tmp_path):
     curves = pd.read_csv(tmp_path / "run" / "curves.csv")
     assert (curves["skipped"] > 0).all() and (curves["skipped"] < curves["batches"]).all()
     assert all(torch.isfinite(p).all() for p in task.model.parameters())
+
+
+def _params(a: nn.Module) -> list[torch.Tensor]:
+    return [p.detach().clone() for p in a.parameters()]
+
+
+@pytest.mark.parametrize("mode", ["sum", "cap", "balance"])
+def test_matched_control_is_bit_identical_to_the_slam_run_at_gamma_zero(tmp_path, mode):
+    """The baseline trains on the SLAM run's windows in the same order: at gamma = 0 (the SLAM term computed,
+    its gradient non-zero, its weight 0) the two runs end with bit-identical weights; at gamma > 0 they differ."""
+    def run(use_slam: bool, gamma: float, name: str) -> tuple[LineTask, pd.DataFrame]:
+        training = _training().model_copy(update={"gamma": gamma, "slam_gradient": mode})
+        seed_everything(3)
+        task = LineTask()
+        fit(task, training, tmp_path / name, seed=3, use_slam=use_slam)
+        return task, pd.read_csv(tmp_path / name / "curves.csv")
+
+    slam, slam_curves = run(True, 0.0, "slam")
+    base, base_curves = run(False, 0.0, "base")
+    assert slam.slam_calls > 0 and base.slam_calls == 0
+    assert list(base_curves["windows"]) == list(slam_curves["windows"]) == [0, 0, 0, 1, 0, 0]
+    assert list(base_curves["batches"]) == list(slam_curves["batches"]) == [4, 4, 4, 2, 4, 4]
+    for a, b in zip(slam.model.parameters(), base.model.parameters(), strict=True):
+        assert torch.equal(a, b)
+    weighted, _ = run(True, 0.5, "weighted")
+    assert not torch.equal(weighted.model[2].bias, base.model[2].bias)
+
+
+def test_slam_term_has_a_gradient_in_the_toy(tmp_path):
+    """The bit-identity above is not vacuous: the toy's SLAM term moves the bias."""
+    task = LineTask()
+    task.model[2].bias.data.fill_(1.0)
+    batch = task.batches(True, torch.Generator().manual_seed(0))[0]
+    (grad,) = torch.autograd.grad(task.losses(batch, True)["slam"], [task.model[2].bias])
+    assert float(grad.abs().sum()) > 0
+
+
+def test_cap_mode_limits_the_slam_gradient_and_logs_the_ratio(tmp_path):
+    seed_everything(0)
+    training = _training().model_copy(update={"gamma": 1000.0, "slam_gradient": "cap", "slam_grad_ratio": 0.5})
+    fit(LineTask(), training, tmp_path / "run", seed=0, use_slam=True)
+    curves = pd.read_csv(tmp_path / "run" / "curves.csv")
+    row = curves[curves["slam"] == 1].iloc[0]
+    assert row["slam_grad_ratio"] > 0 and 0 < row["slam_grad_scale"] < 1
+    assert curves.loc[curves["slam"] == 0, "slam_grad_ratio"].isna().all()
+
+
+def test_validation_rule_keeps_the_best_epoch(tmp_path):
+    """The final model is the best validation epoch's weights, ties to the earlier epoch; a SLAM epoch may
+    then be the last epoch (it is not dropped)."""
+    snapshots: list[list[torch.Tensor]] = []
+    scores = [5.0, 2.0, 3.0, 2.0, float("nan"), 4.0]
+
+    def metric(model: nn.Module) -> float:
+        snapshots.append(_params(model))
+        return scores[len(snapshots) - 1]
+
+    seed_everything(0)
+    task = LineTask()
+    result = fit(task, _training(), tmp_path / "run", seed=0, use_slam=True, validation=Validation(metric))
+    curves = pd.read_csv(tmp_path / "run" / "curves.csv")
+    assert list(curves["slam"]) == [0, 0, 0, 1, 0, 1]
+    assert curves["val_metric"].tolist()[:4] == scores[:4]
+    assert result.selected_epoch == 2
+    state, meta = load_model_state(tmp_path / "run")
+    assert meta["selected_epoch"] == 2 and meta["checkpoint_rule"] == "best validation epoch"
+    for saved, kept, live in zip(state.values(), snapshots[1], task.model.parameters(), strict=True):
+        assert torch.equal(saved, kept) and torch.equal(live, kept)
+
+
+def test_validation_rule_with_higher_is_better_and_resume(tmp_path):
+    def metric(model: nn.Module) -> float:
+        return float(-(model[2].bias.detach() + 1.0).abs().sum())  # bias near -1 (the line's offset) is better
+
+    rule = Validation(metric, higher_is_better=True)
+    seed_everything(1)
+    straight = LineTask()
+    first = fit(straight, _training(), tmp_path / "a", seed=1, use_slam=True, validation=rule)
+    seed_everything(1)
+    with pytest.raises(KeyboardInterrupt):
+        fit(LineTask(crash_at_epoch=4), _training(), tmp_path / "b", seed=1, use_slam=True, validation=rule)
+    seed_everything(7)
+    second = fit(LineTask(), _training(), tmp_path / "b", seed=1, use_slam=True, resume=True, validation=rule)
+    assert first.selected_epoch == second.selected_epoch
+    assert first.selected_epoch == int(first.curves["val_metric"].idxmax()) + 1
+    (a, _), (b, _) = load_model_state(tmp_path / "a"), load_model_state(tmp_path / "b")
+    assert all(torch.equal(a[k], b[k]) for k in a)
+
+
+def test_gamma_auto_must_be_resolved_before_fit(tmp_path):
+    training = _training().model_copy(update={"gamma": "auto"})
+    with pytest.raises(ParamsError, match="auto"):
+        fit(LineTask(), training, tmp_path / "run", seed=0, use_slam=True)

@@ -4,13 +4,19 @@ Each model's params section embeds one `TrainingParams` under its `training:` ke
 (`diffslam.train`) reads the same fields whatever the model. The paper's schedule: `warmup_epochs`
 epochs without the SLAM loss, then the SLAM loss `L = L_model + gamma * L_slam` on every
 `slam_every`-th epoch (GndNet: 150 epochs, warm-up 15, k = 5, i.e. 27 SLAM epochs).
+
+`gamma: auto` takes the weight that the model's gamma-selection stage chose on the validation block
+(`metrics/gamma/<model>.json`, see `diffslam.train.gamma`); a number overrides it. `slam_gradient` says how
+the SLAM term's gradient joins the model term's (`diffslam.train.slam_gradient`): the plain sum of the paper,
+a cap on its norm relative to the model gradient's (the default: on the autoencoder the raw SLAM gradient
+is 143-309 x the model gradient and inflates Adam's second moments), or a fixed norm ratio.
 """
 
 from __future__ import annotations
 
 from typing import Literal
 
-from pydantic import Field
+from pydantic import Field, field_validator
 
 from diffslam.config.base import Section
 
@@ -29,11 +35,36 @@ class OptimiserParams(Section):
 
 
 class TrainingParams(Section):
-    """Epochs, the SLAM-loss schedule and its weight, batch size and optimiser."""
+    """Epochs, the SLAM-loss schedule and its weight, batch size and optimiser.
+
+    gamma:          the SLAM term's weight, or "auto" (the chosen value of the gamma-selection stage).
+    gamma_grid:     the weights that stage tries on the validation block (spanning the measured scale gap).
+    slam_gradient:  "sum" (L_model + gamma * L_slam, one backward), "cap" (gamma * g_slam, its norm capped at
+                    slam_grad_ratio * |g_model|) or "balance" (g_slam rescaled to gamma * slam_grad_ratio *
+                    |g_model|); "cap" and "balance" take the two gradients separately on SLAM batches.
+    slam_grad_ratio: the cap (or the ratio for "balance") of |SLAM gradient| / |model gradient|.
+    """
 
     epochs: int = Field(12, ge=1)
     warmup_epochs: int = Field(3, ge=0)
     slam_every: int = Field(3, ge=1)
-    gamma: float = Field(1.0, ge=0)
+    gamma: float | Literal["auto"] = 1.0
+    gamma_grid: list[float] = Field(default_factory=lambda: [0.001, 0.01, 0.1, 1.0], min_length=1)
+    slam_gradient: Literal["sum", "cap", "balance"] = "cap"
+    slam_grad_ratio: float = Field(1.0, gt=0)
     batch_size: int = Field(2, ge=1)
     optimiser: OptimiserParams = OptimiserParams()
+
+    @field_validator("gamma")
+    @classmethod
+    def _non_negative_gamma(cls, value: float | str) -> float | str:
+        if not isinstance(value, str) and value < 0:
+            raise ValueError("gamma must be >= 0 or 'auto'")
+        return value
+
+    @field_validator("gamma_grid")
+    @classmethod
+    def _non_negative_grid(cls, value: list[float]) -> list[float]:
+        if any(g < 0 for g in value):
+            raise ValueError("gamma_grid values must be >= 0")
+        return value

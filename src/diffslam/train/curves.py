@@ -1,9 +1,12 @@
 """Per-epoch training curves as CSV for DVC plots: one row per epoch.
 
-Columns: epoch (1-based), slam (1 when the SLAM loss was on), lr, seconds (wall time of the epoch),
-batches, skipped (batches with a non-finite loss, not stepped), loss_total and loss_<term> for every
-term a task reports (loss_model, loss_slam, and the task's parts of L_model); a term absent in an
-epoch (loss_slam in a baseline epoch) is empty.
+Columns: epoch (1-based), slam (1 when the SLAM loss was on), windows (1 on the schedule's epochs, which
+train on windows of contiguous frames in both variants), lr, seconds (wall time of the epoch), batches,
+skipped (batches with a non-finite loss, not stepped), loss_total and loss_<term> for every term a task
+reports (loss_model, loss_slam, and the task's parts of L_model); then, where present, val_metric (the
+checkpoint rule's validation metric) and slam_grad_ratio / slam_grad_scale (|g_slam| / |g_model| and the
+applied fraction of gamma, `diffslam.train.slam_gradient`). A value absent in an epoch (loss_slam in a
+baseline epoch) is empty.
 """
 
 from __future__ import annotations
@@ -14,7 +17,7 @@ import pandas as pd
 
 from diffslam.atomic import atomic_write
 
-LEADING = ["epoch", "slam", "lr", "seconds", "batches", "skipped", "loss_total", "loss_model", "loss_slam"]
+LEADING = ["epoch", "slam", "windows", "lr", "seconds", "batches", "skipped", "loss_total", "loss_model", "loss_slam"]
 
 
 def curves_frame(rows: list[dict]) -> pd.DataFrame:

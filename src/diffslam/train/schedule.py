@@ -3,6 +3,12 @@
 Epochs are numbered from 1. The SLAM loss is on in epoch e when the run uses it, e > warmup_epochs and
 (e - warmup_epochs) is a multiple of slam_every: GndNet's 150 epochs, warm-up 15, k = 5 give the
 paper's 27 SLAM epochs (20, 25, ..., 150).
+
+The schedule's epochs are *window epochs* for both variants: the SLAM run adds its term there, and the
+baseline (the matched control) trains on the same windows of contiguous frames with the term's weight at 0,
+so that the two variants see the same batches in the same order. `last_model_only` (what `fit` asks for
+when it has no validator to pick a checkpoint) drops a window epoch that falls on the final epoch, so that
+both variants are evaluated after a model-only epoch, never right after a SLAM epoch.
 """
 
 from __future__ import annotations
@@ -12,15 +18,24 @@ import torch
 from diffslam.config.training import OptimiserParams, TrainingParams
 
 
-def is_slam_epoch(epoch: int, training: TrainingParams, use_slam: bool) -> bool:
-    """Whether epoch `epoch` (1-based) adds gamma * L_slam to the loss."""
+def is_window_epoch(epoch: int, training: TrainingParams, *, last_model_only: bool = False) -> bool:
+    """Whether epoch `epoch` (1-based) is on the SLAM schedule: it trains on windows of contiguous frames
+    in both variants (and adds gamma * L_slam in the SLAM variant)."""
     after = epoch - training.warmup_epochs
-    return use_slam and after > 0 and after % training.slam_every == 0
+    if last_model_only and epoch == training.epochs:
+        return False
+    return after > 0 and after % training.slam_every == 0
 
 
-def slam_epochs(training: TrainingParams, use_slam: bool) -> list[int]:
+def is_slam_epoch(epoch: int, training: TrainingParams, use_slam: bool, *, last_model_only: bool = False) -> bool:
+    """Whether epoch `epoch` (1-based) adds gamma * L_slam to the loss."""
+    return use_slam and is_window_epoch(epoch, training, last_model_only=last_model_only)
+
+
+def slam_epochs(training: TrainingParams, use_slam: bool, *, last_model_only: bool = False) -> list[int]:
     """All SLAM epochs of a run (1-based)."""
-    return [e for e in range(1, training.epochs + 1) if is_slam_epoch(e, training, use_slam)]
+    return [e for e in range(1, training.epochs + 1)
+            if is_slam_epoch(e, training, use_slam, last_model_only=last_model_only)]
 
 
 def build_optimiser(

@@ -1,14 +1,20 @@
 """The training loop every model of the project shares: L = L_model + gamma * L_slam on a schedule.
 
 A model plugs in through a `TrainTask` (see `diffslam.train`): its module, its batches for an epoch
-(contiguous-scan windows on SLAM epochs) and its loss terms for a batch. `fit` owns the rest: the
+(contiguous-scan windows on window epochs) and its loss terms for a batch. `fit` owns the rest: the
 schedule (warm-up, then the SLAM loss every k-th epoch), the optimiser and StepLR, per-epoch seeding,
 an atomic checkpoint after every epoch, `resume`, per-epoch curves CSV and a tqdm bar.
+
+A fair comparison: the baseline is the SLAM run's matched control. Both variants train on the same
+batches in the same order (windows of contiguous frames on the schedule's epochs), the baseline without
+computing L_slam; at gamma = 0 the two end bit-identical on CPU. Both pick their final weights by one rule:
+the best epoch of a per-epoch `Validation` when given, else the final epoch, which is then never a SLAM epoch.
 """
 
 from __future__ import annotations
 
 import logging
+import math
 import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
@@ -23,9 +29,9 @@ from tqdm import tqdm
 from diffslam import precision
 from diffslam.config.training import TrainingParams
 from diffslam.errors import ParamsError
-from diffslam.train import checkpoint, distributed
+from diffslam.train import checkpoint, distributed, slam_gradient
 from diffslam.train.curves import curves_frame, write_curves
-from diffslam.train.schedule import build_optimiser, is_slam_epoch, slam_epochs
+from diffslam.train.schedule import build_optimiser, is_slam_epoch, is_window_epoch, slam_epochs
 from diffslam.train.seeding import derive_seed, seed_everything
 
 log = logging.getLogger(__name__)
@@ -36,24 +42,46 @@ class TrainTask(Protocol):
 
     model:   the module to optimise and checkpoint (already on its device).
     batches: the batches of one epoch, in order, drawn with `generator` (a seeded CPU torch.Generator);
-             with slam=True they must be windows of contiguous scans for the SLAM loss.
+             with windows=True (the schedule's epochs, in both variants) they must be windows of contiguous
+             scans for the SLAM loss, and must not depend on whether the SLAM term is computed.
     losses:  scalar loss terms of one batch: "model" (L_model) always, "slam" (L_slam) when slam=True,
              any other keys are logged parts (e.g. "smoothl1"); only "model" and "slam" enter the total.
+             slam=False on a window batch (the baseline's window epochs) must give the same "model" term
+             as slam=True, without computing L_slam.
     """
 
     model: nn.Module
 
-    def batches(self, slam: bool, generator: torch.Generator) -> Iterable[Any]: ...
+    def batches(self, windows: bool, generator: torch.Generator) -> Iterable[Any]: ...
 
     def losses(self, batch: Any, slam: bool) -> dict[str, torch.Tensor]: ...
 
 
+@dataclass(frozen=True)
+class Validation:
+    """The per-epoch checkpoint rule: `metric(model) -> float` on the validation block after every epoch
+    (recorded in the curves as `val_metric`); the best epoch's weights become the final model, ties going
+    to the earlier epoch, a non-finite metric never best. The callable must leave the model's weights alone."""
+
+    metric: Callable[[nn.Module], float]
+    higher_is_better: bool = False
+
+    def better(self, value: float, best: float | None) -> bool:
+        """Whether `value` strictly beats `best` (None: nothing yet)."""
+        if not math.isfinite(value):
+            return False
+        if best is None:
+            return True
+        return value > best if self.higher_is_better else value < best
+
+
 @dataclass
 class FitResult:
-    """A finished run: its folder (checkpoint.pt, model.pt) and per-epoch curves."""
+    """A finished run: its folder (checkpoint.pt, model.pt), per-epoch curves and the epoch of the final model."""
 
     out_dir: Path
     curves: pd.DataFrame
+    selected_epoch: int = 0
 
 
 def _run_identity(training: TrainingParams, seed: int, use_slam: bool) -> dict:
@@ -63,36 +91,56 @@ def _run_identity(training: TrainingParams, seed: int, use_slam: bool) -> dict:
 def train_epoch(task: TrainTask, optimiser: torch.optim.Optimizer, training: TrainingParams, slam: bool,
                 generator: torch.Generator, bar: tqdm | None = None, *,
                 dist_ctx: distributed.DistContext | None = None, losses: Callable | None = None,
-                mixed_precision: bool = False) -> dict:
+                mixed_precision: bool = False, windows: bool | None = None) -> dict:
     """One pass over the task's batches with optimiser steps; returns the epoch's mean loss terms
-    (`loss_<term>`) and counts (`batches`, `skipped`). `bar` (optional) shows the running loss.
+    (`loss_<term>`), counts (`batches`, `skipped`) and, for the "cap" and "balance" SLAM-gradient modes on
+    a SLAM epoch, the mean `slam_grad_ratio` and `slam_grad_scale` (`diffslam.train.slam_gradient`).
 
+    slam: whether L_slam is computed and added (gamma * L_slam); windows: whether the batches are windows
+    of contiguous frames (None: as `slam`; the matched baseline passes slam=False, windows=True).
+    `bar` (optional) shows the running loss.
     Under torch.distributed (`dist_ctx` active) this rank trains on its share of the batches
     (`distributed.RankBatchSampler`), `losses` is the DDP-wrapped loss (default `task.losses`), the skip
     of a non-finite batch is decided on all ranks together and the returned means are over all ranks.
     `mixed_precision`: bfloat16 autocast of the loss computation on CUDA (`diffslam.precision`)."""
     ctx = dist_ctx or distributed.DistContext()
     losses = losses or task.losses
+    windows = slam if windows is None else windows
+    gamma = _gamma(training)
+    separate = slam and training.slam_gradient != "sum"
+    loss_fn = task.losses if separate else losses  # separate gradients are averaged over ranks by hand
     device = next(task.model.parameters()).device
+    params = [p for p in task.model.parameters() if p.requires_grad]
     task.model.train()
     sums: dict[str, float] = {}
+    grad_sums: dict[str, float] = {}
     batches = skipped = 0
-    rank_batches = distributed.RankBatchSampler(ctx)(task.batches(slam, generator))
+    rank_batches = distributed.RankBatchSampler(ctx)(task.batches(windows, generator))
     distributed.seed_rank(generator.initial_seed(), ctx)
     for batch in rank_batches:
         with precision.autocast(device, mixed_precision):
-            terms = losses(batch, slam)
-        total = terms["model"] + (training.gamma * terms["slam"] if slam else 0.0)
+            terms = loss_fn(batch, slam)
+        total = terms["model"] + (gamma * terms["slam"] if slam else 0.0)
         batches += 1
         if not distributed.all_finite(total, ctx):
             skipped += 1
             if not torch.isfinite(total):  # under DDP: the rank(s) where it is non-finite say so
                 values = {k: float(v.detach()) for k, v in terms.items()}
                 log.warning("non-finite loss in a batch (%s); batch skipped", values)
-            distributed.release_skipped(total, ctx)
+            if not separate:
+                distributed.release_skipped(total, ctx)
             continue
         optimiser.zero_grad(set_to_none=True)
-        total.backward()
+        if separate:
+            g_model, g_slam = slam_gradient.separate_gradients(terms["model"], terms["slam"], params, ctx)
+            scale, grad_stats = slam_gradient.slam_scale(g_model, g_slam, gamma, training.slam_gradient,
+                                                         training.slam_grad_ratio)
+            for p, g in zip(params, slam_gradient.combine(g_model, g_slam, scale), strict=True):
+                p.grad = g
+            for key, value in grad_stats.items():
+                grad_sums[key] = grad_sums.get(key, 0.0) + value
+        else:
+            total.backward()
         if training.optimiser.grad_clip is not None:
             nn.utils.clip_grad_norm_(task.model.parameters(), training.optimiser.grad_clip)
         optimiser.step()
@@ -101,8 +149,18 @@ def train_epoch(task: TrainTask, optimiser: torch.optim.Optimizer, training: Tra
         if bar is not None:
             bar.set_postfix(loss=f"{float(total.detach()):.4g}", slam=int(slam))
     stepped = max(batches - skipped, 1)
-    means = distributed.mean_over_ranks({f"loss_{k}": v / stepped for k, v in sums.items()}, ctx)
+    means = {f"loss_{k}": v / stepped for k, v in sums.items()}
+    means.update({k: v / stepped for k, v in grad_sums.items()})
+    means = distributed.mean_over_ranks(means, ctx)
     return {"batches": batches, "skipped": skipped, **means}
+
+
+def _gamma(training: TrainingParams) -> float:
+    """The SLAM term's weight as a number; `gamma: auto` must have been resolved (`diffslam.train.gamma`)."""
+    if isinstance(training.gamma, str):
+        raise ParamsError("training.gamma is 'auto': resolve it from the gamma-selection stage's file with "
+                          "diffslam.train.gamma.resolve_gamma(training, metrics/gamma/<model>.json) before fit")
+    return float(training.gamma)
 
 
 def fit(
@@ -117,26 +175,35 @@ def fit(
     meta: dict | None = None,
     desc: str = "train",
     mixed_precision: bool | None = None,
+    validation: Validation | None = None,
 ) -> FitResult:
     """Train `task.model` for `training.epochs` epochs into `out_dir`.
 
-    use_slam: False for the baseline (never a SLAM epoch); True adds gamma * L_slam on the schedule's epochs.
+    use_slam: False for the baseline, the matched control: on the schedule's epochs it trains on the same
+              windows as the SLAM run, without L_slam; True adds gamma * L_slam there.
     resume:   continue after the last epoch in `out_dir/checkpoint.pt` (same seed and use_slam required);
               on CPU the result is identical to an uninterrupted run. Without it an existing run is overwritten.
     curves_path: where the per-epoch CSV goes (default `out_dir/curves.csv`); rewritten after every epoch.
     meta:     stored with the final model (e.g. the params needed to rebuild it for evaluation).
     mixed_precision: bfloat16 autocast on CUDA; None takes the process default (`runtime.mixed_precision`).
+    validation: the checkpoint rule (`Validation`): the final model is the best epoch's weights (also left
+              in `task.model`). Without it the final model is the last epoch's, and a window epoch falling on
+              the last epoch is dropped from the schedule (both variants), so no run ends on a SLAM epoch.
+    `training.gamma` must be a number (resolve `auto` with `diffslam.train.gamma.resolve_gamma`).
     Under torchrun (see `diffslam.train.distributed`) every rank calls `fit` alike: the model is trained
     with DDP on each rank's share of every global batch; rank 0 alone writes checkpoints, curves and logs.
     The model must be built after `seed_everything(seed)` by the caller so its initial weights follow the seed.
     """
+    _gamma(training)
     out_dir = Path(out_dir)
     curves_path = Path(curves_path) if curves_path is not None else out_dir / "curves.csv"
     identity = _run_identity(training, seed, use_slam)
+    last_model_only = validation is None
     ctx = distributed.setup(next(task.model.parameters()).device)
     amp = precision.enabled_by_default() if mixed_precision is None else mixed_precision
     optimiser, scheduler = build_optimiser(task.model.parameters(), training.optimiser)
     rows: list[dict] = []
+    best: dict | None = None  # {"epoch", "metric", "model"}: the validation rule's pick so far
     start = 1
     ckpt_path = out_dir / checkpoint.CHECKPOINT
     if resume and ckpt_path.is_file():
@@ -148,35 +215,64 @@ def fit(
         optimiser.load_state_dict(state["optimiser"])
         scheduler.load_state_dict(state["scheduler"])
         rows, start = state["curves"], state["epoch"] + 1
+        best = state.get("best")
         if ctx.is_main:
             log.info("%s: resuming after epoch %d from %s", desc, state["epoch"], ckpt_path)
     losses = distributed.loss_function(task, ctx)
     if ctx.is_main:
-        log.info("%s: %d epochs, SLAM epochs %s; %d process(es); writing %s and %s", desc, training.epochs,
-                 slam_epochs(training, use_slam), ctx.world_size, out_dir, curves_path)
+        log.info("%s: %d epochs, window epochs %s, SLAM epochs %s; checkpoint rule: %s; %d process(es); "
+                 "writing %s and %s", desc, training.epochs,
+                 slam_epochs(training, True, last_model_only=last_model_only),
+                 slam_epochs(training, use_slam, last_model_only=last_model_only),
+                 "final epoch" if validation is None else "best validation epoch", ctx.world_size, out_dir,
+                 curves_path)
     with tqdm(range(start, training.epochs + 1), desc=desc, unit="epoch", initial=start - 1,
               total=training.epochs, disable=not ctx.is_main) as bar:
         for epoch in bar:
-            slam = is_slam_epoch(epoch, training, use_slam)
+            windows = is_window_epoch(epoch, training, last_model_only=last_model_only)
+            slam = is_slam_epoch(epoch, training, use_slam, last_model_only=last_model_only)
             generator = seed_everything(derive_seed(seed, epoch))
             lr = optimiser.param_groups[0]["lr"]
             tic = time.perf_counter()
             stats = train_epoch(task, optimiser, training, slam, generator, bar, dist_ctx=ctx, losses=losses,
-                                mixed_precision=amp)
+                                mixed_precision=amp, windows=windows)
             scheduler.step()
-            rows.append({"epoch": epoch, "slam": int(slam), "lr": lr, "seconds": time.perf_counter() - tic, **stats})
+            row = {"epoch": epoch, "slam": int(slam), "windows": int(windows), "lr": lr,
+                   "seconds": time.perf_counter() - tic, **stats}
+            if validation is not None:
+                best = _validate(task, validation, epoch, best, row)
+            rows.append(row)
             if stats["skipped"] == stats["batches"] and ctx.is_main:
                 log.warning("%s: epoch %d had no finite loss", desc, epoch)
             if ctx.is_main:
                 checkpoint.save({"identity": identity, "epoch": epoch, "model": task.model.state_dict(),
                                  "optimiser": optimiser.state_dict(), "scheduler": scheduler.state_dict(),
-                                 "curves": rows}, ckpt_path)
+                                 "curves": rows, "best": best}, ckpt_path)
                 write_curves(rows, curves_path)
             distributed.barrier(ctx)
+    selected = rows[-1]["epoch"] if rows else 0
+    if validation is not None:
+        if best is None:
+            raise ParamsError(f"{desc}: no epoch had a finite validation metric; no checkpoint to select")
+        task.model.load_state_dict(best["model"])
+        selected = best["epoch"]
     if ctx.is_main:
-        checkpoint.save({"state_dict": task.model.state_dict(), "meta": {**(meta or {}), **identity}},
+        rule = "final epoch" if validation is None else "best validation epoch"
+        final_meta = {**(meta or {}), **identity, "selected_epoch": selected, "checkpoint_rule": rule}
+        checkpoint.save({"state_dict": task.model.state_dict(), "meta": final_meta},
                         out_dir / checkpoint.FINAL_MODEL)
         write_curves(rows, curves_path)
-        log.info("%s: done; model in %s, curves in %s", desc, out_dir / checkpoint.FINAL_MODEL, curves_path)
+        log.info("%s: done; model (epoch %d, %s) in %s, curves in %s", desc, selected, rule,
+                 out_dir / checkpoint.FINAL_MODEL, curves_path)
     distributed.barrier(ctx)
-    return FitResult(out_dir, curves_frame(rows))
+    return FitResult(out_dir, curves_frame(rows), selected)
+
+
+def _validate(task: TrainTask, validation: Validation, epoch: int, best: dict | None, row: dict) -> dict | None:
+    """Record the epoch's validation metric in `row`; the new best (a copy of the weights) or the old one."""
+    value = float(validation.metric(task.model))
+    row["val_metric"] = value
+    if not validation.better(value, None if best is None else best["metric"]):
+        return best
+    weights = {k: v.detach().clone() for k, v in task.model.state_dict().items()}
+    return {"epoch": epoch, "metric": value, "model": weights}

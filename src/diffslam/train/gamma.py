@@ -1,0 +1,95 @@
+"""gamma chosen on validation: a sweep over a grid, the chosen weight in `metrics/gamma/<model>.json`.
+
+The authors' gamma = 1 does not carry over to this implementation (their L1 is summed over the image where
+ours is averaged, and their ICP runs on metres / 120 where ours uses metres), and the measured scale gap is
+two orders of magnitude. So each model's gamma is chosen, by one stage and for one seed on a short schedule,
+on its validation block (never on test runs): `select_gamma` trains and validates once per grid value and
+keeps the best validation metric. Ties, and metrics equal up to rounding, go to the smaller gamma (the one
+closer to the baseline); a non-finite metric (a diverged run) is never chosen. The training stages read the
+choice with `resolve_gamma` when their params say `gamma: auto`; a number in the params overrides it.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+from diffslam.atomic import write_json
+from diffslam.config.training import TrainingParams
+from diffslam.errors import DataError, ParamsError
+
+log = logging.getLogger(__name__)
+
+
+def gamma_file(model: str, metrics_root: str | Path = "metrics") -> Path:
+    """`metrics/gamma/<model>.json`, where the gamma-selection stage of `model` writes its choice."""
+    return Path(metrics_root) / "gamma" / f"{model}.json"
+
+
+@dataclass(frozen=True)
+class GammaChoice:
+    """A finished sweep: the grid, the validation metric per gamma (in grid order), the chosen gamma, the rule."""
+
+    model: str
+    grid: list[float]
+    metric: list[float]
+    metric_name: str
+    higher_is_better: bool
+    chosen: float
+    rule: str
+
+
+def select_gamma(grid: Sequence[float], train_and_validate: Callable[[float], float], *, model: str,
+                 higher_is_better: bool = False, metric_name: str = "metric",
+                 out_path: str | Path | None = None) -> GammaChoice:
+    """Run `train_and_validate(gamma)` for every gamma of `grid` (its validation metric) and pick the best.
+
+    The rule: the best finite metric (lowest, or highest with `higher_is_better`); among equal metrics the
+    smallest gamma. Writes the choice as JSON to `out_path` when given ({model, grid, metric, metric_name,
+    higher_is_better, chosen, rule}). `ParamsError` for an empty grid or one with repeated values;
+    `DataError` when no gamma gives a finite metric."""
+    values = [float(g) for g in grid]
+    if not values or len(set(values)) != len(values) or any(g < 0 for g in values):
+        raise ParamsError(f"gamma grid {values}: need distinct non-negative values")
+    metrics = []
+    for gamma in values:
+        metric = float(train_and_validate(gamma))
+        log.info("gamma selection for %s: gamma %g -> validation %s %.6g", model, gamma, metric_name, metric)
+        metrics.append(metric)
+    finite = [(m, g) for g, m in zip(values, metrics, strict=True) if math.isfinite(m)]
+    if not finite:
+        raise DataError(f"gamma selection for {model}: no gamma of {values} gave a finite validation metric")
+    sign = -1.0 if higher_is_better else 1.0
+    chosen = min(finite, key=lambda mg: (sign * mg[0], mg[1]))[1]
+    direction = "highest" if higher_is_better else "lowest"
+    rule = (f"{direction} validation {metric_name} over the grid (one seed, the validation block); "
+            f"ties to the smaller gamma; non-finite metrics excluded")
+    choice = GammaChoice(model, values, metrics, metric_name, higher_is_better, chosen, rule)
+    if out_path is not None:
+        write_json(out_path, asdict(choice))
+    return choice
+
+
+def read_chosen_gamma(path: str | Path) -> float:
+    """The `chosen` gamma of a selection file; `DataError` naming the file if missing or malformed."""
+    path = Path(path)
+    if not path.is_file():
+        raise DataError(f"{path}: no gamma-selection file (run the model's gamma-selection stage first)")
+    try:
+        chosen = float(json.loads(path.read_text())["chosen"])
+    except (ValueError, KeyError, TypeError) as err:
+        raise DataError(f"{path}: not a gamma-selection file ({err})") from None
+    if not math.isfinite(chosen) or chosen < 0:
+        raise DataError(f"{path}: chosen gamma {chosen} is not a non-negative number")
+    return chosen
+
+
+def resolve_gamma(training: TrainingParams, path: str | Path) -> TrainingParams:
+    """`training` with `gamma: auto` replaced by the chosen value in `path`; a numeric gamma is kept as is."""
+    if not isinstance(training.gamma, str):
+        return training
+    return training.model_copy(update={"gamma": read_chosen_gamma(path)})

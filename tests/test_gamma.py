@@ -1,0 +1,84 @@
+"""gamma chosen on validation: the selection rule, its file, `gamma: auto`, and a sweep on a toy task."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+import torch
+from torch import nn
+
+from diffslam.config.training import OptimiserParams, TrainingParams
+from diffslam.errors import DataError, ParamsError
+from diffslam.train import fit, gamma_file, read_chosen_gamma, resolve_gamma, seed_everything, select_gamma
+
+
+class BiasedLabelsTask:
+    """Fit y = 3x - 1 from labels offset by +0.5; the 'slam' term (self-supervised) pulls the offset to -1,
+    so the SLAM term carries information the labels lack and the validation error depends on gamma."""
+
+    def __init__(self):
+        self.model = nn.Linear(1, 1)
+        self.x = torch.linspace(-1, 1, 32)[:, None]
+        self.y = 3 * self.x - 1 + 0.5
+
+    def batches(self, windows, generator):
+        order = torch.randperm(32, generator=generator)
+        return list(order.split(16 if windows else 8))
+
+    def losses(self, batch, slam):
+        terms = {"model": ((self.model(self.x[batch]) - self.y[batch]) ** 2).mean()}
+        if slam:
+            terms["slam"] = (self.model.bias + 1.0).pow(2).sum()
+        return terms
+
+
+def validation_mse(model: nn.Module) -> float:
+    x = torch.linspace(-0.9, 0.9, 10)[:, None]
+    with torch.no_grad():
+        return float(((model(x) - (3 * x - 1)) ** 2).mean())
+
+
+def test_select_gamma_picks_the_best_of_a_grid_on_a_toy_task(tmp_path):
+    training = TrainingParams(epochs=6, warmup_epochs=0, slam_every=1, batch_size=8, slam_gradient="sum",
+                              optimiser=OptimiserParams(name="adam", lr=0.05, weight_decay=0.0))
+
+    def train_and_validate(gamma: float) -> float:
+        seed_everything(0)
+        task = BiasedLabelsTask()
+        fit(task, training.model_copy(update={"gamma": gamma}), tmp_path / f"g{gamma}", seed=0, use_slam=True)
+        return validation_mse(task.model)
+
+    grid = [0.0, 0.01, 0.1, 1.0]
+    out = gamma_file("toy", tmp_path / "metrics")
+    choice = select_gamma(grid, train_and_validate, model="toy", metric_name="mse", out_path=out)
+    assert len(set(choice.metric)) == len(grid)  # the runs differ: the metric came from training with each gamma
+    assert choice.chosen == grid[choice.metric.index(min(choice.metric))]
+    assert choice.chosen > 0 and choice.metric[0] > min(choice.metric)  # the informative SLAM term is chosen
+    saved = json.loads(out.read_text())
+    assert saved["grid"] == grid and saved["chosen"] == choice.chosen and "lowest validation mse" in saved["rule"]
+    assert out == tmp_path / "metrics" / "gamma" / "toy.json"
+
+
+def test_selection_rule_ties_nan_and_direction():
+    values = {0.001: 3.0, 0.01: 1.0, 0.1: 1.0, 1.0: float("nan")}
+    assert select_gamma(list(values), values.__getitem__, model="m").chosen == 0.01
+    assert select_gamma(list(values), values.__getitem__, model="m", higher_is_better=True).chosen == 0.001
+    with pytest.raises(DataError, match="no gamma"):
+        select_gamma([1.0, 2.0], lambda g: math.nan, model="m")
+    with pytest.raises(ParamsError, match="distinct"):
+        select_gamma([1.0, 1.0], lambda g: 0.0, model="m")
+
+
+def test_gamma_auto_reads_the_chosen_value(tmp_path):
+    path = gamma_file("ae", tmp_path)
+    auto = TrainingParams(gamma="auto")
+    with pytest.raises(DataError, match="no gamma-selection file"):
+        resolve_gamma(auto, path)
+    select_gamma([0.01, 0.1], {0.01: 2.0, 0.1: 1.0}.__getitem__, model="ae", out_path=path)
+    assert resolve_gamma(auto, path).gamma == 0.1 == read_chosen_gamma(path)
+    assert resolve_gamma(TrainingParams(gamma=0.5), path).gamma == 0.5  # a number overrides the file
+    path.write_text("{}")
+    with pytest.raises(DataError, match="not a gamma-selection file"):
+        read_chosen_gamma(path)

@@ -18,6 +18,7 @@ from diffslam.reports import (
     plots,
     verdict,
 )
+from diffslam.reports.paired import minimum_detectable_difference
 from diffslam.tables import write_results
 
 COLS = ["table", "dataset", "run", "metric", "variant", "seed", "value"]
@@ -41,6 +42,45 @@ def test_paired_interval_matches_t_formula():
     assert math.isclose(diff["mean_diff"], d.mean()) and math.isclose(diff["ci_high"], d.mean() + half)
     assert math.isclose(diff["paper_diff"], ((4.15 - 4.24) + (14.55 - 16.24)) / 2)
     assert diff["outcome"] == "holds"
+    assert math.isclose(diff["sd_diff"], d.std(ddof=1))
+    assert math.isclose(diff["mde"], minimum_detectable_difference(d.std(ddof=1), 4))
+    assert diff["detectable"] == (abs(diff["paper_diff"]) >= diff["mde"])
+
+
+def test_minimum_detectable_difference_known_values():
+    """Paired t-test, 80% power, 5% two-sided: d = 0.5 needs 34 pairs (Cohen's tables); large n tends to the
+    normal formula (z_0.975 + z_0.8) sd / sqrt(n); it scales with sd; undefined below two pairs."""
+    assert minimum_detectable_difference(1.0, 34) < 0.5 < minimum_detectable_difference(1.0, 33)
+    normal = (stats.norm.ppf(0.975) + stats.norm.ppf(0.8)) / math.sqrt(5000)
+    assert math.isclose(minimum_detectable_difference(1.0, 5000), normal, rel_tol=1e-3)
+    assert math.isclose(minimum_detectable_difference(0.033, 10), 0.033 * minimum_detectable_difference(1.0, 10))
+    assert minimum_detectable_difference(1.0, 3) > 5.6 / math.sqrt(3)  # far above the normal formula at few pairs
+    assert math.isnan(minimum_detectable_difference(1.0, 1)) and minimum_detectable_difference(0.0, 5) == 0.0
+
+
+@pytest.mark.parametrize("n", [2, 5])
+def test_minimum_detectable_difference_has_80_percent_power_by_simulation(n):
+    """Independent check: paired t-tests simulated at a true difference of the MDE reject in 80% of cases."""
+    mde = minimum_detectable_difference(1.0, n)
+    d = np.random.default_rng(n).normal(mde, 1.0, size=(40000, n))
+    t = d.mean(axis=1) / (d.std(axis=1, ddof=1) / math.sqrt(n))
+    rejected = np.abs(t) > stats.t.ppf(0.975, n - 1)
+    assert abs(rejected.mean() - 0.8) < 0.01
+
+
+def test_verdict_says_when_the_design_cannot_detect_the_papers_effect():
+    """Table 1's claimed MSE change is 0.72 - 0.76 = -0.04: undetectable with a spread of 0.05 over 3 pairs,
+    detectable with a spread of 0.005."""
+    def rows(spread):
+        slam = [0.10 - spread, 0.10, 0.10 + spread]
+        out = [("table1", "semantickitti", "test", "mse", "slam", s, v) for s, v in enumerate(slam)]
+        return out + [("table1", "semantickitti", "test", "mse", "baseline", s, 0.12) for s in range(3)]
+
+    wide = paired_differences(_records(rows(0.05))).iloc[0]
+    assert math.isclose(wide["paper_diff"], 0.72 - 0.76) and not wide["detectable"]
+    assert "cannot detect an effect of the paper's size" in verdict(paired_differences(_records(rows(0.05))), "table1")
+    narrow = verdict(paired_differences(_records(rows(0.005))), "table1")
+    assert "an effect of the paper's size is detectable" in narrow and "smallest difference these 3 pairs" in narrow
 
 
 def test_unpaired_records_are_left_out():

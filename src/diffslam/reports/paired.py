@@ -5,6 +5,15 @@ and seed. The trainer seeds the initial weights and the data order, so the two m
 only in the SLAM loss. Within a (table, dataset, metric) group the pairs run over seeds and runs; the
 interval is Student's t on the paired differences, mean +- t(0.975, n-1) * sd / sqrt(n). It needs at
 least two pairs; with one the difference is shown without an interval.
+
+Power: beside each interval stands the minimum detectable paired difference (MDE) of the design, the
+smallest true mean difference that a two-sided paired t-test at 5% finds with 80% power given the number
+of pairs and the observed standard deviation of the paired differences. It is exact for the t-test: the
+noncentral t distribution (df n - 1, noncentrality delta sqrt(n) / sd), both rejection tails, solved for
+delta; not the normal approximation (z_0.975 + z_0.8) sd / sqrt(n), which understates it at few pairs
+(n = 3: 5.65 sd / sqrt(n) exact against 2.80; n = 10: 3.15). The verdict says when the paper's claimed difference
+is smaller than the MDE: the design cannot detect an effect of the paper's size, so "not established"
+there is no evidence against the paper.
 """
 
 from __future__ import annotations
@@ -12,7 +21,7 @@ from __future__ import annotations
 import math
 
 import pandas as pd
-from scipy import stats
+from scipy import integrate, optimize, stats
 
 from diffslam.paper import paper_value
 
@@ -28,12 +37,51 @@ PAIR_KEY = ["table", "dataset", "run", "metric", "seed"]
 GROUP_KEY = ["table", "dataset", "metric"]
 
 
+def power_of_paired_t(delta: float, sd: float, n: int, alpha: float = 0.05) -> float:
+    """Power of the two-sided paired t-test at level `alpha` with `n` pairs whose differences have standard
+    deviation `sd`, when the true mean difference is `delta`: P(|T| > t_crit) for T noncentral t (df n - 1,
+    noncentrality delta sqrt(n) / sd), from scipy's `nct`; where that returns NaN (df = 1 and a large nc)
+    T = (Z + nc) / sqrt(V / df) is integrated numerically over the chi-square V instead."""
+    df = n - 1
+    crit = float(stats.t.ppf(1 - alpha / 2, df))
+    nc = delta * math.sqrt(n) / sd
+    power = float(stats.nct.sf(crit, df, nc) + stats.nct.cdf(-crit, df, nc))
+    if math.isfinite(power):
+        return power
+
+    def rejecting(v: float) -> float:
+        scaled = crit * math.sqrt(v / df)
+        return float(stats.chi2.pdf(v, df) * (stats.norm.sf(scaled - nc) + stats.norm.cdf(-scaled - nc)))
+
+    return float(integrate.quad(rejecting, 0.0, math.inf, limit=200)[0])
+
+
+def minimum_detectable_difference(sd: float, n: int, power: float = 0.8, alpha: float = 0.05) -> float:
+    """The smallest |mean paired difference| a two-sided paired t-test at `alpha` detects with `power`,
+    for `n` pairs with standard deviation `sd` of the differences (exact, noncentral t). NaN below two
+    pairs or for a non-finite sd; 0 for sd 0."""
+    if n < 2 or not math.isfinite(sd):
+        return math.nan
+    if sd == 0:
+        return 0.0
+    # the exact MDE is above the normal approximation; bracketing from it keeps the noncentrality small
+    # (scipy's nct is unreliable at large noncentrality and many degrees of freedom)
+    normal = (stats.norm.ppf(1 - alpha / 2) + stats.norm.ppf(power)) * sd / math.sqrt(n)
+    upper = 2 * normal
+    while power_of_paired_t(upper, sd, n, alpha) < power:
+        upper *= 2
+    return float(optimize.brentq(lambda d: power_of_paired_t(d, sd, n, alpha) - power, normal, upper, xtol=1e-12 * sd))
+
+
 def paired_differences(records: pd.DataFrame, confidence: float = 0.95) -> pd.DataFrame:
     """Per (table, dataset, metric): mean of slam - baseline over the paired (run, seed) records, with its CI.
 
     Columns: table, dataset, metric, n_pairs, runs (the runs paired over, comma-separated), mean_diff, ci_low,
-    ci_high (NaN below two pairs), paper_diff (the paper's slam - baseline, averaged over the same runs; NaN
-    where the paper has none), lower_is_better (None for metrics without a direction), outcome.
+    ci_high (NaN below two pairs), sd_diff (standard deviation of the paired differences), mde (the minimum
+    detectable difference at n_pairs, 80% power, 5% two-sided, from sd_diff), paper_diff (the paper's
+    slam - baseline, averaged over the same runs; NaN where the paper has none), detectable (whether
+    |paper_diff| >= mde; None where either is NaN), lower_is_better (None for metrics without a direction),
+    outcome.
     """
     slam = records[records["variant"] == "slam"].set_index(PAIR_KEY)["value"]
     base = records[records["variant"] == "baseline"].set_index(PAIR_KEY)["value"]
@@ -43,19 +91,23 @@ def paired_differences(records: pd.DataFrame, confidence: float = 0.95) -> pd.Da
         d = group["diff"].to_numpy(dtype=float)
         n = len(d)
         mean = float(d.mean())
-        low = high = math.nan
+        low = high = sd = math.nan
         if n >= 2:
-            sem = float(d.std(ddof=1)) / math.sqrt(n)
+            sd = float(d.std(ddof=1))
+            sem = sd / math.sqrt(n)
             half = float(stats.t.ppf(0.5 + confidence / 2, n - 1)) * sem
             low, high = mean - half, mean + half
         runs = sorted(group["run"].astype(str).unique())
         lower = LOWER_IS_BETTER.get(metric)
+        mde = minimum_detectable_difference(sd, n)
+        paper = _paper_diff(table, dataset, metric, runs)
+        detectable = None if math.isnan(mde) or math.isnan(paper) else bool(abs(paper) >= mde)
         rows.append({"table": table, "dataset": dataset, "metric": metric, "n_pairs": n, "runs": ",".join(runs),
-                     "mean_diff": mean, "ci_low": low, "ci_high": high,
-                     "paper_diff": _paper_diff(table, dataset, metric, runs), "lower_is_better": lower,
+                     "mean_diff": mean, "ci_low": low, "ci_high": high, "sd_diff": sd, "mde": mde,
+                     "paper_diff": paper, "detectable": detectable, "lower_is_better": lower,
                      "outcome": claim_outcome(low, high, lower)})
-    columns = ["table", "dataset", "metric", "n_pairs", "runs", "mean_diff", "ci_low", "ci_high", "paper_diff",
-               "lower_is_better", "outcome"]
+    columns = ["table", "dataset", "metric", "n_pairs", "runs", "mean_diff", "ci_low", "ci_high", "sd_diff", "mde",
+               "paper_diff", "detectable", "lower_is_better", "outcome"]
     return pd.DataFrame(rows, columns=columns)
 
 
@@ -94,7 +146,21 @@ def _clause(row: pd.Series) -> str:
     ci = f"slam - baseline = {row['mean_diff']:.4g}, 95% CI [{row['ci_low']:.4g}, {row['ci_high']:.4g}], {n} pairs"
     verb = {"holds": "it holds", "contradicted": "it is contradicted (the SLAM loss makes it worse)",
             "not established": "it is not established (the interval contains zero)"}[row["outcome"]]
-    return f"for {where} {verb} ({ci})"
+    return f"for {where} {verb} ({ci}){_power_note(row)}"
+
+
+def _power_note(row: pd.Series) -> str:
+    """The design's minimum detectable difference beside the paper's, and whether it can detect the latter."""
+    mde, paper = row.get("mde", math.nan), row.get("paper_diff", math.nan)
+    if mde is None or math.isnan(mde):
+        return ""
+    note = f"; the smallest difference these {int(row['n_pairs'])} pairs detect (80% power, 5% two-sided) is {mde:.4g}"
+    if paper is None or math.isnan(paper):
+        return note + ", and the paper reports no difference to compare"
+    note += f", the paper's claimed difference is {paper:.4g}"
+    if abs(paper) < mde:
+        return note + ": this design cannot detect an effect of the paper's size"
+    return note + ": an effect of the paper's size is detectable"
 
 
 def verdict(differences: pd.DataFrame, table: str) -> str:

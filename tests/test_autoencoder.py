@@ -108,8 +108,9 @@ def test_training_follows_the_schedule(ae_runs):
     root, _ = ae_runs
     slam = pd.read_csv(root / "metrics/curves/ae/carla64/slam/seed0.csv")
     base = pd.read_csv(root / "metrics/curves/ae/carla64/baseline/seed0.csv")
-    assert slam["slam"].tolist() == [0, 1, 1] and base["slam"].tolist() == [0, 0, 0]
-    assert slam["loss_slam"].iloc[1:].notna().all() and base["loss_slam"].isna().all()
+    assert slam["slam"].tolist() == [0, 1, 0] and base["slam"].tolist() == [0, 0, 0]  # last epoch: model only
+    assert base["windows"].tolist() == slam["windows"].tolist() == [0, 1, 0]  # the matched control
+    assert slam["loss_slam"].iloc[1:2].notna().all() and base["loss_slam"].isna().all()
     assert (root / "models/ae/carla64/slam/seed0/model.pt").is_file()
 
 

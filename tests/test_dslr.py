@@ -74,7 +74,7 @@ def test_adversarial_stage_trains_only_the_dynamic_encoder(dslr_runs):
              if v.is_floating_point()]
     assert any(moved)
     curves = pd.read_csv(root / "metrics/curves/dslr/carla64/slam/seed0.csv")
-    assert curves["slam"].tolist() == [0, 1, 1] and curves["loss_slam"].iloc[1:].notna().all()
+    assert curves["slam"].tolist() == [0, 1, 0] and curves["loss_slam"].iloc[1:2].notna().all()  # last: model only
     assert "loss_adversarial" in curves and meta["variant"] == "slam"
     disc = pd.read_csv(root / "metrics/curves/dslr/carla64/pretrain/seed0_discriminator.csv")
     assert "loss_accuracy" in disc

@@ -100,7 +100,7 @@ def test_train_evaluate_and_table1(tiny_params, tmp_path):
         for seed in (0, 1):
             run = tmp_path / variant / f"seed{seed}"
             result = train_gndnet(tiny_params, variant, seed, run, curves_path=tmp_path / f"{variant}{seed}.csv")
-            assert result.curves["slam"].tolist() == ([0, 1, 1] if variant == "slam" else [0, 0, 0])
+            assert result.curves["slam"].tolist() == ([0, 1, 0] if variant == "slam" else [0, 0, 0])  # last: model only
             out = evaluate_gndnet(tiny_params, run, tmp_path / f"{variant}_seed{seed}.json")
             assert out["metrics"]["frames"] == 6 and out["data"]["source"] == "synthetic"
             assert 0 <= out["metrics"]["miou"] <= 1 and out["metrics"]["mse"] >= 0

@@ -83,7 +83,7 @@ def test_two_gloo_processes_match_one_process_with_the_same_global_batch(tmp_pat
     worker.run(tmp_path / "single", batch_size=16)  # one process, global batch 2 x 8
     single = pd.read_csv(tmp_path / "single" / "curves.csv")
     assert (single["skipped"] == 1).all() and (single["batches"] == 4).all()  # the poisoned batch, jointly
-    assert single["slam"].tolist() == [0, 0, 1, 0, 1]
+    assert single["slam"].tolist() == [0, 0, 1, 0, 0]  # the last epoch is model only
     _assert_same_run(tmp_path / "dist" / "straight", tmp_path / "single")
 
     killed = json.loads((tmp_path / "dist" / "killed.json").read_text())

@@ -38,7 +38,9 @@ class TrainingParams(Section):
     """Epochs, the SLAM-loss schedule and its weight, batch size and optimiser.
 
     gamma:          the SLAM term's weight, or "auto" (the chosen value of the gamma-selection stage).
-    gamma_grid:     the weights that stage tries on the validation block (spanning the measured scale gap).
+    gamma_grid:     the weights that stage tries on the validation block. The SLAM gradient is 100-300 x the
+                    model gradient, so gradient parity is near gamma = 0.003; with the cap, every gamma above
+                    about 0.01 acts alike, and 1 (the authors' value) stays in the grid for comparison.
     slam_gradient:  "sum" (L_model + gamma * L_slam, one backward), "cap" (gamma * g_slam, its norm capped at
                     slam_grad_ratio * |g_model|) or "balance" (g_slam rescaled to gamma * slam_grad_ratio *
                     |g_model|); "cap" and "balance" take the two gradients separately on SLAM batches.
@@ -49,7 +51,7 @@ class TrainingParams(Section):
     warmup_epochs: int = Field(3, ge=0)
     slam_every: int = Field(3, ge=1)
     gamma: float | Literal["auto"] = 1.0
-    gamma_grid: list[float] = Field(default_factory=lambda: [0.001, 0.01, 0.1, 1.0], min_length=1)
+    gamma_grid: list[float] = Field(default_factory=lambda: [0.0001, 0.001, 0.01, 1.0], min_length=1)
     slam_gradient: Literal["sum", "cap", "balance"] = "cap"
     slam_grad_ratio: float = Field(1.0, gt=0)
     batch_size: int = Field(2, ge=1)

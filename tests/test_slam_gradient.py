@@ -47,5 +47,8 @@ def test_balance_fixes_the_norm_ratio_and_gamma_zero_is_exact():
         zero, stats = slam_scale(g_model, g_slam, 0.0, mode, 1.0)
         assert zero == 0.0 and math.isnan(stats["slam_grad_scale"])
         assert all(torch.equal(a, b) for a, b in zip(combine(g_model, g_slam, zero), g_model, strict=True))
+    broken = [g * float("nan") for g in g_slam]
+    assert slam_scale(g_model, broken, 1.0, "cap", 1.0)[0] == 0.0
+    assert all(torch.equal(a, b) for a, b in zip(combine(g_model, broken, 0.0), g_model, strict=True))
     with pytest.raises(ValueError, match="sum"):
         slam_scale(g_model, g_slam, 1.0, "sum", 1.0)

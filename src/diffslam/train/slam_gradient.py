@@ -18,6 +18,7 @@ which keeps the matched control bit-identical to the baseline.
 
 from __future__ import annotations
 
+import logging
 import math
 
 import torch
@@ -25,6 +26,7 @@ import torch.distributed as dist
 
 from diffslam.train.distributed import DistContext
 
+log = logging.getLogger(__name__)
 MODES = ("sum", "cap", "balance")
 
 
@@ -52,12 +54,16 @@ def slam_scale(g_model: list[torch.Tensor], g_slam: list[torch.Tensor], gamma: f
                ratio: float) -> tuple[float, dict[str, float]]:
     """The factor s of g = g_model + s * g_slam for `mode` ("cap" or "balance"), and statistics of the batch:
     `slam_grad_ratio` (|g_slam| / |g_model|, unweighted) and `slam_grad_scale` (s / gamma: 1 when the cap
-    does not bite; NaN at gamma = 0)."""
+    does not bite; NaN at gamma = 0). A non-finite SLAM gradient is left out of the step (s = 0, with a
+    warning) rather than spoiling the weights."""
     if mode not in ("cap", "balance"):
         raise ValueError(f"slam_scale: mode {mode!r} is not 'cap' or 'balance'")
     model_norm, slam_norm = _norm(g_model), _norm(g_slam)
     raw = slam_norm / model_norm if model_norm > 0 else math.inf
-    if gamma == 0 or slam_norm == 0:
+    if not math.isfinite(slam_norm):
+        log.warning("non-finite SLAM gradient in a batch; the step uses the model gradient alone")
+        scale = 0.0
+    elif gamma == 0 or slam_norm == 0:
         scale = 0.0
     elif mode == "cap":
         scale = gamma * min(1.0, ratio * model_norm / (gamma * slam_norm))
@@ -67,5 +73,7 @@ def slam_scale(g_model: list[torch.Tensor], g_slam: list[torch.Tensor], gamma: f
 
 
 def combine(g_model: list[torch.Tensor], g_slam: list[torch.Tensor], scale: float) -> list[torch.Tensor]:
-    """g_model + scale * g_slam, parameter by parameter."""
+    """g_model + scale * g_slam, parameter by parameter; g_model itself when scale is 0."""
+    if scale == 0:
+        return g_model
     return [gm + scale * gs for gm, gs in zip(g_model, g_slam, strict=True)]

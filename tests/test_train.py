@@ -212,7 +212,8 @@ def test_validation_rule_with_higher_is_better_and_resume(tmp_path):
     assert all(torch.equal(a[k], b[k]) for k in a)
 
 
-def test_gamma_auto_must_be_resolved_before_fit(tmp_path):
+def test_gamma_auto_must_be_resolved_before_a_slam_fit(tmp_path):
     training = _training().model_copy(update={"gamma": "auto"})
     with pytest.raises(ParamsError, match="auto"):
         fit(LineTask(), training, tmp_path / "run", seed=0, use_slam=True)
+    fit(LineTask(), training, tmp_path / "base", seed=0, use_slam=False)  # the baseline never weighs L_slam

@@ -106,7 +106,7 @@ def train_epoch(task: TrainTask, optimiser: torch.optim.Optimizer, training: Tra
     ctx = dist_ctx or distributed.DistContext()
     losses = losses or task.losses
     windows = slam if windows is None else windows
-    gamma = _gamma(training)
+    gamma = _gamma(training) if slam else 0.0
     separate = slam and training.slam_gradient != "sum"
     loss_fn = task.losses if separate else losses  # separate gradients are averaged over ranks by hand
     device = next(task.model.parameters()).device
@@ -189,12 +189,14 @@ def fit(
     validation: the checkpoint rule (`Validation`): the final model is the best epoch's weights (also left
               in `task.model`). Without it the final model is the last epoch's, and a window epoch falling on
               the last epoch is dropped from the schedule (both variants), so no run ends on a SLAM epoch.
-    `training.gamma` must be a number (resolve `auto` with `diffslam.train.gamma.resolve_gamma`).
+    `training.gamma` must be a number for the SLAM run (resolve `auto` with `diffslam.train.gamma.resolve_gamma`);
+    the baseline never uses it, so it runs with `auto` unresolved (its stage needs no gamma file).
     Under torchrun (see `diffslam.train.distributed`) every rank calls `fit` alike: the model is trained
     with DDP on each rank's share of every global batch; rank 0 alone writes checkpoints, curves and logs.
     The model must be built after `seed_everything(seed)` by the caller so its initial weights follow the seed.
     """
-    _gamma(training)
+    if use_slam:
+        _gamma(training)
     out_dir = Path(out_dir)
     curves_path = Path(curves_path) if curves_path is not None else out_dir / "curves.csv"
     identity = _run_identity(training, seed, use_slam)

@@ -153,9 +153,9 @@ gndnet:
     row_stride: 2             # the SLAM branch's range images: every 2nd beam, every 4th column
     col_stride: 4
   training:                   # the paper: 150 epochs, warm-up 15, k 5; GndNet: SGD 0.01, StepLR(15, 0.8)
-    epochs: 8
-    warmup_epochs: 2
-    slam_every: 2
+    epochs: 24                # issue 11: 8 epochs (280 steps) left GndNet worse than a constant elevation
+    warmup_epochs: 12         # 3 SLAM epochs (16, 20, 24), as many as before
+    slam_every: 4
     gamma: 1.0
     batch_size: 4
     optimiser:                # Adam: on 8 CPU epochs it fits far better than GndNet's SGD (MSE 0.11 vs 0.20 m^2)
@@ -163,8 +163,8 @@ gndnet:
       lr: 0.003
       momentum: 0.9
       weight_decay: 0.0005
-      lr_step_epochs: 4
-      lr_decay: 0.8
+      lr_step_epochs: 8       # halved every 8 epochs: 3e-3, 1.5e-3, 7.5e-4
+      lr_decay: 0.5
       grad_clip: null
 dslr:
   datasets: [carla64, ard16, kitti]   # kitti: trains on every sequence but 08, tests on 08 (the paper)

@@ -37,9 +37,9 @@ def test_pillar_net_takes_the_max_over_a_cells_points():
     scan = torch.tensor([[0.2, 0.4, -1.0, 0.5], [0.6, 0.8, -1.2, 0.1], [0.0, 0.0, 0.0, 0.0]])  # last: no return
     batch = encode_scans([scan, scan[:1]], GRID, -3.0, 3.0)
     assert batch.features.shape[0] == 3
-    image = net(batch)
+    image = net.eval()(batch)
     assert image.shape == (2, 3, 4, 4)
-    emb = torch.relu(net.linear(batch.features))
+    emb = torch.relu(net.norm(net.linear(batch.features)))
     torch.testing.assert_close(image[0, :, 2, 2], emb[:2].max(0).values)
     assert image[0].abs().sum() == image[0, :, 2, 2].abs().sum()  # every other cell empty
 

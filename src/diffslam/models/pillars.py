@@ -1,8 +1,11 @@
 """Pillars: GndNet's point encoding of a LiDAR scan into a bird's-eye pseudo-image.
 
 Each point inside the grid and the height band becomes a 9-vector: x, y, z, intensity, its offsets to the
-mean of its pillar's points (3) and to the pillar's centre (2). A shared linear layer + ReLU embeds every
-point and the maximum over a pillar's points is that cell's feature; empty cells are zero.
+mean of its pillar's points (3) and to the pillar's centre (2). A shared linear layer + batch norm + ReLU
+(PointPillars' and GndNet's PFN layer) embeds every point and the maximum over a pillar's points is that
+cell's feature; empty cells are zero. The batch norm matters: the raw features mix metres of position
+(up to tens of metres) with centimetre offsets, and without it the offsets that carry the ground's
+height within a cell barely move the embedding.
 
 GndNet caps pillars at 100 points and 10000 pillars to fit fixed-size tensors; here the maximum is a
 scatter-reduce over all points of a cell, which needs no cap (the max of ReLU outputs is then exact).
@@ -75,14 +78,16 @@ def encode_scans(scans: list[torch.Tensor], grid: GridSpec, z_min: float, z_max:
 
 
 class PillarFeatureNet(nn.Module):
-    """Linear(9 -> C) + ReLU per point, max over the points of each cell, scattered to (B, C, nx, ny)."""
+    """Linear(9 -> C) + BatchNorm + ReLU per point, max over the points of each cell, scattered to
+    (B, C, nx, ny)."""
 
     def __init__(self, channels: int):
         super().__init__()
-        self.linear = nn.Linear(POINT_FEATURES, channels)
+        self.linear = nn.Linear(POINT_FEATURES, channels, bias=False)
+        self.norm = nn.BatchNorm1d(channels)
 
     def forward(self, batch: PillarInput) -> torch.Tensor:
-        emb = torch.relu(self.linear(batch.features))
+        emb = torch.relu(self.norm(self.linear(batch.features)))
         nx, ny = batch.shape
         image = emb.new_zeros(batch.batch_size * nx * ny, emb.shape[1])
         image = image.scatter_reduce(0, batch.cell[:, None].expand_as(emb), emb, reduce="amax", include_self=True)

@@ -212,7 +212,7 @@ ae:
   dataset: carla64
   scans: dynamic              # the autoencoder reconstructs (and its SLAM loss compares with) the dynamic scans
   seeds: [0, 1, 2]
-  max_train_frames: 192
+  max_train_frames: 320       # every frame of the 8 training blocks (40 each)
   max_eval_frames: 16
   preprocess:
     crop:
@@ -223,13 +223,13 @@ ae:
     max_range_m: 80.0
     fill_holes: true
   model: {base_channels: 16, stages: 3, latent: 128}   # Caccia: base 64, latent 128-512
-  training:                   # the paper: SLAM every 10th epoch
-    epochs: 20
-    warmup_epochs: 8
+  training:                   # the paper: SLAM every 10th epoch; here 4 SLAM epochs (21, 24, 27, 30)
+    epochs: 30                # 1,200 Adam steps (issue 11: 480 left it near the mean training image)
+    warmup_epochs: 18
     slam_every: 3
     gamma: 1.0
     batch_size: 8
-    optimiser: {name: adam, lr: 0.001, momentum: 0.0, weight_decay: 0.0, lr_step_epochs: 1000, lr_decay: 1.0,
+    optimiser: {name: adam, lr: 0.002, momentum: 0.0, weight_decay: 0.0, lr_step_epochs: 10, lr_decay: 0.4,
                 grad_clip: null}
   slam: {window: 3, windows_per_batch: 8, slam_windows_per_batch: 1, max_windows_per_epoch: null, pixel_stride: 1,
          association: projective}

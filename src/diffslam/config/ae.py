@@ -82,12 +82,12 @@ class AEParams(Section):
     dataset: str = "carla64"
     scans: Literal["dynamic", "static"] = Field("dynamic", description="which scans the autoencoder reconstructs")
     seeds: list[int] = Field(default_factory=lambda: [0, 1, 2])
-    max_train_frames: int = Field(192, ge=1, description="frames in all, the first ones of each training block")
+    max_train_frames: int = Field(320, ge=1, description="frames in all, the first ones of each training block")
     max_eval_frames: int = Field(16, ge=1, description="first frames of each run for the Chamfer distance")
     preprocess: PreprocessParams = PreprocessParams()
     model: ModelParams = ModelParams()
     training: TrainingParams = TrainingParams(
-        epochs=20, warmup_epochs=8, slam_every=3, gamma=1.0, batch_size=8,
-        optimiser=adam(),
+        epochs=30, warmup_epochs=18, slam_every=3, gamma=1.0, batch_size=8,
+        optimiser=adam(0.002).model_copy(update={"lr_step_epochs": 10, "lr_decay": 0.4}),
     )
     slam: SlamBranchParams = SlamBranchParams()

@@ -75,8 +75,8 @@ class GndNetSlamParams(Section):
 
 
 def _default_training() -> TrainingParams:
-    return TrainingParams(epochs=8, warmup_epochs=2, slam_every=2, gamma=1.0, batch_size=4,
-                          optimiser=OptimiserParams(name="adam", lr=0.003, lr_step_epochs=4, lr_decay=0.8))
+    return TrainingParams(epochs=24, warmup_epochs=12, slam_every=4, gamma=1.0, batch_size=4,
+                          optimiser=OptimiserParams(name="adam", lr=0.003, lr_step_epochs=8, lr_decay=0.5))
 
 
 class GndNetParams(Section):

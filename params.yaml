@@ -169,7 +169,7 @@ gndnet:
 dslr:
   datasets: [carla64, ard16, kitti]   # kitti: trains on every sequence but 08, tests on 08 (the paper)
   seeds: [0, 1, 2]
-  max_train_frames: 128       # in all; the first frames of each training sequence (contiguous, for SLAM windows)
+  max_train_frames: 256       # in all; the first frames of each training sequence (contiguous, for SLAM windows)
   max_eval_frames: 16         # first frames of each test run for the Chamfer distance
   adversarial_weight: 0.01    # weight of the adversarial BCE beside the L1 to the paired static scan
   preprocess:                 # Caccia: rows 5:45, every 2nd column -> 40 x 256; ARD-16: 16 x 512
@@ -182,29 +182,29 @@ dslr:
     fill_holes: true
   model: {base_channels: 16, stages: 3, latent: 128}   # DSLR's own: base 64, latent 160
   discriminator: {hidden: 64, layers: 2}
-  autoencoder:                # stage 1 (no SLAM)
-    epochs: 4
-    warmup_epochs: 4
+  autoencoder:                # stage 1 (no SLAM): 1,024 Adam steps on carla64 (issue 11: 128 steps left a blur)
+    epochs: 16
+    warmup_epochs: 16
     slam_every: 1
     gamma: 0.0
     batch_size: 8
-    optimiser: {name: adam, lr: 0.001, momentum: 0.0, weight_decay: 0.0, lr_step_epochs: 1000, lr_decay: 1.0,
+    optimiser: {name: adam, lr: 0.002, momentum: 0.0, weight_decay: 0.0, lr_step_epochs: 6, lr_decay: 0.4,
                 grad_clip: null}
-  pair_discriminator:         # stage 2 (no SLAM)
-    epochs: 2
-    warmup_epochs: 2
+  pair_discriminator:         # stage 2 (no SLAM): 2 epochs left it at chance (accuracy 0.51-0.59)
+    epochs: 10
+    warmup_epochs: 10
     slam_every: 1
     gamma: 0.0
     batch_size: 8
     optimiser: {name: adam, lr: 0.001, momentum: 0.0, weight_decay: 0.0, lr_step_epochs: 1000, lr_decay: 1.0,
                 grad_clip: null}
   training:                   # stage 3, adversarial; the paper: 50 epochs, warm-up 15, k 5 (7 SLAM epochs)
-    epochs: 6
+    epochs: 8                 # 3 SLAM epochs (4, 6, 8), as before
     warmup_epochs: 2
     slam_every: 2
     gamma: 1.0
     batch_size: 8
-    optimiser: {name: adam, lr: 0.001, momentum: 0.0, weight_decay: 0.0, lr_step_epochs: 1000, lr_decay: 1.0,
+    optimiser: {name: adam, lr: 0.001, momentum: 0.0, weight_decay: 0.0, lr_step_epochs: 4, lr_decay: 0.5,
                 grad_clip: null}
   slam: {window: 3, windows_per_batch: 8, slam_windows_per_batch: 1, max_windows_per_epoch: null, pixel_stride: 1,
          association: projective}

@@ -126,3 +126,39 @@ def test_bad_frames_are_reported_with_their_source():
         make_frame(np.full((4, 4), np.nan, np.float32), None, np.zeros((4, 4), np.float32), grid, None, "seq/3")
     with pytest.raises(DataError, match="no point"):
         make_frame(np.full((4, 4), 9.0, np.float32), None, np.zeros((4, 4), np.float32), grid, None, "seq/4")
+
+
+def _tilted_ground_scans(rng: np.random.Generator, count: int, grid: GridSpec
+                         ) -> tuple[list[torch.Tensor], torch.Tensor]:
+    """Scans of ground points on planes of random tilt and height over `grid`, and their true elevation."""
+    xc, yc = grid.centres()
+    scans, elevation = [], []
+    for _ in range(count):
+        a, b, c = rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1), rng.uniform(-2.0, -1.4)
+        xy = rng.uniform([grid.x_min, grid.y_min], [grid.x_max, grid.y_max], size=(400, 2))
+        z = a * xy[:, 0] + b * xy[:, 1] + c
+        scans.append(torch.tensor(np.column_stack((xy, z, np.zeros(len(z)))), dtype=torch.float32))
+        elevation.append(torch.tensor(a * xc[:, None] + b * yc[None, :] + c, dtype=torch.float32))
+    return scans, torch.stack(elevation)
+
+
+def test_gndnet_learns_the_elevation_of_tilted_planes_better_than_a_constant():
+    torch.manual_seed(0)
+    rng = np.random.default_rng(0)
+    grid = GridSpec(-4.0, 4.0, -4.0, 4.0, 1.0)
+    scans, truth = _tilted_ground_scans(rng, 32, grid)
+    test_scans, test_truth = _tilted_ground_scans(rng, 8, grid)
+    model = GndNet(GndNetModelParams(pillar_channels=8, widths=[8, 16]))
+    optimiser = torch.optim.Adam(model.parameters(), lr=3e-3)
+    params = GndNetParams()
+    for step in range(250):
+        idx = [(step * 4 + k) % len(scans) for k in range(4)]
+        loss = elevation_loss(model(encode_scans([scans[i] for i in idx], grid, -6.0, 4.0)), truth[idx], params)
+        optimiser.zero_grad()
+        loss["model"].backward()
+        optimiser.step()
+    with torch.no_grad():
+        pred = model.eval()(encode_scans(test_scans, grid, -6.0, 4.0))
+    mse = float(((pred - test_truth) ** 2).mean())
+    constant = float(((truth.mean() - test_truth) ** 2).mean())
+    assert mse < 0.5 * constant

@@ -199,7 +199,7 @@ dslr:
     optimiser: {name: adam, lr: 0.001, momentum: 0.0, weight_decay: 0.0, lr_step_epochs: 1000, lr_decay: 1.0,
                 grad_clip: null}
   training:                   # stage 3, adversarial; the paper: 50 epochs, warm-up 15, k 5 (7 SLAM epochs)
-    epochs: 8                 # 3 SLAM epochs (4, 6, 8), as before
+    epochs: 8                 # 3 SLAM epochs (4, 6, 8); 6 epochs had 2 (4, 6)
     warmup_epochs: 2
     slam_every: 2
     gamma: 1.0

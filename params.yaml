@@ -163,9 +163,9 @@ gndnet:
     row_stride: 2             # the SLAM branch's range images: every 2nd beam, every 4th column
     col_stride: 4
   training:                   # the paper: 150 epochs, warm-up 15, k 5; GndNet: SGD 0.01, StepLR(15, 0.8)
-    epochs: 8
-    warmup_epochs: 2
-    slam_every: 2
+    epochs: 24                # issue 11: 8 epochs (280 steps) left GndNet worse than a constant elevation
+    warmup_epochs: 12         # 3 SLAM epochs (16, 20, 24), as many as before
+    slam_every: 4
     gamma: 1.0
     batch_size: 4
     optimiser:                # Adam: on 8 CPU epochs it fits far better than GndNet's SGD (MSE 0.11 vs 0.20 m^2)
@@ -173,13 +173,13 @@ gndnet:
       lr: 0.003
       momentum: 0.9
       weight_decay: 0.0005
-      lr_step_epochs: 4
-      lr_decay: 0.8
+      lr_step_epochs: 8       # halved every 8 epochs: 3e-3, 1.5e-3, 7.5e-4
+      lr_decay: 0.5
       grad_clip: null
 dslr:
   datasets: [carla64, ard16, kitti]   # kitti: trains on every sequence but 08, tests on 08 (the paper)
   seeds: [0, 1, 2]
-  max_train_frames: 128       # in all; the first frames of each training sequence (contiguous, for SLAM windows)
+  max_train_frames: 256       # in all; the first frames of each training sequence (contiguous, for SLAM windows)
   max_eval_frames: 16         # first frames of each test run for the Chamfer distance
   adversarial_weight: 0.01    # weight of the adversarial BCE beside the L1 to the paired static scan
   preprocess:                 # Caccia: rows 5:45, every 2nd column -> 40 x 256; ARD-16: 16 x 512
@@ -192,29 +192,29 @@ dslr:
     fill_holes: true
   model: {base_channels: 16, stages: 3, latent: 128}   # DSLR's own: base 64, latent 160
   discriminator: {hidden: 64, layers: 2}
-  autoencoder:                # stage 1 (no SLAM)
-    epochs: 4
-    warmup_epochs: 4
+  autoencoder:                # stage 1 (no SLAM): 1,024 Adam steps on carla64 (issue 11: 128 steps left a blur)
+    epochs: 16
+    warmup_epochs: 16
     slam_every: 1
     gamma: 0.0
     batch_size: 8
-    optimiser: {name: adam, lr: 0.001, momentum: 0.0, weight_decay: 0.0, lr_step_epochs: 1000, lr_decay: 1.0,
+    optimiser: {name: adam, lr: 0.002, momentum: 0.0, weight_decay: 0.0, lr_step_epochs: 6, lr_decay: 0.4,
                 grad_clip: null}
-  pair_discriminator:         # stage 2 (no SLAM)
-    epochs: 2
-    warmup_epochs: 2
+  pair_discriminator:         # stage 2 (no SLAM): 2 epochs left it at chance (accuracy 0.51-0.59)
+    epochs: 10
+    warmup_epochs: 10
     slam_every: 1
     gamma: 0.0
     batch_size: 8
     optimiser: {name: adam, lr: 0.001, momentum: 0.0, weight_decay: 0.0, lr_step_epochs: 1000, lr_decay: 1.0,
                 grad_clip: null}
   training:                   # stage 3, adversarial; the paper: 50 epochs, warm-up 15, k 5 (7 SLAM epochs)
-    epochs: 6
+    epochs: 8                 # 3 SLAM epochs (4, 6, 8); 6 epochs had 2 (4, 6)
     warmup_epochs: 2
     slam_every: 2
     gamma: 1.0
     batch_size: 8
-    optimiser: {name: adam, lr: 0.001, momentum: 0.0, weight_decay: 0.0, lr_step_epochs: 1000, lr_decay: 1.0,
+    optimiser: {name: adam, lr: 0.001, momentum: 0.0, weight_decay: 0.0, lr_step_epochs: 4, lr_decay: 0.5,
                 grad_clip: null}
   slam: {window: 3, windows_per_batch: 8, slam_windows_per_batch: 1, max_windows_per_epoch: null, pixel_stride: 1,
          association: projective}
@@ -222,7 +222,7 @@ ae:
   dataset: carla64
   scans: dynamic              # the autoencoder reconstructs (and its SLAM loss compares with) the dynamic scans
   seeds: [0, 1, 2]
-  max_train_frames: 192
+  max_train_frames: 320       # every frame of the 8 training blocks (40 each)
   max_eval_frames: 16
   preprocess:
     crop:
@@ -233,13 +233,13 @@ ae:
     max_range_m: 80.0
     fill_holes: true
   model: {base_channels: 16, stages: 3, latent: 128}   # Caccia: base 64, latent 128-512
-  training:                   # the paper: SLAM every 10th epoch
-    epochs: 20
-    warmup_epochs: 8
+  training:                   # the paper: SLAM every 10th epoch; here 4 SLAM epochs (21, 24, 27, 30)
+    epochs: 30                # 1,200 Adam steps (issue 11: 480 left it near the mean training image)
+    warmup_epochs: 18
     slam_every: 3
     gamma: 1.0
     batch_size: 8
-    optimiser: {name: adam, lr: 0.001, momentum: 0.0, weight_decay: 0.0, lr_step_epochs: 1000, lr_decay: 1.0,
+    optimiser: {name: adam, lr: 0.002, momentum: 0.0, weight_decay: 0.0, lr_step_epochs: 10, lr_decay: 0.4,
                 grad_clip: null}
   slam: {window: 3, windows_per_batch: 8, slam_windows_per_batch: 1, max_windows_per_epoch: null, pixel_stride: 1,
          association: projective}

@@ -16,16 +16,24 @@ data:
     cell: 1.0
   terrain:
     hills: 4
-    hill_wavelength_m: [120.0, 400.0]
-    max_slope: 0.08
+    hill_wavelength_m: [30.0, 120.0]
+    max_slope: 0.12
     bumps: 4
     bump_wavelength_m: [6.0, 20.0]
     bump_amplitude_m: 0.05
+  roadside:
+    camber: 0.02
+    curb_height_m: [0.1, 0.2]
+    driveways_per_100m: 2.0
+    ditch_depth_m: 0.5
+    bank_height_m: 2.5
+    bank_slope: 0.33
+    bank_wavelength_m: [60.0, 200.0]
   scene:
     road_half_width: 4.0
     sidewalk_width: 3.0
     buildings_per_100m: 9.0
-    building_gap_prob: 0.3
+    building_gap_prob: 0.5
     poles_per_100m: 5.0
     trees_per_100m: 5.0
     parked_cars_per_100m: 3.0
@@ -36,6 +44,8 @@ data:
     speed_range: [6.0, 12.0]
     turns_per_100m: 1.0
     max_turn_deg: 90.0
+    min_turn_radius_m: 12.0
+    max_lateral_accel: 3.0
     rate_hz: 10.0
   carla64:
     source: synthetic
@@ -116,6 +126,10 @@ slam:
     backward: unroll
     association: nearest       # organised scans: nearest (measured better on driving scans) | projective
     normal_neighbours: 20
+    window: 1                   # >1: windowed projective search (k x k pixels) instead of the single pixel
+    organised_normals: window   # organised scans: PCA over a pixel window (robust to range noise) | differences
+    normal_window: 5
+    pairs: sequential           # sequential (constant-velocity guess) | batched (all pairs of a batch at once)
   loss:
     mode: waypoint
     rotation_weight: 1.0
@@ -153,18 +167,21 @@ gndnet:
     row_stride: 2             # the SLAM branch's range images: every 2nd beam, every 4th column
     col_stride: 4
   training:                   # the paper: 150 epochs, warm-up 15, k 5; GndNet: SGD 0.01, StepLR(15, 0.8)
-    epochs: 8
-    warmup_epochs: 2
-    slam_every: 2
+    epochs: 25                # issue 11: 8 epochs (280 steps) left GndNet worse than a constant elevation
+    warmup_epochs: 12         # 3 SLAM epochs (16, 20, 24), then one model-only epoch (no run ends on a SLAM epoch)
+    slam_every: 4
     gamma: 1.0
+    gamma_grid: [0.0001, 0.001, 0.01, 1.0]   # tried by the gamma-selection stage when gamma is auto
+    slam_gradient: cap        # sum (the paper) | cap (|gamma g_slam| <= ratio |g_model|) | balance
+    slam_grad_ratio: 1.0
     batch_size: 4
     optimiser:                # Adam: on 8 CPU epochs it fits far better than GndNet's SGD (MSE 0.11 vs 0.20 m^2)
       name: adam
       lr: 0.003
       momentum: 0.9
       weight_decay: 0.0005
-      lr_step_epochs: 4
-      lr_decay: 0.8
+      lr_step_epochs: 8       # halved every 8 epochs: 3e-3, 1.5e-3, 7.5e-4
+      lr_decay: 0.5
       grad_clip: null
 range_images:                 # shared by AE_lidar and DSLR (the same autoencoder on the same preprocessing)
   preprocess:                 # Caccia: rows 5:45, every 2nd column -> 40 x 256; ARD-16: 16 x 512
@@ -182,41 +199,47 @@ range_images:                 # shared by AE_lidar and DSLR (the same autoencode
 dslr:
   datasets: [carla64, ard16, kitti]   # kitti: trains on every sequence but 08, tests on 08 (the paper)
   seeds: [0, 1, 2]
-  max_train_frames: 128       # in all; the first frames of each training sequence (contiguous, for SLAM windows)
+  max_train_frames: 256       # in all; the first frames of each training sequence (contiguous, for SLAM windows)
   max_eval_frames: 16         # first frames of each test run for the Chamfer distance
   adversarial_weight: 0.01    # weight of the adversarial BCE beside the L1 to the paired static scan
   discriminator: {hidden: 64, layers: 2}
-  autoencoder:                # stage 1 (no SLAM loss, so no SLAM schedule)
-    epochs: 4
+  autoencoder:                # stage 1 (no SLAM loss, so no SLAM schedule): 1,024 Adam steps on carla64 (issue 11: 128 left a blur)
+    epochs: 16
     batch_size: 8
-    optimiser: {name: adam, lr: 0.001, momentum: 0.0, weight_decay: 0.0, lr_step_epochs: 1000, lr_decay: 1.0,
+    optimiser: {name: adam, lr: 0.002, momentum: 0.0, weight_decay: 0.0, lr_step_epochs: 6, lr_decay: 0.4,
                 grad_clip: null}
-  pair_discriminator:         # stage 2 (no SLAM loss)
-    epochs: 2
+  pair_discriminator:         # stage 2 (no SLAM loss): 2 epochs left it at chance (accuracy 0.51-0.59)
+    epochs: 10
     batch_size: 8
     optimiser: {name: adam, lr: 0.001, momentum: 0.0, weight_decay: 0.0, lr_step_epochs: 1000, lr_decay: 1.0,
                 grad_clip: null}
   training:                   # stage 3, adversarial; the paper: 50 epochs, warm-up 15, k 5 (7 SLAM epochs)
-    epochs: 6
+    epochs: 9                 # 3 SLAM epochs (4, 6, 8), then one model-only epoch (no run ends on a SLAM epoch)
     warmup_epochs: 2
     slam_every: 2
     gamma: 1.0
+    gamma_grid: [0.0001, 0.001, 0.01, 1.0]   # tried by the gamma-selection stage when gamma is auto
+    slam_gradient: cap        # sum (the paper) | cap (|gamma g_slam| <= ratio |g_model|) | balance
+    slam_grad_ratio: 1.0
     batch_size: 8
-    optimiser: {name: adam, lr: 0.001, momentum: 0.0, weight_decay: 0.0, lr_step_epochs: 1000, lr_decay: 1.0,
+    optimiser: {name: adam, lr: 0.001, momentum: 0.0, weight_decay: 0.0, lr_step_epochs: 4, lr_decay: 0.5,
                 grad_clip: null}
 ae:
   dataset: carla64
   scans: dynamic              # the autoencoder reconstructs (and its SLAM loss compares with) the dynamic scans
   seeds: [0, 1, 2]
-  max_train_frames: 192
+  max_train_frames: 320       # every frame of the 8 training blocks (40 each)
   max_eval_frames: 16
-  training:                   # the paper: SLAM every 10th epoch
-    epochs: 20
-    warmup_epochs: 8
+  training:                   # the paper: SLAM every 10th epoch; here 4 SLAM epochs (21, 24, 27, 30), then a model-only one
+    epochs: 31                # ~1,240 Adam steps (issue 11: 480 left it near the mean training image)
+    warmup_epochs: 18
     slam_every: 3
     gamma: 1.0
+    gamma_grid: [0.0001, 0.001, 0.01, 1.0]   # tried by the gamma-selection stage when gamma is auto
+    slam_gradient: cap        # sum (the paper) | cap (|gamma g_slam| <= ratio |g_model|) | balance
+    slam_grad_ratio: 1.0
     batch_size: 8
-    optimiser: {name: adam, lr: 0.001, momentum: 0.0, weight_decay: 0.0, lr_step_epochs: 1000, lr_decay: 1.0,
+    optimiser: {name: adam, lr: 0.002, momentum: 0.0, weight_decay: 0.0, lr_step_epochs: 10, lr_decay: 0.4,
                 grad_clip: null}
 navigation:                   # KISS-ICP on DSLR's translations of each SLAM run (Table 3)
   runs:
@@ -235,7 +258,7 @@ ablations:                    # one factor at a time around the values above; th
   model: gndnet
   seeds: [0]
   base:                       # dotted key -> value set in every ablation run: a shorter schedule than the main runs
-    gndnet.training.epochs: 3
+    gndnet.training.epochs: 4   # SLAM epoch 3, then a model-only epoch
     gndnet.training.warmup_epochs: 1
     gndnet.training.slam_every: 2
   factors:                    # key: the params key varied; values: the settings (the current value is added)

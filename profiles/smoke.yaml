@@ -1,5 +1,5 @@
 # smoke: the whole pipeline in at most 3 minutes on a 2-core CPU, to check that every stage runs and every
-# table and report is written. One seed, a few frames, 1-2 epochs: its numbers mean nothing.
+# table and report is written. One seed, a few frames, 2-3 epochs (the last one model-only): its numbers mean nothing.
 # Apply with `diffslam profile apply smoke`, undo with `diffslam profile apply default`.
 data:
   carla64:
@@ -13,7 +13,7 @@ data:
     frames: {train: 12, test: 6}
 gndnet:
   seeds: [0]
-  training: {epochs: 2, warmup_epochs: 1, slam_every: 1}
+  training: {epochs: 3, warmup_epochs: 1, slam_every: 1}  # SLAM epoch 2, then a model-only epoch
 dslr:
   datasets: [carla64, ard16]  # no KITTI stand-in: two stages fewer
   seeds: [0]
@@ -22,16 +22,16 @@ dslr:
   # enough steps that the decoder's output leaves Tanh's negative start (else the translations hold no points)
   autoencoder: {epochs: 2, batch_size: 4, optimiser: {lr: 0.005}}
   pair_discriminator: {epochs: 1}
-  training: {epochs: 2, warmup_epochs: 1, slam_every: 1, batch_size: 4}
+  training: {epochs: 3, warmup_epochs: 1, slam_every: 1, batch_size: 4}
 ae:
   seeds: [0]
   max_train_frames: 16
   max_eval_frames: 4
-  training: {epochs: 2, warmup_epochs: 1, slam_every: 1}
+  training: {epochs: 3, warmup_epochs: 1, slam_every: 1}
 navigation:
   runs: {carla64: ['0'], ard16: ['3']}
   max_frames: 24
 ablations:
-  base: {gndnet.training.epochs: 2, gndnet.training.warmup_epochs: 1, gndnet.training.slam_every: 1}
+  base: {gndnet.training.epochs: 3, gndnet.training.warmup_epochs: 1, gndnet.training.slam_every: 1}
   factors:
     gate: {key: slam.icp.gate, values: [paper, accept]}

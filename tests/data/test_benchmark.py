@@ -1,7 +1,9 @@
 """prepare -> open_set -> Sequence: the on-disk format, its completeness rule, and the CLI's error handling."""
 
 import json
+import os
 import sys
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -80,10 +82,14 @@ def test_incomplete_set_is_refused(tiny, tmp_path):
         open_set(tmp_path, "ard16").load("3")
 
 
-def test_rebuilding_invalidates_the_set_first(tiny, monkeypatch):
-    """A prepare killed mid-set leaves no meta.json, so the set reads as absent, not complete."""
+def test_a_killed_rebuild_keeps_the_previous_set(tiny, monkeypatch):
+    """A prepare killed mid-set builds beside the old set: the old one still opens, unchanged, and no
+    half-built folder is left."""
     data, _ = tiny
     import diffslam.data.prepare as prep
+
+    set_dir = open_set(data.root, "ard16").path
+    before = {p.name: p.read_bytes() for p in set_dir.iterdir()}
 
     def killed(*args, **kwargs):
         raise KeyboardInterrupt
@@ -91,11 +97,13 @@ def test_rebuilding_invalidates_the_set_first(tiny, monkeypatch):
     monkeypatch.setattr(prep, "save_sequence", killed)
     with pytest.raises(KeyboardInterrupt):
         prep.prepare_set(data, "ard16")
-    with pytest.raises(DataError, match="no such file"):
-        open_set(data.root, "ard16")
+    assert {p.name: p.read_bytes() for p in set_dir.iterdir()} == before
+    assert not any(p.name.startswith(".") for p in set_dir.parent.iterdir())
     monkeypatch.undo()
+    (set_dir / "stale.npz").write_bytes(b"left from another configuration")
     prep.prepare_set(data, "ard16")
     assert open_set(data.root, "ard16").split("test") == ["3"]
+    assert not (set_dir / "stale.npz").exists()
 
 
 def test_params_errors_name_the_key(tmp_path):
@@ -140,3 +148,73 @@ def test_cli_reports_bad_input_in_one_line(tmp_path, monkeypatch, capsys):
         err = capsys.readouterr().err
         assert err.startswith("diffslam: error: ") and err.count("\n") == 1
         assert expected in err
+
+
+def _copy_set(tiny, tmp_path):
+    src = open_set(tiny[0].root, "ard16").path
+    (tmp_path / "ard16").mkdir()
+    for file in src.iterdir():
+        (tmp_path / "ard16" / file.name).write_bytes(file.read_bytes())
+    return tmp_path / "ard16"
+
+
+def test_a_truncated_npz_in_a_valid_set_is_a_data_error(tiny, tmp_path):
+    set_dir = _copy_set(tiny, tmp_path)
+    whole = (set_dir / "3.npz").read_bytes()
+    for cut in (len(whole) // 2, len(whole) - 100, 200):
+        (set_dir / "3.npz").write_bytes(whole[:cut])
+        with pytest.raises(DataError, match=r"3.npz: cannot read sequence"):
+            open_set(tmp_path, "ard16").load("3")
+        with pytest.raises(DataError, match=r"3.npz: cannot read"):
+            open_set(tmp_path, "ard16").load_poses("3")
+
+
+@pytest.mark.parametrize(("key", "value", "message"), [
+    ("dyn_range", np.nan, r"3.npz: 'dyn_range' holds NaN or inf"),
+    ("sta_range", np.inf, r"3.npz: 'sta_range' holds NaN or inf"),
+    ("poses", None, r"3.npz: 'poses' is \(2, 3, 4\)"),
+    ("labels", "text", r"3.npz: 'labels' has dtype <U4"),
+])
+def test_bad_arrays_inside_an_npz_name_the_file_and_key(tiny, tmp_path, key, value, message):
+    set_dir = _copy_set(tiny, tmp_path)
+    with np.load(set_dir / "3.npz") as z:
+        arrays = {k: z[k] for k in z.files}
+    if key == "poses":
+        arrays[key] = arrays[key][:, :3]
+    elif value == "text":
+        arrays[key] = np.full(arrays[key].shape, "text")
+    else:
+        arrays[key] = arrays[key].copy()
+        arrays[key].flat[5] = value
+    np.savez(set_dir / "3.npz", **arrays)
+    with pytest.raises(DataError, match=message):
+        open_set(tmp_path, "ard16").load("3")
+
+
+def test_a_swap_killed_between_its_renames_is_undone_by_the_next_prepare(tiny, monkeypatch):
+    data, _ = tiny
+    import diffslam.data.prepare as prep
+
+    set_dir = open_set(data.root, "ard16").path
+    before = {p.name: p.read_bytes() for p in set_dir.iterdir()}
+    renames = []
+
+    def killed_after_first(src, dst):
+        if renames:
+            raise KeyboardInterrupt
+        renames.append(src)
+        os.replace(src, dst)
+
+    monkeypatch.setattr(prep, "os", SimpleNamespace(replace=killed_after_first))  # prepare's renames only
+    with pytest.raises(KeyboardInterrupt):
+        prep.prepare_set(data, "ard16")
+    monkeypatch.undo()
+    assert not set_dir.exists()  # the old set is aside, the new one not yet in place
+
+    def killed(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(prep, "save_sequence", killed)
+    with pytest.raises(KeyboardInterrupt):
+        prep.prepare_set(data, "ard16")  # fails too, but first puts the old set back
+    assert {p.name: p.read_bytes() for p in set_dir.iterdir()} == before

@@ -47,12 +47,34 @@ class IcpParams(Section):
         "apart, it lands 1-8 cm from the true motion after 10-20 iterations, 'projective' 18-50 cm (projective "
         "pairs do better on large rotations, >= 0.3 rad, of a sparse room: tests/slam/test_icp.py)",
     )
+    window: int = Field(
+        1, ge=1, description="k of the projective association's k x k pixel window (odd): each source point "
+        "takes the nearest valid target point among the k x k pixels around the one it projects into "
+        "(1: that pixel only, the classic projective ICP)",
+    )
+    organised_normals: Literal["differences", "window"] = Field(
+        "window",
+        description="normals of organised scans: 'differences' (cross product of the right and lower "
+        "neighbour's differences) or 'window' (PCA over the normal_window x normal_window pixels). Default "
+        "'window': on benchmarks/bench_slam_branch.py's carla64 crops (22 pairs, 10 iterations, identity "
+        "start) projective ICP's median step-length error with range noise 0.2 m is 2.4 % with these "
+        "normals and 22.2 % with 'differences' (blurred scans 3.0 % vs 4.1 %, targets 1.0 % vs 1.2 %)",
+    )
+    normal_window: int = Field(5, ge=3, description="k of the k x k window of the 'window' normals (odd)")
     normal_neighbours: int = Field(20, ge=3, description="k of the k-nearest-neighbour PCA normals (clouds)")
+    pairs: Literal["sequential", "batched"] = Field(
+        "sequential",
+        description="odometry over windows: 'sequential' (one ICP call per step t over all windows, started "
+        "from the previous step's motion) or 'batched' (all B x (T-1) pairs of the windows in one ICP call, "
+        "started from the identity: no per-step Python loop, each scan prepared as a target once)",
+    )
 
     @model_validator(mode="after")
     def _lambda_order(self) -> IcpParams:
         if self.lambda_min > self.lambda_max:
             raise ValueError("lambda_min must not exceed lambda_max")
+        if self.window % 2 == 0 or self.normal_window % 2 == 0:
+            raise ValueError("window and normal_window must be odd (a window centred on a pixel)")
         return self
 
 

@@ -1,9 +1,12 @@
 """Data association for ICP: which target point each (transformed) source point is paired with.
 
-Two kinds, built once per target scan and queried every iteration:
+Kinds, built once per target scan and queried every iteration:
 - `NearestNeighbourIndex`: unorganised clouds, a KD-tree (scipy's cKDTree) over the target's valid points;
 - `ProjectiveIndex`: organised range images, the source point is projected into the target's pixel grid
-  with a `SphericalProjection` and paired with the target point in that pixel.
+  with a `SphericalProjection` and paired with the target point in that pixel;
+- `WindowIndex`: organised range images, the source point is projected likewise and paired with the nearest
+  valid target point in the k x k pixel window around that pixel (azimuth wraps, beams do not): as cheap as
+  projection and fully vectorised in torch, but robust to the pixel shifts of noisy or moving scans.
 Indices carry no gradient; the caller gathers target points and normals with them, which do.
 """
 
@@ -67,8 +70,8 @@ class ProjectiveIndex:
         self._lo = float(sorted_el[0]) - spacing
         self._hi = float(sorted_el[-1]) + spacing
 
-    def associate(self, query: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """query: (B, N, 3) source points in the target frame -> (indices (B, N) into H*W, found (B, N))."""
+    def pixels(self, query: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """query: (B, N, 3) points in the target frame -> (row (B, N), column (B, N) int64, inside (B, N))."""
         with torch.no_grad():
             q = query.detach()
             planar = torch.hypot(q[..., 0], q[..., 1])
@@ -77,9 +80,69 @@ class ProjectiveIndex:
             col = torch.floor((1.0 - az / math.pi) * 0.5 * self.width).long().clamp_(0, self.width - 1)
             row = self._rows[torch.searchsorted(self._mid.to(el.dtype), el.contiguous())]
             inside = (el >= self._lo) & (el <= self._hi) & ((planar > 0) | (q[..., 2] != 0))
-            idx = row * self.width + col
-            found = inside & torch.gather(self.valid, 1, idx)
-        return idx, found
+        return row, col, inside
+
+    def associate(self, query: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """query: (B, N, 3) source points in the target frame -> (indices (B, N) into H*W, found (B, N))."""
+        row, col, inside = self.pixels(query)
+        idx = row * self.width + col
+        return idx, inside & torch.gather(self.valid, 1, idx)
+
+
+class WindowIndex:
+    """Nearest valid target point within `max_distance` among the k x k target pixels centred on the pixel a
+    source point projects into, for organised targets flattened to (B, H*W, 3).
+
+    Rows beyond the image are empty, columns wrap around in azimuth. The target is stored once per call as
+    a padded image (r = k // 2 wrapped columns each side, r empty rows above and below, empty pixels moved
+    far away), as three coordinate planes, so that each query costs k*k flat gathers and no masking, and
+    no Python loop; k = 1 is `ProjectiveIndex` plus the distance gate. Indices carry no gradient.
+    """
+
+    FAR = 1e6  # metres: where empty pixels of the padded target are put (never within max_distance)
+
+    def __init__(self, target: torch.Tensor, valid: torch.Tensor, projection: SphericalProjection,
+                 window: int, max_distance: float):
+        """target: (B, H*W, 3) metres; valid: (B, H*W) bool; window: odd k >= 1."""
+        self.pixel = ProjectiveIndex(valid, projection)
+        self.max_distance = max_distance
+        r = window // 2
+        B = target.shape[0]
+        H, W = valid.shape[1] // projection.width, projection.width
+        dev = target.device
+        with torch.no_grad():
+            pts = torch.where(valid[..., None], target.detach(), torch.full_like(target, self.FAR))
+            ids = torch.arange(H * W, device=dev).reshape(H, W)
+            cols = torch.arange(-r, W + r, device=dev) % W
+            image = pts.reshape(B, H, W, 3)[:, :, cols]  # (B, H, W + 2r, 3), columns wrapped
+            ids = ids[:, cols]
+            far = torch.full_like(image[:, :r], self.FAR)
+            image = torch.cat((far, image, far), 1)
+            ids = torch.cat((torch.zeros_like(ids[:r]), ids, torch.zeros_like(ids[:r])), 0)
+        self.padded_width = W + 2 * r
+        self.size = (H + 2 * r) * self.padded_width
+        self.planes = image.reshape(-1, 3).T.contiguous()  # (3, B * size)
+        self.ids = ids.reshape(-1)  # padded pixel -> pixel of the H*W image
+        d = torch.arange(window, device=dev)
+        self.offsets = (d[:, None] * self.padded_width + d[None, :]).reshape(-1)  # (k*k,)
+
+    def associate(self, query: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """query: (B, N, 3) source points in the target frame -> (indices (B, N) into H*W, found (B, N))."""
+        row, col, inside = self.pixel.pixels(query)
+        with torch.no_grad():
+            B, N = row.shape
+            base = row * self.padded_width + col + torch.arange(B, device=row.device)[:, None] * self.size
+            cand = (base[..., None] + self.offsets).reshape(-1)  # (B * N * K,) into the padded planes
+            q = query.detach()
+            d2 = None
+            for axis in range(3):
+                diff = self.planes[axis].index_select(0, cand).view(B, N, -1) - q[..., axis, None]
+                d2 = diff * diff if d2 is None else d2.addcmul_(diff, diff)
+            best, arg = d2.min(-1)
+            pixel = torch.gather(cand.view(B, N, -1), -1, arg[..., None])[..., 0] % self.size
+            idx = self.ids[pixel]
+            found = inside & (best < self.max_distance**2)
+        return torch.where(found, idx, torch.zeros_like(idx)), found
 
 
 def organise(points: torch.Tensor, projection: SphericalProjection) -> torch.Tensor:

@@ -10,7 +10,8 @@ from diffslam.experiments.ablations.runner import get_key, plan, run_ablations, 
 
 
 def _params(**factors):
-    ablations = AblationsParams(seeds=[0, 1], base={"gndnet.training.epochs": 3}, factors=factors)
+    ablations = AblationsParams(seeds=[0, 1], base={"gndnet.training.epochs": 3, "gndnet.training.warmup_epochs": 1,
+                                                        "gndnet.training.slam_every": 1}, factors=factors)
     return Params(ablations=ablations)
 
 

@@ -36,9 +36,9 @@ def _default_factors() -> dict[str, AblationFactor]:
 
 
 def _default_base() -> dict[str, Setting]:
-    """A shorter GndNet schedule than the main runs (3 epochs, the SLAM loss in the last), so that the eight
-    runs of the default set cost about one main run each (a SLAM epoch is about 4x a baseline epoch)."""
-    return {"gndnet.training.epochs": 3, "gndnet.training.warmup_epochs": 1, "gndnet.training.slam_every": 2}
+    """A shorter GndNet schedule than the main runs (4 epochs: the SLAM loss in the third, the last one
+    model-only), so that the runs of the default set cost about one main run each."""
+    return {"gndnet.training.epochs": 4, "gndnet.training.warmup_epochs": 1, "gndnet.training.slam_every": 2}
 
 
 class AblationsParams(Section):

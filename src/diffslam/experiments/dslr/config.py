@@ -9,10 +9,10 @@ epochs, warm-up 15, k = 5 (7 SLAM epochs), latent 160, 64 base channels.
 
 from __future__ import annotations
 
-from pydantic import Field
+from pydantic import Field, field_validator
 
 from diffslam.config.base import Section
-from diffslam.config.training import PretrainingParams, TrainingParams
+from diffslam.config.training import OptimiserParams, PretrainingParams, TrainingParams, require_slam_epoch
 from diffslam.experiments.range_images.config import adam
 
 
@@ -23,9 +23,9 @@ class DiscriminatorParams(Section):
     layers: int = Field(2, ge=1)
 
 
-def _stage(epochs: int) -> PretrainingParams:
-    """A stage without the SLAM loss (stages 1 and 2)."""
-    return PretrainingParams(epochs=epochs, batch_size=8, optimiser=adam())
+def _stage(epochs: int, optimiser: OptimiserParams | None = None) -> PretrainingParams:
+    """A stage without the SLAM loss (stages 1 and 2); Adam 1e-3 without decay unless `optimiser` is given."""
+    return PretrainingParams(epochs=epochs, batch_size=8, optimiser=optimiser or adam())
 
 
 class DSLRParams(Section):
@@ -33,14 +33,17 @@ class DSLRParams(Section):
 
     datasets: list[str] = Field(default_factory=lambda: ["carla64", "ard16", "kitti"])
     seeds: list[int] = Field(default_factory=lambda: [0, 1, 2])
-    max_train_frames: int = Field(128, ge=1, description="frames in all, the first ones of each training sequence")
+    max_train_frames: int = Field(256, ge=1, description="frames in all, the first ones of each training sequence")
     max_eval_frames: int = Field(16, ge=1, description="first frames of each test run for the Chamfer distance")
     adversarial_weight: float = Field(0.01, ge=0, description="weight of the adversarial BCE beside the L1 to static")
     discriminator: DiscriminatorParams = DiscriminatorParams()
-    autoencoder: PretrainingParams = _stage(4)
-    pair_discriminator: PretrainingParams = _stage(2)
-    training: TrainingParams = TrainingParams(epochs=6, warmup_epochs=2, slam_every=2, gamma=1.0, batch_size=8,
-                                              optimiser=adam())
+    autoencoder: PretrainingParams = _stage(16, adam(0.002).model_copy(update={"lr_step_epochs": 6, "lr_decay": 0.4}))
+    pair_discriminator: PretrainingParams = _stage(10)
+    training: TrainingParams = TrainingParams(epochs=9, warmup_epochs=2, slam_every=2, gamma=1.0, batch_size=8,
+                                              optimiser=adam().model_copy(update={"lr_step_epochs": 4,
+                                                                                  "lr_decay": 0.5}))
+
+    _slam_epoch = field_validator("training")(require_slam_epoch)
 
 
 class NavigationParams(Section):

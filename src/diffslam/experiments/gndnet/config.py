@@ -9,10 +9,12 @@ from __future__ import annotations
 
 from typing import Literal
 
-from pydantic import Field, model_validator
+from pydantic import Field, field_validator, model_validator
+from pydantic_core import PydanticCustomError
 
 from diffslam.config.base import Section
-from diffslam.config.training import OptimiserParams, TrainingParams
+from diffslam.config.data import SET_NAMES
+from diffslam.config.training import OptimiserParams, TrainingParams, require_slam_epoch
 
 
 class GndNetGridParams(Section):
@@ -75,8 +77,8 @@ class GndNetSlamParams(Section):
 
 
 def _default_training() -> TrainingParams:
-    return TrainingParams(epochs=8, warmup_epochs=2, slam_every=2, gamma=1.0, batch_size=4,
-                          optimiser=OptimiserParams(name="adam", lr=0.003, lr_step_epochs=4, lr_decay=0.8))
+    return TrainingParams(epochs=25, warmup_epochs=12, slam_every=4, gamma=1.0, batch_size=4,
+                          optimiser=OptimiserParams(name="adam", lr=0.003, lr_step_epochs=8, lr_decay=0.5))
 
 
 class GndNetParams(Section):
@@ -91,3 +93,13 @@ class GndNetParams(Section):
     selection: GndNetSelectionParams = GndNetSelectionParams()
     slam: GndNetSlamParams = GndNetSlamParams()
     training: TrainingParams = Field(default_factory=_default_training)
+
+    @field_validator("dataset")
+    @classmethod
+    def _known_set(cls, value: str) -> str:
+        if value not in SET_NAMES:
+            raise PydanticCustomError("unknown_set", "unknown set '{value}' (known: {known})",
+                                      {"value": value, "known": ", ".join(SET_NAMES)})
+        return value
+
+    _slam_epoch = field_validator("training")(require_slam_epoch)

@@ -83,3 +83,11 @@ def load_ablations(path: str | Path) -> pd.DataFrame:
     """Ablation results: one row per (factor, setting, seed, metric); `key` is the params key that was set."""
     frame = _read_csv(path, ABLATION_COLUMNS)[ABLATION_COLUMNS]
     return frame.astype({"setting": str, "is_default": bool})
+
+
+def with_references(records: pd.DataFrame, references_path: str | Path | None) -> pd.DataFrame:
+    """`records` with the reference predictors' records of `references_path` (a records CSV, e.g.
+    metrics/references/ae.csv) appended; unchanged for None."""
+    if references_path is None:
+        return records
+    return pd.concat([records, load_records(references_path)], ignore_index=True)

@@ -37,9 +37,14 @@ def write_table(table: pd.DataFrame, path: str | Path) -> Path:
     return atomic_write(path, lambda tmp: table[COLUMNS].to_csv(tmp, index=False, float_format="%.6g"))
 
 
+def write_records(records: pd.DataFrame, path: str | Path) -> Path:
+    """Write per-seed records (columns KEY + seed + value) as CSV atomically."""
+    return atomic_write(path, lambda tmp: records[RECORD_COLUMNS].to_csv(tmp, index=False, float_format="%.8g"))
+
+
 def write_results(records: pd.DataFrame, table_path: str | Path, records_path: str | Path) -> pd.DataFrame:
     """Aggregate per-seed `records` and write both the long-form table and the records (atomically)."""
     table = aggregate_seeds(records)
-    atomic_write(records_path, lambda tmp: records[RECORD_COLUMNS].to_csv(tmp, index=False, float_format="%.8g"))
+    write_records(records, records_path)
     write_table(table, table_path)
     return table

@@ -195,3 +195,22 @@ def test_forward_and_metrics_on_the_gndnet_sample():
     assert untrained["mse"] > 0 and 0 <= untrained["miou"] <= 1
     ground_share = np.mean([float((f.labels == GROUND).float().mean()) for f in frames])
     assert 0.3 < ground_share < 0.9  # the sample's elevation grid matches its ground points
+
+
+def test_reference_rows_score_under_the_gndnet_protocol_with_one_seed(tiny_params, tmp_path):
+    from diffslam.experiments.gndnet.references import gndnet_reference_records
+
+    refs = gndnet_reference_records(tiny_params)
+    assert set(refs["variant"]) == {"constant_elevation", "ransac_plane"} and (refs["seed"] == 0).all()
+    by = refs.set_index(["variant", "metric"])["value"]
+    for variant in ("constant_elevation", "ransac_plane"):
+        assert by[variant, "frames"] == 6 and by[variant, "mse"] >= 0 and 0 <= by[variant, "miou"] <= 1
+    files = []
+    for seed in (0, 1):
+        metrics = {"mse": 0.1 + seed, "miou": 0.9, "precision": 0.9, "recall": 0.9, "frames": 6}
+        files.append(tmp_path / f"baseline_seed{seed}.json")
+        files[-1].write_text(json.dumps({"variant": "baseline", "seed": seed, "metrics": metrics}))
+    table = write_table1(files, tmp_path / "table1.csv", tmp_path / "records.csv", refs)
+    counts = table.groupby("variant")["n_seeds"].unique()
+    assert counts["baseline"].tolist() == [2]
+    assert counts["constant_elevation"].tolist() == counts["ransac_plane"].tolist() == [1]

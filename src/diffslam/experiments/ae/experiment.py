@@ -15,6 +15,8 @@ from diffslam.experiments.common.options import (
     FramesOption,
     ParamsOption,
     RecordsOption,
+    ReferencesOption,
+    ReferencesOutOption,
     ResumeOption,
     RunOption,
     RunOutOption,
@@ -26,6 +28,8 @@ from diffslam.experiments.common.options import (
 )
 from diffslam.experiments.common.paths import check_variant
 from diffslam.experiments.common.registry import Experiment, register
+from diffslam.reports.load import with_references
+from diffslam.reports.tables import write_records
 
 
 def train(variant: VariantOption, seed: SeedOption, out: RunOutOption, curves: CurvesOption,
@@ -40,14 +44,27 @@ def train(variant: VariantOption, seed: SeedOption, out: RunOutOption, curves: C
 
 def evaluate(runs: Annotated[Path, typer.Option(help="Folder of the runs, <variant>/seed<k>/ (models/ae/<dataset>).")],
              out: Annotated[Path, typer.Option(help="Metrics JSON to write.")], tables: TablesOption,
-             records: RecordsOption, params: ParamsOption = DEFAULT_PARAMS) -> None:
-    """Chamfer distance of every AE_lidar run on runs 08-14: the metrics JSON, Tables 4 and A2."""
+             records: RecordsOption, references: ReferencesOption = None,
+             params: ParamsOption = DEFAULT_PARAMS) -> None:
+    """Chamfer distance of every AE_lidar run on runs 08-14: the metrics JSON, Tables 4 and A2 (with the
+    reference rows of `--references`)."""
     from diffslam.experiments.ae.pipeline import chamfer_summary, evaluate_autoencoder, write_autoencoder_tables
 
     log_to_stderr()
     per_seed = evaluate_autoencoder(load_params(params), runs)
     write_json(out, chamfer_summary(per_seed))
-    typer.echo(write_autoencoder_tables(per_seed, tables, records)["table4"].to_string(index=False))
+    rows = with_references(per_seed, references)
+    typer.echo(write_autoencoder_tables(rows, tables, records)["table4"].to_string(index=False))
+
+
+def references(out: ReferencesOutOption, params: ParamsOption = DEFAULT_PARAMS) -> None:
+    """The reference predictors of Tables 4 and A2 (mean_scan, pooled_code) as per-seed records (seed 0)."""
+    from diffslam.experiments.ae.references import ae_reference_records
+
+    log_to_stderr()
+    rows = ae_reference_records(load_params(params))
+    write_records(rows, out)
+    typer.echo(rows.to_string(index=False))
 
 
 def figures(baseline: RunOption, slam: RunOption, out: SamplesOutOption, frames: FramesOption = 2,
@@ -59,5 +76,6 @@ def figures(baseline: RunOption, slam: RunOption, out: SamplesOutOption, frames:
     ae_range_samples(load_params(params), {"baseline": baseline, "slam": slam}, out, frames)
 
 
-EXPERIMENT = register(Experiment("ae", {"train": {"ae": train}, "evaluate": {"ae": evaluate},
+EXPERIMENT = register(Experiment("ae", {"train": {"ae": train},
+                                        "evaluate": {"ae": evaluate, "ae-references": references},
                                         "figures": {"ae": figures}}))

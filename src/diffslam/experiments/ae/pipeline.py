@@ -10,6 +10,7 @@ test runs 09-14 (Table A2), and Table 4's "avg 9-14" as the mean of runs 09-14, 
 from __future__ import annotations
 
 import logging
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -30,7 +31,7 @@ from diffslam.experiments.range_images.data import (
 from diffslam.experiments.range_images.losses import branch_slam_params, chamfer_per_scan
 from diffslam.experiments.range_images.task import RangeTask
 from diffslam.models.autoencoder import RangeAutoencoder
-from diffslam.reports.tables import write_results
+from diffslam.reports.tables import RECORD_COLUMNS, write_results
 from diffslam.train import fit, load_model_state, resolve_device, seed_everything
 
 log = logging.getLogger(__name__)
@@ -117,17 +118,26 @@ def evaluate_autoencoder(params: Params, runs_root: str | Path) -> pd.DataFrame:
             model, meta = load_autoencoder(run_dir(runs_root, variant, seed), device)
             data = build_range_sequences(sequences, bench.projection, pre.crop[ae.dataset], pre,
                                          meta["scale_m"], ae.max_eval_frames)
-            per_run = {}
-            for name in runs:
-                dynamic, static, _ = data.sequence(name)
-                images = dynamic if ae.scans == "dynamic" else static
-                per_run[name] = float(np.mean(chamfer_per_scan(reconstruct(model, images), images, data.layout)))
-                rows.append(("tableA2", ae.dataset, name, "chamfer", variant, seed, per_run[name]))
-            label_runs = [r for r in TABLE4_RUNS if r in per_run]
-            rows.append(("table4", ae.dataset, "avg_9_14", "chamfer", variant, seed,
-                         float(np.mean([per_run[r] for r in label_runs]))))
-            log.info("ae %s seed%d: Chamfer per run %s", variant, seed, per_run)
-    return pd.DataFrame(rows, columns=["table", "dataset", "run", "metric", "variant", "seed", "value"])
+            rows += chamfer_rows(data, runs, ae.scans, ae.dataset, partial(reconstruct, model),
+                                 variant, seed)
+    return pd.DataFrame(rows, columns=RECORD_COLUMNS)
+
+
+def chamfer_rows(data: RangeSequences, runs: list[str], scans: str, dataset: str, predict, variant: str,
+                 seed: int) -> list[tuple]:
+    """Records (KEY + seed + value) of Tables A2 (per run) and 4 (avg_9_14) for one predictor:
+    `predict(images) -> images` reconstructs a run's (N, 2, h, w) `scans` ('dynamic' or 'static') images."""
+    rows, per_run = [], {}
+    for name in runs:
+        dynamic, static, _ = data.sequence(name)
+        images = dynamic if scans == "dynamic" else static
+        per_run[name] = float(np.mean(chamfer_per_scan(predict(images), images, data.layout)))
+        rows.append(("tableA2", dataset, name, "chamfer", variant, seed, per_run[name]))
+    label_runs = [r for r in TABLE4_RUNS if r in per_run]
+    rows.append(("table4", dataset, "avg_9_14", "chamfer", variant, seed,
+                 float(np.mean([per_run[r] for r in label_runs]))))
+    log.info("ae %s seed%d: Chamfer per run %s", variant, seed, per_run)
+    return rows
 
 
 def chamfer_summary(records: pd.DataFrame) -> dict:

@@ -20,6 +20,10 @@ SamplesOutOption = Annotated[Path, typer.Option("--out", help="The .npz file to 
 FramesOption = Annotated[int, typer.Option(help="Test frames to sample.")]
 TablesOption = Annotated[Path, typer.Option(help="Folder of the table CSVs.")]
 RecordsOption = Annotated[Path, typer.Option(help="Folder of the tables' per-seed records CSVs.")]
+ReferencesOption = Annotated[Path | None, typer.Option(help="Records CSV of the reference predictors (the "
+                                                       "`evaluate <experiment>-references` stage), added to "
+                                                       "the tables as rows with n_seeds 1.")]
+ReferencesOutOption = Annotated[Path, typer.Option("--out", help="Records CSV of the reference predictors.")]
 
 
 def log_to_stderr() -> None:

@@ -9,6 +9,7 @@ and compare each with its paired static scan by DSLR's Chamfer distance (normali
 from __future__ import annotations
 
 import logging
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -19,7 +20,7 @@ from diffslam.config import Params
 from diffslam.data.benchmark import open_set
 from diffslam.experiments.common.paths import VARIANTS, run_dir
 from diffslam.experiments.dslr.pipeline import dslr_splits, load_translator
-from diffslam.experiments.range_images.data import build_range_sequences, load_sequences
+from diffslam.experiments.range_images.data import RangeSequences, build_range_sequences, load_sequences
 from diffslam.experiments.range_images.losses import chamfer_per_scan
 from diffslam.reports.tables import RECORD_COLUMNS, write_results
 from diffslam.train import resolve_device
@@ -51,15 +52,23 @@ def evaluate_dslr_chamfer(params: Params, models_root: str | Path) -> pd.DataFra
                 model, meta = load_translator(run_dir(Path(models_root) / dataset, variant, seed), device)
                 data = build_range_sequences(sequences, bench.projection, pre.crop[dataset],
                                              pre, meta["scale_m"], dslr.max_eval_frames)
-                per_run = {}
-                for name in test:
-                    dynamic, static, _ = data.sequence(name)
-                    per_run[name] = float(np.mean(chamfer_per_scan(translate(model, dynamic), static, data.layout)))
-                    rows.append(("tableA1", dataset, name, "chamfer", variant, seed, per_run[name]))
-                summary = float(np.mean(list(per_run.values())))
-                rows.append(("table2", dataset, TABLE2_RUN.get(dataset, test[0]), "chamfer", variant, seed, summary))
-                log.info("dslr %s %s seed%d: Chamfer per run %s", dataset, variant, seed, per_run)
+                rows += chamfer_rows(data, test, dataset, partial(translate, model), variant, seed)
     return pd.DataFrame(rows, columns=RECORD_COLUMNS)
+
+
+def chamfer_rows(data: RangeSequences, test: list[str], dataset: str, predict, variant: str,
+                 seed: int) -> list[tuple]:
+    """Records (KEY + seed + value) of Tables A1 (per test run) and 2 for one predictor of `dataset`:
+    `predict(dynamic) -> static` translates a run's (N, 2, h, w) dynamic images."""
+    rows, per_run = [], {}
+    for name in test:
+        dynamic, static, _ = data.sequence(name)
+        per_run[name] = float(np.mean(chamfer_per_scan(predict(dynamic), static, data.layout)))
+        rows.append(("tableA1", dataset, name, "chamfer", variant, seed, per_run[name]))
+    summary = float(np.mean(list(per_run.values())))
+    rows.append(("table2", dataset, TABLE2_RUN.get(dataset, test[0]), "chamfer", variant, seed, summary))
+    log.info("dslr %s %s seed%d: Chamfer per run %s", dataset, variant, seed, per_run)
+    return rows
 
 
 def chamfer_json(records: pd.DataFrame) -> dict:

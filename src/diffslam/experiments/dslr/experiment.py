@@ -16,6 +16,8 @@ from diffslam.experiments.common.options import (
     FramesOption,
     ParamsOption,
     RecordsOption,
+    ReferencesOption,
+    ReferencesOutOption,
     ResumeOption,
     RunOption,
     RunOutOption,
@@ -27,6 +29,8 @@ from diffslam.experiments.common.options import (
 )
 from diffslam.experiments.common.paths import check_variant
 from diffslam.experiments.common.registry import Experiment, register
+from diffslam.reports.load import with_references
+from diffslam.reports.tables import write_records
 
 DatasetOption = Annotated[str, typer.Option(help="carla64, ard16 or kitti.")]
 ModelsOption = Annotated[Path, typer.Option(help="DSLR's models folder, <dataset>/<variant>/seed<k>/ (models/dslr).")]
@@ -58,14 +62,26 @@ def train(dataset: DatasetOption, variant: VariantOption, seed: SeedOption,
 
 
 def evaluate(models: ModelsOption, out: MetricsOutOption, tables: TablesOption, records: RecordsOption,
-             params: ParamsOption = DEFAULT_PARAMS) -> None:
-    """Chamfer distance of every DSLR run on its test runs: the metrics JSON, Tables 2 and A1."""
+             references: ReferencesOption = None, params: ParamsOption = DEFAULT_PARAMS) -> None:
+    """Chamfer distance of every DSLR run on its test runs: the metrics JSON, Tables 2 and A1 (with the
+    reference rows of `--references`)."""
     from diffslam.experiments.dslr.evaluation import chamfer_json, evaluate_dslr_chamfer, write_dslr_chamfer_tables
 
     log_to_stderr()
     per_seed = evaluate_dslr_chamfer(load_params(params), models)
     write_json(out, chamfer_json(per_seed))
-    typer.echo(write_dslr_chamfer_tables(per_seed, tables, records)["table2"].to_string(index=False))
+    rows = with_references(per_seed, references)
+    typer.echo(write_dslr_chamfer_tables(rows, tables, records)["table2"].to_string(index=False))
+
+
+def references(out: ReferencesOutOption, params: ParamsOption = DEFAULT_PARAMS) -> None:
+    """The reference predictors of Tables 2 and A1 (copy_input, mean_scan) as per-seed records (seed 0)."""
+    from diffslam.experiments.dslr.references import dslr_reference_records
+
+    log_to_stderr()
+    rows = dslr_reference_records(load_params(params))
+    write_records(rows, out)
+    typer.echo(rows.to_string(index=False))
 
 
 def navigation(models: ModelsOption, out: MetricsOutOption,
@@ -92,4 +108,5 @@ def figures(baseline: RunOption, slam: RunOption, out: SamplesOutOption, dataset
 
 EXPERIMENT = register(Experiment("dslr", {
     "train": {"dslr-pretrain": pretrain, "dslr": train},
-    "evaluate": {"dslr": evaluate, "navigation": navigation}, "figures": {"dslr": figures}}))
+    "evaluate": {"dslr": evaluate, "dslr-references": references, "navigation": navigation},
+    "figures": {"dslr": figures}}))

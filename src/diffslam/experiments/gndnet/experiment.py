@@ -13,6 +13,8 @@ from diffslam.experiments.common.options import (
     CurvesOption,
     FramesOption,
     ParamsOption,
+    ReferencesOption,
+    ReferencesOutOption,
     ResumeOption,
     RunOption,
     RunOutOption,
@@ -23,6 +25,8 @@ from diffslam.experiments.common.options import (
 )
 from diffslam.experiments.common.paths import VARIANTS
 from diffslam.experiments.common.registry import Experiment, register
+from diffslam.reports.load import load_records
+from diffslam.reports.tables import write_records
 
 
 def train(variant: VariantOption, seed: SeedOption, out: RunOutOption, curves: CurvesOption,
@@ -62,13 +66,25 @@ def gradient(out: Annotated[Path, typer.Option(help="JSON to write.")],
 def table(metrics_dir: Annotated[Path, typer.Option(help="Folder of the runs' <variant>_seed<k>.json.")],
           out: Annotated[Path, typer.Option(help="Long-form table CSV.")],
           records: Annotated[Path, typer.Option(help="Per-seed records CSV.")],
-          params: ParamsOption = DEFAULT_PARAMS) -> None:
-    """Table 1 (GndNet with and without the SLAM loss) over the seeds `gndnet.seeds`, in the long form."""
+          references: ReferencesOption = None, params: ParamsOption = DEFAULT_PARAMS) -> None:
+    """Table 1 (GndNet with and without the SLAM loss) over the seeds `gndnet.seeds`, in the long form, with the
+    reference rows of `--references`."""
     from diffslam.experiments.gndnet.pipeline import write_table1
 
     seeds = load_params(params).gndnet.seeds
     files = [metrics_dir / f"{variant}_seed{seed}.json" for variant in VARIANTS for seed in seeds]
-    typer.echo(write_table1(files, out, records).to_string(index=False))
+    refs = None if references is None else load_records(references)
+    typer.echo(write_table1(files, out, records, refs).to_string(index=False))
+
+
+def references(out: ReferencesOutOption, params: ParamsOption = DEFAULT_PARAMS) -> None:
+    """The reference predictors of Table 1 (constant_elevation, ransac_plane) as per-seed records (seed 0)."""
+    from diffslam.experiments.gndnet.references import gndnet_reference_records
+
+    log_to_stderr()
+    rows = gndnet_reference_records(load_params(params))
+    write_records(rows, out)
+    typer.echo(rows.to_string(index=False))
 
 
 def figures(baseline: RunOption, slam: RunOption, out: SamplesOutOption, frames: FramesOption = 2,
@@ -81,5 +97,6 @@ def figures(baseline: RunOption, slam: RunOption, out: SamplesOutOption, frames:
 
 
 EXPERIMENT = register(Experiment("gndnet", {
-    "train": {"gndnet": train}, "evaluate": {"gndnet": evaluate, "gndnet-gradient": gradient},
+    "train": {"gndnet": train}, "evaluate": {"gndnet": evaluate, "gndnet-gradient": gradient,
+                 "gndnet-references": references},
     "table": {"gndnet": table}, "figures": {"gndnet": figures}}))

@@ -157,8 +157,10 @@ def table1_records(results: list[dict]) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def write_table1(metric_files: list[str | Path], table_path: str | Path, records_path: str | Path) -> pd.DataFrame:
-    """Aggregate evaluation JSONs over seeds into the long-form Table 1 and its per-seed records."""
+def write_table1(metric_files: list[str | Path], table_path: str | Path, records_path: str | Path,
+                 references: pd.DataFrame | None = None) -> pd.DataFrame:
+    """Aggregate evaluation JSONs over seeds into the long-form Table 1 and its per-seed records, with the
+    reference predictors' records (`gndnet.references`) as further variants when given."""
     results = []
     for path in metric_files:
         try:
@@ -167,4 +169,7 @@ def write_table1(metric_files: list[str | Path], table_path: str | Path, records
             raise DataError(f"{path}: cannot read GndNet metrics: {err}") from None
     if not results:
         raise DataError("table1: no GndNet metrics files given")
-    return write_results(table1_records(results), table_path, records_path)
+    records = table1_records(results)
+    if references is not None:
+        records = pd.concat([records, references], ignore_index=True)
+    return write_results(records, table_path, records_path)

@@ -1,0 +1,41 @@
+"""Tables 4 and A2's reference rows: `mean_scan` and `pooled_code` under AE_lidar's Chamfer protocol.
+
+The autoencoder is only informative if it beats a reconstruction that needs no learning (issue 11): the mean
+training image for every frame, and each image average-pooled to as many values as the model's latent code
+(`range_images.model.latent`) and upsampled back - a trivial code of the autoencoder's own size
+(`diffslam.metrics.references`). Both are evaluated by `chamfer_rows` on the same frames, in the same
+normalised units (the training data's scale, as a trained model's), and come out as records with seed 0
+(deterministic: n_seeds 1 in the tables). No trained model is read.
+"""
+
+from __future__ import annotations
+
+import pandas as pd
+
+from diffslam.config import Params
+from diffslam.data.benchmark import open_set
+from diffslam.experiments.ae.pipeline import chamfer_rows, evaluation_runs, load_training_data, scans_of
+from diffslam.experiments.range_images.data import build_range_sequences, load_sequences
+from diffslam.metrics.references import mean_scan, pooled_code
+from diffslam.reports.tables import RECORD_COLUMNS
+
+REFERENCES = ("mean_scan", "pooled_code")
+
+
+def ae_reference_records(params: Params) -> pd.DataFrame:
+    """Records of Tables A2 (runs 08..14) and 4 (avg_9_14) for `mean_scan` and `pooled_code`, seed 0."""
+    pre = params.range_images.preprocess
+    ae = params.ae
+    train = load_training_data(params)
+    mean_image = mean_scan(scans_of(train, ae.scans), 1)
+    latent = params.range_images.model.latent
+    bench = open_set(params.data.root, ae.dataset)
+    runs = evaluation_runs(bench)
+    data = build_range_sequences(load_sequences(bench, runs, ae.max_eval_frames), bench.projection,
+                                 pre.crop[ae.dataset], pre, train.layout.scale_m, ae.max_eval_frames)
+    predictors = {"mean_scan": lambda images: mean_image.expand(len(images), -1, -1, -1),
+                  "pooled_code": lambda images: pooled_code(images, latent)}
+    rows = []
+    for variant, predict in predictors.items():
+        rows += chamfer_rows(data, runs, ae.scans, ae.dataset, predict, variant, 0)
+    return pd.DataFrame(rows, columns=RECORD_COLUMNS)

@@ -132,12 +132,37 @@ stages:
     metrics:
       - metrics/gndnet_slam_gradient.json:
           cache: false
+  references_gndnet:  # Table 1's reference predictors: no trained model, so they re-run only with the data
+    cmd: diffslam evaluate gndnet-references --out metrics/references/gndnet.csv
+    deps:
+      - ${data.root}/${gndnet.dataset}
+      - src/diffslam/experiments/__init__.py
+      - src/diffslam/experiments/common
+      - src/diffslam/experiments/gndnet
+      - src/diffslam/models/__init__.py
+      - src/diffslam/models/gndnet.py
+      - src/diffslam/models/pillars.py
+      - src/diffslam/config
+      - src/diffslam/data
+      - src/diffslam/metrics
+      - src/diffslam/reports
+      - src/diffslam/slam
+      - src/diffslam/train
+    params:
+      - gndnet.dataset
+      - gndnet.frame_step
+      - gndnet.grid
+      - gndnet.selection
+    outs:
+      - metrics/references/gndnet.csv:
+          cache: false
   table1_gndnet:
     cmd: >-
       diffslam table gndnet --metrics-dir metrics/gndnet --out tables/table1_gndnet.csv
-      --records metrics/records/table1_gndnet.csv
+      --records metrics/records/table1_gndnet.csv --references metrics/references/gndnet.csv
     deps:
       - metrics/gndnet
+      - metrics/references/gndnet.csv
       - ${data.root}/${gndnet.dataset}
       - src/diffslam/experiments/__init__.py
       - src/diffslam/experiments/common
@@ -195,12 +220,38 @@ stages:
           cache: false
           x: epoch
           y: loss_total
+  references_ae:  # Tables 4 and A2's reference predictors (no trained model)
+    cmd: diffslam evaluate ae-references --out metrics/references/ae.csv
+    deps:
+      - ${data.root}/${ae.dataset}
+      - src/diffslam/experiments/__init__.py
+      - src/diffslam/experiments/common
+      - src/diffslam/experiments/ae
+      - src/diffslam/experiments/range_images
+      - src/diffslam/models/__init__.py
+      - src/diffslam/models/autoencoder.py
+      - src/diffslam/config
+      - src/diffslam/data
+      - src/diffslam/metrics
+      - src/diffslam/reports
+      - src/diffslam/slam
+      - src/diffslam/train
+    params:
+      - ae.scans
+      - ae.max_train_frames
+      - ae.max_eval_frames
+      - range_images.preprocess
+      - range_images.model.latent
+    outs:
+      - metrics/references/ae.csv:
+          cache: false
   evaluate_ae:
     cmd: >-
       diffslam evaluate ae --runs models/ae/${ae.dataset} --out metrics/ae/chamfer.json
-      --tables tables --records metrics/records
+      --tables tables --records metrics/records --references metrics/references/ae.csv
     deps:
       - models/ae/${ae.dataset}
+      - metrics/references/ae.csv
       - ${data.root}/${ae.dataset}
       - src/diffslam/experiments/__init__.py
       - src/diffslam/experiments/common
@@ -315,12 +366,38 @@ stages:
           cache: false
           x: epoch
           y: loss_total
+  references_dslr:  # Tables 2 and A1's reference predictors (no trained model)
+    cmd: diffslam evaluate dslr-references --out metrics/references/dslr.csv
+    deps:
+      - ${data.root}
+      - src/diffslam/experiments/__init__.py
+      - src/diffslam/experiments/common
+      - src/diffslam/experiments/dslr
+      - src/diffslam/experiments/range_images
+      - src/diffslam/models/__init__.py
+      - src/diffslam/models/autoencoder.py
+      - src/diffslam/models/dslr.py
+      - src/diffslam/config
+      - src/diffslam/data
+      - src/diffslam/metrics
+      - src/diffslam/reports
+      - src/diffslam/slam
+      - src/diffslam/train
+    params:
+      - dslr.datasets
+      - dslr.max_train_frames
+      - dslr.max_eval_frames
+      - range_images.preprocess
+    outs:
+      - metrics/references/dslr.csv:
+          cache: false
   evaluate_dslr:
     cmd: >-
       diffslam evaluate dslr --models models/dslr --out metrics/dslr/chamfer.json
-      --tables tables --records metrics/records
+      --tables tables --records metrics/records --references metrics/references/dslr.csv
     deps:
       - models/dslr
+      - metrics/references/dslr.csv
       - ${data.root}
       - src/diffslam/experiments/__init__.py
       - src/diffslam/experiments/common

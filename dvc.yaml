@@ -648,10 +648,13 @@ stages:
       - reports/table4_ae.html:
           cache: false
   report_overview:
-    cmd: diffslam report overview -p tables_dir=tables -p records_dir=metrics/records
+    cmd: >-
+      diffslam report overview -p tables_dir=tables -p records_dir=metrics/records
+      -p trajectories_dir=metrics/trajectories
     deps:
       - notebooks/overview.ipynb
       - src/diffslam/reports
+      - metrics/trajectories
       - tables/table1_gndnet.csv
       - tables/table2_dslr_chamfer.csv
       - tables/tableA1_dslr_chamfer_runs.csv

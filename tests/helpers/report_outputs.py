@@ -1,7 +1,8 @@
 """Fabricated pipeline outputs (tables, records, curves, poses, figure samples) for testing the report notebooks.
 
 The values are random around the paper's cells: they test that the notebooks read and draw these formats,
-nothing about the science.
+nothing about the science. Every table but Table 3 also holds its reference rows (one seed), which the
+baseline beats.
 """
 
 from pathlib import Path
@@ -9,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from diffslam.reports.informative import REFERENCES
 from diffslam.reports.paper import PAPER
 from diffslam.reports.tables import write_results
 
@@ -25,6 +27,9 @@ def write_fake_outputs(root: Path, seeds: int = 3) -> None:
         for v in variants:
             for seed in range(seeds):
                 rows.append((table, dataset, run, metric, v, seed, value * (1 + 0.05 * rng.normal())))
+        if variant == "baseline" and table in REFERENCES:  # references the baseline beats, one seed each
+            worse = 0.5 if metric in ("miou", "precision", "recall") else 2.0
+            rows += [(table, dataset, run, metric, ref, 0, value * worse) for ref in REFERENCES[table]]
     records = pd.DataFrame(rows, columns=["table", "dataset", "run", "metric", "variant", "seed", "value"])
     for table, stem in TABLE_FILES.items():
         write_results(records[records.table == table], root / "tables" / f"{stem}.csv",
@@ -47,6 +52,14 @@ def write_fake_outputs(root: Path, seeds: int = 3) -> None:
         path = root / "metrics" / "trajectories" / "carla64" / "0" / f"{variant}.txt"
         path.parent.mkdir(parents=True, exist_ok=True)
         np.savetxt(path, poses[:, :3, :4].reshape(30, 12))
+    nav_runs = {(d, r) for (t, d, r, _, _) in PAPER if t == "table3"} - {("carla64", "0")}
+    for dataset, run in sorted(nav_runs):  # the other navigation runs: the truth and each baseline seed
+        for variant, stretch in [("ground_truth", 1.0)] + [(f"baseline_seed{k}", 0.95) for k in range(seeds)]:
+            poses = np.tile(np.eye(4), (30, 1, 1))
+            poses[:, 0, 3] = stretch * steps
+            path = root / "metrics" / "trajectories" / dataset / run / f"{variant}.txt"
+            path.parent.mkdir(parents=True, exist_ok=True)
+            np.savetxt(path, poses[:, :3, :4].reshape(30, 12))
     figures = root / "reports" / "figures"
     figures.mkdir(parents=True, exist_ok=True)
     grid = rng.normal(size=(2, 20, 20))

@@ -37,10 +37,12 @@ def test_every_notebook_has_a_parameters_cell():
 
 @pytest.mark.slow
 def test_overview_notebook_executes_through_the_report_runner(outputs):
-    parameters = parse_parameters([f"tables_dir={outputs / 'tables'}", f"records_dir={outputs / 'metrics/records'}"])
+    parameters = parse_parameters([f"tables_dir={outputs / 'tables'}", f"records_dir={outputs / 'metrics/records'}",
+                                   f"trajectories_dir={outputs / 'metrics/trajectories'}"])
     executed, html = render_report("overview", parameters, NOTEBOOKS, outputs / "reports")
     text = executed.read_text()
     assert "**table3.** The paper" in text and "image/png" in text
+    assert "Issue 11 targets" in text and "constant_elevation MSE" in text and "pooled_code" in text
     assert html.stat().st_size > 0 and "<html" in html.read_text()[:2000].lower()
 
 
@@ -58,7 +60,7 @@ def test_readme_results_block_is_filled_from_the_tables(outputs, tmp_path):
 
     readme = tmp_path / "README.md"
     readme.write_text("# x\n<!-- results:start -->\nSTALE-TEXT\n<!-- results:end -->\nkept\n")
-    update_readme(readme, outputs / "tables", outputs / "metrics/records")
+    update_readme(readme, outputs / "tables", outputs / "metrics/records", outputs / "metrics/trajectories")
     text = readme.read_text()
     assert "STALE-TEXT" not in text and text.endswith("kept\n") and text.count("*Verdict:*") == 6
     assert "| carla64 | avg_9_14 | chamfer |" in text

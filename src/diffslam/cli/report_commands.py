@@ -87,9 +87,11 @@ def report(name: Annotated[str, typer.Argument(help="Notebook name under noteboo
 def readme_results(readme: Annotated[Path, typer.Option(help="README to update in place.")] = Path("README.md"),
                    tables: Annotated[Path, typer.Option(help="Folder of the table files.")] = Path("tables"),
                    records: Annotated[Path, typer.Option(help="Folder of the per-seed records.")] = (
-                       Path("metrics/records"))) -> None:
+                       Path("metrics/records")),
+                   trajectories: Annotated[Path, typer.Option(help="Folder of Table 3's trajectories.")] = (
+                       Path("metrics/trajectories"))) -> None:
     """Fill the README's Results block from the table files (ours beside the paper's, with the verdicts)."""
     from diffslam.reports.readme import update_readme
 
-    update_readme(readme, tables, records)
+    update_readme(readme, tables, records, trajectories)
     typer.echo(f"{readme}: results updated from {tables}")

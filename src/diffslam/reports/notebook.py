@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from diffslam.reports.informative import reference_comparisons, uninformative_reason
 from diffslam.reports.layout import paper_layout
 from diffslam.reports.load import load_curves, load_kitti_poses, load_records, load_table
 from diffslam.reports.paired import paired_differences, verdict
@@ -22,23 +23,29 @@ SLAM_FLAGS = ("slam_on", "slam", "slam_epoch", "with_slam")
 
 @dataclass(frozen=True)
 class TableReport:
-    """One table's report: the long-form table, its layout like the paper's, paired differences, verdict."""
+    """One table's report: the long-form table, its layout like the paper's, paired differences, verdict, and
+    the baseline against each reference row (`informative.reference_comparisons`)."""
 
     table: pd.DataFrame
     layout: pd.DataFrame
     differences: pd.DataFrame
     verdict: str
+    references: pd.DataFrame
 
 
 def table_report(table_path: str | Path, records_path: str | Path, rows: str = "dataset_run",
-                 metrics: list[str] | None = None) -> TableReport:
-    """Read a table and its per-seed records and compute everything its notebook shows."""
+                 metrics: list[str] | None = None, trajectories_dir: str | Path | None = None) -> TableReport:
+    """Read a table and its per-seed records and compute everything its notebook shows. The verdict is
+    "uninformative" where the baseline does not beat a reference (`informative`); Table 3's rule reads the
+    trajectories under `trajectories_dir`."""
     table = load_table(table_path)
     name = str(table["table"].iloc[0])
-    differences = paired_differences(load_records(records_path))
+    records = load_records(records_path)
+    differences = paired_differences(records)
     differences = differences[differences["table"] == name].reset_index(drop=True)
+    reason = uninformative_reason(table, records, trajectories_dir)
     return TableReport(table, paper_layout(table, rows=rows, metrics=metrics), differences,
-                       verdict(differences, name))
+                       verdict(differences, name, reason), reference_comparisons(table))
 
 
 def find_curves(curves_dir: str | Path) -> dict[str, pd.DataFrame]:

@@ -163,8 +163,13 @@ def _power_note(row: pd.Series) -> str:
     return note + ": an effect of the paper's size is detectable"
 
 
-def verdict(differences: pd.DataFrame, table: str) -> str:
-    """One sentence, computed from `paired_differences` rows of `table`: does "the SLAM loss improves X" hold?"""
+def verdict(differences: pd.DataFrame, table: str, uninformative: str | None = None) -> str:
+    """One sentence, computed from `paired_differences` rows of `table`: does "the SLAM loss improves X" hold?
+
+    `uninformative` (from `diffslam.reports.informative.uninformative_reason`): why the baseline has not learned
+    the task; the verdict is then that reason instead of holds / contradicted / not established."""
+    if uninformative is not None:
+        return f"The comparison of {table} is {uninformative}; the SLAM loss's effect is not judged here."
     rows = differences[(differences["table"] == table) & differences["lower_is_better"].notna()]
     if rows.empty:
         return f"{table}: no paired slam/baseline results, so the paper's claim cannot be tested here."

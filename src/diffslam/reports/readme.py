@@ -14,6 +14,7 @@ import pandas as pd
 
 from diffslam.atomic import atomic_write
 from diffslam.errors import DataError
+from diffslam.reports.informative import reference_summary, uninformative_reason
 from diffslam.reports.load import load_records, load_table, records_path
 from diffslam.reports.paired import paired_differences, verdict
 
@@ -52,8 +53,10 @@ def table_markdown(table: pd.DataFrame) -> str:
     return "\n".join(lines)
 
 
-def results_markdown(tables_dir: str | Path = "tables", records_dir: str | Path = "metrics/records") -> str:
-    """The Results section's body for every table file found (missing ones are named)."""
+def results_markdown(tables_dir: str | Path = "tables", records_dir: str | Path = "metrics/records",
+                     trajectories_dir: str | Path = "metrics/trajectories") -> str:
+    """The Results section's body for every table file found (missing ones are named); a verdict is
+    "uninformative" where the baseline does not beat a reference (`informative`)."""
     parts = []
     for stem, title in TABLES.items():
         path = Path(tables_dir) / f"{stem}.csv"
@@ -62,14 +65,17 @@ def results_markdown(tables_dir: str | Path = "tables", records_dir: str | Path 
             continue
         table = load_table(path)
         name = str(table["table"].iloc[0])
-        differences = paired_differences(load_records(records_path(path, records_dir)))
-        parts.append(f"**{title}** (`{path}`)\n\n{table_markdown(table)}\n\n"
-                     f"*Verdict:* {verdict(differences[differences['table'] == name], name)}")
+        records = load_records(records_path(path, records_dir))
+        differences = paired_differences(records)
+        reason = uninformative_reason(table, records, trajectories_dir)
+        parts.append(f"**{title}** (`{path}`)\n\n{table_markdown(table)}\n\n{reference_summary(table)}\n\n"
+                     f"*Verdict:* {verdict(differences[differences['table'] == name], name, reason)}")
     return "\n\n".join(parts)
 
 
 def update_readme(readme: str | Path = "README.md", tables_dir: str | Path = "tables",
-                  records_dir: str | Path = "metrics/records") -> Path:
+                  records_dir: str | Path = "metrics/records",
+                  trajectories_dir: str | Path = "metrics/trajectories") -> Path:
     """Rewrite README.md's results block (between the markers) from the table files."""
     readme = Path(readme)
     text = readme.read_text()
@@ -77,5 +83,5 @@ def update_readme(readme: str | Path = "README.md", tables_dir: str | Path = "ta
         raise DataError(f"{readme}: no '{START}' ... '{END}' block to fill")
     head, rest = text.split(START, 1)
     _, tail = rest.split(END, 1)
-    body = results_markdown(tables_dir, records_dir)
+    body = results_markdown(tables_dir, records_dir, trajectories_dir)
     return atomic_write(readme, lambda tmp: tmp.write_text(f"{head}{START}\n{body}\n{END}{tail}"))

@@ -1,0 +1,149 @@
+"""Issue 11's targets (sections 3 and 4) as a checklist of measured values, computed from the table files.
+
+Each target is one line: what it asks, the values measured (per seed, run or dataset, as the target is
+stated), and whether it is met. The inputs are the long-form tables and their per-seed records as the
+pipeline writes them (`tables/*.csv`, `metrics/records/*.csv`); a target whose rows are missing is listed as
+not measured rather than left out, so that the checklist always shows every target.
+
+Must hold: AE_lidar Chamfer <= 0.5 x `mean_scan` and below `pooled_code` for every seed and test run (Table A2);
+DSLR Chamfer <= 0.5 x `mean_scan` for every seed and dataset (Table 2); GndNet MSE <= 0.5 x
+`constant_elevation` and below `ransac_plane`, IoU at least `ransac_plane`'s, for every seed (Table 1);
+`constant_elevation` MSE >= 0.25 m^2; KISS-ICP on the true static scans ATE <= 1 m on every run (Table 3).
+Aimed for (reported, not required): AE_lidar and DSLR <= 0.2 x `mean_scan`; DSLR against `copy_input`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import pandas as pd
+
+from diffslam.reports.informative import TRACKED_ATE_M
+from diffslam.reports.load import load_records, load_table, records_path
+
+
+@dataclass(frozen=True)
+class Target:
+    """One checklist line: `met` is None when the rows it needs are missing (not measured)."""
+
+    section: str
+    target: str
+    measured: str
+    met: bool | None
+    required: bool = True
+
+
+def _reference(table: pd.DataFrame, name: str, variant: str, metric: str) -> dict[tuple[str, str], float]:
+    rows = table[(table["table"] == name) & (table["variant"] == variant) & (table["metric"] == metric)]
+    return {(str(r.dataset), str(r.run)): float(r.mean) for r in rows.itertuples()}
+
+
+def _ratio_target(records: pd.DataFrame, table: pd.DataFrame, name: str, metric: str, reference: str,
+                  factor: float | None, where: str) -> tuple[str, bool | None]:
+    """Every baseline seed of every (dataset, run) of table `name`: value <= factor x reference (or, with
+    `factor` None, value strictly below it). -> (measured text, met)."""
+    refs = _reference(table, name, reference, metric)
+    base = records[(records["table"] == name) & (records["variant"] == "baseline") & (records["metric"] == metric)]
+    parts, met = [], []
+    for (dataset, run), group in base.groupby(["dataset", "run"], sort=False):
+        ref = refs.get((str(dataset), str(run)))
+        if ref is None or not math.isfinite(ref) or ref == 0:
+            continue
+        ratios = [float(v) / ref for v in group.sort_values("seed")["value"]]
+        ok = all(r <= factor for r in ratios) if factor is not None else all(r < 1 for r in ratios)
+        met.append(ok)
+        label = dataset if where == "dataset" else f"{dataset} {run}"
+        parts.append(f"{label}: " + ", ".join(f"{r:.2f}" for r in ratios))
+    if not met:
+        return f"not measured (no baseline and {reference} rows in {name})", None
+    return f"baseline / {reference} per seed: " + "; ".join(parts), all(met)
+
+
+def _higher_target(records: pd.DataFrame, table: pd.DataFrame, name: str, metric: str,
+                   reference: str) -> tuple[str, bool | None]:
+    """Every baseline seed's `metric` is at least the reference's (higher is better)."""
+    refs = _reference(table, name, reference, metric)
+    base = records[(records["table"] == name) & (records["variant"] == "baseline") & (records["metric"] == metric)]
+    parts, met = [], []
+    for (dataset, run), group in base.groupby(["dataset", "run"], sort=False):
+        ref = refs.get((str(dataset), str(run)))
+        if ref is None:
+            continue
+        values = group.sort_values("seed")["value"].astype(float).tolist()
+        met.append(all(v >= ref for v in values))
+        parts.append(f"{dataset}: baseline " + ", ".join(f"{v:.3f}" for v in values) + f" against {ref:.3f}")
+    if not met:
+        return f"not measured (no baseline and {reference} rows in {name})", None
+    return "; ".join(parts), all(met)
+
+
+def checklist(tables: pd.DataFrame, records: pd.DataFrame) -> list[Target]:
+    """Every target of issue 11 sections 3 and 4 with its measured values, from all tables' long forms
+    (concatenated) and all their per-seed records (concatenated)."""
+    out = []
+
+    def add(section, target, result, required=True):
+        out.append(Target(section, target, result[0], result[1], required))
+
+    add("3", "AE_lidar: Chamfer <= 0.5 x mean_scan on every test run",
+        _ratio_target(records, tables, "tableA2", "chamfer", "mean_scan", 0.5, "run"))
+    add("3", "AE_lidar: Chamfer below pooled_code on every test run",
+        _ratio_target(records, tables, "tableA2", "chamfer", "pooled_code", None, "run"))
+    add("3", "DSLR: Chamfer <= 0.5 x mean_scan on every dataset",
+        _ratio_target(records, tables, "table2", "chamfer", "mean_scan", 0.5, "dataset"))
+    add("3", "GndNet: MSE <= 0.5 x constant_elevation",
+        _ratio_target(records, tables, "table1", "mse", "constant_elevation", 0.5, "dataset"))
+    add("3", "GndNet: MSE below ransac_plane",
+        _ratio_target(records, tables, "table1", "mse", "ransac_plane", None, "dataset"))
+    add("3", "GndNet: IoU at least ransac_plane's",
+        _higher_target(records, tables, "table1", "miou", "ransac_plane"))
+    add("3", "aim: AE_lidar Chamfer <= 0.2 x mean_scan",
+        _ratio_target(records, tables, "tableA2", "chamfer", "mean_scan", 0.2, "run"), required=False)
+    add("3", "aim: DSLR Chamfer <= 0.2 x mean_scan",
+        _ratio_target(records, tables, "table2", "chamfer", "mean_scan", 0.2, "dataset"), required=False)
+    add("3", "aim: DSLR Chamfer below copy_input (translation beats the copy)",
+        _ratio_target(records, tables, "table2", "chamfer", "copy_input", None, "dataset"), required=False)
+    add("4", "Ground: constant_elevation MSE >= 0.25 m²", _constant_target(tables))
+    add("4", f"SLAM runs: KISS-ICP on the true static scans ATE <= {TRACKED_ATE_M:g} m on every run",
+        _static_target(tables))
+    return out
+
+
+def _constant_target(tables: pd.DataFrame) -> tuple[str, bool | None]:
+    refs = _reference(tables, "table1", "constant_elevation", "mse")
+    if not refs:
+        return "not measured (no constant_elevation row in table1)", None
+    return "; ".join(f"{d}: {v:.4g} m²" for (d, _), v in refs.items()), all(v >= 0.25 for v in refs.values())
+
+
+def _static_target(tables: pd.DataFrame) -> tuple[str, bool | None]:
+    refs = _reference(tables, "table3", "true_static", "ate")
+    if not refs:
+        return "not measured (no true_static rows in table3)", None
+    text = "; ".join(f"{d} run {r}: {v:.3g} m" for (d, r), v in refs.items())
+    return text, all(v <= TRACKED_ATE_M for v in refs.values())
+
+
+def checklist_frame(targets: list[Target]) -> pd.DataFrame:
+    """The checklist as a table: section, status (met / NOT MET / not measured; 'aim' lines marked), target,
+    measured."""
+    def status(t: Target) -> str:
+        word = "not measured" if t.met is None else ("met" if t.met else "NOT MET")
+        return word if t.required else f"{word} (aim)"
+
+    return pd.DataFrame([(t.section, status(t), t.target, t.measured) for t in targets],
+                        columns=["section", "status", "target", "measured"])
+
+
+def checklist_from_files(tables_dir: str | Path = "tables",
+                         records_dir: str | Path = "metrics/records") -> pd.DataFrame:
+    """`checklist_frame` of every table CSV under `tables_dir` and the records beside each (`records_path`)."""
+    paths = sorted(Path(tables_dir).glob("*.csv"))
+    tables = [load_table(p) for p in paths]
+    records = [load_records(records_path(p, records_dir)) for p in paths if records_path(p, records_dir).is_file()]
+    empty_t = pd.DataFrame(columns=["table", "dataset", "run", "metric", "variant", "mean"])
+    empty_r = pd.DataFrame(columns=["table", "dataset", "run", "metric", "variant", "seed", "value"])
+    return checklist_frame(checklist(pd.concat(tables, ignore_index=True) if tables else empty_t,
+                                     pd.concat(records, ignore_index=True) if records else empty_r))

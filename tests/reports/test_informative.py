@@ -1,0 +1,153 @@
+"""Whether a table's baseline beats its references, the 'uninformative' verdict, and issue 11's checklist."""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from diffslam.reports.informative import navigation_checks, reference_comparisons, uninformative_reason
+from diffslam.reports.paired import paired_differences, verdict
+from diffslam.reports.readme import results_markdown
+from diffslam.reports.tables import aggregate_seeds, write_results
+from diffslam.reports.targets import checklist, checklist_frame, checklist_from_files
+
+COLS = ["table", "dataset", "run", "metric", "variant", "seed", "value"]
+
+
+def _records(rows):
+    return pd.DataFrame(rows, columns=COLS)
+
+
+def _chamfer(baseline, slam, references, table="table2", dataset="carla64", run="avg_9_14"):
+    rows = [(table, dataset, run, "chamfer", "baseline", s, v) for s, v in enumerate(baseline)]
+    rows += [(table, dataset, run, "chamfer", "slam", s, v) for s, v in enumerate(slam)]
+    rows += [(table, dataset, run, "chamfer", name, 0, v) for name, v in references.items()]
+    return _records(rows)
+
+
+def test_reference_rows_have_one_seed_and_are_compared_by_mean():
+    records = _chamfer([1.0, 1.2, 1.1], [0.9, 1.0, 1.0], {"copy_input": 0.5, "mean_scan": 3.0})
+    table = aggregate_seeds(records)
+    assert (table.loc[table["variant"].isin(["copy_input", "mean_scan"]), "n_seeds"] == 1).all()
+    comparisons = reference_comparisons(table).set_index("reference")
+    assert comparisons.loc["mean_scan", "beats"] and not comparisons.loc["copy_input", "beats"]
+    assert comparisons.loc["copy_input", "baseline"] == pytest.approx(1.1)
+
+
+def test_verdict_reads_uninformative_where_the_baseline_loses_to_a_reference():
+    records = _chamfer([1.0, 1.2, 1.1], [0.5, 0.6, 0.55], {"copy_input": 0.5, "mean_scan": 3.0})
+    table = aggregate_seeds(records)
+    reason = uninformative_reason(table)
+    assert reason.startswith("uninformative: the baseline does not beat copy_input (")
+    assert "mean_scan" not in reason.split("(")[0]
+    text = verdict(paired_differences(records), "table2", reason)
+    assert "uninformative: the baseline does not beat copy_input" in text
+    assert "holds" not in text and "not established" not in text
+    informative = _chamfer([1.0, 1.2, 1.1], [0.5, 0.6, 0.55], {"copy_input": 2.0, "mean_scan": 3.0})
+    assert uninformative_reason(aggregate_seeds(informative)) is None
+    assert "holds" in verdict(paired_differences(informative), "table2", None)
+
+
+def test_higher_is_better_metrics_compare_the_other_way():
+    rows = [("table1", "semantickitti", "test", "miou", "baseline", s, 0.8) for s in range(2)]
+    rows += [("table1", "semantickitti", "test", "miou", "ransac_plane", 0, 0.9),
+             ("table1", "semantickitti", "test", "mse", "baseline", 0, 0.1),
+             ("table1", "semantickitti", "test", "mse", "ransac_plane", 0, 0.2),
+             ("table1", "semantickitti", "test", "frames", "baseline", 0, 10.0),
+             ("table1", "semantickitti", "test", "frames", "ransac_plane", 0, 5.0)]
+    reason = uninformative_reason(aggregate_seeds(_records(rows)))
+    assert reason.startswith("uninformative: the baseline does not beat ransac_plane (miou")
+    assert "mse" not in reason and "frames" not in reason
+
+
+def _poses(xs):
+    poses = np.tile(np.eye(4), (len(xs), 1, 1))
+    poses[:, 0, 3] = xs
+    return poses
+
+
+def _write_traj(path, poses):
+    path.parent.mkdir(parents=True, exist_ok=True)
+    np.savetxt(path, poses[:, :3, :4].reshape(len(poses), 12))
+
+
+def test_table3_rule_checks_length_and_ate_on_tracked_runs(tmp_path):
+    folder = tmp_path / "carla64" / "1"
+    _write_traj(folder / "ground_truth.txt", _poses(np.arange(11.0)))  # 10 m
+    _write_traj(folder / "baseline_seed0.txt", _poses(np.arange(11.0) * 0.9))  # 9 m: within 20%
+    _write_traj(folder / "baseline_seed1.txt", _poses(np.arange(11.0) * 0.3))  # 3 m: stood nearly still
+    rows = [("table3", "carla64", "1", "ate", "dynamic_input", 0, 0.2), ("table3", "carla64", "1", "ate",
+                                                                         "true_static", 0, 0.1)]
+    good = _records(rows + [("table3", "carla64", "1", "ate", "baseline", 0, 0.5)])
+    assert uninformative_reason(aggregate_seeds(good), good, tmp_path) is None
+    checks = navigation_checks(aggregate_seeds(good), good, tmp_path)
+    assert checks["length_ratio"].item() == pytest.approx(0.9) and checks["ate_limit"].item() == pytest.approx(0.6)
+    short = _records(rows + [("table3", "carla64", "1", "ate", "baseline", 0, 0.5),
+                             ("table3", "carla64", "1", "ate", "baseline", 1, 0.5)])
+    reason = uninformative_reason(aggregate_seeds(short), short, tmp_path)
+    assert reason.startswith("uninformative: the baseline does not beat dynamic_input") and "seed 1" in reason
+    far = _records(rows + [("table3", "carla64", "1", "ate", "baseline", 0, 0.7)])  # > 3 x 0.2
+    assert "seed 0" in uninformative_reason(aggregate_seeds(far), far, tmp_path)
+    untracked = _records([(*r[:6], 5.0) if r[4] == "true_static" else r for r in far.itertuples(index=False)])
+    assert "on no run" in uninformative_reason(aggregate_seeds(untracked), untracked, tmp_path)
+
+
+def test_readme_results_say_uninformative(outputs, tmp_path):
+    tables, records = tmp_path / "tables", tmp_path / "records"
+    write_results(_chamfer([1.0, 1.2, 1.1], [0.9, 1.0, 1.0], {"copy_input": 0.5, "mean_scan": 3.0}),
+                  tables / "table2_dslr_chamfer.csv", records / "table2_dslr_chamfer.csv")
+    text = results_markdown(tables, records, outputs / "metrics" / "trajectories")
+    block = text.split("**Table 2: DSLR, Chamfer distance**")[1].split("**Table A1")[0]
+    assert "*Verdict:* The comparison of table2 is uninformative: the baseline does not beat copy_input" in block
+    assert "The baseline beats copy_input in 0 of 1 cell(s), mean_scan in 1 of 1 cell(s)." in block
+
+
+def _fake_tables():
+    rows = []
+    for seed, (a, b) in enumerate([(4.0, 6.0), (4.5, 5.0)]):
+        rows += [("tableA2", "carla64", "09", "chamfer", "baseline", seed, a),
+                 ("tableA2", "carla64", "10", "chamfer", "baseline", seed, b),
+                 ("table2", "carla64", "avg_9_14", "chamfer", "baseline", seed, 3.0 + seed),
+                 ("table1", "semantickitti", "test", "mse", "baseline", seed, 0.1),
+                 ("table1", "semantickitti", "test", "miou", "baseline", seed, 0.9 + 0.02 * seed)]
+    rows += [("tableA2", "carla64", "09", "chamfer", "mean_scan", 0, 10.0),
+             ("tableA2", "carla64", "10", "chamfer", "mean_scan", 0, 10.0),
+             ("tableA2", "carla64", "09", "chamfer", "pooled_code", 0, 8.0),
+             ("tableA2", "carla64", "10", "chamfer", "pooled_code", 0, 8.0),
+             ("table2", "carla64", "avg_9_14", "chamfer", "mean_scan", 0, 10.0),
+             ("table2", "carla64", "avg_9_14", "chamfer", "copy_input", 0, 1.0),
+             ("table1", "semantickitti", "test", "mse", "constant_elevation", 0, 0.3),
+             ("table1", "semantickitti", "test", "mse", "ransac_plane", 0, 0.15),
+             ("table1", "semantickitti", "test", "miou", "ransac_plane", 0, 0.91),
+             ("table3", "carla64", "0", "ate", "true_static", 0, 0.4),
+             ("table3", "carla64", "1", "ate", "true_static", 0, 1.5)]
+    records = _records(rows)
+    return aggregate_seeds(records), records
+
+
+def test_checklist_measures_every_target_on_fake_tables():
+    tables, records = _fake_tables()
+    frame = checklist_frame(checklist(tables, records)).set_index("target")
+    status = frame["status"]
+    assert status["AE_lidar: Chamfer <= 0.5 x mean_scan on every test run"] == "NOT MET"  # run 10 seed 0: 0.6
+    assert "carla64 10: 0.60, 0.50" in frame.loc["AE_lidar: Chamfer <= 0.5 x mean_scan on every test run",
+                                                 "measured"]
+    assert status["AE_lidar: Chamfer below pooled_code on every test run"] == "met"
+    assert status["DSLR: Chamfer <= 0.5 x mean_scan on every dataset"] == "met"  # 0.3, 0.4
+    assert status["GndNet: MSE <= 0.5 x constant_elevation"] == "met"  # 0.33
+    assert status["GndNet: MSE below ransac_plane"] == "met"
+    assert status["GndNet: IoU at least ransac_plane's"] == "NOT MET"  # seed 0: 0.90 < 0.91
+    assert status["Ground: constant_elevation MSE >= 0.25 m²"] == "met"
+    assert status["SLAM runs: KISS-ICP on the true static scans ATE <= 1 m on every run"] == "NOT MET"
+    assert status["aim: DSLR Chamfer below copy_input (translation beats the copy)"] == "NOT MET (aim)"
+    assert status["aim: AE_lidar Chamfer <= 0.2 x mean_scan"] == "NOT MET (aim)"
+
+
+def test_checklist_reads_the_files_and_names_targets_it_cannot_measure(outputs, tmp_path):
+    frame = checklist_from_files(outputs / "tables", outputs / "metrics" / "records")
+    assert len(frame) == 11 and "not measured" not in " ".join(frame["status"])
+    assert frame.loc[frame["target"] == "GndNet: MSE below ransac_plane", "status"].item() == "met"
+    rows = [("table2", "carla64", "avg_9_14", "chamfer", "baseline", s, 1.0) for s in range(2)]
+    write_results(_records(rows), tmp_path / "tables" / "table2_dslr_chamfer.csv",
+                  tmp_path / "records" / "table2_dslr_chamfer.csv")
+    bare = checklist_from_files(tmp_path / "tables", tmp_path / "records")
+    assert len(bare) == 11 and set(bare["status"]) == {"not measured", "not measured (aim)"}

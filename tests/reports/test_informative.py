@@ -4,7 +4,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from diffslam.reports.informative import navigation_checks, reference_comparisons, uninformative_reason
+from diffslam.reports.informative import REFERENCES, navigation_checks, reference_comparisons, uninformative_reason
+from diffslam.reports.notebook import table_report
 from diffslam.reports.paired import paired_differences, verdict
 from diffslam.reports.readme import results_markdown
 from diffslam.reports.tables import aggregate_seeds, write_results
@@ -151,3 +152,29 @@ def test_checklist_reads_the_files_and_names_targets_it_cannot_measure(outputs, 
                   tmp_path / "records" / "table2_dslr_chamfer.csv")
     bare = checklist_from_files(tmp_path / "tables", tmp_path / "records")
     assert len(bare) == 11 and set(bare["status"]) == {"not measured", "not measured (aim)"}
+
+
+def test_table_reports_state_the_reference_comparison(outputs, tmp_path):
+    t1 = table_report(outputs / "tables/table1_gndnet.csv", outputs / "metrics/records/table1_gndnet.csv",
+                      rows="variant")
+    assert t1.verdict.startswith("The paper's claim") and t1.verdict.endswith(
+        "The baseline beats constant_elevation in 4 of 4 cell(s), ransac_plane in 4 of 4 cell(s).")
+    assert {"constant_elevation", "ransac_plane"} <= set(t1.layout.index)
+    assert (t1.table.loc[t1.table["variant"].isin(["constant_elevation", "ransac_plane"]), "n_seeds"] == 1).all()
+    t3 = table_report(outputs / "tables/table3_dslr_slam.csv", outputs / "metrics/records/table3_dslr_slam.csv",
+                      trajectories_dir=outputs / "metrics/trajectories")
+    assert "KISS-ICP tracks the true static scans" in t3.verdict
+    write_results(_chamfer([1.0, 1.2, 1.1], [0.5, 0.6, 0.55], {"copy_input": 0.5, "mean_scan": 3.0}),
+                  tmp_path / "t2.csv", tmp_path / "r2.csv")
+    t2 = table_report(tmp_path / "t2.csv", tmp_path / "r2.csv")
+    assert t2.verdict.startswith("The comparison of table2 is uninformative: the baseline does not beat copy_input")
+    assert t2.references.set_index("reference").loc["copy_input", "beats"] == False  # noqa: E712
+
+
+def test_every_fixture_table_with_references_holds_them_with_one_seed(outputs):
+    for path in sorted((outputs / "tables").glob("*.csv")):
+        table = pd.read_csv(path, dtype={"run": str})
+        name = table["table"].iloc[0]
+        for reference in REFERENCES.get(name, ()):
+            rows = table[table["variant"] == reference]
+            assert len(rows) and (rows["n_seeds"] == 1).all() and rows["std"].isna().all(), (name, reference)

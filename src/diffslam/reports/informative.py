@@ -116,8 +116,20 @@ def uninformative_reason(table: pd.DataFrame, records: pd.DataFrame | None = Non
     return f"uninformative: the baseline does not beat {', '.join(references)} ({cases})"
 
 
-def reference_summary(table: pd.DataFrame) -> str:
-    """One sentence per reference: in how many cells the baseline beats it."""
+def reference_summary(table: pd.DataFrame, records: pd.DataFrame | None = None,
+                      trajectories_dir: str | Path | None = None) -> str:
+    """One sentence: in how many cells the baseline beats each reference; for Table 3 (given its records and
+    trajectories), on how many tracked runs and seeds the navigation rule holds."""
+    if str(table["table"].iloc[0]) == "table3":
+        if records is None or trajectories_dir is None:
+            return "The navigation rule was not checked (no records or trajectories given)."
+        checks = navigation_checks(table, records, trajectories_dir)
+        runs = checks.drop_duplicates(["dataset", "run"])
+        tracked = checks[checks["tracked"]]
+        return (f"KISS-ICP tracks the true static scans (ATE <= {TRACKED_ATE_M:g} m) on {int(runs['tracked'].sum())} "
+                f"of {len(runs)} run(s); on those, the baseline translations travel within 20% of the true length "
+                f"with ATE <= 3 x dynamic_input's for {int(tracked['ok'].sum())} of {len(tracked)} (run, seed) "
+                "pair(s).")
     comparisons = reference_comparisons(table)
     if comparisons.empty:
         return "This table has no reference rows to compare the baseline with."

@@ -11,7 +11,8 @@ import math
 
 import pandas as pd
 
-VARIANT_ORDER = ["baseline", "slam", "dynamic_input", "true_static"]
+VARIANT_ORDER = ["baseline", "slam", "dynamic_input", "true_static", "constant_elevation", "ransac_plane",
+                 "copy_input", "mean_scan", "pooled_code"]
 
 
 def format_cell(mean: float, std: float, n_seeds: int) -> str:

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from diffslam.reports.informative import reference_comparisons, uninformative_reason
+from diffslam.reports.informative import reference_comparisons, reference_summary, uninformative_reason
 from diffslam.reports.layout import paper_layout
 from diffslam.reports.load import load_curves, load_kitti_poses, load_records, load_table
 from diffslam.reports.paired import paired_differences, verdict
@@ -36,8 +36,8 @@ class TableReport:
 def table_report(table_path: str | Path, records_path: str | Path, rows: str = "dataset_run",
                  metrics: list[str] | None = None, trajectories_dir: str | Path | None = None) -> TableReport:
     """Read a table and its per-seed records and compute everything its notebook shows. The verdict is
-    "uninformative" where the baseline does not beat a reference (`informative`); Table 3's rule reads the
-    trajectories under `trajectories_dir`."""
+    "uninformative" where the baseline does not beat a reference (`informative`) and ends with how the baseline
+    fares against each reference; Table 3's rule reads the trajectories under `trajectories_dir`."""
     table = load_table(table_path)
     name = str(table["table"].iloc[0])
     records = load_records(records_path)
@@ -45,7 +45,8 @@ def table_report(table_path: str | Path, records_path: str | Path, rows: str = "
     differences = differences[differences["table"] == name].reset_index(drop=True)
     reason = uninformative_reason(table, records, trajectories_dir)
     return TableReport(table, paper_layout(table, rows=rows, metrics=metrics), differences,
-                       verdict(differences, name, reason), reference_comparisons(table))
+                       f"{verdict(differences, name, reason)} {reference_summary(table, records, trajectories_dir)}",
+                       reference_comparisons(table))
 
 
 def find_curves(curves_dir: str | Path) -> dict[str, pd.DataFrame]:

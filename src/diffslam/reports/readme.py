@@ -68,7 +68,8 @@ def results_markdown(tables_dir: str | Path = "tables", records_dir: str | Path 
         records = load_records(records_path(path, records_dir))
         differences = paired_differences(records)
         reason = uninformative_reason(table, records, trajectories_dir)
-        parts.append(f"**{title}** (`{path}`)\n\n{table_markdown(table)}\n\n{reference_summary(table)}\n\n"
+        summary = reference_summary(table, records, trajectories_dir)
+        parts.append(f"**{title}** (`{path}`)\n\n{table_markdown(table)}\n\n{summary}\n\n"
                      f"*Verdict:* {verdict(differences[differences['table'] == name], name, reason)}")
     return "\n\n".join(parts)
 

@@ -16,6 +16,7 @@ import nbformat
 import pytest
 
 from diffslam.reports import load_records, load_table, records_path
+from diffslam.reports.informative import REFERENCES
 from diffslam.reports.load import load_ablations
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -42,6 +43,9 @@ def test_smoke_profile_pipeline(tmp_path):
     for stem in TABLES:
         table = load_table(repo / "tables" / f"{stem}.csv")
         assert set(table["variant"]) >= {"baseline", "slam"}, stem
+        name = str(table["table"].iloc[0])
+        refs = table[table["variant"].isin(REFERENCES.get(name, ()))]
+        assert set(refs["variant"]) == set(REFERENCES.get(name, ())) and (refs["n_seeds"] == 1).all(), stem
         load_records(records_path(repo / "tables" / f"{stem}.csv", repo / "metrics" / "records"))
     load_ablations(repo / "metrics" / "ablations.csv")
     for name in sorted(p.stem for p in (repo / "notebooks").glob("*.ipynb")):  # every notebook is a report stage

@@ -27,7 +27,10 @@ REFERENCES = ("constant_elevation", "ransac_plane")
 
 
 def gndnet_reference_records(params: Params) -> pd.DataFrame:
-    """Records of Table 1 (MSE, mIoU, precision, recall, frames) for each reference predictor, seed 0."""
+    """Records of Table 1 (MSE, mIoU, precision, recall, frames) for each reference predictor, seed 0.
+
+    The constant is the mean over the training frames GndNet itself trains on (every `gndnet.frame_step`-th
+    scan of the train split); everything runs on the CPU (no network is evaluated)."""
     gndnet = params.gndnet
     device = torch.device("cpu")
     bset = open_gndnet_set(params)

@@ -66,3 +66,21 @@ def test_the_core_imports_no_experiment():
                  if name.split(".")[1:2] and name.split(".")[1] in CORE
                  for target in _imports(path, top_level_only=False) if target.startswith("diffslam.experiments")]
     assert not offenders, offenders
+
+
+
+def test_each_experiment_config_imports_first_in_a_fresh_interpreter():
+    """A package's `__init__` runs before its submodules, so a module that imports only when another came first
+    hides a circle that the static graph above misses: an experiment's config importing itself back through
+    `diffslam.config`'s `Params`."""
+    import subprocess
+    import sys
+
+    names = sorted(n for n in MODULES if n.startswith("diffslam.experiments.") and n.endswith(".config"))
+    assert len(names) >= 4, names
+    failed = {}
+    for name in names:
+        result = subprocess.run([sys.executable, "-c", f"import {name}"], capture_output=True, text=True)
+        if result.returncode:
+            failed[name] = result.stderr.strip().splitlines()[-1]
+    assert failed == {}

@@ -3,40 +3,27 @@
 `params.yaml` at the repository root holds one top-level key per section (DVC tracks each stage's
 section). Each section's model lives in its own module; unknown or mistyped keys are errors that name
 the file and the key.
+
+`Params` and `load_params` are defined in `diffslam.config.params` and loaded on first use (PEP 562), so
+that importing `diffslam.config.base` from an experiment's config module does not import that module
+back through `Params`.
 """
 
 from __future__ import annotations
 
-from pathlib import Path
+from typing import TYPE_CHECKING
 
-from diffslam.config.base import DEFAULT_PARAMS, Section, read_yaml, validate
-from diffslam.config.data import DataParams
-from diffslam.config.runtime import RuntimeParams
-from diffslam.config.slam import SlamParams
-from diffslam.experiments.ablations.config import AblationsParams
-from diffslam.experiments.ae.config import AEParams
-from diffslam.experiments.dslr.config import DSLRParams, NavigationParams
-from diffslam.experiments.gndnet.config import GndNetParams
-from diffslam.experiments.range_images.config import RangeImageParams
+from diffslam.config.base import DEFAULT_PARAMS, Section
 
-
-class Params(Section):
-    """All of `params.yaml`."""
-
-    runtime: RuntimeParams = RuntimeParams()
-    data: DataParams = DataParams()
-    slam: SlamParams = SlamParams()
-    gndnet: GndNetParams = GndNetParams()
-    range_images: RangeImageParams = RangeImageParams()
-    dslr: DSLRParams = DSLRParams()
-    ae: AEParams = AEParams()
-    navigation: NavigationParams = NavigationParams()
-    ablations: AblationsParams = AblationsParams()
-
-
-def load_params(path: str | Path = DEFAULT_PARAMS) -> Params:
-    """Read and validate a parameter file; `ParamsError` naming the file and key on any problem."""
-    return validate(Params, read_yaml(path), str(path))
-
+if TYPE_CHECKING:
+    from diffslam.config.params import Params, load_params
 
 __all__ = ["DEFAULT_PARAMS", "Params", "Section", "load_params"]
+
+
+def __getattr__(name: str):
+    if name in ("Params", "load_params"):
+        from diffslam.config import params
+
+        return getattr(params, name)
+    raise AttributeError(f"module 'diffslam.config' has no attribute {name!r}")

@@ -30,6 +30,17 @@ def fingerprint(config: IcpParams | SlamParams | None, *parts: str) -> str:
     return hashlib.sha256(payload.encode()).hexdigest()
 
 
+def tensor_digest(*tensors: torch.Tensor) -> str:
+    """A hex digest of the shapes, dtypes and bytes of tensors (on any device): the identity of the data that
+    reference trajectories are computed on."""
+    h = hashlib.sha256()
+    for t in tensors:
+        t = t.detach().contiguous().cpu()
+        h.update(f"{tuple(t.shape)}{t.dtype}".encode())
+        h.update(t.reshape(-1).view(torch.uint8).numpy().tobytes())
+    return h.hexdigest()
+
+
 def load_references(path: str | Path, expected: str) -> dict[int, torch.Tensor] | None:
     """{key: (T, 4, 4) poses} from a cache file, or None when it is absent or its fingerprint differs."""
     path = Path(path)

@@ -127,6 +127,8 @@ def test_training_follows_the_schedule(ae_runs):
     assert base["windows"].tolist() == slam["windows"].tolist() == [0, 1, 0]  # the matched control
     assert slam["loss_slam"].iloc[1:2].notna().all() and base["loss_slam"].isna().all()
     assert (root / "models/ae/carla64/slam/seed0/model.pt").is_file()
+    assert (root / "models/ae/carla64/slam/seed0/references.npz").is_file()  # the SLAM run's reference cache
+    assert not (root / "models/ae/carla64/baseline/seed0/references.npz").exists()
 
 
 @pytest.mark.slow

@@ -63,6 +63,29 @@ def test_slam_loss_alone_reaches_the_elevation_head_only_with_soft_selection(sel
         assert torch.equal(grad, torch.zeros_like(grad))
 
 
+def test_reference_trajectories_are_cached_on_disk_and_give_the_same_loss(tmp_path, monkeypatch):
+    import diffslam.experiments.gndnet.task as task_module
+
+    lazy = _task()
+    batch = lazy.batches(True, torch.Generator().manual_seed(0))[0]
+    pred = lazy.predict([lazy.frames[i] for i in batch]).detach()
+    expected = lazy.slam_term(batch, pred)
+    path = tmp_path / "references.npz"
+    cached = _task()
+    cached.prepare_references(path)
+    assert path.is_file() and sorted(cached._reference) == [0, 3]
+    prepared = cached.slam_term(batch, pred)  # all windows in one batched call: the same to rounding
+    assert torch.allclose(prepared, expected, rtol=1e-4, atol=1e-6)
+    calls = []
+    monkeypatch.setattr(task_module, "odometry", lambda *a, **k: calls.append(1) or task_module.odometry(*a, **k))
+    again = _task()
+    again.prepare_references(path)  # read back: no odometry on the targets
+    assert calls == [] and torch.equal(again.slam_term(batch, pred), prepared)
+    changed = _task()
+    changed.frames[0].points[:, 2] += 0.5
+    assert changed.references_fingerprint() != again.references_fingerprint()
+
+
 def test_slam_batches_are_contiguous_windows_inside_sequences():
     task = _task()
     windows = task.batches(True, torch.Generator().manual_seed(3))

@@ -28,7 +28,7 @@ from diffslam.experiments.range_images.data import (
     normalising_scale,
 )
 from diffslam.experiments.range_images.losses import branch_slam_params, chamfer_per_scan
-from diffslam.experiments.range_images.task import RangeTask
+from diffslam.experiments.range_images.task import REFERENCES_FILE, RangeTask
 from diffslam.models.autoencoder import RangeAutoencoder
 from diffslam.reports.tables import write_results
 from diffslam.train import fit, load_model_state, resolve_device, seed_everything
@@ -77,6 +77,8 @@ def train_autoencoder(params: Params, variant: str, seed: int, out: str | Path, 
     ae = params.ae
     seed_everything(seed)
     task, meta = build_task(params, resolve_device(params.runtime))
+    if variant == "slam":
+        task.prepare_references(Path(out) / REFERENCES_FILE)
     fit(task, ae.training, Path(out), seed=seed, use_slam=variant == "slam", resume=resume,
         curves_path=Path(curves_path), meta={**meta, "variant": variant}, desc=f"ae {variant} seed{seed}")
     return Path(out)

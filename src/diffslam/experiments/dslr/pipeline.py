@@ -30,7 +30,7 @@ from diffslam.experiments.range_images.data import (
     normalising_scale,
 )
 from diffslam.experiments.range_images.losses import branch_slam_params
-from diffslam.experiments.range_images.task import RangeTask
+from diffslam.experiments.range_images.task import REFERENCES_FILE, RangeTask
 from diffslam.models.autoencoder import RangeAutoencoder
 from diffslam.models.dslr import DSLR, PairDiscriminator
 from diffslam.train import checkpoint, fit, load_model_state, resolve_device, seed_everything
@@ -192,6 +192,8 @@ def train_adversarial(params: Params, dataset: str, variant: str, seed: int, pre
     seed_everything(seed)
     task, model, meta = build_adversarial_task(params, dataset, resolve_device(params.runtime), Path(pretrained))
     out = Path(out)
+    if variant == "slam":
+        task.prepare_references(out / REFERENCES_FILE)
     fit(task, params.dslr.training, out, seed=seed, use_slam=variant == "slam", resume=resume,
         curves_path=Path(curves_path), meta={**meta, "variant": variant}, desc=f"dslr {dataset} {variant} seed{seed}")
     checkpoint.save({"state_dict": model.state_dict(), "meta": {**meta, "variant": variant, "seed": seed}},

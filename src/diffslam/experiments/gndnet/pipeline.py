@@ -30,7 +30,7 @@ from diffslam.experiments.common.paths import check_variant
 from diffslam.experiments.gndnet.config import GndNetParams
 from diffslam.experiments.gndnet.evaluation import METRICS, evaluate_frames, summarise
 from diffslam.experiments.gndnet.frames import GroundFrame, frames_from_sequence, model_grid, pillar_batch
-from diffslam.experiments.gndnet.task import GndNetTask
+from diffslam.experiments.gndnet.task import REFERENCES_FILE, GndNetTask
 from diffslam.models.gndnet import GndNet
 from diffslam.reports.tables import write_results
 from diffslam.train import FitResult, fit, load_model_state, resolve_device, seed_everything
@@ -83,6 +83,8 @@ def train_gndnet(params: Params, variant: str, seed: int, out_dir: str | Path, *
     task, bset = build_task(params, resolve_device(params.runtime))
     meta = {"model": "gndnet", "variant": variant, "gndnet": params.gndnet.model_dump(),
             "slam": params.slam.model_dump(), "data": data_record(bset, "train"), "train_frames": len(task.frames)}
+    if variant == "slam":
+        task.prepare_references(Path(out_dir) / REFERENCES_FILE)
     return fit(task, params.gndnet.training, out_dir, seed=seed, use_slam=variant == "slam", resume=resume,
                curves_path=curves_path, meta=meta, desc=f"gndnet {variant} seed {seed}")
 

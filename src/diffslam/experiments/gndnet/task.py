@@ -12,6 +12,8 @@ weigh 0 in both.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import torch
 import torch.nn.functional as F
 
@@ -21,6 +23,12 @@ from diffslam.experiments.gndnet.config import GndNetParams, GndNetSelectionPara
 from diffslam.experiments.gndnet.frames import GroundFrame, pillar_batch
 from diffslam.models.gndnet import GndNet
 from diffslam.slam import odometry, slam_loss
+from diffslam.slam.reference import cached_references, fingerprint, tensor_digest
+
+REFERENCE_CHUNK = 32
+"""Windows per batched odometry call when the reference trajectories are computed."""
+REFERENCES_FILE = "references.npz"
+"""The reference-trajectory cache's name inside the SLAM training stage's run folder (a part of its output)."""
 
 
 def nonground_weights(z: torch.Tensor, h: torch.Tensor, selection: GndNetSelectionParams) -> torch.Tensor:
@@ -49,16 +57,25 @@ def slam_scans(frames: list[GroundFrame], pred: torch.Tensor, selection: GndNetS
                ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
     """Points (F, N, 3) and non-ground weights (pred, target: (F, N)) of F frames with predicted (F, nx, ny)
     elevation. Frames must share N (flattened range images of one sensor); zero weight off the grid."""
+    points, w_true, index, on_grid = target_scans(frames, selection)
+    h_pred = pred.flatten(1).gather(1, index)
+    w_pred = nonground_weights(points[..., 2], h_pred, selection) * on_grid
+    return points, w_pred, w_true
+
+
+def target_scans(frames: list[GroundFrame], selection: GndNetSelectionParams
+                 ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
+    """What the SLAM branch's target side needs of F frames, independent of any prediction: points (F, N, 3),
+    true non-ground weights (F, N), each point's grid cell (F, N, clamped to >= 0) and whether it counts
+    (on the grid over a cell of known elevation)."""
     points = torch.stack([f.points[:, :3] for f in frames])
     cells = torch.stack([f.cells for f in frames])
     truth = torch.stack([f.elevation for f in frames]).flatten(1)
     index = cells.clamp_min(0)
     h_true = truth.gather(1, index)
     on_grid = (cells >= 0) & torch.isfinite(h_true)
-    h_pred = pred.flatten(1).gather(1, index)
-    w_pred = nonground_weights(points[..., 2], h_pred, selection) * on_grid
     w_true = nonground_weights(points[..., 2], torch.nan_to_num(h_true), selection) * on_grid
-    return points, w_pred, w_true.detach()
+    return points, w_true.detach(), index, on_grid
 
 
 class GndNetTask:
@@ -75,7 +92,7 @@ class GndNetTask:
         self.params, self.slam_params, self.projection = params, slam, projection
         self.frames, self.sequences = frames, sequences
         self.model = GndNet(params.model).to(frames[0].points.device)
-        self._reference: dict[tuple[int, ...], torch.Tensor] = {}
+        self._reference: dict[int, torch.Tensor] = {}
 
     def windows(self) -> list[list[int]]:
         """Non-overlapping windows of `slam.window` contiguous frames inside each sequence."""
@@ -113,10 +130,24 @@ class GndNetTask:
         clouds without a projection), predicted and true non-ground weights, and the strided projection."""
         frames = [self.frames[i] for i in batch]
         points, w_pred, w_true = slam_scans(frames, pred, self.params.selection)
+        scans, (w_pred, w_true), projection = self._windows(frames, points, w_pred, w_true)
+        return scans, w_pred, w_true, projection
+
+    def target_windows(self, batch: list[int]
+                       ) -> tuple[torch.Tensor, torch.Tensor, SphericalProjection | None]:
+        """The target side of `slam_scans` (scans, true weights, projection) without a prediction."""
+        frames = [self.frames[i] for i in batch]
+        points, w_true, _, _ = target_scans(frames, self.params.selection)
+        scans, (w,), projection = self._windows(frames, points, w_true)
+        return scans, w, projection
+
+    def _windows(self, frames: list[GroundFrame], points: torch.Tensor, *weights: torch.Tensor):
+        """(F, N, 3) points and (F, N) weights of consecutive windows of `slam.window` frames -> (B, T, ...)
+        strided range images (clouds without a projection), with the strided projection."""
         t, shape = self.params.slam.window, frames[0].image_shape
         if self.projection is None or shape is None:
-            return (points.reshape(-1, t, points.shape[1], 3), w_pred.reshape(-1, t, points.shape[1]),
-                    w_true.reshape(-1, t, points.shape[1]), None)
+            return (points.reshape(-1, t, points.shape[1], 3),
+                    tuple(w.reshape(-1, t, points.shape[1]) for w in weights), None)
         rs, cs = self.params.slam.row_stride, self.params.slam.col_stride
         width = shape[1] // cs
 
@@ -124,20 +155,40 @@ class GndNetTask:
             return x.reshape(-1, t, *shape, *x.shape[2:])[:, :, ::rs, cs // 2::cs][:, :, :, :width]
 
         projection = SphericalProjection(self.projection.elevation_deg[::rs], width)
-        return strided(points), strided(w_pred), strided(w_true), projection
+        return strided(points), tuple(strided(w) for w in weights), projection
+
+    def references_fingerprint(self) -> str:
+        """What the reference trajectories depend on: the ICP parameters, the selection, the window and
+        strides, the projection, the sequences' spans and the target side of every frame (points, cells and
+        true elevation)."""
+        data = tensor_digest(*(t for f in self.frames for t in (f.points[:, :3], f.cells, f.elevation)))
+        return fingerprint(self.slam_params, self.params.selection.model_dump_json(),
+                           self.params.slam.model_dump_json(), repr(self.projection), repr(self.sequences), data)
+
+    def prepare_references(self, path: str | Path | None = None) -> None:
+        """Compute (or read from the cache file `path`, None: not cached) the reference trajectories (odometry
+        on the true non-ground points) of every training window, keyed by the window's first frame, in
+        batched odometry calls of `REFERENCE_CHUNK` windows. They do not depend on the model, so the training
+        entry point calls this before the first SLAM epoch and no epoch pays for it."""
+        self._reference = cached_references(path, self.references_fingerprint(), [w[0] for w in self.windows()],
+                                            self._reference_poses, REFERENCE_CHUNK)
+
+    def _reference_poses(self, firsts: list[int]) -> torch.Tensor:
+        """(len(firsts), T, 4, 4) odometry on the true non-ground points of the windows starting at `firsts`."""
+        t = self.params.slam.window
+        scans, w_true, projection = self.target_windows([s + i for s in firsts for i in range(t)])
+        with torch.no_grad():
+            return odometry(scans, w_true, config=self.slam_params.icp, projection=projection)
 
     def slam_term(self, batch: list[int], pred: torch.Tensor) -> torch.Tensor:
-        """L_slam of the batch's consecutive windows of `slam.window` frames with their predicted elevation.
-        The reference trajectories (odometry on the true non-ground points) do not depend on the model and
-        are computed once per window, then reused."""
+        """L_slam of the batch's consecutive windows of `slam.window` frames with their predicted elevation,
+        against the reference trajectories of `prepare_references` (those of windows it has not computed are
+        computed, uncached, on first use)."""
         scans, w_pred, w_true, projection = self.slam_scans(batch, pred)
-        t = self.params.slam.window
-        keys = [tuple(batch[k:k + t]) for k in range(0, len(batch), t)]
-        missing = [i for i, key in enumerate(keys) if key not in self._reference]
+        firsts = batch[::self.params.slam.window]
+        missing = [k for k in firsts if k not in self._reference]
         if missing:
-            with torch.no_grad():
-                ref = odometry(scans[missing], w_true[missing], config=self.slam_params.icp, projection=projection)
-            self._reference.update({keys[i]: r for i, r in zip(missing, ref, strict=True)})
-        reference = torch.stack([self._reference[key] for key in keys])
+            self._reference.update(zip(missing, self._reference_poses(missing), strict=True))
+        reference = torch.stack([self._reference[k] for k in firsts]).to(scans.device)
         return slam_loss(scans, scans, w_pred, w_true, config=self.slam_params, projection=projection,
                          reference=reference)

@@ -9,6 +9,7 @@ on which the model loss is computed over all the window's frames and L_slam over
 from __future__ import annotations
 
 from collections.abc import Callable, Iterator
+from pathlib import Path
 
 import torch
 from torch import nn
@@ -18,9 +19,12 @@ from diffslam.errors import DataError
 from diffslam.experiments.range_images.config import SlamBranchParams
 from diffslam.experiments.range_images.data import RangeSequences
 from diffslam.experiments.range_images.losses import range_slam_loss, reconstruction_loss, reference_trajectories
+from diffslam.slam.reference import cached_references, fingerprint, tensor_digest
 
 REFERENCE_CHUNK = 32
 """Windows per batched odometry call when the reference trajectories are computed."""
+REFERENCES_FILE = "references.npz"
+"""The reference-trajectory cache's name inside a SLAM training stage's run folder (a part of its output)."""
 
 
 class RangeTask:
@@ -89,14 +93,29 @@ class RangeTask:
                                             self.references(batch["windows"][:k]))
         return terms
 
+    def references_fingerprint(self) -> str:
+        """What the reference trajectories depend on: the branch's ICP parameters, the layout, the pixel stride,
+        the window length, the sequences' spans and the target images' bytes."""
+        return fingerprint(self.slam, repr(self.data.layout), f"stride={self.branch.pixel_stride}",
+                           f"window={self.branch.window}", repr(self.data.spans), tensor_digest(self.targets))
+
+    def prepare_references(self, path: str | Path | None = None) -> None:
+        """Compute (or read from the cache file `path`, None: not cached) the reference trajectories of every
+        window of the training data, in batched odometry calls of `REFERENCE_CHUNK` windows. The targets are
+        fixed, so the training entry points call this before the first SLAM epoch and no epoch pays for it."""
+        window = self.branch.window
+
+        def compute(starts: list[int]) -> torch.Tensor:
+            targets = self.data.windows(starts, window, self.targets)
+            return reference_trajectories(targets, self.data.layout, self.slam, self.branch.pixel_stride)
+
+        self._reference = cached_references(path, self.references_fingerprint(), self.window_starts().tolist(),
+                                            compute, REFERENCE_CHUNK)
+
     def references(self, starts: torch.Tensor) -> torch.Tensor:
-        """(B, T, 4, 4) reference trajectories of the target windows starting at `starts`. The targets are
-        fixed, so the odometry on them is the same in every SLAM epoch: on first use it is computed for every
-        window of the training data at once (in chunks of `REFERENCE_CHUNK` windows) and kept."""
+        """(B, T, 4, 4) reference trajectories of the target windows starting at `starts` (computed for every
+        window, uncached, on first use when `prepare_references` was not called)."""
         if not self._reference:
-            every = self.window_starts()
-            for chunk in every.split(REFERENCE_CHUNK):
-                targets = self.data.windows(chunk.tolist(), self.branch.window, self.targets)
-                poses = reference_trajectories(targets, self.data.layout, self.slam, self.branch.pixel_stride)
-                self._reference.update({int(k): p for k, p in zip(chunk, poses, strict=True)})
-        return torch.stack([self._reference[int(k)] for k in starts])
+            self.prepare_references()
+        device = self.targets.device
+        return torch.stack([self._reference[int(k)] for k in starts]).to(device)

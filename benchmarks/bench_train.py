@@ -1,10 +1,13 @@
 """Time of a baseline epoch and of a SLAM epoch of a model's training, measured in one run, and their ratio.
 
-    python benchmarks/bench_train.py gndnet [--params params.yaml] [--epochs-each 1]
+    python benchmarks/bench_train.py gndnet [--params params.yaml] [--epochs-each 3] [--cache DIR]
 
 Each model registers a builder `params, device -> (task, TrainingParams)` in `BUILDERS`; the benchmark
-trains the same task for `--epochs-each` baseline epochs, then as many SLAM epochs (L_model + gamma *
-L_slam), and prints the mean seconds of each and the ratio SLAM / baseline (target: at most 2).
+builds the task's reference trajectories (odometry on the targets) as the SLAM training stage does before
+its first epoch, written to / read from `DIR/<model>_references.npz` (default: a temporary folder, so built
+afresh), and prints the seconds that took; then it trains the same task for `--epochs-each` baseline
+epochs, then as many SLAM epochs (L_model + gamma * L_slam, the first SLAM epoch included), and prints the
+mean seconds of each and the ratio SLAM / baseline (target: at most 2, with the stage-built cache free).
 """
 
 from __future__ import annotations
@@ -12,8 +15,10 @@ from __future__ import annotations
 import argparse
 import statistics
 import sys
+import tempfile
 import time
 from collections.abc import Callable
+from pathlib import Path
 
 import torch
 
@@ -62,16 +67,22 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("model", choices=sorted(BUILDERS))
     parser.add_argument("--params", default=str(DEFAULT_PARAMS))
-    parser.add_argument("--epochs-each", type=int, default=1)
+    parser.add_argument("--epochs-each", type=int, default=3)
+    parser.add_argument("--cache", type=Path, default=None, help="folder of the reference cache (default: temporary)")
     args = parser.parse_args(argv)
     params = load_params(args.params)
     device = resolve_device(params.runtime)
     seed_everything(0)
     task, training = BUILDERS[args.model](params, device)
+    with tempfile.TemporaryDirectory() as tmp:
+        tic = time.perf_counter()
+        task.prepare_references((args.cache or Path(tmp)) / f"{args.model}_references.npz")
+        built = time.perf_counter() - tic
     times = time_epochs(task, training, args.epochs_each)
     base, slam = statistics.mean(times["baseline"]), statistics.mean(times["slam"])
     print(f"model {args.model}  device {device}  torch threads {torch.get_num_threads()}  "
           f"epochs each {args.epochs_each}")
+    print(f"reference cache  {built:8.2f} s   (the SLAM stage's, before its first epoch: not timed below)")
     each = {k: " ".join(f"{t:.2f}" for t in v) for k, v in times.items()}
     print(f"baseline epoch   {base:8.2f} s   (each: {each['baseline']})")
     print(f"SLAM epoch       {slam:8.2f} s   (each: {each['slam']})")

@@ -1,0 +1,177 @@
+"""Trained models' outputs as the `.npz` sequences that `bench_slam_branch.py --outputs DIR` reads.
+
+    OMP_NUM_THREADS=1 PYTHONPATH=src .venv/bin/python benchmarks/bench_slam_branch_models.py --out DIR
+        [--params params.yaml] [--ae RUN] [--dslr RUN] [--gndnet RUN] [--tiny-epochs N --work DIR2] [--frames 12]
+
+The first `--frames` scans of the first test sequence of each model's data set, the model's outputs next to
+its targets, exactly as its SLAM branch sees them:
+  ae.npz      AE_lidar's reconstructions of the `ae.scans` images (run folder `--ae`, e.g.
+              models/ae/carla64/baseline/seed0), targets the same images; weights: the target's returns.
+  dslr.npz    DSLR's translations of the dynamic images (stage-3 run folder `--dslr`, e.g.
+              models/dslr/carla64/baseline/seed0), targets the paired static images.
+  gndnet.npz  GndNet's SLAM scans (every `gndnet.frame_step`-th scan, the strided range images of the SLAM
+              branch) with the predicted non-ground weights (run folder `--gndnet`), targets the same points
+              with the true weights.
+A model without a run folder is skipped, or with `--tiny-epochs N` trained first as a baseline of N epochs
+on at most 64 training frames (AE, DSLR) into `--work`: a quick stand-in when no trained model is at hand.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from diffslam.config import DEFAULT_PARAMS, Params, load_params
+from diffslam.data.benchmark import open_set
+from diffslam.experiments.range_images.data import build_range_sequences, load_sequences
+from diffslam.experiments.range_images.preprocess import RangeLayout
+from diffslam.train import seed_everything
+
+
+def _tiny(params: Params, epochs: int) -> Params:
+    """`params` with every training schedule cut to `epochs` (>= 2) epochs and at most 64 frames (AE, DSLR);
+    tiny models are trained as baselines, so their schedules' SLAM epochs only draw windows."""
+    def cut(training):
+        return training.model_copy(update={"epochs": epochs, "warmup_epochs": 0, "slam_every": 1})
+
+    ae = params.ae.model_copy(update={"training": cut(params.ae.training), "max_train_frames": 64})
+    dslr = params.dslr.model_copy(update={
+        "training": cut(params.dslr.training), "max_train_frames": 64,
+        "autoencoder": params.dslr.autoencoder.model_copy(update={"epochs": epochs}),
+        "pair_discriminator": params.dslr.pair_discriminator.model_copy(update={"epochs": 1})})
+    gndnet = params.gndnet.model_copy(update={"training": cut(params.gndnet.training)})
+    return params.model_copy(update={"ae": ae, "dslr": dslr, "gndnet": gndnet})
+
+
+def _range_sequence(params: Params, dataset: str, name: str, frames: int, scale_m: float):
+    """The first `frames` frames of sequence `name` of `dataset`, preprocessed with the model's scale."""
+    pre = params.range_images.preprocess
+    bench = open_set(params.data.root, dataset)
+    data = build_range_sequences(load_sequences(bench, [name], frames), bench.projection, pre.crop[dataset], pre,
+                                 scale_m, frames)
+    return data.sequence(name), data.layout
+
+
+def _range_record(pred: torch.Tensor, target: torch.Tensor, poses: np.ndarray, layout: RangeLayout) -> dict:
+    """The .npz fields of (T, 2, h, w) predicted and target polar images (weights: the target's returns)."""
+    weights = (target[:, 0] > 0).float().numpy()
+    return {"points": layout.to_xyz(pred).numpy(), "target_points": layout.to_xyz(target).numpy(),
+            "weights": weights, "target_weights": weights, "poses": np.asarray(poses[:len(pred)]),
+            "elevation_deg": np.asarray(layout.projection.elevation_deg)}
+
+
+def ae_record(params: Params, run: Path, frames: int) -> dict:
+    """AE_lidar's reconstructions of the first test sequence."""
+    from diffslam.experiments.ae.pipeline import load_autoencoder, reconstruct
+
+    model, meta = load_autoencoder(run, torch.device("cpu"))
+    name = open_set(params.data.root, params.ae.dataset).split("test")[0]
+    (dynamic, static, poses), layout = _range_sequence(params, params.ae.dataset, name, frames, meta["scale_m"])
+    images = dynamic if params.ae.scans == "dynamic" else static
+    return _range_record(reconstruct(model, images), images, poses, layout)
+
+
+def dslr_record(params: Params, run: Path, dataset: str, frames: int) -> dict:
+    """DSLR's translations (dynamic -> static) of its first test sequence of `dataset`."""
+    from diffslam.experiments.dslr.pipeline import dslr_splits, load_translator
+
+    model, meta = load_translator(run, torch.device("cpu"))
+    name = dslr_splits(open_set(params.data.root, dataset), dataset)[1][0]
+    (dynamic, static, poses), layout = _range_sequence(params, dataset, name, frames, meta["scale_m"])
+    with torch.no_grad():
+        pred = torch.cat([model.translate(chunk) for chunk in dynamic.split(16)])
+    return _range_record(pred, static, poses, layout)
+
+
+def gndnet_record(params: Params, run: Path, frames: int) -> dict:
+    """GndNet's SLAM scans of the first test sequence: predicted and true non-ground weights."""
+    from diffslam.experiments.gndnet.pipeline import load_frames, load_gndnet, open_gndnet_set
+    from diffslam.experiments.gndnet.task import GndNetTask
+
+    device = torch.device("cpu")
+    model, gndnet, _ = load_gndnet(run, device)
+    bset = open_gndnet_set(params)
+    name = bset.split("test")[0]
+    step, t = gndnet.frame_step, gndnet.slam.window
+    loaded, _ = load_frames(bset, [name], gndnet, step, device)
+    count = min(len(loaded), frames) // t * t
+    task = GndNetTask(gndnet, params.slam, loaded[:count], [(0, count)], bset.projection)
+    task.model = model
+    batch = list(range(count))
+    with torch.no_grad():
+        pred = task.predict(task.frames)
+        scans, w_pred, w_true, projection = task.slam_scans(batch, pred)
+    poses = bset.load(name).poses[::step][:count]
+    def flat(x: torch.Tensor) -> np.ndarray:
+        return x.flatten(0, 1).numpy()
+
+    return {"points": flat(scans), "target_points": flat(scans), "weights": flat(w_pred),
+            "target_weights": flat(w_true), "poses": np.asarray(poses),
+            "elevation_deg": np.asarray(projection.elevation_deg)}
+
+
+def train_tiny(params: Params, model: str, work: Path) -> Path:
+    """Train a tiny baseline `model` (ae, dslr or gndnet) into `work/model` and return its run folder."""
+    out = work / model
+    if model == "ae":
+        from diffslam.experiments.ae.pipeline import train_autoencoder
+
+        train_autoencoder(params, "baseline", 0, out, work / "ae.csv")
+    elif model == "dslr":
+        from diffslam.experiments.dslr.pipeline import pretrain, train_adversarial
+
+        dataset = params.dslr.datasets[0]
+        pretrain(params, dataset, 0, work / "dslr_pretrain", work / "dslr_pretrain.csv")
+        train_adversarial(params, dataset, "baseline", 0, work / "dslr_pretrain", out, work / "dslr.csv")
+    else:
+        from diffslam.experiments.gndnet.pipeline import train_gndnet
+
+        train_gndnet(params, "baseline", 0, out, curves_path=work / "gndnet.csv")
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--params", default=str(DEFAULT_PARAMS))
+    parser.add_argument("--out", type=Path, required=True, help="folder for the .npz files")
+    parser.add_argument("--ae", type=Path, default=None)
+    parser.add_argument("--dslr", type=Path, default=None)
+    parser.add_argument("--gndnet", type=Path, default=None)
+    parser.add_argument("--frames", type=int, default=12, help="scans per sequence (GndNet: whole windows)")
+    parser.add_argument("--tiny-epochs", type=int, default=0, help="train models without a run folder (0: skip)")
+    parser.add_argument("--work", type=Path, default=None, help="where tiny models are trained")
+    args = parser.parse_args(argv)
+    torch.set_num_threads(1)
+    params = load_params(args.params)
+    params = params.model_copy(update={"runtime": params.runtime.model_copy(update={"device": "cpu"})})
+    runs = {"ae": args.ae, "dslr": args.dslr, "gndnet": args.gndnet}
+    if args.tiny_epochs > 0:
+        if args.work is None or args.tiny_epochs < 2:
+            parser.error("--tiny-epochs needs at least 2 epochs and --work")
+        tiny = _tiny(params, args.tiny_epochs)
+        for model, run in runs.items():
+            if run is None:
+                seed_everything(0)
+                runs[model] = train_tiny(tiny, model, args.work)
+                print(f"{model}: trained a tiny baseline ({args.tiny_epochs} epochs) into {runs[model]}")
+    args.out.mkdir(parents=True, exist_ok=True)
+    for model, run in runs.items():
+        if run is None:
+            print(f"{model}: no run folder, skipped")
+            continue
+        if model == "ae":
+            record = ae_record(params, run, args.frames)
+        elif model == "dslr":
+            record = dslr_record(params, run, params.dslr.datasets[0], args.frames)
+        else:
+            record = gndnet_record(params, run, args.frames)
+        np.savez(args.out / f"{model}.npz", **record)
+        print(f"{model}: {run} -> {args.out / f'{model}.npz'} points {record['points'].shape}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -69,11 +69,8 @@ stages:
       - runtime
     outs:
       - models/gndnet/${item.variant}/seed${item.seed}
-    plots:
       - metrics/curves/gndnet/${item.variant}_seed${item.seed}.csv:
           cache: false
-          x: epoch
-          y: loss_total
   evaluate_gndnet:
     matrix:
       variant: [baseline, slam]
@@ -99,7 +96,7 @@ stages:
     params:  # the model's own gndnet and slam parameters travel in its run folder
       - gndnet.dataset
       - runtime
-    metrics:
+    outs:  # not a DVC metric: it holds strings (protocol, paths); metrics/headline/ holds the numbers
       - metrics/gndnet/${item.variant}_seed${item.seed}.json:
           cache: false
   gndnet_slam_gradient:
@@ -129,7 +126,7 @@ stages:
       - gndnet.training
       - slam
       - runtime
-    metrics:
+    outs:  # a diagnostic with per-window lists and paths, read by the reports, not a DVC metric
       - metrics/gndnet_slam_gradient.json:
           cache: false
   table1_gndnet:
@@ -190,11 +187,8 @@ stages:
       - runtime
     outs:
       - models/ae/${ae.dataset}/${item.variant}/seed${item.seed}
-    plots:
       - metrics/curves/ae/${ae.dataset}/${item.variant}/seed${item.seed}.csv:
           cache: false
-          x: epoch
-          y: loss_total
   evaluate_ae:
     cmd: >-
       diffslam evaluate ae --runs models/ae/${ae.dataset} --out metrics/ae/chamfer.json
@@ -265,15 +259,10 @@ stages:
       - runtime
     outs:
       - models/dslr/${item.dataset}/pretrain/seed${item.seed}
-    plots:
       - metrics/curves/dslr/${item.dataset}/pretrain/seed${item.seed}_autoencoder.csv:
           cache: false
-          x: epoch
-          y: loss_total
       - metrics/curves/dslr/${item.dataset}/pretrain/seed${item.seed}_discriminator.csv:
           cache: false
-          x: epoch
-          y: loss_total
   train_dslr:
     matrix:
       dataset: ${dslr.datasets}
@@ -310,11 +299,8 @@ stages:
       - runtime
     outs:
       - models/dslr/${item.dataset}/${item.variant}/seed${item.seed}
-    plots:
       - metrics/curves/dslr/${item.dataset}/${item.variant}/seed${item.seed}.csv:
           cache: false
-          x: epoch
-          y: loss_total
   evaluate_dslr:
     cmd: >-
       diffslam evaluate dslr --models models/dslr --out metrics/dslr/chamfer.json
@@ -496,6 +482,28 @@ stages:
     outs:
       - reports/figures/ae_range_images.npz:
           cache: false
+  # --- DVC's own views: one small numbers-only headline per table (`dvc metrics show`, `dvc exp show`) ---
+  headline:
+    matrix:
+      table: [table1_gndnet, table2_dslr_chamfer, table3_dslr_slam, table4_ae_chamfer]
+    cmd: >-
+      diffslam headline --table tables/${item.table}.csv --records metrics/records/${item.table}.csv
+      --out metrics/headline/${item.table}.json
+    deps:
+      - src/diffslam/reports
+      - tables/${item.table}.csv
+      - metrics/records/${item.table}.csv
+    metrics:
+      - metrics/headline/${item.table}.json:
+          cache: false
+  trajectory_plots:
+    cmd: diffslam trajectory-plots --trajectories metrics/trajectories --out metrics/plots/trajectories
+    deps:
+      - src/diffslam/reports
+      - metrics/trajectories
+    outs:
+      - metrics/plots/trajectories:
+          cache: false
   # --- reports: each notebook executed by `diffslam report NAME` (papermill; every path a -p parameter) ---
   report_table1:
     cmd: >-
@@ -603,3 +611,25 @@ stages:
           cache: false
       - reports/ablations.html:
           cache: false
+
+# Views for `dvc plots show` / `dvc plots diff`: every training curve with its model loss, SLAM loss and the
+# `slam` column (1 on the epochs that applied the SLAM loss, 0 on the others), and the navigation trajectories
+# (x/y in metres, one file per variant and seed). The curves carry no validation metric to plot.
+plots:
+  - metrics/curves/gndnet:
+      x: epoch
+      y: [loss_model, loss_slam, slam]
+      title: GndNet training (slam = 1 on SLAM-loss epochs)
+  - metrics/curves/ae:
+      x: epoch
+      y: [loss_model, loss_slam, slam]
+      title: Range-image autoencoder training (slam = 1 on SLAM-loss epochs)
+  - metrics/curves/dslr:
+      x: epoch
+      y: [loss_model, loss_slam, slam]
+      title: DSLR training (slam = 1 on SLAM-loss epochs)
+  - metrics/plots/trajectories:
+      template: scatter
+      x: x
+      y: y
+      title: Navigation trajectories (x, y in m)

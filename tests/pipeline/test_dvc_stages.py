@@ -20,6 +20,7 @@ from pathlib import Path
 
 import pytest
 import typer
+import yaml
 
 from diffslam.cli import app
 from diffslam.config import Params, load_params
@@ -167,10 +168,32 @@ def test_stage_params_are_keys_of_params_yaml(stage):
             assert _has_key(params, key), f"{stage.addressing}: params key '{key}' is not in params.yaml"
 
 
+def _top_level_plots() -> dict[str, dict]:
+    """dvc.yaml's top-level `plots:` section as {path: properties}."""
+    return {k: v for entry in yaml.safe_load((ROOT / "dvc.yaml").read_text())["plots"] for k, v in entry.items()}
+
+
 def test_every_curve_is_a_plot_and_every_notebook_a_report_stage():
-    plots = {Path(o.def_path).as_posix() for s in STAGES for o in s.outs if o.plot}
-    curves = {Path(o.def_path).as_posix() for s in STAGES for o in s.outs if "metrics/curves/" in o.def_path}
-    assert curves and curves == plots
+    plots = _top_level_plots()
+    curves = {Path(o.def_path) for s in STAGES for o in s.outs if "metrics/curves/" in o.def_path}
+    assert curves
+    for curve in curves:
+        under = [props for path, props in plots.items() if Path(path) in curve.parents]
+        assert under, f"{curve}: no top-level plot covers it"
+        assert {"loss_model", "loss_slam", "slam"} <= set(under[0]["y"]), f"{curve}: plotted without SLAM columns"
+    assert not [o for s in STAGES for o in s.outs if o.plot], "stage-level plots would draw the curves twice"
+    trajectories = [Path(o.def_path) for s in STAGES for o in s.outs if s.cmd.startswith("diffslam trajectory-plots")]
+    assert trajectories and all(str(t) in plots for t in trajectories)
+    assert ".dvc_plots" not in plots and "/dvc_plots/" in (ROOT / ".gitignore").read_text().split()
     reports = {shlex.split(s.cmd)[2] for s in STAGES if s.cmd.startswith("diffslam report ")}
     assert reports == {p.stem for p in (ROOT / "notebooks").glob("*.ipynb")}
     assert not [s.addressing for s in STAGES if "papermill" in s.cmd or "nbconvert" in s.cmd]
+
+
+def test_declared_metrics_are_the_small_headline_files():
+    """`dvc metrics show` and `dvc exp show` print every key of every declared metrics file: only the
+    numbers-only headlines are declared, one per table."""
+    metrics = {Path(o.def_path) for s in STAGES for o in s.outs if o.metric}
+    assert metrics and all(m.parent == Path("metrics/headline") for m in metrics)
+    tables = {Path(o.def_path).stem for s in STAGES for o in s.outs if Path(o.def_path).parent == Path("tables")}
+    assert {m.stem for m in metrics} <= tables

@@ -93,3 +93,25 @@ def readme_results(readme: Annotated[Path, typer.Option(help="README to update i
 
     update_readme(readme, tables, records)
     typer.echo(f"{readme}: results updated from {tables}")
+
+
+@app.command("headline")
+def headline(table: Annotated[Path, typer.Option(help="Table CSV (tables/<name>.csv).")],
+             records: Annotated[Path, typer.Option(help="Its per-seed records CSV (metrics/records/<name>.csv).")],
+             out: Annotated[Path, typer.Option(help="Headline metrics JSON to write.")]) -> None:
+    """Write a table's small numbers-only headline (per dataset: each variant's primary metric, slam - baseline)
+    for `dvc metrics show` and `dvc exp show`."""
+    from diffslam.reports.headline import write_headline
+
+    values = write_headline(table, records, out)
+    typer.echo(f"{out}: {sum(len(v) for v in values.values())} values for {len(values)} dataset(s)")
+
+
+@app.command("trajectory-plots")
+def trajectory_plots(trajectories: Annotated[Path, typer.Option(help="Folder of <dataset>/<run>/<variant>.txt.")],
+                     out: Annotated[Path, typer.Option(help="Folder for the <dataset>_<run>/<variant>.csv files.")]
+                     ) -> None:
+    """Write the KITTI pose files as x/y CSVs that `dvc plots` can draw."""
+    from diffslam.reports.headline import write_trajectory_csvs
+
+    typer.echo(f"{out}: {len(write_trajectory_csvs(trajectories, out))} trajectories")

@@ -42,6 +42,28 @@ def test_overview_notebook_executes_through_the_report_runner(outputs):
     text = executed.read_text()
     assert "**table3.** The paper" in text and "image/png" in text
     assert html.stat().st_size > 0 and "<html" in html.read_text()[:2000].lower()
+    page = html.read_text()
+    # the HTML opens with the coloured summary, and hides the code the executed notebook keeps
+    assert "<h3>Summary</h3>" in page and "background:#" in page
+    assert "show_summary(" in text and "show_summary(" not in page and "import matplotlib" not in page
+    assert page.index("<h3>Summary</h3>") < page.index("table3.")
+
+
+RESULT_NOTEBOOKS = ["overview", "table1_gndnet", "table2_dslr", "table3_navigation", "table4_ae"]
+
+
+@pytest.mark.parametrize("name", RESULT_NOTEBOOKS)
+def test_every_results_notebook_opens_with_its_summary(name):
+    """The summary cell follows the parameters cell and passes every records path the notebook reads."""
+    import nbformat
+
+    cells = nbformat.read(NOTEBOOKS / f"{name}.ipynb", as_version=4).cells
+    i = next(k for k, c in enumerate(cells) if "parameters" in c.metadata.get("tags", []))
+    summary = cells[i + 1]
+    assert summary.metadata.get("tags") == ["summary"] and "show_summary(" in summary.source
+    for line in cells[i].source.splitlines():
+        if line.startswith("records"):
+            assert line.split("=")[0].strip() in summary.source, f"{name}: the summary leaves out {line}"
 
 
 def test_report_parameters_are_typed_like_papermills_and_bad_ones_named():

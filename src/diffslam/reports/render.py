@@ -1,5 +1,6 @@
 """Executing a report notebook: papermill runs `notebooks/<name>.ipynb` with the given parameters into
 `<out_dir>/<name>.ipynb`, and nbconvert exports it to `<out_dir>/<name>.html` (the pipeline's report stages).
+The HTML shows only the cells' outputs, to read like a results section; the code stays in the executed notebook.
 
 The notebooks read only files the pipeline wrote (tables, records, curves, trajectories, figure samples);
 every path they read reaches them as a papermill parameter, so that dvc.yaml names each one once.
@@ -56,6 +57,7 @@ def render_report(name: str, parameters: dict[str, object], notebooks: Path = NO
     executed, html = out_dir / f"{name}.ipynb", out_dir / f"{name}.html"
     papermill.execute_notebook(str(source), str(executed), parameters=parameters, kernel_name="python3",
                                log_output=True, progress_bar=False)
-    body, _ = HTMLExporter().from_notebook_node(nbformat.read(executed, as_version=4))
+    exporter = HTMLExporter(exclude_input=True, exclude_input_prompt=True, exclude_output_prompt=True)
+    body, _ = exporter.from_notebook_node(nbformat.read(executed, as_version=4))
     html.write_text(body, encoding="utf-8")
     return executed, html

@@ -1,0 +1,73 @@
+"""The README's code blocks run as written.
+
+Every ```bash and ```python block of README.md runs, in order, in a fresh clone whose pipeline has been
+reproduced at the smoke scale and committed (so that `dvc exp show` has a baseline to compare with), except
+the blocks preceded by `<!-- not run by tests/pipeline/test_readme.py: REASON -->` (whole default-scale
+pipelines, GPUs, clusters, network installs, fragments). The other fences (yaml, file trees) show file
+contents, not commands. The ablation workflow's `dvc exp show --only-changed` must fit in 160 columns.
+"""
+
+import os
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+MARK = "<!-- not run by tests/pipeline/test_readme.py:"
+BLOCK = re.compile(r"^(?P<mark><!--[^\n]*-->\n)?```(?P<lang>bash|python)\n(?P<code>.*?)^```", re.M | re.S)
+
+
+def readme_blocks(text: str) -> list[tuple[str, str, str | None]]:
+    """(language, code, reason it is not run or None) for every bash and python block, in order."""
+    out = []
+    for m in BLOCK.finditer(text):
+        mark = m.group("mark")
+        reason = mark[len(MARK):-4].strip() if mark and mark.startswith(MARK) else None
+        out.append((m.group("lang"), m.group("code"), reason))
+    return out
+
+
+def test_every_block_runs_or_says_why_not():
+    blocks = readme_blocks((ROOT / "README.md").read_text())
+    assert len(blocks) >= 10
+    assert all(reason != "" for _, _, reason in blocks), "a not-run mark without its reason"
+    runnable = [code for _, code, reason in blocks if reason is None]
+    assert any("dvc exp show --only-changed" in code for code in runnable)
+    assert any("dvc plots diff" in code for code in runnable)
+
+
+def _run(args, cwd, env, timeout):
+    result = subprocess.run(args, cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout)
+    assert result.returncode == 0, f"{args} failed:\n{result.stdout[-4000:]}\n{result.stderr[-4000:]}"
+    return result
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(shutil.which("git") is None, reason="needs git")
+def test_readme_blocks_run_in_a_smoke_clone(tmp_path):
+    repo = tmp_path / "repo"
+    bin_dir = Path(sys.executable).parent
+    env = {**os.environ, "PATH": f"{bin_dir}{os.pathsep}{os.environ.get('PATH', '')}", "DVC_NO_ANALYTICS": "1",
+           "PYTHONPATH": str(repo / "src"), "OMP_NUM_THREADS": "1", "TQDM_DISABLE": "1", "COLUMNS": "160",
+           "GIT_AUTHOR_NAME": "t", "GIT_AUTHOR_EMAIL": "t@t", "GIT_COMMITTER_NAME": "t", "GIT_COMMITTER_EMAIL": "t@t"}
+    _run(["git", "clone", "--quiet", str(ROOT), str(repo)], tmp_path, env, 60)
+    _run(["diffslam", "profile", "apply", "smoke"], repo, env, 60)
+    _run(["dvc", "repro"], repo, env, 1800)
+    _run(["git", "add", "-A"], repo, env, 60)
+    _run(["git", "commit", "-qm", "smoke results"], repo, env, 60)
+    for lang, code, reason in readme_blocks((repo / "README.md").read_text()):
+        if reason is not None:
+            continue
+        args = ["bash", "-euo", "pipefail", "-c", code] if lang == "bash" else [sys.executable, "-c", code]
+        result = _run(args, repo, env, 1800)
+        print(f"$ {code}\n{result.stdout}{result.stderr}")
+        if "dvc exp show --only-changed" in code:
+            shown = _run(["dvc", "exp", "show", "--only-changed", "--drop", "Created"], repo, env, 120).stdout
+            assert max(len(line) for line in shown.splitlines()) <= 160 and "…" not in shown, shown
+            assert "gndnet.training.gamma" in shown and "semantickitti.diff" in shown, shown
+    assert (repo / "dvc_plots" / "index.html").is_file()
+    assert "dvc_plots" not in _run(["git", "status", "--porcelain"], repo, env, 60).stdout

@@ -59,12 +59,13 @@ def test_summary_rows_carry_ours_beside_the_papers_and_the_outcome(outputs):
     records = load_records(outputs / "metrics" / "records" / "table1_gndnet.csv")
     rows = summary_rows(records)
     # `frames` has no better direction: no claim to check
-    assert list(rows["claim"].str.extract(r"the (\w+) on")[0]) == ["MSE", "mIoU", "precision", "recall"]
+    assert list(rows["claim"].str.extract(r"(?:lowers|raises) (\w+) ")[0]) == ["MSE", "mIoU", "precision", "recall"]
     mse = rows.iloc[0]
-    assert mse["paper"] == "0.72 vs 0.76 (Δ -0.04)" and mse["claim"].startswith("the SLAM loss lowers")
+    assert mse["paper"] == "0.72 vs 0.76, Δ -0.04" and mse["claim"] == "SLAM loss lowers MSE (semantickitti)"
     means = records[records["metric"] == "mse"].groupby("variant")["value"].mean()
     assert mse["ours"].startswith(f"{means['slam']:.3g} vs {means['baseline']:.3g}")
     assert set(rows["verdict"]) <= set(OUTCOME_COLOURS)
+    assert list(summary_rows(records, primary_only=True)["claim"]) == ["SLAM loss lowers MSE (semantickitti)"]
 
 
 def test_summary_colours_each_row_by_its_verdict_and_keeps_the_long_verdicts(outputs):

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from diffslam.reports.headline import PRIMARY_METRIC
 from diffslam.reports.load import load_records
 from diffslam.reports.paired import METRIC_LABELS, paired_differences, verdict
 from diffslam.reports.paper import paper_value
@@ -38,10 +39,16 @@ def _paper_means(table: str, dataset: str, metric: str, runs: list[str]) -> tupl
     return sum(s for s, _ in pairs) / len(pairs), sum(b for _, b in pairs) / len(pairs)
 
 
-def summary_rows(records: pd.DataFrame) -> pd.DataFrame:
-    """One row per paired comparison with a better direction: table, claim, ours, paper, verdict (the outcome)."""
+def summary_rows(records: pd.DataFrame, primary_only: bool = False) -> pd.DataFrame:
+    """One row per paired comparison with a better direction: table, claim, ours, paper, verdict (the outcome).
+
+    `primary_only` keeps each table's primary metric (`headline.PRIMARY_METRIC`): the overview's summary of
+    every table then still fits one screen.
+    """
     differences = paired_differences(records)
     differences = differences[differences["lower_is_better"].notna()]
+    if primary_only:
+        differences = differences[differences["metric"] == differences["table"].map(PRIMARY_METRIC)]
     rows = []
     for _, d in differences.iterrows():
         runs = d["runs"].split(",")
@@ -52,13 +59,13 @@ def summary_rows(records: pd.DataFrame) -> pd.DataFrame:
         paper_slam, paper_base = _paper_means(d["table"], d["dataset"], d["metric"], runs)
         label = METRIC_LABELS.get(d["metric"], d["metric"])
         direction = "lowers" if d["lower_is_better"] else "raises"
-        ci = "" if math.isnan(d["ci_low"]) else f", CI [{_fmt(d['ci_low'])}, {_fmt(d['ci_high'])}]"
+        ci = "" if math.isnan(d["ci_low"]) else f" [{_fmt(d['ci_low'])}, {_fmt(d['ci_high'])}]"
         rows.append({
             "table": d["table"],
-            "claim": f"the SLAM loss {direction} the {label} on {d['dataset']}",
-            "ours": f"{_fmt(slam)} vs {_fmt(base)} (Δ {_fmt(d['mean_diff'])}{ci}; {int(d['n_pairs'])} pairs)",
+            "claim": f"SLAM loss {direction} {label} ({d['dataset']})",
+            "ours": f"{_fmt(slam)} vs {_fmt(base)}, Δ {_fmt(d['mean_diff'])}{ci}, n={int(d['n_pairs'])}",
             "paper": ("–" if math.isnan(paper_slam)
-                      else f"{_fmt(paper_slam)} vs {_fmt(paper_base)} (Δ {_fmt(paper_slam - paper_base)})"),
+                      else f"{_fmt(paper_slam)} vs {_fmt(paper_base)}, Δ {_fmt(paper_slam - paper_base)}"),
             "verdict": d["outcome"]})
     return pd.DataFrame(rows, columns=SUMMARY_COLUMNS)
 
@@ -72,24 +79,25 @@ def summary_html(rows: pd.DataFrame) -> str:
         cells = "".join(f"<td style='text-align:left;padding:4px 8px'>{html.escape(str(row[c]))}</td>"
                         for c in SUMMARY_COLUMNS)
         body.append(f"<tr style='background:{colour}'>{cells}</tr>")
-    note = "ours and paper: slam vs baseline (Δ = slam - baseline, CI 95% over paired seeds)"
+    note = ("ours and paper: slam vs baseline, Δ = slam - baseline [its 95% CI over the n paired seeds and runs]; "
+            "green: the claim holds, red: contradicted, yellow: not established, grey: untestable")
     return (f"<table style='border-collapse:collapse;font-size:14px'><thead><tr>{head}</tr></thead>"
             f"<tbody>{''.join(body)}</tbody></table><p style='font-size:12px;color:#555'>{note}</p>")
 
 
-def report_summary(records_paths: Iterable[str | Path]) -> tuple[str, list[str]]:
-    """The summary of the records files `records_paths` (concatenated): its HTML table, and the long verdicts
-    (`paired.verdict`, one per table present) to print below it."""
+def report_summary(records_paths: Iterable[str | Path], primary_only: bool = False) -> tuple[str, list[str]]:
+    """The summary of the records files `records_paths` (concatenated): its HTML table (`summary_rows`), and
+    the long verdicts (`paired.verdict`, one per table present) to print below it."""
     records = pd.concat([load_records(p) for p in records_paths], ignore_index=True)
     differences = paired_differences(records)
     tables = list(dict.fromkeys(records["table"]))
-    return summary_html(summary_rows(records)), [verdict(differences, t) for t in tables]
+    return summary_html(summary_rows(records, primary_only)), [verdict(differences, t) for t in tables]
 
 
-def show_summary(*records_paths: str | Path) -> None:
-    """Display `report_summary` in a notebook: the coloured table, then the long verdicts as small text."""
+def show_summary(*records_paths: str | Path, primary_only: bool = False) -> None:
+    """Display `report_summary` in a notebook: the coloured table, then the long verdicts, folded."""
     from IPython.display import HTML, display
 
-    table, verdicts = report_summary(records_paths)
+    table, verdicts = report_summary(records_paths, primary_only)
     long = "".join(f"<p style='font-size:12px'>{html.escape(v)}</p>" for v in verdicts)
     display(HTML(f"<h3>Summary</h3>{table}<details><summary>Verdicts in full</summary>{long}</details>"))

@@ -66,8 +66,10 @@ def test_readme_blocks_run_in_a_smoke_clone(tmp_path):
         result = _run(args, repo, env, 1800)
         print(f"$ {code}\n{result.stdout}{result.stderr}")
         if "dvc exp show --only-changed" in code:
-            shown = _run(["dvc", "exp", "show", "--only-changed", "--drop", "Created"], repo, env, 120).stdout
+            # at the smoke scale the headline numbers may not move; the width must hold either way
+            command = re.search(r"^dvc exp show --only-changed[^#\n]*", code, re.M).group(0)
+            shown = _run(["bash", "-c", command], repo, env, 120).stdout
             assert max(len(line) for line in shown.splitlines()) <= 160 and "…" not in shown, shown
-            assert "gndnet.training.gamma" in shown and "semantickitti.diff" in shown, shown
+            assert "gndnet.training.gamma" in shown and ".dir" not in shown, shown
     assert (repo / "dvc_plots" / "index.html").is_file()
     assert "dvc_plots" not in _run(["git", "status", "--porcelain"], repo, env, 60).stdout

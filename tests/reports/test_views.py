@@ -33,6 +33,7 @@ def test_headline_is_numbers_only_with_every_variant_of_the_table(outputs, tmp_p
 def test_headline_diff_is_the_mean_paired_difference_and_a_new_reference_appears(outputs):
     records = load_records(outputs / "metrics" / "records" / "table1_gndnet.csv")
     table = load_table(outputs / "tables" / "table1_gndnet.csv")
+    table = table[table["variant"] != "ransac_plane"]  # the fixture's own row, replaced by a known value
     extra = table[table["variant"] == "baseline"].assign(variant="ransac_plane", mean=0.5)
     headline = headline_metrics(pd.concat([table, extra]), records)["semantickitti"]
     mse = records[records["metric"] == "mse"].pivot(index="seed", columns="variant", values="value")
@@ -49,7 +50,8 @@ def test_headline_refuses_a_mixed_or_unknown_table(outputs):
 def test_trajectory_csvs_hold_the_positions(outputs, tmp_path):
     written = write_trajectory_csvs(outputs / "metrics" / "trajectories", tmp_path)
     gt = pd.read_csv(tmp_path / "carla64_0" / "ground_truth.csv")
-    assert len(written) == 5 and list(gt.columns) == ["x", "y"]
+    poses = sorted((outputs / "metrics" / "trajectories").rglob("*.txt"))
+    assert len(written) == len(poses) > 1 and list(gt.columns) == ["x", "y"]
     assert gt["x"].tolist() == pytest.approx(list(range(30)))
     with pytest.raises(DataError, match="no <dataset>"):
         write_trajectory_csvs(tmp_path / "empty", tmp_path / "out")

@@ -34,6 +34,39 @@ stages:
       - reports/dataset.html:
           cache: false
   # --- GndNet: Table 1 ---
+  # gamma chosen on the validation block (gndnet.val_sequences, held out of training for both variants):
+  # one seed, the shared warm-up, then one SLAM and one model-only epoch per gamma of the grid
+  gamma_gndnet:
+    cmd: diffslam train gndnet-gamma --out metrics/gamma/gndnet.json
+    deps:
+      - ${data.root}/${gndnet.dataset}
+      - src/diffslam/experiments/__init__.py
+      - src/diffslam/experiments/common
+      - src/diffslam/experiments/gndnet
+      - src/diffslam/models/__init__.py
+      - src/diffslam/models/gndnet.py
+      - src/diffslam/models/pillars.py
+      - src/diffslam/config
+      - src/diffslam/data
+      - src/diffslam/metrics
+      - src/diffslam/reports
+      - src/diffslam/slam
+      - src/diffslam/train
+    params:
+      - gndnet.dataset
+      - gndnet.frame_step
+      - gndnet.val_sequences
+      - gndnet.grid
+      - gndnet.model
+      - gndnet.loss
+      - gndnet.selection
+      - gndnet.slam
+      - gndnet.training
+      - slam
+      - runtime
+    metrics:
+      - metrics/gamma/gndnet.json:
+          cache: false
   train_gndnet:
     matrix:
       variant: [baseline, slam]
@@ -41,8 +74,9 @@ stages:
     cmd: >-
       diffslam train gndnet --variant ${item.variant} --seed ${item.seed}
       --out models/gndnet/${item.variant}/seed${item.seed}
-      --curves metrics/curves/gndnet/${item.variant}_seed${item.seed}.csv
+      --curves metrics/curves/gndnet/${item.variant}_seed${item.seed}.csv --gamma metrics/gamma/gndnet.json
     deps:
+      - metrics/gamma/gndnet.json
       - ${data.root}/${gndnet.dataset}
       - src/diffslam/experiments/__init__.py
       - src/diffslam/experiments/common
@@ -59,6 +93,7 @@ stages:
     params:  # every gndnet key but seeds, so that adding a seed trains only the new runs
       - gndnet.dataset
       - gndnet.frame_step
+      - gndnet.val_sequences
       - gndnet.grid
       - gndnet.model
       - gndnet.loss
@@ -121,6 +156,7 @@ stages:
     params:
       - gndnet.dataset
       - gndnet.frame_step
+      - gndnet.val_sequences
       - gndnet.grid
       - gndnet.model
       - gndnet.loss
@@ -389,8 +425,11 @@ stages:
           cache: false
   # --- ablations of the SLAM loss (on GndNet) ---
   ablations:
-    cmd: diffslam ablate --params params.yaml --out metrics/ablations.csv --models models/ablations
+    cmd: >-
+      diffslam ablate --params params.yaml --out metrics/ablations.csv --models models/ablations
+      --gamma metrics/gamma/gndnet.json
     deps:
+      - metrics/gamma/gndnet.json
       - src/diffslam/experiments/ablations
       - ${data.root}/${gndnet.dataset}
       - src/diffslam/experiments/__init__.py

@@ -140,6 +140,7 @@ gndnet:
     - 1
     - 2
   frame_step: 2               # train on every 2nd scan (the paper), so SLAM windows are contiguous
+  val_sequences: ['10']       # held out of the train split (both variants): the validation block for gamma
   grid:                       # GndNet's own: [-50, 50) m, 1 m cells; z band of the input points
     x_min: -20.0
     x_max: 20.0
@@ -170,7 +171,7 @@ gndnet:
     epochs: 25                # issue 11: 8 epochs (280 steps) left GndNet worse than a constant elevation
     warmup_epochs: 12         # 3 SLAM epochs (16, 20, 24), then one model-only epoch (no run ends on a SLAM epoch)
     slam_every: 4
-    gamma: 1.0
+    gamma: auto               # chosen on the validation block (metrics/gamma/gndnet.json); a number overrides
     gamma_grid: [0.0001, 0.001, 0.01, 1.0]   # tried by the gamma-selection stage when gamma is auto
     slam_gradient: cap        # sum (the paper) | cap (|gamma g_slam| <= ratio |g_model|) | balance
     slam_grad_ratio: 1.0
@@ -262,7 +263,7 @@ ablations:                    # one factor at a time around the values above; th
     gndnet.training.warmup_epochs: 1
     gndnet.training.slam_every: 2
   factors:                    # key: the params key varied; values: the settings (the current value is added)
-    gamma: {key: gndnet.training.gamma, values: [0.1, 10.0]}
+    gamma: {key: gndnet.training.gamma, values: [1.0, 10.0]}   # 1: the authors' weight
     k: {key: gndnet.training.slam_every, values: [1]}
     warmup: {key: gndnet.training.warmup_epochs, values: [0]}
     gate: {key: slam.icp.gate, values: [paper, accept]}

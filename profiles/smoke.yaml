@@ -13,7 +13,8 @@ data:
     frames: {train: 12, test: 6}
 gndnet:
   seeds: [0]
-  training: {epochs: 3, warmup_epochs: 1, slam_every: 1}  # SLAM epoch 2, then a model-only epoch
+  val_sequences: ['08']  # the validation block of the smoke set's two training sequences
+  training: {epochs: 3, warmup_epochs: 1, slam_every: 1, gamma_grid: [0.01, 1.0]}  # SLAM epoch 2, then model-only
 dslr:
   datasets: [carla64, ard16]  # no KITTI stand-in: two stages fewer
   seeds: [0]

@@ -59,6 +59,8 @@ def ablate(
     out: Annotated[Path, typer.Option(help="Results CSV (factor, key, setting, is_default, seed, metric, value).")] = (
         Path("metrics/ablations.csv")),
     models: Annotated[Path, typer.Option(help="Folder for the ablation runs' models.")] = Path("models/ablations"),
+    gamma: Annotated[Path | None, typer.Option(help="The model's gamma-selection JSON, for `gamma: auto` in the "
+                                                    "reference (metrics/gamma/<model>.json).")] = None,
     params: Annotated[Path, typer.Option("--params", help="Parameter file.")] = DEFAULT_PARAMS,
 ) -> None:
     """Train and evaluate the ablations of the `ablations` params section, one factor at a time."""
@@ -67,7 +69,7 @@ def ablate(
     from diffslam.experiments.ablations.runner import run_ablations
 
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
-    results = run_ablations(load_params(params), out, models)
+    results = run_ablations(load_params(params), out, models, gamma_path=gamma)
     typer.echo(results.groupby(["factor", "setting", "metric"], sort=False)["value"].mean().unstack().to_string())
 
 

@@ -7,6 +7,11 @@ on its validation block (never on test runs): `select_gamma` trains and validate
 keeps the best validation metric. Ties, and metrics equal up to rounding, go to the smaller gamma (the one
 closer to the baseline); a non-finite metric (a diverged run) is never chosen. The training stages read the
 choice with `resolve_gamma` when their params say `gamma: auto`; a number in the params overrides it.
+
+`sweep_gamma` is the stages' short schedule: the model's warm-up (model loss only, identical for every gamma)
+is trained once; from its weights each gamma then runs one SLAM epoch and one model-only epoch at the
+learning rate the full schedule has at its first SLAM epoch (a fresh optimiser), and is scored on the
+validation block. Both variants' training stages then use the one chosen value.
 """
 
 from __future__ import annotations
@@ -14,13 +19,18 @@ from __future__ import annotations
 import json
 import logging
 import math
+import tempfile
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+from torch import nn
+
 from diffslam.atomic import write_json
 from diffslam.config.training import TrainingParams
 from diffslam.errors import DataError, ParamsError
+from diffslam.train.seeding import seed_everything
+from diffslam.train.trainer import TrainTask, fit
 
 log = logging.getLogger(__name__)
 
@@ -93,3 +103,42 @@ def resolve_gamma(training: TrainingParams, path: str | Path) -> TrainingParams:
     if not isinstance(training.gamma, str):
         return training
     return training.model_copy(update={"gamma": read_chosen_gamma(path)})
+
+
+def selection_schedule(training: TrainingParams, gamma: float) -> TrainingParams:
+    """The per-gamma schedule after the shared warm-up: one SLAM epoch, then one model-only epoch (`fit`
+    without a validator drops the window epoch that falls on the final epoch), at the learning rate that
+    StepLR gives the full schedule's first SLAM epoch (`warmup_epochs + slam_every`)."""
+    opt = training.optimiser
+    first_slam = training.warmup_epochs + training.slam_every
+    lr = opt.lr * opt.lr_decay ** ((first_slam - 1) // opt.lr_step_epochs)
+    return training.model_copy(update={"epochs": 2, "warmup_epochs": 0, "slam_every": 1, "gamma": float(gamma),
+                                       "optimiser": opt.model_copy(update={"lr": lr})})
+
+
+def sweep_gamma(build_task: Callable[[], TrainTask], training: TrainingParams, validate: Callable[[nn.Module], float],
+                *, model: str, out_path: str | Path, higher_is_better: bool = False, metric_name: str = "metric",
+                seed: int = 0, work_dir: str | Path | None = None) -> GammaChoice:
+    """Choose `model`'s gamma over `training.gamma_grid` on a short schedule (module docstring) and write it
+    to `out_path` (`select_gamma`).
+
+    build_task: the training task on the training split, its model built after `seed_everything(seed)`.
+    validate:   the validation block's metric of a model (it must leave the weights alone).
+    work_dir:   where the temporary runs go (default: a temporary folder, removed afterwards)."""
+    with tempfile.TemporaryDirectory(prefix=f"gamma_{model}_") as tmp:
+        root = Path(work_dir) if work_dir is not None else Path(tmp)
+        seed_everything(seed)
+        task = build_task()
+        if training.warmup_epochs > 0:
+            warmup = training.model_copy(update={"epochs": training.warmup_epochs, "gamma": 0.0})
+            fit(task, warmup, root / "warmup", seed=seed, use_slam=False, desc=f"{model} gamma warm-up")
+        warm = {k: v.detach().clone() for k, v in task.model.state_dict().items()}
+
+        def train_and_validate(gamma: float) -> float:
+            task.model.load_state_dict(warm)
+            fit(task, selection_schedule(training, gamma), root / f"gamma_{gamma:g}", seed=seed, use_slam=True,
+                desc=f"{model} gamma {gamma:g}")
+            return float(validate(task.model))
+
+        return select_gamma(training.gamma_grid, train_and_validate, model=model,
+                            higher_is_better=higher_is_better, metric_name=metric_name, out_path=out_path)

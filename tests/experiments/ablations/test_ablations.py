@@ -7,11 +7,13 @@ from diffslam.config import Params
 from diffslam.errors import ParamsError
 from diffslam.experiments.ablations.config import AblationFactor, AblationsParams
 from diffslam.experiments.ablations.runner import get_key, plan, run_ablations, with_overrides
+from diffslam.train.gamma import select_gamma
 
 
-def _params(**factors):
+def _params(base_gamma: float | str = 1.0, **factors):
     ablations = AblationsParams(seeds=[0, 1], base={"gndnet.training.epochs": 3, "gndnet.training.warmup_epochs": 1,
-                                                        "gndnet.training.slam_every": 1}, factors=factors)
+                                                        "gndnet.training.slam_every": 1,
+                                                        "gndnet.training.gamma": base_gamma}, factors=factors)
     return Params(ablations=ablations)
 
 
@@ -31,6 +33,15 @@ def test_plan_adds_the_reference_once_per_factor():
     assert reference.gndnet.training.epochs == 3
     assert [(f, s, d) for f, _, s, d, _ in runs] == [("gate", "paper", True), ("gate", "accept", False),
                                                      ("gamma", 1.0, True), ("gamma", 0.1, False)]
+
+
+def test_plan_resolves_an_auto_reference_gamma_from_the_selection_file(tmp_path):
+    select_gamma([0.01, 1.0], lambda g: {0.01: 0.2, 1.0: 0.5}[g], model="gndnet", out_path=tmp_path / "g.json")
+    params = _params(base_gamma="auto", gamma=AblationFactor(key="gndnet.training.gamma", values=[1.0, 10.0]))
+    reference, runs = plan(params, tmp_path / "g.json")
+    assert reference.gndnet.training.gamma == 0.01  # the chosen gamma is the default row; the authors' 1 a row
+    assert [(s, d) for _, _, s, d, _ in runs] == [(0.01, True), (1.0, False), (10.0, False)]
+    assert plan(params)[0].gndnet.training.gamma == "auto"  # no file given: left for the runner to resolve
 
 
 def test_run_ablations_trains_each_setting_once_per_seed(tmp_path):

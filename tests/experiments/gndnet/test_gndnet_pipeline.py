@@ -21,14 +21,23 @@ from diffslam.config.training import TrainingParams
 from diffslam.data.benchmark import Sequence, save_sequence, write_meta
 from diffslam.data.frame import GROUND, STATIC
 from diffslam.data.gndnet_format import load_gndnet_frames
+from diffslam.errors import DataError
 from diffslam.experiments.gndnet.config import GndNetGridParams, GndNetParams
 from diffslam.experiments.gndnet.evaluation import evaluate_frames, summarise
 from diffslam.experiments.gndnet.frames import frames_from_sequence, make_frame, model_grid, pillar_batch
-from diffslam.experiments.gndnet.pipeline import evaluate_gndnet, slam_gradient_check, train_gndnet, write_table1
+from diffslam.experiments.gndnet.pipeline import (
+    build_task,
+    evaluate_gndnet,
+    gndnet_splits,
+    open_gndnet_set,
+    slam_gradient_check,
+    train_gndnet,
+    write_table1,
+)
 from diffslam.experiments.gndnet.task import GndNetTask
 from diffslam.models.gndnet import GndNet
 from diffslam.reports.tables import COLUMNS
-from diffslam.train import seed_everything
+from diffslam.train import load_model_state, resolve_device, seed_everything
 
 SAMPLE = Path(__file__).resolve().parents[4] / "shared" / "data" / "gndnet-sample"
 TINY_GRID = GndNetGridParams(x_min=-8, x_max=8, y_min=-8, y_max=8, z_min=-4, z_max=3)
@@ -36,7 +45,7 @@ TINY_GRID = GndNetGridParams(x_min=-8, x_max=8, y_min=-8, y_max=8, z_min=-4, z_m
 
 def _gndnet(**training) -> GndNetParams:
     defaults = {"epochs": 3, "warmup_epochs": 1, "slam_every": 1, "batch_size": 2}
-    return GndNetParams(grid=TINY_GRID, seeds=[0, 1], frame_step=1,
+    return GndNetParams(grid=TINY_GRID, seeds=[0, 1], frame_step=1, val_sequences=["03"],
                         model={"pillar_channels": 4, "widths": [4, 8]},
                         slam={"window": 3, "row_stride": 1, "col_stride": 2},
                         training=TrainingParams(**{**defaults, **training}))
@@ -73,7 +82,7 @@ def test_slam_batches_are_contiguous_windows_inside_sequences():
 
 def _write_set(root: Path) -> None:
     set_dir = root / "kitti"
-    names = {"train": ["00", "02"], "test": ["01"]}
+    names = {"train": ["00", "02", "03"], "test": ["01"]}
     for i, name in enumerate(names["train"] + names["test"]):
         seq = tiny_sequence(name, frames=6, seed=i)
         save_sequence(set_dir / f"{name}.npz", Sequence(name, seq.dynamic, seq.dynamic, seq.labels, seq.poses,
@@ -153,7 +162,8 @@ def test_commands_train_evaluate_table1(tiny_params, tmp_path):
     runner = CliRunner()
     run = tmp_path / "run"
     res = runner.invoke(app, ["train", "gndnet", "--variant", "baseline", "--seed", "0", "--out", str(run),
-                              "--curves", str(run / "curves.csv"), "--params", str(params_file)])
+                              "--curves", str(run / "curves.csv"), "--gamma", str(tmp_path / "none.json"),
+                              "--params", str(params_file)])
     assert res.exit_code == 0, res.output
     res = runner.invoke(app, ["evaluate", "gndnet", "--run", str(run), "--out", str(tmp_path / "baseline_seed0.json"),
                               "--params", str(params_file)])
@@ -169,7 +179,8 @@ def test_commands_train_evaluate_table1(tiny_params, tmp_path):
     assert res.exit_code == 0, res.output
     assert set(pd.read_csv(tmp_path / "t.csv")["variant"]) == {"baseline", "slam"}
     res = runner.invoke(app, ["train", "gndnet", "--variant", "other", "--seed", "0", "--out", str(run),
-                              "--curves", str(run / "curves.csv"), "--params", str(params_file)])
+                              "--curves", str(run / "curves.csv"), "--gamma", str(tmp_path / "none.json"),
+                              "--params", str(params_file)])
     assert res.exit_code != 0
 
 
@@ -195,3 +206,46 @@ def test_forward_and_metrics_on_the_gndnet_sample():
     assert untrained["mse"] > 0 and 0 <= untrained["miou"] <= 1
     ground_share = np.mean([float((f.labels == GROUND).float().mean()) for f in frames])
     assert 0.3 < ground_share < 0.9  # the sample's elevation grid matches its ground points
+
+
+def test_validation_sequences_are_held_out_of_training_for_every_variant(tiny_params):
+    bset = open_gndnet_set(tiny_params)
+    splits = gndnet_splits(bset, tiny_params.gndnet)
+    assert splits == {"train": ["00", "02"], "val": ["03"], "test": ["01"]}
+    task, _ = build_task(tiny_params, resolve_device(tiny_params.runtime))
+    trained_on = {f.source.split("/")[0] for f in task.frames}
+    assert trained_on == {"00", "02"} and not trained_on & set(splits["val"])
+    for bad in (["09"], ["00", "02", "03"]):  # not in the train split; nothing left to train on
+        with pytest.raises(DataError, match="val_sequences"):
+            gndnet_splits(bset, tiny_params.gndnet.model_copy(update={"val_sequences": bad}))
+
+
+@pytest.mark.slow
+def test_gamma_command_writes_the_choice_and_the_slam_stage_reads_it(tiny_params, tmp_path):
+    training = tiny_params.gndnet.training.model_copy(update={"gamma": "auto", "gamma_grid": [0.001, 1.0]})
+    params = tiny_params.model_copy(update={"gndnet": tiny_params.gndnet.model_copy(update={"training": training})})
+    params_file = tmp_path / "params.yaml"
+    params_file.write_text(yaml.safe_dump(params.model_dump()))
+    runner = CliRunner()
+    choice_file = tmp_path / "gamma" / "gndnet.json"
+    res = runner.invoke(app, ["train", "gndnet-gamma", "--out", str(choice_file), "--params", str(params_file)])
+    assert res.exit_code == 0, res.output
+    choice = json.loads(choice_file.read_text())
+    assert choice["grid"] == [0.001, 1.0] and choice["metric_name"] == "mse" and len(choice["metric"]) == 2
+    assert all(np.isfinite(choice["metric"])) and choice["chosen"] == choice["grid"][int(np.argmin(choice["metric"]))]
+    metas = {}
+    for variant in ("baseline", "slam"):
+        run = tmp_path / variant
+        res = runner.invoke(app, ["train", "gndnet", "--variant", variant, "--seed", "0", "--out", str(run),
+                                  "--curves", str(run / "curves.csv"), "--gamma", str(choice_file),
+                                  "--params", str(params_file)])
+        assert res.exit_code == 0, res.output
+        metas[variant] = load_model_state(run)[1]
+    assert metas["slam"]["gamma"] == choice["chosen"]  # gamma: auto resolved from the stage's file
+    for key in ("checkpoint_rule", "selected_epoch"):  # one checkpoint rule for both variants
+        assert metas["baseline"][key] == metas["slam"][key]
+    assert metas["slam"]["selected_epoch"] == training.epochs and metas["slam"]["checkpoint_rule"] == "final epoch"
+    res = runner.invoke(app, ["train", "gndnet", "--variant", "slam", "--seed", "0", "--out", str(tmp_path / "x"),
+                              "--curves", str(tmp_path / "x.csv"), "--gamma", str(tmp_path / "missing.json"),
+                              "--params", str(params_file)])
+    assert res.exit_code != 0 and "missing.json" in (res.output + str(res.exception))

@@ -25,7 +25,7 @@ class AblationFactor(Section):
 
 def _default_factors() -> dict[str, AblationFactor]:
     return {
-        "gamma": AblationFactor(key="gndnet.training.gamma", values=[0.1, 10.0]),
+        "gamma": AblationFactor(key="gndnet.training.gamma", values=[1.0, 10.0]),
         "k": AblationFactor(key="gndnet.training.slam_every", values=[1]),
         "warmup": AblationFactor(key="gndnet.training.warmup_epochs", values=[0]),
         "gate": AblationFactor(key="slam.icp.gate", values=["paper", "accept"]),

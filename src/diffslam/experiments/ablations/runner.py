@@ -21,6 +21,7 @@ from diffslam.atomic import atomic_write
 from diffslam.config import Params
 from diffslam.config.base import validate
 from diffslam.errors import ParamsError
+from diffslam.train.gamma import read_chosen_gamma
 
 log = logging.getLogger(__name__)
 
@@ -61,9 +62,15 @@ def _gndnet_runner(params: Params, seed: int, out_dir: Path) -> dict[str, float]
 RUNNERS: dict[str, Runner] = {"gndnet": _gndnet_runner}
 
 
-def plan(params: Params) -> tuple[Params, list[tuple[str, str, Any, bool, dict[str, Any]]]]:
-    """The reference params and the runs: (factor, key, setting, is_default, overrides) per factor setting."""
+def plan(params: Params, gamma_path: str | Path | None = None
+         ) -> tuple[Params, list[tuple[str, str, Any, bool, dict[str, Any]]]]:
+    """The reference params and the runs: (factor, key, setting, is_default, overrides) per factor setting.
+    With `gamma_path` (the model's gamma-selection file), the reference's `gamma: auto` becomes the chosen
+    value, so the gamma factor's default row is the chosen gamma beside the factor's own values."""
     reference = with_overrides(params, params.ablations.base)
+    key = f"{params.ablations.model}.training.gamma"
+    if gamma_path is not None and get_key(reference, key) == "auto":
+        reference = with_overrides(reference, {key: read_chosen_gamma(gamma_path)})
     runs = []
     for factor, spec in params.ablations.factors.items():
         current = get_key(reference, spec.key)
@@ -73,10 +80,11 @@ def plan(params: Params) -> tuple[Params, list[tuple[str, str, Any, bool, dict[s
 
 
 def run_ablations(params: Params, out_csv: str | Path, models_dir: str | Path,
-                  runner: Runner | None = None) -> pd.DataFrame:
-    """Train and evaluate every planned setting for every seed; write and return the long results table."""
+                  runner: Runner | None = None, gamma_path: str | Path | None = None) -> pd.DataFrame:
+    """Train and evaluate every planned setting for every seed; write and return the long results table.
+    `gamma_path`: the model's gamma-selection file, for a reference with `gamma: auto` (see `plan`)."""
     runner = runner or RUNNERS[params.ablations.model]
-    reference, runs = plan(params)
+    reference, runs = plan(params, gamma_path)
     cache: dict[tuple, dict[str, float]] = {}
     rows = []
     jobs = [(run, seed) for run in runs for seed in params.ablations.seeds]

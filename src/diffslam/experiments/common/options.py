@@ -15,6 +15,11 @@ RunOutOption = Annotated[Path, typer.Option("--out", help="Run folder: checkpoin
                                             "at the end.")]
 CurvesOption = Annotated[Path, typer.Option(help="Per-epoch curves CSV.")]
 ResumeOption = Annotated[bool, typer.Option(help="Continue after the last checkpoint in the run folder.")]
+GammaFileOption = Annotated[Path, typer.Option(
+    "--gamma", help="The gamma-selection stage's JSON (metrics/gamma/<model>.json): the SLAM variant's gamma "
+                    "when the params say `gamma: auto`.")]
+GammaOutOption = Annotated[Path, typer.Option("--out", help="The gamma-selection JSON to write (grid, metric, "
+                                                             "chosen).")]
 RunOption = Annotated[Path, typer.Option(help="Run folder of a trained model.")]
 SamplesOutOption = Annotated[Path, typer.Option("--out", help="The .npz file to write.")]
 FramesOption = Annotated[int, typer.Option(help="Test frames to sample.")]

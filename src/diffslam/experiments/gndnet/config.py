@@ -77,16 +77,21 @@ class GndNetSlamParams(Section):
 
 
 def _default_training() -> TrainingParams:
-    return TrainingParams(epochs=25, warmup_epochs=12, slam_every=4, gamma=1.0, batch_size=4,
+    return TrainingParams(epochs=25, warmup_epochs=12, slam_every=4, gamma="auto", batch_size=4,
                           optimiser=OptimiserParams(name="adam", lr=0.003, lr_step_epochs=8, lr_decay=0.5))
 
 
 class GndNetParams(Section):
-    """The `gndnet` section of params.yaml."""
+    """The `gndnet` section of params.yaml.
+
+    val_sequences: sequences of the set's train split held out as the validation block (the gamma-selection
+                   stage scores gamma on them); neither variant trains on them.
+    """
 
     dataset: str = "kitti"
     seeds: list[int] = Field(default_factory=lambda: [0, 1, 2], min_length=1)
     frame_step: int = Field(2, ge=1)
+    val_sequences: list[str] = Field(default_factory=lambda: ["10"], min_length=1)
     grid: GndNetGridParams = GndNetGridParams()
     model: GndNetModelParams = GndNetModelParams()
     loss: GndNetLossParams = GndNetLossParams()

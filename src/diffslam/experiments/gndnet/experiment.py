@@ -1,5 +1,6 @@
 """GndNet's command-line entry points, registered as the `gndnet` experiment: `diffslam train gndnet`,
-`diffslam evaluate gndnet` (and `gndnet-gradient`, the soft/hard selection check), `table gndnet`, `figures gndnet`."""
+`diffslam train gndnet-gamma` (gamma on the validation block), `diffslam evaluate gndnet` (and
+`gndnet-gradient`, the soft/hard selection check), `table gndnet`, `figures gndnet`."""
 
 from __future__ import annotations
 
@@ -12,6 +13,8 @@ from diffslam.config import DEFAULT_PARAMS, load_params
 from diffslam.experiments.common.options import (
     CurvesOption,
     FramesOption,
+    GammaFileOption,
+    GammaOutOption,
     ParamsOption,
     ResumeOption,
     RunOption,
@@ -25,16 +28,28 @@ from diffslam.experiments.common.paths import VARIANTS
 from diffslam.experiments.common.registry import Experiment, register
 
 
-def train(variant: VariantOption, seed: SeedOption, out: RunOutOption, curves: CurvesOption,
+def train(variant: VariantOption, seed: SeedOption, out: RunOutOption, curves: CurvesOption, gamma: GammaFileOption,
           resume: ResumeOption = False, params: ParamsOption = DEFAULT_PARAMS) -> None:
-    """Train GndNet on the train split of `gndnet.dataset`, with or without the SLAM loss."""
+    """Train GndNet on the training sequences of `gndnet.dataset`, with or without the SLAM loss."""
     from diffslam.experiments.gndnet.pipeline import train_gndnet
 
     log_to_stderr()
-    result = train_gndnet(load_params(params), variant, seed, out, curves_path=curves, resume=resume)
+    result = train_gndnet(load_params(params), variant, seed, out, curves_path=curves, resume=resume,
+                          gamma_path=gamma)
     last = result.curves.iloc[-1]
     typer.echo(f"gndnet {variant} seed {seed}: {len(result.curves)} epochs, last loss_total "
                f"{last['loss_total']:.4g}; model in {out}")
+
+
+def select_gamma(out: GammaOutOption, params: ParamsOption = DEFAULT_PARAMS) -> None:
+    """Choose gamma over `gndnet.training.gamma_grid` by the MSE on `gndnet.val_sequences` (seed 0, short
+    schedule); writes the choice for `gamma: auto`."""
+    from diffslam.experiments.gndnet.pipeline import select_gndnet_gamma
+
+    log_to_stderr()
+    choice = select_gndnet_gamma(load_params(params), out)
+    typer.echo(f"gndnet: validation {choice.metric_name} {dict(zip(choice.grid, choice.metric, strict=True))}; "
+               f"chosen gamma {choice.chosen:g} (in {out})")
 
 
 def evaluate(run: RunOption, out: Annotated[Path, typer.Option(help="Metrics JSON to write.")],
@@ -81,5 +96,6 @@ def figures(baseline: RunOption, slam: RunOption, out: SamplesOutOption, frames:
 
 
 EXPERIMENT = register(Experiment("gndnet", {
-    "train": {"gndnet": train}, "evaluate": {"gndnet": evaluate, "gndnet-gradient": gradient},
+    "train": {"gndnet": train, "gndnet-gamma": select_gamma},
+    "evaluate": {"gndnet": evaluate, "gndnet-gradient": gradient},
     "table": {"gndnet": table}, "figures": {"gndnet": figures}}))

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import json
 import logging
+from collections.abc import Callable
 from pathlib import Path
 
 import pandas as pd
@@ -33,10 +34,21 @@ from diffslam.experiments.gndnet.frames import GroundFrame, frames_from_sequence
 from diffslam.experiments.gndnet.task import GndNetTask
 from diffslam.models.gndnet import GndNet
 from diffslam.reports.tables import write_results
-from diffslam.train import FitResult, fit, load_model_state, resolve_device, seed_everything
+from diffslam.train import (
+    FitResult,
+    fit,
+    gamma_file,
+    load_model_state,
+    resolve_device,
+    resolve_gamma,
+    seed_everything,
+)
+from diffslam.train.gamma import GammaChoice, sweep_gamma
 
 log = logging.getLogger(__name__)
 
+GAMMA_FILE = gamma_file("gndnet")
+"""Where the gamma-selection stage writes GndNet's chosen gamma (the default path of the SLAM runs)."""
 TABLE_KEY = {"table": "table1", "dataset": "semantickitti", "run": "test"}
 
 
@@ -59,32 +71,81 @@ def load_frames(bset: BenchmarkSet, names: list[str], gndnet: GndNetParams, step
     return frames, spans
 
 
-def data_record(bset: BenchmarkSet, split: str) -> dict:
-    """Which data really ran: the set, its source (synthetic or a real format) and the split's sequences."""
+def gndnet_splits(bset: BenchmarkSet, gndnet: GndNetParams) -> dict[str, list[str]]:
+    """The sequences of each role: "train" (the set's train split less `val_sequences`), "val" and "test".
+    The same for both variants and for the gamma-selection stage; `DataError` when a validation sequence is
+    not in the train split or nothing is left to train on."""
+    train = list(bset.split("train"))
+    val = list(gndnet.val_sequences)
+    missing = [name for name in val if name not in train]
+    if missing:
+        raise DataError(f"{bset.path}: gndnet.val_sequences {missing} are not in the train split {train}")
+    kept = [name for name in train if name not in val]
+    if not kept:
+        raise DataError(f"{bset.path}: gndnet.val_sequences {val} leave no training sequence of {train}")
+    return {"train": kept, "val": val, "test": list(bset.split("test"))}
+
+
+def data_record(bset: BenchmarkSet, split: str, sequences: list[str]) -> dict:
+    """Which data really ran: the set, its source (synthetic or a real format), the role and its sequences."""
     return {"set": bset.name, "source": bset.meta.get("source", "unknown"), "path": str(bset.path),
-            "split": split, "sequences": bset.split(split)}
+            "split": split, "sequences": sequences}
 
 
 def build_task(params: Params, device: torch.device) -> tuple[GndNetTask, BenchmarkSet]:
-    """The training task on the train split (every `frame_step`-th scan), model built from the current
-    torch seed (call `seed_everything` first)."""
+    """The training task on the training sequences (`gndnet_splits`, every `frame_step`-th scan), model
+    built from the current torch seed (call `seed_everything` first)."""
     bset = open_gndnet_set(params)
-    frames, spans = load_frames(bset, bset.split("train"), params.gndnet, params.gndnet.frame_step, device)
+    names = gndnet_splits(bset, params.gndnet)["train"]
+    frames, spans = load_frames(bset, names, params.gndnet, params.gndnet.frame_step, device)
     log.info("gndnet: %d training frames (every %d-th scan) of %d sequences on %s", len(frames),
              params.gndnet.frame_step, len(spans), device)
     return GndNetTask(params.gndnet, params.slam, frames, spans, bset.projection), bset
 
 
 def train_gndnet(params: Params, variant: str, seed: int, out_dir: str | Path, *,
-                 curves_path: str | Path | None = None, resume: bool = False) -> FitResult:
-    """Train GndNet `variant` ("baseline" or "slam") with `seed` on the train split into `out_dir`."""
+                 curves_path: str | Path | None = None, resume: bool = False,
+                 gamma_path: str | Path = GAMMA_FILE) -> FitResult:
+    """Train GndNet `variant` ("baseline" or "slam") with `seed` on the training sequences into `out_dir`;
+    `gamma: auto` is read from `gamma_path` (the gamma-selection stage's file) for the SLAM variant."""
     check_variant(variant)
+    training = params.gndnet.training
+    if variant == "slam":
+        training = resolve_gamma(training, gamma_path)
     seed_everything(seed)
     task, bset = build_task(params, resolve_device(params.runtime))
     meta = {"model": "gndnet", "variant": variant, "gndnet": params.gndnet.model_dump(),
-            "slam": params.slam.model_dump(), "data": data_record(bset, "train"), "train_frames": len(task.frames)}
-    return fit(task, params.gndnet.training, out_dir, seed=seed, use_slam=variant == "slam", resume=resume,
+            "slam": params.slam.model_dump(),
+            "data": data_record(bset, "train", gndnet_splits(bset, params.gndnet)["train"]),
+            "train_frames": len(task.frames), "gamma": training.gamma}
+    return fit(task, training, out_dir, seed=seed, use_slam=variant == "slam", resume=resume,
                curves_path=curves_path, meta=meta, desc=f"gndnet {variant} seed {seed}")
+
+
+def validation_mse(params: Params, device: torch.device) -> Callable[[torch.nn.Module], float]:
+    """The validation block's metric: GndNet's MSE over every frame of `gndnet.val_sequences`."""
+    gndnet = params.gndnet
+    bset = open_gndnet_set(params)
+    frames, _ = load_frames(bset, gndnet_splits(bset, gndnet)["val"], gndnet, 1, device)
+
+    @torch.no_grad()
+    def mse(model: torch.nn.Module) -> float:
+        was_training = model.training
+        model.eval()
+        table = evaluate_frames(lambda fs: model(pillar_batch(fs, gndnet.grid)), frames, model_grid(gndnet.grid),
+                                gndnet.selection.tau)
+        model.train(was_training)
+        return summarise(table)["mse"]
+
+    return mse
+
+
+def select_gndnet_gamma(params: Params, out_json: str | Path) -> GammaChoice:
+    """The gamma-selection stage: `gndnet.training.gamma_grid` on the short schedule of
+    `diffslam.train.gamma.sweep_gamma` (seed 0), scored by the validation MSE; writes `out_json`."""
+    device = resolve_device(params.runtime)
+    return sweep_gamma(lambda: build_task(params, device)[0], params.gndnet.training, validation_mse(params, device),
+                       model="gndnet", out_path=out_json, metric_name="mse")
 
 
 def slam_gradient_check(params: Params, windows: int = 4, out_json: str | Path | None = None) -> dict:
@@ -97,7 +158,7 @@ def slam_gradient_check(params: Params, windows: int = 4, out_json: str | Path |
             update={"mode": mode})})
         seed_everything(0)
         task, bset = build_task(params.model_copy(update={"gndnet": gndnet}), device)
-        result["data"] = data_record(bset, "train")
+        result["data"] = data_record(bset, "train", gndnet_splits(bset, params.gndnet)["train"])
         norms = []
         for window in task.windows()[:windows]:
             pred = task.predict([task.frames[i] for i in window])
@@ -140,7 +201,8 @@ def evaluate_gndnet(params: Params, run_dir: str | Path, out_json: str | Path | 
         "variant": meta["variant"], "seed": meta["seed"], "run_dir": str(run_dir),
         "metrics": summarise(table),
         "per_sequence": {seq: summarise(group) for seq, group in table.groupby("sequence")},
-        "data": data_record(bset, "test"), "train_data": meta["data"], "train_frames": meta["train_frames"],
+        "data": data_record(bset, "test", bset.split("test")), "train_data": meta["data"],
+        "train_frames": meta["train_frames"],
         "protocol": {"tau_m": gndnet.selection.tau, "mse": "over cells holding true ground points, m^2",
                      "segmentation": "ground class per frame, averaged over frames"},
     }

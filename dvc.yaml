@@ -195,6 +195,36 @@ stages:
       - metrics/records/table1_gndnet.csv:
           cache: false
   # --- AE_lidar: Tables 4, A2 ---
+  # gamma chosen on the validation block (the set's val split, run 08): one seed, the shared warm-up, then
+  # one SLAM and one model-only epoch per gamma of the grid
+  gamma_ae:
+    cmd: diffslam train ae-gamma --out metrics/gamma/ae.json
+    deps:
+      - ${data.root}/${ae.dataset}
+      - src/diffslam/experiments/__init__.py
+      - src/diffslam/experiments/common
+      - src/diffslam/experiments/ae
+      - src/diffslam/experiments/range_images
+      - src/diffslam/models/__init__.py
+      - src/diffslam/models/autoencoder.py
+      - src/diffslam/config
+      - src/diffslam/data
+      - src/diffslam/metrics
+      - src/diffslam/reports
+      - src/diffslam/slam
+      - src/diffslam/train
+    params:
+      - ae.dataset
+      - ae.scans
+      - ae.max_train_frames
+      - ae.max_eval_frames
+      - ae.training
+      - range_images
+      - slam
+      - runtime
+    metrics:
+      - metrics/gamma/ae.json:
+          cache: false
   train_ae:
     matrix:
       variant: [baseline, slam]
@@ -202,8 +232,9 @@ stages:
     cmd: >-
       diffslam train ae --variant ${item.variant} --seed ${item.seed}
       --out models/ae/${ae.dataset}/${item.variant}/seed${item.seed}
-      --curves metrics/curves/ae/${ae.dataset}/${item.variant}/seed${item.seed}.csv
+      --curves metrics/curves/ae/${ae.dataset}/${item.variant}/seed${item.seed}.csv --gamma metrics/gamma/ae.json
     deps:
+      - metrics/gamma/ae.json
       - ${data.root}/${ae.dataset}
       - src/diffslam/experiments/__init__.py
       - src/diffslam/experiments/common

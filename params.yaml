@@ -235,7 +235,7 @@ ae:
     epochs: 31                # ~1,240 Adam steps (issue 11: 480 left it near the mean training image)
     warmup_epochs: 18
     slam_every: 3
-    gamma: 1.0
+    gamma: auto               # chosen on the validation block (metrics/gamma/ae.json); a number overrides
     gamma_grid: [0.0001, 0.001, 0.01, 1.0]   # tried by the gamma-selection stage when gamma is auto
     slam_gradient: cap        # sum (the paper) | cap (|gamma g_slam| <= ratio |g_model|) | balance
     slam_grad_ratio: 1.0

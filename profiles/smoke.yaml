@@ -28,7 +28,7 @@ ae:
   seeds: [0]
   max_train_frames: 16
   max_eval_frames: 4
-  training: {epochs: 3, warmup_epochs: 1, slam_every: 1}
+  training: {epochs: 3, warmup_epochs: 1, slam_every: 1, gamma_grid: [0.01, 1.0]}
 navigation:
   runs: {carla64: ['0'], ard16: ['3']}
   max_frames: 24

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -22,6 +24,7 @@ from diffslam.experiments.range_images.losses import (
 from diffslam.experiments.range_images.preprocess import RangeLayout, fill_row_holes, planar_maximum, to_polar
 from diffslam.models.autoencoder import RangeAutoencoder
 from diffslam.reports.paper import paper_value
+from diffslam.train import load_model_state
 
 CROP = CropParams(row_start=0, row_stop=8, column_step=2)
 PRE = PreprocessParams(min_planar_radius_m=1.0)
@@ -149,3 +152,22 @@ def test_evaluation_writes_tables_with_the_papers_keys(ae_runs):
         assert runs["avg_8_14"] == pytest.approx(by_seed.get_group(variant).mean())
     assert paper_value("table4", "carla64", "avg_9_14", "chamfer", "slam") == 2.83
     assert (root / "records/table4_ae_chamfer.csv").is_file()
+
+
+@pytest.mark.slow
+def test_gamma_selection_scores_the_validation_block_and_the_slam_run_reads_it(ae_runs, tmp_path):
+    from diffslam.experiments.ae.pipeline import select_ae_gamma, train_autoencoder
+
+    root, params = ae_runs
+    training = params.ae.training.model_copy(update={"gamma": "auto", "gamma_grid": [0.01, 1.0]})
+    params = params.model_copy(update={"ae": params.ae.model_copy(update={"training": training})})
+    choice = select_ae_gamma(params, tmp_path / "gamma" / "ae.json")
+    written = json.loads((tmp_path / "gamma" / "ae.json").read_text())
+    assert written["grid"] == [0.01, 1.0] and written["metric_name"] == "chamfer" and written["chosen"] == choice.chosen
+    assert all(np.isfinite(written["metric"]))
+    assert written["chosen"] == written["grid"][int(np.argmin(written["metric"]))]
+    run = tmp_path / "slam"
+    train_autoencoder(params, "slam", 0, run, tmp_path / "slam.csv", gamma_path=tmp_path / "gamma" / "ae.json")
+    assert load_model_state(run)[1]["gamma"] == choice.chosen
+    with pytest.raises(DataError, match="no gamma-selection file"):
+        train_autoencoder(params, "slam", 0, tmp_path / "x", tmp_path / "x.csv", gamma_path=tmp_path / "none.json")

@@ -1,5 +1,6 @@
 """AE_lidar's command-line entry points, registered as the `ae` experiment: `diffslam train ae`,
-`diffslam evaluate ae` (the Chamfer distance of every run, Tables 4 and A2) and `diffslam figures ae`."""
+`diffslam train ae-gamma` (gamma on the validation block), `diffslam evaluate ae` (the Chamfer distance of
+every run, Tables 4 and A2) and `diffslam figures ae`."""
 
 from __future__ import annotations
 
@@ -13,6 +14,8 @@ from diffslam.config import DEFAULT_PARAMS, load_params
 from diffslam.experiments.common.options import (
     CurvesOption,
     FramesOption,
+    GammaFileOption,
+    GammaOutOption,
     ParamsOption,
     RecordsOption,
     ResumeOption,
@@ -28,14 +31,25 @@ from diffslam.experiments.common.paths import check_variant
 from diffslam.experiments.common.registry import Experiment, register
 
 
-def train(variant: VariantOption, seed: SeedOption, out: RunOutOption, curves: CurvesOption,
+def train(variant: VariantOption, seed: SeedOption, out: RunOutOption, curves: CurvesOption, gamma: GammaFileOption,
           resume: ResumeOption = False, params: ParamsOption = DEFAULT_PARAMS) -> None:
     """Train AE_lidar on `ae.dataset`'s training blocks, with or without the SLAM loss."""
     from diffslam.experiments.ae.pipeline import train_autoencoder
 
     log_to_stderr()
-    train_autoencoder(load_params(params), check_variant(variant), seed, out, curves, resume)
+    train_autoencoder(load_params(params), check_variant(variant), seed, out, curves, resume, gamma_path=gamma)
     typer.echo(f"ae {variant} seed {seed}: model in {out}")
+
+
+def select_gamma(out: GammaOutOption, params: ParamsOption = DEFAULT_PARAMS) -> None:
+    """Choose gamma over `ae.training.gamma_grid` by the Chamfer distance on the validation block (seed 0,
+    short schedule); writes the choice for `gamma: auto`."""
+    from diffslam.experiments.ae.pipeline import select_ae_gamma
+
+    log_to_stderr()
+    choice = select_ae_gamma(load_params(params), out)
+    typer.echo(f"ae: validation {choice.metric_name} {dict(zip(choice.grid, choice.metric, strict=True))}; "
+               f"chosen gamma {choice.chosen:g} (in {out})")
 
 
 def evaluate(runs: Annotated[Path, typer.Option(help="Folder of the runs, <variant>/seed<k>/ (models/ae/<dataset>).")],
@@ -59,5 +73,5 @@ def figures(baseline: RunOption, slam: RunOption, out: SamplesOutOption, frames:
     ae_range_samples(load_params(params), {"baseline": baseline, "slam": slam}, out, frames)
 
 
-EXPERIMENT = register(Experiment("ae", {"train": {"ae": train}, "evaluate": {"ae": evaluate},
+EXPERIMENT = register(Experiment("ae", {"train": {"ae": train, "ae-gamma": select_gamma}, "evaluate": {"ae": evaluate},
                                         "figures": {"ae": figures}}))

@@ -4,12 +4,15 @@ The autoencoder reconstructs the 64-beam set's scans (`ae.scans`: the dynamic sc
 by default); the SLAM variant adds gamma * L_slam between odometry on the reconstructions and on the input
 scans on the schedule's epochs. Evaluation: DSLR's Chamfer distance per run on the validation run 08 and the
 test runs 09-14 (Table A2), and Table 4's "avg 9-14" as the mean of runs 09-14, as its label says (the paper's
-2.83 / 3.03 are the means of runs 08-14; both averages go to the metrics JSON).
+2.83 / 3.03 are the means of runs 08-14; both averages go to the metrics JSON). gamma (`gamma: auto`) is
+chosen by the Chamfer distance on the validation block (the set's `val` split, run 08), which neither
+variant trains on (`select_ae_gamma`).
 """
 
 from __future__ import annotations
 
 import logging
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -31,10 +34,13 @@ from diffslam.experiments.range_images.losses import branch_slam_params, chamfer
 from diffslam.experiments.range_images.task import RangeTask
 from diffslam.models.autoencoder import RangeAutoencoder
 from diffslam.reports.tables import write_results
-from diffslam.train import fit, load_model_state, resolve_device, seed_everything
+from diffslam.train import fit, gamma_file, load_model_state, resolve_device, resolve_gamma, seed_everything
+from diffslam.train.gamma import GammaChoice, sweep_gamma
 
 log = logging.getLogger(__name__)
 TABLE4_RUNS = ("09", "10", "11", "12", "13", "14")
+GAMMA_FILE = gamma_file("ae")
+"""Where the gamma-selection stage writes AE_lidar's chosen gamma (the default path of the SLAM runs)."""
 
 
 def scans_of(data: RangeSequences, which: str) -> torch.Tensor:
@@ -71,15 +77,58 @@ def build_task(params: Params, device: torch.device) -> tuple[RangeTask, dict]:
 
 
 def train_autoencoder(params: Params, variant: str, seed: int, out: str | Path, curves_path: str | Path,
-                      resume: bool = False) -> Path:
+                      resume: bool = False, gamma_path: str | Path = GAMMA_FILE) -> Path:
     """Train AE_lidar (`variant` baseline or slam) with `seed` into the run folder `out` (model.pt at the
-    end), its per-epoch curves to `curves_path`; returns `out`."""
-    ae = params.ae
+    end), its per-epoch curves to `curves_path`; returns `out`. The SLAM variant reads `gamma: auto` from
+    `gamma_path` (the gamma-selection stage's file)."""
+    training = params.ae.training
+    if variant == "slam":
+        training = resolve_gamma(training, gamma_path)
     seed_everything(seed)
     task, meta = build_task(params, resolve_device(params.runtime))
-    fit(task, ae.training, Path(out), seed=seed, use_slam=variant == "slam", resume=resume,
-        curves_path=Path(curves_path), meta={**meta, "variant": variant}, desc=f"ae {variant} seed{seed}")
+    fit(task, training, Path(out), seed=seed, use_slam=variant == "slam", resume=resume,
+        curves_path=Path(curves_path), meta={**meta, "variant": variant, "gamma": training.gamma},
+        desc=f"ae {variant} seed{seed}")
     return Path(out)
+
+
+def validation_chamfer(params: Params, scale_m: float) -> Callable[[torch.nn.Module], float]:
+    """The validation block's metric: the mean Chamfer distance of the reconstructions of the first
+    `ae.max_eval_frames` frames of each run of the set's `val` split, preprocessed with the training scale."""
+    pre = params.range_images.preprocess
+    ae = params.ae
+    bench = open_set(params.data.root, ae.dataset)
+    names = list(bench.split("val"))
+    data = build_range_sequences(load_sequences(bench, names, ae.max_eval_frames), bench.projection,
+                                 pre.crop[ae.dataset], pre, scale_m, ae.max_eval_frames)
+    images = scans_of(data, ae.scans)
+
+    def chamfer(model: torch.nn.Module) -> float:
+        was_training = model.training
+        model.eval()
+        value = float(np.mean(chamfer_per_scan(reconstruct(model, images), images, data.layout)))
+        model.train(was_training)
+        return value
+
+    return chamfer
+
+
+def select_ae_gamma(params: Params, out_json: str | Path) -> GammaChoice:
+    """The gamma-selection stage: `ae.training.gamma_grid` on the short schedule of
+    `diffslam.train.gamma.sweep_gamma` (seed 0), scored by the validation Chamfer distance; writes `out_json`."""
+    device = resolve_device(params.runtime)
+    built: dict = {}
+
+    def build() -> RangeTask:
+        built["task"], built["meta"] = build_task(params, device)
+        return built["task"]
+
+    def validate(model: torch.nn.Module) -> float:
+        if "metric" not in built:
+            built["metric"] = validation_chamfer(params, built["meta"]["scale_m"])
+        return built["metric"](model)
+
+    return sweep_gamma(build, params.ae.training, validate, model="ae", out_path=out_json, metric_name="chamfer")
 
 
 def load_autoencoder(folder: str | Path, device: torch.device) -> tuple[RangeAutoencoder, dict]:

@@ -341,6 +341,39 @@ stages:
           cache: false
           x: epoch
           y: loss_total
+  # stage 3's gamma chosen on CARLA-64's validation block (run 08) from its seed-0 stages 1-2: the shared
+  # warm-up, then one SLAM and one model-only epoch per gamma of the grid; one gamma for every DSLR set
+  gamma_dslr:
+    cmd: >-
+      diffslam train dslr-gamma --pretrained models/dslr/carla64/pretrain/seed0 --out metrics/gamma/dslr.json
+    deps:
+      - models/dslr/carla64/pretrain/seed0
+      - ${data.root}/carla64
+      - src/diffslam/experiments/__init__.py
+      - src/diffslam/experiments/common
+      - src/diffslam/experiments/dslr
+      - src/diffslam/experiments/range_images
+      - src/diffslam/models/__init__.py
+      - src/diffslam/models/autoencoder.py
+      - src/diffslam/models/dslr.py
+      - src/diffslam/config
+      - src/diffslam/data
+      - src/diffslam/metrics
+      - src/diffslam/reports
+      - src/diffslam/slam
+      - src/diffslam/train
+    params:
+      - dslr.max_train_frames
+      - dslr.max_eval_frames
+      - dslr.adversarial_weight
+      - dslr.training
+      - range_images.preprocess
+      - range_images.slam
+      - slam
+      - runtime
+    metrics:
+      - metrics/gamma/dslr.json:
+          cache: false
   train_dslr:
     matrix:
       dataset: ${dslr.datasets}
@@ -351,7 +384,9 @@ stages:
       --pretrained models/dslr/${item.dataset}/pretrain/seed${item.seed}
       --out models/dslr/${item.dataset}/${item.variant}/seed${item.seed}
       --curves metrics/curves/dslr/${item.dataset}/${item.variant}/seed${item.seed}.csv
+      --gamma metrics/gamma/dslr.json
     deps:
+      - metrics/gamma/dslr.json
       - models/dslr/${item.dataset}/pretrain/seed${item.seed}
       - ${data.root}
       - src/diffslam/experiments/__init__.py

@@ -218,7 +218,7 @@ dslr:
     epochs: 9                 # 3 SLAM epochs (4, 6, 8), then one model-only epoch (no run ends on a SLAM epoch)
     warmup_epochs: 2
     slam_every: 2
-    gamma: 1.0
+    gamma: auto               # chosen on CARLA-64's validation block (metrics/gamma/dslr.json); a number overrides
     gamma_grid: [0.0001, 0.001, 0.01, 1.0]   # tried by the gamma-selection stage when gamma is auto
     slam_gradient: cap        # sum (the paper) | cap (|gamma g_slam| <= ratio |g_model|) | balance
     slam_grad_ratio: 1.0

@@ -23,7 +23,7 @@ dslr:
   # enough steps that the decoder's output leaves Tanh's negative start (else the translations hold no points)
   autoencoder: {epochs: 2, batch_size: 4, optimiser: {lr: 0.005}}
   pair_discriminator: {epochs: 1}
-  training: {epochs: 3, warmup_epochs: 1, slam_every: 1, batch_size: 4}
+  training: {epochs: 3, warmup_epochs: 1, slam_every: 1, batch_size: 4, gamma_grid: [0.01, 1.0]}
 ae:
   seeds: [0]
   max_train_frames: 16

@@ -6,6 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 import torch
+import yaml
 from helpers.range_data import make_set, small_params
 
 from diffslam.config import Params
@@ -118,7 +119,37 @@ def test_cli_rejects_an_unknown_variant_and_dataset(tmp_path):
     runner = CliRunner()
     paths = ["--out", str(tmp_path / "run"), "--curves", str(tmp_path / "curves.csv")]
     result = runner.invoke(app, ["train", "dslr", "--dataset", "carla64", "--variant", "slamm", "--seed", "0",
-                                 "--pretrained", str(tmp_path / "pretrain"), *paths])
+                                 "--pretrained", str(tmp_path / "pretrain"), "--gamma", str(tmp_path / "g.json"),
+                                 *paths])
     assert isinstance(result.exception, ParamsError) and "slamm" in str(result.exception)
     result = runner.invoke(app, ["train", "dslr-pretrain", "--dataset", "carla65", "--seed", "0", *paths])
     assert isinstance(result.exception, ParamsError) and "carla65" in str(result.exception)
+
+
+@pytest.mark.slow
+def test_gamma_command_scores_carla64_validation_and_stage_3_reads_it(dslr_runs, tmp_path):
+    import json
+
+    from typer.testing import CliRunner
+
+    from diffslam.cli import app
+    from diffslam.train import load_model_state
+
+    root, params = dslr_runs
+    training = params.dslr.training.model_copy(update={"gamma": "auto", "gamma_grid": [0.01, 1.0]})
+    params = params.model_copy(update={"dslr": params.dslr.model_copy(update={"training": training})})
+    params_file = tmp_path / "params.yaml"
+    params_file.write_text(yaml.safe_dump(params.model_dump()))
+    pretrained = root / "models/dslr/carla64/pretrain/seed0"
+    out = tmp_path / "gamma" / "dslr.json"
+    result = CliRunner().invoke(app, ["train", "dslr-gamma", "--pretrained", str(pretrained), "--out", str(out),
+                                      "--params", str(params_file)])
+    assert result.exit_code == 0, result.output
+    choice = json.loads(out.read_text())
+    assert choice["grid"] == [0.01, 1.0] and choice["metric_name"] == "chamfer" and len(choice["metric"]) == 2
+    assert choice["chosen"] == choice["grid"][int(np.argmin(choice["metric"]))]
+    from diffslam.experiments.dslr.pipeline import train_adversarial
+
+    run = tmp_path / "slam"
+    train_adversarial(params, "carla64", "slam", 0, pretrained, run, tmp_path / "c.csv", gamma_path=out)
+    assert load_model_state(run)[1]["gamma"] == choice["chosen"]

@@ -39,7 +39,7 @@ class DSLRParams(Section):
     discriminator: DiscriminatorParams = DiscriminatorParams()
     autoencoder: PretrainingParams = _stage(16, adam(0.002).model_copy(update={"lr_step_epochs": 6, "lr_decay": 0.4}))
     pair_discriminator: PretrainingParams = _stage(10)
-    training: TrainingParams = TrainingParams(epochs=9, warmup_epochs=2, slam_every=2, gamma=1.0, batch_size=8,
+    training: TrainingParams = TrainingParams(epochs=9, warmup_epochs=2, slam_every=2, gamma="auto", batch_size=8,
                                               optimiser=adam().model_copy(update={"lr_step_epochs": 4,
                                                                                   "lr_decay": 0.5}))
 

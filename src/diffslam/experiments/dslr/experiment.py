@@ -1,5 +1,6 @@
 """DSLR's command-line entry points, registered as the `dslr` experiment: `diffslam train dslr-pretrain`
-(stages 1-2), `train dslr` (stage 3, per variant), `evaluate dslr` (Tables 2, A1), `evaluate navigation`
+(stages 1-2), `train dslr` (stage 3, per variant), `train dslr-gamma` (stage 3's gamma on the validation
+block), `evaluate dslr` (Tables 2, A1), `evaluate navigation`
 (KISS-ICP on the translations, Table 3) and `figures dslr`."""
 
 from __future__ import annotations
@@ -14,6 +15,8 @@ from diffslam.config import DEFAULT_PARAMS, load_params
 from diffslam.experiments.common.options import (
     CurvesOption,
     FramesOption,
+    GammaFileOption,
+    GammaOutOption,
     ParamsOption,
     RecordsOption,
     ResumeOption,
@@ -47,14 +50,27 @@ def pretrain(dataset: DatasetOption, seed: SeedOption, out: RunOutOption,
 
 def train(dataset: DatasetOption, variant: VariantOption, seed: SeedOption,
           pretrained: Annotated[Path, typer.Option(help="Run folder of the stages 1-2 (dslr-pretrain).")],
-          out: RunOutOption, curves: CurvesOption, resume: ResumeOption = False,
+          out: RunOutOption, curves: CurvesOption, gamma: GammaFileOption, resume: ResumeOption = False,
           params: ParamsOption = DEFAULT_PARAMS) -> None:
     """DSLR stage 3 (the adversarial dynamic encoder), with or without the SLAM loss."""
     from diffslam.experiments.dslr.pipeline import train_adversarial
 
     log_to_stderr()
-    train_adversarial(load_params(params), dataset, check_variant(variant), seed, pretrained, out, curves, resume)
+    train_adversarial(load_params(params), dataset, check_variant(variant), seed, pretrained, out, curves, resume,
+                      gamma_path=gamma)
     typer.echo(f"dslr {dataset} {variant} seed {seed}: model in {out}")
+
+
+def select_gamma(pretrained: Annotated[Path, typer.Option(help="CARLA-64's seed-0 stages 1-2 run folder.")],
+                 out: GammaOutOption, params: ParamsOption = DEFAULT_PARAMS) -> None:
+    """Choose stage 3's gamma over `dslr.training.gamma_grid` by the Chamfer distance on CARLA-64's validation
+    block (seed 0, short schedule); writes the choice for `gamma: auto`."""
+    from diffslam.experiments.dslr.gamma import select_dslr_gamma
+
+    log_to_stderr()
+    choice = select_dslr_gamma(load_params(params), pretrained, out)
+    typer.echo(f"dslr: validation {choice.metric_name} {dict(zip(choice.grid, choice.metric, strict=True))}; "
+               f"chosen gamma {choice.chosen:g} (in {out})")
 
 
 def evaluate(models: ModelsOption, out: MetricsOutOption, tables: TablesOption, records: RecordsOption,
@@ -91,5 +107,5 @@ def figures(baseline: RunOption, slam: RunOption, out: SamplesOutOption, dataset
 
 
 EXPERIMENT = register(Experiment("dslr", {
-    "train": {"dslr-pretrain": pretrain, "dslr": train},
+    "train": {"dslr-pretrain": pretrain, "dslr": train, "dslr-gamma": select_gamma},
     "evaluate": {"dslr": evaluate, "navigation": navigation}, "figures": {"dslr": figures}}))

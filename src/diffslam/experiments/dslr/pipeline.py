@@ -33,9 +33,19 @@ from diffslam.experiments.range_images.losses import branch_slam_params
 from diffslam.experiments.range_images.task import RangeTask
 from diffslam.models.autoencoder import RangeAutoencoder
 from diffslam.models.dslr import DSLR, PairDiscriminator
-from diffslam.train import checkpoint, fit, load_model_state, resolve_device, seed_everything
+from diffslam.train import (
+    checkpoint,
+    fit,
+    gamma_file,
+    load_model_state,
+    resolve_device,
+    resolve_gamma,
+    seed_everything,
+)
 
 KITTI_TEST = "08"
+GAMMA_FILE = gamma_file("dslr")
+"""Where DSLR's gamma-selection stage writes its chosen gamma (the default path of the SLAM runs)."""
 TRANSLATOR = "dslr.pt"
 
 
@@ -186,14 +196,19 @@ def build_adversarial_task(params: Params, dataset: str, device: torch.device,
 
 
 def train_adversarial(params: Params, dataset: str, variant: str, seed: int, pretrained: str | Path,
-                      out: str | Path, curves_path: str | Path, resume: bool = False) -> Path:
+                      out: str | Path, curves_path: str | Path, resume: bool = False,
+                      gamma_path: str | Path = GAMMA_FILE) -> Path:
     """Stage 3 (`variant` baseline or slam) from the stages 1-2 run folder `pretrained` into the run folder
-    `out`, which also gets `dslr.pt` (the whole model); its curves to `curves_path`."""
+    `out`, which also gets `dslr.pt` (the whole model); its curves to `curves_path`. The SLAM variant reads
+    `gamma: auto` from `gamma_path` (the gamma-selection stage's file, `diffslam.experiments.dslr.gamma`)."""
+    training = params.dslr.training
+    if variant == "slam":
+        training = resolve_gamma(training, gamma_path)
     seed_everything(seed)
     task, model, meta = build_adversarial_task(params, dataset, resolve_device(params.runtime), Path(pretrained))
     out = Path(out)
-    fit(task, params.dslr.training, out, seed=seed, use_slam=variant == "slam", resume=resume,
-        curves_path=Path(curves_path), meta={**meta, "variant": variant}, desc=f"dslr {dataset} {variant} seed{seed}")
+    fit(task, training, out, seed=seed, use_slam=variant == "slam", resume=resume, curves_path=Path(curves_path),
+        meta={**meta, "variant": variant, "gamma": training.gamma}, desc=f"dslr {dataset} {variant} seed{seed}")
     checkpoint.save({"state_dict": model.state_dict(), "meta": {**meta, "variant": variant, "seed": seed}},
                     out / TRANSLATOR)
     return out

@@ -1,0 +1,71 @@
+"""DSLR's gamma on the validation block: stage 3's short sweep on CARLA-64, scored by the Chamfer distance.
+
+DSLR trains stage 3 on three sets with one `dslr.training` section, so one gamma is chosen, on CARLA-64's
+validation block (its `val` split, run 08, which no DSLR stage trains on), from the seed-0 stages 1-2 run of
+CARLA-64: `diffslam.train.gamma.sweep_gamma`'s shared warm-up, then one SLAM and one model-only epoch per
+gamma; the metric is DSLR's Chamfer distance between the translations of the first `dslr.max_eval_frames`
+dynamic scans of each validation run and their paired static scans (as `evaluate_dslr_chamfer` on the test runs).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+from torch import nn
+
+from diffslam.config import Params
+from diffslam.data.benchmark import open_set
+from diffslam.errors import DataError
+from diffslam.experiments.dslr.evaluation import translate
+from diffslam.experiments.dslr.pipeline import GAMMA_FILE, AdversarialTask, build_adversarial_task
+from diffslam.experiments.range_images.data import build_range_sequences, load_sequences
+from diffslam.experiments.range_images.losses import chamfer_per_scan
+from diffslam.train import resolve_device
+from diffslam.train.gamma import GammaChoice, sweep_gamma
+
+GAMMA_DATASET = "carla64"
+"""The set whose validation block chooses DSLR's gamma (the one DSLR set with a `val` split)."""
+
+
+def validation_chamfer(params: Params, scale_m: float, dataset: str = GAMMA_DATASET) -> Callable[[nn.Module], float]:
+    """The metric of a DSLR model on `dataset`'s `val` runs (module docstring), with the training scale."""
+    pre = params.range_images.preprocess
+    frames = params.dslr.max_eval_frames
+    bench = open_set(params.data.root, dataset)
+    names = list(bench.split("val"))
+    if not names:
+        raise DataError(f"{bench.path}: no `val` split for DSLR's gamma selection")
+    data = build_range_sequences(load_sequences(bench, names, frames), bench.projection, pre.crop[dataset], pre,
+                                 scale_m, frames)
+
+    def chamfer(model: nn.Module) -> float:
+        modes = {module: module.training for module in model.modules()}  # frozen parts keep their own mode
+        model.eval()
+        value = float(np.mean(chamfer_per_scan(translate(model, data.dynamic), data.static, data.layout)))
+        for module, mode in modes.items():
+            module.train(mode)
+        return value
+
+    return chamfer
+
+
+def select_dslr_gamma(params: Params, pretrained: str | Path, out_json: str | Path = GAMMA_FILE) -> GammaChoice:
+    """The gamma-selection stage: `dslr.training.gamma_grid` on stage 3's short schedule from the CARLA-64
+    stages 1-2 run `pretrained` (seed 0), scored on the validation block; writes `out_json`."""
+    device = resolve_device(params.runtime)
+    built: dict = {}
+
+    def build() -> AdversarialTask:
+        task, model, meta = build_adversarial_task(params, GAMMA_DATASET, device, Path(pretrained))
+        built.update(model=model, meta=meta)
+        return task
+
+    def validate(_: nn.Module) -> float:
+        if "metric" not in built:
+            built["metric"] = validation_chamfer(params, built["meta"]["scale_m"])
+        return built["metric"](built["model"])
+
+    return sweep_gamma(build, params.dslr.training, validate, model="dslr", out_path=out_json,
+                       metric_name="chamfer")

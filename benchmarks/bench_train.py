@@ -63,11 +63,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("model", choices=sorted(BUILDERS))
     parser.add_argument("--params", default=str(DEFAULT_PARAMS))
     parser.add_argument("--epochs-each", type=int, default=1)
+    parser.add_argument("--gamma", type=float, default=1.0,
+                        help="the SLAM epochs' weight where the params say `gamma: auto` (it does not change the cost)")
     args = parser.parse_args(argv)
     params = load_params(args.params)
     device = resolve_device(params.runtime)
     seed_everything(0)
     task, training = BUILDERS[args.model](params, device)
+    if isinstance(training.gamma, str):
+        training = training.model_copy(update={"gamma": args.gamma})
     times = time_epochs(task, training, args.epochs_each)
     base, slam = statistics.mean(times["baseline"]), statistics.mean(times["slam"])
     print(f"model {args.model}  device {device}  torch threads {torch.get_num_threads()}  "

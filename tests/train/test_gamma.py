@@ -11,7 +11,8 @@ from torch import nn
 
 from diffslam.config.training import OptimiserParams, TrainingParams
 from diffslam.errors import DataError, ParamsError
-from diffslam.train import fit, gamma_file, read_chosen_gamma, resolve_gamma, seed_everything, select_gamma
+from diffslam.train import fit, gamma_file, read_chosen_gamma, resolve_gamma, seed_everything, select_gamma, slam_epochs
+from diffslam.train.gamma import selection_schedule, sweep_gamma
 
 
 class BiasedLabelsTask:
@@ -82,3 +83,44 @@ def test_gamma_auto_reads_the_chosen_value(tmp_path):
     path.write_text("{}")
     with pytest.raises(DataError, match="not a gamma-selection file"):
         read_chosen_gamma(path)
+
+
+def test_selection_schedule_is_one_slam_epoch_then_a_model_only_one_at_the_first_slam_epochs_lr():
+    training = TrainingParams(epochs=25, warmup_epochs=12, slam_every=4,
+                              optimiser=OptimiserParams(name="adam", lr=0.004, lr_step_epochs=8, lr_decay=0.5))
+    short = selection_schedule(training, 0.01)
+    assert short.gamma == 0.01 and short.epochs == 2
+    assert slam_epochs(short, True, last_model_only=True) == [1]  # epoch 2 (the last) is model-only
+    assert short.optimiser.lr == pytest.approx(0.004 * 0.5)  # epoch 16 of the full schedule: one decay step
+
+
+def test_sweep_gamma_trains_the_warm_up_once_and_branches_every_gamma_from_it(tmp_path):
+    training = TrainingParams(epochs=6, warmup_epochs=3, slam_every=1, batch_size=8, slam_gradient="sum",
+                              gamma_grid=[0.0, 0.1, 1.0], optimiser=OptimiserParams(name="adam", lr=0.05,
+                                                                                    weight_decay=0.0))
+    built, starts = [], []
+
+    def build():
+        built.append(BiasedLabelsTask())
+        return built[-1]
+
+    def validate(model):
+        return validation_mse(model)
+
+    original = BiasedLabelsTask.batches
+
+    def recording(self, windows, generator):  # the bias at the start of each per-gamma run's first epoch
+        if windows:
+            starts.append(float(self.model.bias.detach()))
+        return original(self, windows, generator)
+
+    BiasedLabelsTask.batches = recording
+    try:
+        choice = sweep_gamma(build, training, validate, model="toy", out_path=tmp_path / "toy.json",
+                             metric_name="mse", work_dir=tmp_path / "runs")
+    finally:
+        BiasedLabelsTask.batches = original
+    assert len(built) == 1 and (tmp_path / "runs" / "warmup" / "model.pt").is_file()
+    assert len(starts) == 3 and len(set(starts)) == 1  # every gamma starts from the same warmed-up weights
+    assert choice.chosen == choice.grid[choice.metric.index(min(choice.metric))] and choice.chosen > 0
+    assert json.loads((tmp_path / "toy.json").read_text())["grid"] == [0.0, 0.1, 1.0]

@@ -34,6 +34,39 @@ stages:
       - reports/dataset.html:
           cache: false
   # --- GndNet: Table 1 ---
+  # gamma chosen on the validation block (gndnet.val_sequences, held out of training for both variants):
+  # one seed, the shared warm-up, then one SLAM and one model-only epoch per gamma of the grid
+  gamma_gndnet:
+    cmd: diffslam train gndnet-gamma --out metrics/gamma/gndnet.json
+    deps:
+      - ${data.root}/${gndnet.dataset}
+      - src/diffslam/experiments/__init__.py
+      - src/diffslam/experiments/common
+      - src/diffslam/experiments/gndnet
+      - src/diffslam/models/__init__.py
+      - src/diffslam/models/gndnet.py
+      - src/diffslam/models/pillars.py
+      - src/diffslam/config
+      - src/diffslam/data
+      - src/diffslam/metrics
+      - src/diffslam/reports
+      - src/diffslam/slam
+      - src/diffslam/train
+    params:
+      - gndnet.dataset
+      - gndnet.frame_step
+      - gndnet.val_sequences
+      - gndnet.grid
+      - gndnet.model
+      - gndnet.loss
+      - gndnet.selection
+      - gndnet.slam
+      - gndnet.training
+      - slam
+      - runtime
+    outs:  # grid, metric per gamma, choice and rule: read by the training stages, not a DVC metric
+      - metrics/gamma/gndnet.json:
+          cache: false
   train_gndnet:
     matrix:
       variant: [baseline, slam]
@@ -41,8 +74,9 @@ stages:
     cmd: >-
       diffslam train gndnet --variant ${item.variant} --seed ${item.seed}
       --out models/gndnet/${item.variant}/seed${item.seed}
-      --curves metrics/curves/gndnet/${item.variant}_seed${item.seed}.csv
+      --curves metrics/curves/gndnet/${item.variant}_seed${item.seed}.csv --gamma metrics/gamma/gndnet.json
     deps:
+      - metrics/gamma/gndnet.json
       - ${data.root}/${gndnet.dataset}
       - src/diffslam/experiments/__init__.py
       - src/diffslam/experiments/common
@@ -59,6 +93,7 @@ stages:
     params:  # every gndnet key but seeds, so that adding a seed trains only the new runs
       - gndnet.dataset
       - gndnet.frame_step
+      - gndnet.val_sequences
       - gndnet.grid
       - gndnet.model
       - gndnet.loss
@@ -118,6 +153,7 @@ stages:
     params:
       - gndnet.dataset
       - gndnet.frame_step
+      - gndnet.val_sequences
       - gndnet.grid
       - gndnet.model
       - gndnet.loss
@@ -181,6 +217,36 @@ stages:
       - metrics/records/table1_gndnet.csv:
           cache: false
   # --- AE_lidar: Tables 4, A2 ---
+  # gamma chosen on the validation block (the set's val split, run 08): one seed, the shared warm-up, then
+  # one SLAM and one model-only epoch per gamma of the grid
+  gamma_ae:
+    cmd: diffslam train ae-gamma --out metrics/gamma/ae.json
+    deps:
+      - ${data.root}/${ae.dataset}
+      - src/diffslam/experiments/__init__.py
+      - src/diffslam/experiments/common
+      - src/diffslam/experiments/ae
+      - src/diffslam/experiments/range_images
+      - src/diffslam/models/__init__.py
+      - src/diffslam/models/autoencoder.py
+      - src/diffslam/config
+      - src/diffslam/data
+      - src/diffslam/metrics
+      - src/diffslam/reports
+      - src/diffslam/slam
+      - src/diffslam/train
+    params:
+      - ae.dataset
+      - ae.scans
+      - ae.max_train_frames
+      - ae.max_eval_frames
+      - ae.training
+      - range_images
+      - slam
+      - runtime
+    outs:  # grid, metric per gamma, choice and rule: read by the training stages, not a DVC metric
+      - metrics/gamma/ae.json:
+          cache: false
   train_ae:
     matrix:
       variant: [baseline, slam]
@@ -188,8 +254,9 @@ stages:
     cmd: >-
       diffslam train ae --variant ${item.variant} --seed ${item.seed}
       --out models/ae/${ae.dataset}/${item.variant}/seed${item.seed}
-      --curves metrics/curves/ae/${ae.dataset}/${item.variant}/seed${item.seed}.csv
+      --curves metrics/curves/ae/${ae.dataset}/${item.variant}/seed${item.seed}.csv --gamma metrics/gamma/ae.json
     deps:
+      - metrics/gamma/ae.json
       - ${data.root}/${ae.dataset}
       - src/diffslam/experiments/__init__.py
       - src/diffslam/experiments/common
@@ -314,6 +381,39 @@ stages:
           cache: false
       - metrics/curves/dslr/${item.dataset}/pretrain/seed${item.seed}_discriminator.csv:
           cache: false
+  # stage 3's gamma chosen on CARLA-64's validation block (run 08) from its seed-0 stages 1-2: the shared
+  # warm-up, then one SLAM and one model-only epoch per gamma of the grid; one gamma for every DSLR set
+  gamma_dslr:
+    cmd: >-
+      diffslam train dslr-gamma --pretrained models/dslr/carla64/pretrain/seed0 --out metrics/gamma/dslr.json
+    deps:
+      - models/dslr/carla64/pretrain/seed0
+      - ${data.root}/carla64
+      - src/diffslam/experiments/__init__.py
+      - src/diffslam/experiments/common
+      - src/diffslam/experiments/dslr
+      - src/diffslam/experiments/range_images
+      - src/diffslam/models/__init__.py
+      - src/diffslam/models/autoencoder.py
+      - src/diffslam/models/dslr.py
+      - src/diffslam/config
+      - src/diffslam/data
+      - src/diffslam/metrics
+      - src/diffslam/reports
+      - src/diffslam/slam
+      - src/diffslam/train
+    params:
+      - dslr.max_train_frames
+      - dslr.max_eval_frames
+      - dslr.adversarial_weight
+      - dslr.training
+      - range_images.preprocess
+      - range_images.slam
+      - slam
+      - runtime
+    outs:  # grid, metric per gamma, choice and rule: read by the training stages, not a DVC metric
+      - metrics/gamma/dslr.json:
+          cache: false
   train_dslr:
     matrix:
       dataset: ${dslr.datasets}
@@ -324,7 +424,9 @@ stages:
       --pretrained models/dslr/${item.dataset}/pretrain/seed${item.seed}
       --out models/dslr/${item.dataset}/${item.variant}/seed${item.seed}
       --curves metrics/curves/dslr/${item.dataset}/${item.variant}/seed${item.seed}.csv
+      --gamma metrics/gamma/dslr.json
     deps:
+      - metrics/gamma/dslr.json
       - models/dslr/${item.dataset}/pretrain/seed${item.seed}
       - ${data.root}
       - src/diffslam/experiments/__init__.py
@@ -452,8 +554,11 @@ stages:
           cache: false
   # --- ablations of the SLAM loss (on GndNet) ---
   ablations:
-    cmd: diffslam ablate --params params.yaml --out metrics/ablations.csv --models models/ablations
+    cmd: >-
+      diffslam ablate --params params.yaml --out metrics/ablations.csv --models models/ablations
+      --gamma metrics/gamma/gndnet.json
     deps:
+      - metrics/gamma/gndnet.json
       - src/diffslam/experiments/ablations
       - ${data.root}/${gndnet.dataset}
       - src/diffslam/experiments/__init__.py

@@ -69,11 +69,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--params", default=str(DEFAULT_PARAMS))
     parser.add_argument("--epochs-each", type=int, default=3)
     parser.add_argument("--cache", type=Path, default=None, help="folder of the reference cache (default: temporary)")
+    parser.add_argument("--gamma", type=float, default=1.0,
+                        help="the SLAM epochs' weight where the params say `gamma: auto` (it does not change the cost)")
     args = parser.parse_args(argv)
     params = load_params(args.params)
     device = resolve_device(params.runtime)
     seed_everything(0)
     task, training = BUILDERS[args.model](params, device)
+    if isinstance(training.gamma, str):
+        training = training.model_copy(update={"gamma": args.gamma})
     with tempfile.TemporaryDirectory() as tmp:
         tic = time.perf_counter()
         task.prepare_references((args.cache or Path(tmp)) / f"{args.model}_references.npz")

@@ -13,7 +13,8 @@ data:
     frames: {train: 12, test: 6}
 gndnet:
   seeds: [0]
-  training: {epochs: 3, warmup_epochs: 1, slam_every: 1}  # SLAM epoch 2, then a model-only epoch
+  val_sequences: ['08']  # the validation block of the smoke set's two training sequences
+  training: {epochs: 3, warmup_epochs: 1, slam_every: 1, gamma_grid: [0.01, 1.0]}  # SLAM epoch 2, then model-only
 dslr:
   datasets: [carla64, ard16]  # no KITTI stand-in: two stages fewer
   seeds: [0]
@@ -22,12 +23,12 @@ dslr:
   # enough steps that the decoder's output leaves Tanh's negative start (else the translations hold no points)
   autoencoder: {epochs: 2, batch_size: 4, optimiser: {lr: 0.005}}
   pair_discriminator: {epochs: 1}
-  training: {epochs: 3, warmup_epochs: 1, slam_every: 1, batch_size: 4}
+  training: {epochs: 3, warmup_epochs: 1, slam_every: 1, batch_size: 4, gamma_grid: [0.01, 1.0]}
 ae:
   seeds: [0]
   max_train_frames: 16
   max_eval_frames: 4
-  training: {epochs: 3, warmup_epochs: 1, slam_every: 1}
+  training: {epochs: 3, warmup_epochs: 1, slam_every: 1, gamma_grid: [0.01, 1.0]}
 navigation:
   runs: {carla64: ['0'], ard16: ['3']}
   max_frames: 24

@@ -18,7 +18,7 @@ import torch
 from diffslam.config import Params
 from diffslam.experiments.gndnet.evaluation import METRICS, evaluate_frames, summarise
 from diffslam.experiments.gndnet.frames import model_grid
-from diffslam.experiments.gndnet.pipeline import TABLE_KEY, load_frames, open_gndnet_set
+from diffslam.experiments.gndnet.pipeline import TABLE_KEY, gndnet_splits, load_frames, open_gndnet_set
 from diffslam.metrics.references import constant_elevation, ransac_plane
 from diffslam.reports.tables import RECORD_COLUMNS
 
@@ -30,11 +30,12 @@ def gndnet_reference_records(params: Params) -> pd.DataFrame:
     """Records of Table 1 (MSE, mIoU, precision, recall, frames) for each reference predictor, seed 0.
 
     The constant is the mean over the training frames GndNet itself trains on (every `gndnet.frame_step`-th
-    scan of the train split); everything runs on the CPU (no network is evaluated)."""
+    scan of its training sequences, `gndnet_splits`: the held-out validation sequences excluded); everything
+    runs on the CPU (no network is evaluated)."""
     gndnet = params.gndnet
     device = torch.device("cpu")
     bset = open_gndnet_set(params)
-    train, _ = load_frames(bset, bset.split("train"), gndnet, gndnet.frame_step, device)
+    train, _ = load_frames(bset, gndnet_splits(bset, gndnet)["train"], gndnet, gndnet.frame_step, device)
     spec = model_grid(gndnet.grid)
     shape = tuple(train[0].elevation.shape)
     constant = torch.from_numpy(constant_elevation([f.elevation.numpy() for f in train], shape))

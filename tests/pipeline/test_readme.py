@@ -1,20 +1,18 @@
 """The README's code blocks run as written.
 
-Every ```bash and ```python block of README.md runs, in order, in a fresh clone whose pipeline has been
-reproduced at the smoke scale and committed (so that `dvc exp show` has a baseline to compare with), except
+Every ```bash and ```python block of README.md runs, in order, in the session's smoke clone
+(`conftest.smoke_repo`), committed first (so that `dvc exp show` has a baseline to compare with), except
 the blocks preceded by `<!-- not run by tests/pipeline/test_readme.py: REASON -->` (whole default-scale
 pipelines, GPUs, clusters, network installs, fragments). The other fences (yaml, file trees) show file
 contents, not commands. The ablation workflow's `dvc exp show --only-changed` must fit in 160 columns.
 """
 
-import os
 import re
-import shutil
-import subprocess
 import sys
 from pathlib import Path
 
 import pytest
+from helpers.commands import run as _run
 
 ROOT = Path(__file__).resolve().parents[2]
 MARK = "<!-- not run by tests/pipeline/test_readme.py:"
@@ -40,23 +38,9 @@ def test_every_block_runs_or_says_why_not():
     assert any("dvc plots diff" in code for code in runnable)
 
 
-def _run(args, cwd, env, timeout):
-    result = subprocess.run(args, cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout)
-    assert result.returncode == 0, f"{args} failed:\n{result.stdout[-4000:]}\n{result.stderr[-4000:]}"
-    return result
-
-
 @pytest.mark.slow
-@pytest.mark.skipif(shutil.which("git") is None, reason="needs git")
-def test_readme_blocks_run_in_a_smoke_clone(tmp_path):
-    repo = tmp_path / "repo"
-    bin_dir = Path(sys.executable).parent
-    env = {**os.environ, "PATH": f"{bin_dir}{os.pathsep}{os.environ.get('PATH', '')}", "DVC_NO_ANALYTICS": "1",
-           "PYTHONPATH": str(repo / "src"), "OMP_NUM_THREADS": "1", "TQDM_DISABLE": "1", "COLUMNS": "160",
-           "GIT_AUTHOR_NAME": "t", "GIT_AUTHOR_EMAIL": "t@t", "GIT_COMMITTER_NAME": "t", "GIT_COMMITTER_EMAIL": "t@t"}
-    _run(["git", "clone", "--quiet", str(ROOT), str(repo)], tmp_path, env, 60)
-    _run(["diffslam", "profile", "apply", "smoke"], repo, env, 60)
-    _run(["dvc", "repro"], repo, env, 1800)
+def test_readme_blocks_run_in_a_smoke_clone(smoke_repo):
+    repo, env = smoke_repo.path, smoke_repo.env
     _run(["git", "add", "-A"], repo, env, 60)
     _run(["git", "commit", "-qm", "smoke results"], repo, env, 60)
     for lang, code, reason in readme_blocks((repo / "README.md").read_text()):

@@ -37,6 +37,7 @@ def smoke_repo(tmp_path_factory) -> SmokeRepo:
            "PYTHONPATH": str(repo / "src"), "OMP_NUM_THREADS": "1", "TQDM_DISABLE": "1", "COLUMNS": "160",
            "GIT_AUTHOR_NAME": "t", "GIT_AUTHOR_EMAIL": "t@t", "GIT_COMMITTER_NAME": "t", "GIT_COMMITTER_EMAIL": "t@t"}
     run(["git", "clone", "--quiet", str(ROOT), str(repo)], repo.parent, env, 60)
+    (repo / ".venv").symlink_to(Path(sys.prefix), target_is_directory=True)  # the README's `.venv/bin/...`
     run([str(bin_dir / "diffslam"), "profile", "apply", "smoke"], repo, env, 60)
     run([str(bin_dir / "dvc"), "repro"], repo, env, 1800)
     return SmokeRepo(repo, env)

@@ -43,7 +43,8 @@ from diffslam.data.projection import SphericalProjection
 from diffslam.data.sim.world import simulate_sequence
 from diffslam.experiments.range_images.config import PreprocessParams
 from diffslam.experiments.range_images.preprocess import RangeLayout, planar_maximum, to_polar
-from diffslam.slam import icp, se3
+from diffslam.experiments.slam_branch.check import relative_truth, step_errors
+from diffslam.slam import icp
 
 METHODS: dict[str, dict] = {
     "projective (today)": {"association": "projective", "window": 1, "organised_normals": "differences"},
@@ -74,24 +75,6 @@ def dropout(xyz: torch.Tensor, fraction: float, g: torch.Generator) -> torch.Ten
     """(T, h, w, 3) points with `fraction` of the pixels set to zero (no return) at random."""
     keep = torch.rand(xyz.shape[:-1], generator=g) >= fraction
     return xyz * keep[..., None]
-
-
-def relative_truth(poses: np.ndarray) -> torch.Tensor:
-    """(T, 4, 4) sensor-to-world poses -> (T-1, 4, 4) motion of scan t into the frame of scan t-1."""
-    p = torch.from_numpy(poses).double()
-    return se3.inverse(p[:-1]) @ p[1:]
-
-
-def step_errors(est: torch.Tensor, truth: torch.Tensor) -> np.ndarray:
-    """(P, 4, 4) estimated and true steps -> (P, 3): length error (fraction), heading error (deg), full
-    translation error (fraction of the true step length)."""
-    est = est.double()
-    length = truth[:, :3, 3].norm(dim=-1).clamp_min(1e-9)
-    d_len = (est[:, :3, 3].norm(dim=-1) - length).abs() / length
-    yaw = torch.atan2(est[:, 1, 0], est[:, 0, 0]) - torch.atan2(truth[:, 1, 0], truth[:, 0, 0])
-    d_yaw = torch.rad2deg(torch.atan2(torch.sin(yaw), torch.cos(yaw)).abs())
-    d_t = (est[:, :3, 3] - truth[:, :3, 3]).norm(dim=-1) / length
-    return torch.stack((d_len, d_yaw, d_t), -1).numpy()
 
 
 def register_pairs(scans: torch.Tensor, weights: torch.Tensor | None, params: IcpParams,

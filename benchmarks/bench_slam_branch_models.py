@@ -4,14 +4,15 @@
         [--params params.yaml] [--ae RUN] [--dslr RUN] [--gndnet RUN] [--tiny-epochs N --work DIR2] [--frames 12]
 
 The first `--frames` scans of the first test sequence of each model's data set, the model's outputs next to
-its targets, exactly as its SLAM branch sees them:
+its targets, exactly as its SLAM branch sees them (built by `diffslam.experiments.slam_branch.outputs`, which
+`diffslam evaluate slam-branch` runs the branch's odometry on):
   ae.npz      AE_lidar's reconstructions of the `ae.scans` images (run folder `--ae`, e.g.
               models/ae/carla64/baseline/seed0), targets the same images; weights: the target's returns.
   dslr.npz    DSLR's translations of the dynamic images (stage-3 run folder `--dslr`, e.g.
-              models/dslr/carla64/baseline/seed0), targets the paired static images.
+              models/dslr/carla64/baseline/seed0; the run's own data set), targets the paired static images.
   gndnet.npz  GndNet's SLAM scans (every `gndnet.frame_step`-th scan, the strided range images of the SLAM
               branch) with the predicted non-ground weights (run folder `--gndnet`), targets the same points
-              with the true weights.
+              with the true weights; `--frames` counts SLAM scans.
 A model without a run folder is skipped, or with `--tiny-epochs N` trained first as a baseline of N epochs
 on at most 64 training frames (AE, DSLR) into `--work`: a quick stand-in when no trained model is at hand.
 """
@@ -25,9 +26,7 @@ import numpy as np
 import torch
 
 from diffslam.config import DEFAULT_PARAMS, Params, load_params
-from diffslam.data.benchmark import open_set
-from diffslam.experiments.range_images.data import build_range_sequences, load_sequences
-from diffslam.experiments.range_images.preprocess import RangeLayout
+from diffslam.experiments.slam_branch.outputs import model_record
 from diffslam.train import seed_everything
 
 
@@ -44,73 +43,6 @@ def _tiny(params: Params, epochs: int) -> Params:
         "pair_discriminator": params.dslr.pair_discriminator.model_copy(update={"epochs": 1})})
     gndnet = params.gndnet.model_copy(update={"training": cut(params.gndnet.training)})
     return params.model_copy(update={"ae": ae, "dslr": dslr, "gndnet": gndnet})
-
-
-def _range_sequence(params: Params, dataset: str, name: str, frames: int, scale_m: float):
-    """The first `frames` frames of sequence `name` of `dataset`, preprocessed with the model's scale."""
-    pre = params.range_images.preprocess
-    bench = open_set(params.data.root, dataset)
-    data = build_range_sequences(load_sequences(bench, [name], frames), bench.projection, pre.crop[dataset], pre,
-                                 scale_m, frames)
-    return data.sequence(name), data.layout
-
-
-def _range_record(pred: torch.Tensor, target: torch.Tensor, poses: np.ndarray, layout: RangeLayout) -> dict:
-    """The .npz fields of (T, 2, h, w) predicted and target polar images (weights: the target's returns)."""
-    weights = (target[:, 0] > 0).float().numpy()
-    return {"points": layout.to_xyz(pred).numpy(), "target_points": layout.to_xyz(target).numpy(),
-            "weights": weights, "target_weights": weights, "poses": np.asarray(poses[:len(pred)]),
-            "elevation_deg": np.asarray(layout.projection.elevation_deg)}
-
-
-def ae_record(params: Params, run: Path, frames: int) -> dict:
-    """AE_lidar's reconstructions of the first test sequence."""
-    from diffslam.experiments.ae.pipeline import load_autoencoder, reconstruct
-
-    model, meta = load_autoencoder(run, torch.device("cpu"))
-    name = open_set(params.data.root, params.ae.dataset).split("test")[0]
-    (dynamic, static, poses), layout = _range_sequence(params, params.ae.dataset, name, frames, meta["scale_m"])
-    images = dynamic if params.ae.scans == "dynamic" else static
-    return _range_record(reconstruct(model, images), images, poses, layout)
-
-
-def dslr_record(params: Params, run: Path, dataset: str, frames: int) -> dict:
-    """DSLR's translations (dynamic -> static) of its first test sequence of `dataset`."""
-    from diffslam.experiments.dslr.pipeline import dslr_splits, load_translator
-
-    model, meta = load_translator(run, torch.device("cpu"))
-    name = dslr_splits(open_set(params.data.root, dataset), dataset)[1][0]
-    (dynamic, static, poses), layout = _range_sequence(params, dataset, name, frames, meta["scale_m"])
-    with torch.no_grad():
-        pred = torch.cat([model.translate(chunk) for chunk in dynamic.split(16)])
-    return _range_record(pred, static, poses, layout)
-
-
-def gndnet_record(params: Params, run: Path, frames: int) -> dict:
-    """GndNet's SLAM scans of the first test sequence: predicted and true non-ground weights."""
-    from diffslam.experiments.gndnet.pipeline import load_frames, load_gndnet, open_gndnet_set
-    from diffslam.experiments.gndnet.task import GndNetTask
-
-    device = torch.device("cpu")
-    model, gndnet, _ = load_gndnet(run, device)
-    bset = open_gndnet_set(params)
-    name = bset.split("test")[0]
-    step, t = gndnet.frame_step, gndnet.slam.window
-    loaded, _ = load_frames(bset, [name], gndnet, step, device)
-    count = min(len(loaded), frames) // t * t
-    task = GndNetTask(gndnet, params.slam, loaded[:count], [(0, count)], bset.projection)
-    task.model = model
-    batch = list(range(count))
-    with torch.no_grad():
-        pred = task.predict(task.frames)
-        scans, w_pred, w_true, projection = task.slam_scans(batch, pred)
-    poses = bset.load(name).poses[::step][:count]
-    def flat(x: torch.Tensor) -> np.ndarray:
-        return x.flatten(0, 1).numpy()
-
-    return {"points": flat(scans), "target_points": flat(scans), "weights": flat(w_pred),
-            "target_weights": flat(w_true), "poses": np.asarray(poses),
-            "elevation_deg": np.asarray(projection.elevation_deg)}
 
 
 def train_tiny(params: Params, model: str, work: Path) -> Path:
@@ -140,7 +72,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--ae", type=Path, default=None)
     parser.add_argument("--dslr", type=Path, default=None)
     parser.add_argument("--gndnet", type=Path, default=None)
-    parser.add_argument("--frames", type=int, default=12, help="scans per sequence (GndNet: whole windows)")
+    parser.add_argument("--frames", type=int, default=12, help="scans per sequence (GndNet: SLAM scans)")
     parser.add_argument("--tiny-epochs", type=int, default=0, help="train models without a run folder (0: skip)")
     parser.add_argument("--work", type=Path, default=None, help="where tiny models are trained")
     args = parser.parse_args(argv)
@@ -162,12 +94,7 @@ def main(argv: list[str] | None = None) -> int:
         if run is None:
             print(f"{model}: no run folder, skipped")
             continue
-        if model == "ae":
-            record = ae_record(params, run, args.frames)
-        elif model == "dslr":
-            record = dslr_record(params, run, params.dslr.datasets[0], args.frames)
-        else:
-            record = gndnet_record(params, run, args.frames)
+        record = model_record(params, model, run, args.frames).npz()
         np.savez(args.out / f"{model}.npz", **record)
         print(f"{model}: {run} -> {args.out / f'{model}.npz'} points {record['points'].shape}")
     return 0

@@ -664,6 +664,44 @@ stages:
     outs:
       - reports/figures/ae_range_images.npz:
           cache: false
+  # --- issue 13: the SLAM branch's odometry on each baseline's outputs (shown in the Table 1, 2 and 4 reports) ---
+  slam_branch:
+    cmd: >-
+      diffslam evaluate slam-branch --gndnet-run models/gndnet/baseline/seed${gndnet.seeds[0]}
+      --dslr-run models/dslr/${dslr.datasets[0]}/baseline/seed${dslr.seeds[0]}
+      --ae-run models/ae/${ae.dataset}/baseline/seed${ae.seeds[0]} --frames 12 --out metrics/slam_branch.json
+    deps:
+      - models/gndnet/baseline/seed${gndnet.seeds[0]}
+      - models/dslr/${dslr.datasets[0]}/baseline/seed${dslr.seeds[0]}
+      - models/ae/${ae.dataset}/baseline/seed${ae.seeds[0]}
+      - ${data.root}
+      - src/diffslam/experiments/__init__.py
+      - src/diffslam/experiments/common
+      - src/diffslam/experiments/slam_branch
+      - src/diffslam/experiments/ae
+      - src/diffslam/experiments/dslr
+      - src/diffslam/experiments/gndnet
+      - src/diffslam/experiments/range_images
+      - src/diffslam/models/__init__.py
+      - src/diffslam/models/autoencoder.py
+      - src/diffslam/models/dslr.py
+      - src/diffslam/models/gndnet.py
+      - src/diffslam/models/pillars.py
+      - src/diffslam/config
+      - src/diffslam/data
+      - src/diffslam/metrics
+      - src/diffslam/reports
+      - src/diffslam/slam
+      - src/diffslam/train
+    params:  # AE_lidar's and DSLR's branch ICP: slam, range_images.slam; GndNet's travels in its run folder
+      - ae.scans
+      - gndnet.dataset
+      - range_images.preprocess
+      - range_images.slam
+      - slam
+    outs:  # trajectories and per-step lists for the reports, not a DVC metric
+      - metrics/slam_branch.json:
+          cache: false
   # --- DVC's own views: one small numbers-only headline per table (`dvc metrics show`, `dvc exp show`) ---
   headline:
     matrix:
@@ -692,6 +730,7 @@ stages:
       diffslam report table1_gndnet -p table_path=tables/table1_gndnet.csv
       -p records_path=metrics/records/table1_gndnet.csv -p curves_dir=metrics/curves/gndnet
       -p seed=${gndnet.seeds[0]} -p elevation_path=reports/figures/gndnet_elevation.npz
+      -p slam_branch_path=metrics/slam_branch.json
     deps:
       - notebooks/table1_gndnet.ipynb
       - src/diffslam/reports
@@ -699,6 +738,8 @@ stages:
       - metrics/records/table1_gndnet.csv
       - metrics/curves/gndnet
       - reports/figures/gndnet_elevation.npz
+      - metrics/slam_branch.json
+      - src/diffslam/experiments/slam_branch
     outs:
       - reports/table1_gndnet.ipynb:
           cache: false
@@ -710,6 +751,7 @@ stages:
       -p records2_path=metrics/records/table2_dslr_chamfer.csv -p tableA1_path=tables/tableA1_dslr_chamfer_runs.csv
       -p recordsA1_path=metrics/records/tableA1_dslr_chamfer_runs.csv -p curves_dir=metrics/curves/dslr
       -p seed=${dslr.seeds[0]} -p range_path=reports/figures/dslr_range_images.npz
+      -p slam_branch_path=metrics/slam_branch.json
     deps:
       - notebooks/table2_dslr.ipynb
       - src/diffslam/reports
@@ -719,6 +761,8 @@ stages:
       - metrics/records/tableA1_dslr_chamfer_runs.csv
       - metrics/curves/dslr
       - reports/figures/dslr_range_images.npz
+      - metrics/slam_branch.json
+      - src/diffslam/experiments/slam_branch
     outs:
       - reports/table2_dslr.ipynb:
           cache: false
@@ -746,6 +790,7 @@ stages:
       -p records4_path=metrics/records/table4_ae_chamfer.csv -p tableA2_path=tables/tableA2_ae_chamfer_runs.csv
       -p recordsA2_path=metrics/records/tableA2_ae_chamfer_runs.csv -p curves_dir=metrics/curves/ae
       -p seed=${ae.seeds[0]} -p range_path=reports/figures/ae_range_images.npz
+      -p slam_branch_path=metrics/slam_branch.json
     deps:
       - notebooks/table4_ae.ipynb
       - src/diffslam/reports
@@ -755,6 +800,8 @@ stages:
       - metrics/records/tableA2_ae_chamfer_runs.csv
       - metrics/curves/ae
       - reports/figures/ae_range_images.npz
+      - metrics/slam_branch.json
+      - src/diffslam/experiments/slam_branch
     outs:
       - reports/table4_ae.ipynb:
           cache: false

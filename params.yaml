@@ -198,16 +198,16 @@ range_images:                 # shared by AE_lidar and DSLR (the same autoencode
     {window: 3, windows_per_batch: 8, slam_windows_per_batch: 1, max_windows_per_epoch: null, pixel_stride: 1,
      association: projective}
 dslr:
-  datasets: [carla64, ard16, kitti]   # kitti: trains on every sequence but 08, tests on 08 (the paper)
+  datasets: [carla64, ard16]  # add kitti (trains on every sequence but 08, tests on 08, the paper): +4.6 min
   seeds: [0, 1, 2]
   max_train_frames: 256       # in all; the first frames of each training sequence (contiguous, for SLAM windows)
   max_eval_frames: 16         # first frames of each test run for the Chamfer distance
   adversarial_weight: 0.01    # weight of the adversarial BCE beside the L1 to the paired static scan
   discriminator: {hidden: 64, layers: 2}
-  autoencoder:                # stage 1 (no SLAM loss, so no SLAM schedule): 1,024 Adam steps on carla64 (issue 11: 128 left a blur)
-    epochs: 16
+  autoencoder:                # stage 1 (no SLAM loss, so no SLAM schedule): 2,048 Adam steps on carla64 (issue 11: 128 left a blur)
+    epochs: 32                # 16 epochs: the L1 still fell 1.6 % an epoch at the end (curves/dslr/*/pretrain)
     batch_size: 8
-    optimiser: {name: adam, lr: 0.002, momentum: 0.0, weight_decay: 0.0, lr_step_epochs: 6, lr_decay: 0.4,
+    optimiser: {name: adam, lr: 0.002, momentum: 0.0, weight_decay: 0.0, lr_step_epochs: 12, lr_decay: 0.4,
                 grad_clip: null}
   pair_discriminator:         # stage 2 (no SLAM loss): 2 epochs left it at chance (accuracy 0.51-0.59)
     epochs: 10
@@ -246,7 +246,7 @@ navigation:                   # KISS-ICP on DSLR's translations of each SLAM run
   runs:
     carla64: ['0', '1', '2', '3']
     ard16: ['3']
-  max_frames: 150             # first frames of each run
+  max_frames: 80              # first frames of each run (150: +3.5 min of the 45-minute budget)
   max_range_m: 80.0
   min_range_m: 2.0
   voxel_size_m: 1.0

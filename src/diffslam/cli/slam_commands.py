@@ -14,7 +14,6 @@ from pathlib import Path
 from typing import Annotated
 
 import numpy as np
-import open3d as o3d
 import torch
 import typer
 from tqdm import tqdm
@@ -60,6 +59,8 @@ def _read_scan(path: Path, voxel: float = 0.0, min_points: int = 6) -> np.ndarra
         if extent / voxel > MAX_VOXELS_PER_AXIS:
             raise ParamsError(f"--voxel {voxel:g} is too small for {path}: its extent of {extent:.3g} m would span "
                               f"more than {MAX_VOXELS_PER_AXIS} voxels")
+        import open3d as o3d  # here, not at the top: every `diffslam` command (each DVC stage) would pay its import
+
         cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
         points = np.asarray(cloud.voxel_down_sample(voxel).points)
     if len(points) < min_points:

@@ -31,13 +31,14 @@ def _stage(epochs: int, optimiser: OptimiserParams | None = None) -> Pretraining
 class DSLRParams(Section):
     """The `dslr` section of params.yaml."""
 
-    datasets: list[str] = Field(default_factory=lambda: ["carla64", "ard16", "kitti"])
+    datasets: list[str] = Field(default_factory=lambda: ["carla64", "ard16"],
+                                 description="sets trained and tested; kitti (tests on 08) is off by default for time")
     seeds: list[int] = Field(default_factory=lambda: [0, 1, 2])
     max_train_frames: int = Field(256, ge=1, description="frames in all, the first ones of each training sequence")
     max_eval_frames: int = Field(16, ge=1, description="first frames of each test run for the Chamfer distance")
     adversarial_weight: float = Field(0.01, ge=0, description="weight of the adversarial BCE beside the L1 to static")
     discriminator: DiscriminatorParams = DiscriminatorParams()
-    autoencoder: PretrainingParams = _stage(16, adam(0.002).model_copy(update={"lr_step_epochs": 6, "lr_decay": 0.4}))
+    autoencoder: PretrainingParams = _stage(32, adam(0.002).model_copy(update={"lr_step_epochs": 12, "lr_decay": 0.4}))
     pair_discriminator: PretrainingParams = _stage(10)
     training: TrainingParams = TrainingParams(epochs=9, warmup_epochs=2, slam_every=2, gamma="auto", batch_size=8,
                                               optimiser=adam().model_copy(update={"lr_step_epochs": 4,
@@ -55,7 +56,7 @@ class NavigationParams(Section):
         default_factory=lambda: {"carla64": ["0", "1", "2", "3"], "ard16": ["3"]},
         description="SLAM runs per dataset",
     )
-    max_frames: int = Field(150, ge=2, description="frames of each run given to KISS-ICP (the first ones)")
+    max_frames: int = Field(80, ge=2, description="frames of each run given to KISS-ICP (the first ones)")
     max_range_m: float = Field(80.0, gt=0)
     min_range_m: float = Field(2.0, ge=0)
     voxel_size_m: float = Field(1.0, gt=0, description="KISS-ICP map voxel; its default is max_range / 100")

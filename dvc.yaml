@@ -833,11 +833,17 @@ stages:
       - reports/overview.html:
           cache: false
   report_ablations:
-    cmd: diffslam report ablations -p results_path=metrics/ablations.csv
+    cmd: >-
+      diffslam report ablations -p results_path=metrics/ablations.csv
+      -p references_path=metrics/references/${ablations.model}.csv -p gamma_dir=metrics/gamma
     deps:
       - notebooks/ablations.ipynb
       - src/diffslam/reports
       - metrics/ablations.csv
+      - metrics/references/${ablations.model}.csv
+      - metrics/gamma/gndnet.json
+      - metrics/gamma/ae.json
+      - metrics/gamma/dslr.json
     outs:
       - reports/ablations.ipynb:
           cache: false

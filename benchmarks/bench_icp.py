@@ -177,7 +177,7 @@ def slam_window_figures(params_path: Path, iterations: int, repeats: int, device
                     config = SlamParams(icp=icp_params.model_copy(update={**update, "backward": backward,
                                                                           "iterations": its}))
                     with torch.no_grad():
-                        ref = odometry(pts, weights, config=config, projection=proj)
+                        ref = odometry(pts, weights, config=config.icp, projection=proj)
                     noisy = pts + 0.02 * torch.randn(pts.shape, generator=torch.Generator().manual_seed(0)).to(device)
 
                     def loss(config=config, ref=ref, noisy=noisy, pts=pts, weights=weights, proj=proj):

@@ -1,0 +1,30 @@
+"""benchmarks/bench_icp.py's SLAM-window figures run end to end (they once passed a SlamParams where odometry
+takes IcpParams): every task, association and backward prints a row."""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+import pytest
+import torch
+
+from diffslam.config import DEFAULT_PARAMS
+
+BENCH = Path(__file__).resolve().parents[2] / "benchmarks" / "bench_icp.py"
+
+
+def _bench():
+    spec = importlib.util.spec_from_file_location("bench_icp", BENCH)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.mark.slow
+def test_slam_window_figures_print_a_row_per_task_variant_and_backward(capsys):
+    _bench().slam_window_figures(Path(DEFAULT_PARAMS), iterations=1, repeats=1, device=torch.device("cpu"))
+    rows = [line for line in capsys.readouterr().out.splitlines()
+            if line.startswith(("| gndnet", "| ae / dslr")) and "| 1 |" in line]
+    assert len(rows) == 2 * 4 * 2  # tasks x variants x backward modes, at the timed iteration count
+    assert all(float(row.split("|")[6]) > 0 for row in rows)  # a forward time was measured

@@ -123,7 +123,7 @@ slam:
     gate: paper
     step_sharpness: 1.0
     nu: 200.0
-    backward: unroll
+    backward: implicit          # unroll (the paper: through every iteration) | implicit (one GN step at the solution)
     association: nearest       # organised scans: nearest (measured better on driving scans) | projective
     normal_neighbours: 20
     window: 1                   # >1: windowed projective search (k x k pixels) instead of the single pixel
@@ -167,6 +167,8 @@ gndnet:
     windows_per_batch: 1
     row_stride: 2             # the SLAM branch's range images: every 2nd beam, every 4th column
     col_stride: 4
+    association: projective   # replaces slam.icp.association for GndNet's branch (on its strided range images)
+    pixel_window: 3           # replaces slam.icp.window: a 3 x 3 pixel search (validation: as accurate as the KD-tree, faster)
   training:                   # the paper: 150 epochs, warm-up 15, k 5; GndNet: SGD 0.01, StepLR(15, 0.8)
     epochs: 25                # issue 11: 8 epochs (280 steps) left GndNet worse than a constant elevation
     warmup_epochs: 12         # 3 SLAM epochs (16, 20, 24), then one model-only epoch (no run ends on a SLAM epoch)
@@ -204,10 +206,10 @@ dslr:
   max_eval_frames: 16         # first frames of each test run for the Chamfer distance
   adversarial_weight: 0.01    # weight of the adversarial BCE beside the L1 to the paired static scan
   discriminator: {hidden: 64, layers: 2}
-  autoencoder:                # stage 1 (no SLAM loss, so no SLAM schedule): 2,048 Adam steps on carla64 (issue 11: 128 left a blur)
-    epochs: 32                # 16 epochs: the L1 still fell 1.6 % an epoch at the end (curves/dslr/*/pretrain)
+  autoencoder:                # stage 1 (no SLAM loss, so no SLAM schedule): 3,072 Adam steps on carla64 (issue 11: 128 left a blur)
+    epochs: 48                # 16 and 32 epochs: the L1 still fell 1.6 and 0.7 % an epoch at the end (curves/dslr/*/pretrain)
     batch_size: 8
-    optimiser: {name: adam, lr: 0.002, momentum: 0.0, weight_decay: 0.0, lr_step_epochs: 12, lr_decay: 0.4,
+    optimiser: {name: adam, lr: 0.002, momentum: 0.0, weight_decay: 0.0, lr_step_epochs: 16, lr_decay: 0.4,
                 grad_clip: null}
   pair_discriminator:         # stage 2 (no SLAM loss): 2 epochs left it at chance (accuracy 0.51-0.59)
     epochs: 10

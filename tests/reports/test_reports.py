@@ -44,7 +44,11 @@ def test_paired_interval_matches_t_formula():
     assert diff["outcome"] == "holds"
     assert math.isclose(diff["sd_diff"], d.std(ddof=1))
     assert math.isclose(diff["mde"], minimum_detectable_difference(d.std(ddof=1), 4))
-    assert diff["detectable"] == (abs(diff["paper_diff"]) >= diff["mde"])
+    relative = ((4.15 - 4.24) / 4.24 + (14.55 - 16.24) / 16.24) / 2
+    assert math.isclose(diff["paper_relative"], relative)
+    assert math.isclose(diff["paper_at_our_scale"], relative * np.mean(base))
+    assert diff["detectable"] == (abs(diff["paper_at_our_scale"]) >= diff["mde"])
+    assert diff["detectable_absolute"] == (abs(diff["paper_diff"]) >= diff["mde"])
 
 
 def test_minimum_detectable_difference_known_values():
@@ -69,18 +73,26 @@ def test_minimum_detectable_difference_has_80_percent_power_by_simulation(n):
 
 
 def test_verdict_says_when_the_design_cannot_detect_the_papers_effect():
-    """Table 1's claimed MSE change is 0.72 - 0.76 = -0.04: undetectable with a spread of 0.05 over 3 pairs,
-    detectable with a spread of 0.005."""
-    def rows(spread):
+    """Table 1's claimed MSE change is 0.72 - 0.76 = -0.04, -5.3 %: on our baseline of 0.12 that is -0.0063.
+    With a spread of 0.05 over 3 pairs neither reading is detectable; with 0.005 the absolute one is (MDE
+    0.016 < 0.04) but not the relative one; with 0.0005 both are (MDE 0.0016)."""
+    def differences(spread):
         slam = [0.10 - spread, 0.10, 0.10 + spread]
         out = [("table1", "semantickitti", "test", "mse", "slam", s, v) for s, v in enumerate(slam)]
-        return out + [("table1", "semantickitti", "test", "mse", "baseline", s, 0.12) for s in range(3)]
+        return paired_differences(_records(out + [("table1", "semantickitti", "test", "mse", "baseline", s, 0.12)
+                                                  for s in range(3)]))
 
-    wide = paired_differences(_records(rows(0.05))).iloc[0]
+    wide = differences(0.05).iloc[0]
     assert math.isclose(wide["paper_diff"], 0.72 - 0.76) and not wide["detectable"]
-    assert "cannot detect an effect of the paper's size" in verdict(paired_differences(_records(rows(0.05))), "table1")
-    narrow = verdict(paired_differences(_records(rows(0.005))), "table1")
-    assert "an effect of the paper's size is detectable" in narrow and "smallest difference these 3 pairs" in narrow
+    assert math.isclose(wide["paper_at_our_scale"], (0.72 - 0.76) / 0.76 * 0.12)
+    assert not wide["detectable_absolute"]
+    assert "cannot detect an effect of the paper's relative size" in verdict(differences(0.05), "table1")
+    middle = differences(0.005)
+    assert middle.iloc[0]["detectable_absolute"] and not middle.iloc[0]["detectable"]
+    assert "cannot detect an effect of the paper's relative size" in verdict(middle, "table1")
+    narrow = verdict(differences(0.0005), "table1")
+    assert "an effect of the paper's relative size is detectable" in narrow
+    assert "smallest difference these 3 pairs" in narrow and "its relative change -5.3 % of our baseline" in narrow
 
 
 def test_unpaired_records_are_left_out():

@@ -1,23 +1,55 @@
 """The `diffslam` command line. Each concern's commands live in their own module under `diffslam.cli`.
 
-`main` runs the app and turns the package's input errors (`DiffslamError`) into a one-line message on
-stderr and exit status 2, so that a bad file or parameter never shows a traceback.
+`main` imports only the command module of the command it runs: the others import torch, the models and
+pandas, seconds that were most of the start-up of a light pipeline stage such as `diffslam headline`.
+`app`, the application with every module's commands, imports them all when named (`from diffslam.cli
+import app`, as the tests do).
+
+`main` also turns the package's input errors (`DiffslamError`) into a one-line message on stderr and exit
+status 2, so that a bad file or parameter never shows a traceback.
 """
 
+from __future__ import annotations
+
+import importlib
 import sys
 
-from diffslam.cli import (  # noqa: F401  (each module registers its commands)
-    data_commands,
-    experiment_commands,
-    report_commands,
-    slam_commands,
-)
-from diffslam.cli.app import app
+import typer
+
+from diffslam.cli import application
 from diffslam.errors import DiffslamError
+
+COMMANDS = {
+    "data_commands": ("prepare", "dataset-stats"),
+    "experiment_commands": ("train", "evaluate", "table", "figures"),
+    "report_commands": ("check-params", "profile", "ablate", "report", "readme-results", "headline",
+                        "trajectory-plots"),
+    "slam_commands": ("register", "odometry", "traj-metrics", "chamfer"),
+}
+"""Command module -> the top-level commands and command groups it registers. A command none of them names
+(`--help`, a typo) loads every module, in this order, that of `diffslam --help`."""
+
+
+def load_commands(command: str | None = None) -> typer.Typer:
+    """The application with the module of top-level `command` imported (so its commands registered); with
+    every module when `command` is None or no known command (help, typer's error naming the choices)."""
+    modules = [module for module, names in COMMANDS.items() if command in names] or list(COMMANDS)
+    for module in modules:
+        importlib.import_module(f"diffslam.cli.{module}")
+    return application.app
+
+
+def __getattr__(name: str) -> typer.Typer:
+    """`app`: the whole application, every command module loaded (module attributes looked up lazily, PEP 562)."""
+    if name == "app":
+        return load_commands()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def main() -> None:
-    """Console entry point."""
+    """Console entry point: `sys.argv`'s first word, when not an option, picks the command module to load."""
+    first = sys.argv[1] if len(sys.argv) > 1 and not sys.argv[1].startswith("-") else None
+    app = load_commands(first)
     try:
         app()
     except DiffslamError as err:
@@ -25,4 +57,4 @@ def main() -> None:
         sys.exit(2)
 
 
-__all__ = ["app", "main"]
+__all__ = ["COMMANDS", "app", "load_commands", "main"]

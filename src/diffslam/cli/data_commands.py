@@ -9,11 +9,10 @@ from typing import Annotated
 import typer
 
 from diffslam.atomic import write_json
-from diffslam.cli.app import app
+from diffslam.cli.application import app
 from diffslam.config import DEFAULT_PARAMS, load_params
 from diffslam.config.data import SET_NAMES
 from diffslam.data.benchmark import open_set
-from diffslam.data.prepare import prepare
 from diffslam.data.stats import set_figures, summarise
 from diffslam.errors import ParamsError
 
@@ -54,6 +53,8 @@ def prepare_command(
     stats_out: Annotated[Path, typer.Option(help="where to write the realism figures")] = Path("metrics/dataset.json"),
 ) -> None:
     """Build the benchmark of params `data` (simulated, or imported from real data) under `data.root`."""
+    from diffslam.data.prepare import prepare
+
     logging.basicConfig(level=logging.INFO, format="%(message)s")
     data = load_params(params).data
     chosen = _check_sets(sets)

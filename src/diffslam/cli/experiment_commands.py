@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import typer
 
-from diffslam.cli.app import app
+from diffslam.cli.application import app
 from diffslam.experiments import catalogue  # noqa: F401  (registers the built-in experiments)
 from diffslam.experiments.common.registry import Experiment, registered
 from diffslam.train.launch import prepare_training

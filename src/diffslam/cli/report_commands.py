@@ -5,7 +5,7 @@ from typing import Annotated
 
 import typer
 
-from diffslam.cli.app import app
+from diffslam.cli.application import app
 from diffslam.config import DEFAULT_PARAMS, load_params
 from diffslam.config.profiles import (
     PROFILES_DIR,

@@ -19,7 +19,7 @@ import typer
 from tqdm import tqdm
 
 from diffslam.atomic import atomic_path
-from diffslam.cli.app import app
+from diffslam.cli.application import app
 from diffslam.config import DEFAULT_PARAMS, load_params
 from diffslam.config.slam import SlamParams
 from diffslam.data.scan_io import FORMATS, read_scan

@@ -35,9 +35,13 @@ class IcpParams(Section):
     step_sharpness: float = Field(1.0, gt=0, description="s of the step gate, 1/m^2 (gradSLAM's B2)")
     nu: float = Field(200.0, gt=0, description="gradSLAM's exponent of the 'paper' step gate")
     backward: Literal["unroll", "implicit"] = Field(
-        "unroll",
-        description="'unroll': backpropagate through every iteration (the paper); 'implicit': iterate "
-        "without gradient, then one differentiable Gauss-Newton step at the solution",
+        "implicit",
+        description="'unroll': backpropagate through every iteration (the paper, gradSLAM); 'implicit': "
+        "iterate without gradient, then one differentiable Gauss-Newton step at the solution (the implicit "
+        "function theorem's Jacobian; memory flat in the iterations). Default 'implicit': on the trained "
+        "baselines' own SLAM batches (benchmarks/bench_slam_backward.py, 8 batches each) the two gradients "
+        "agree (median cosine 0.989 GndNet, 0.989 AE_lidar, 0.999 DSLR; median norm ratio 1.00-1.04) and "
+        "implicit costs 0.64-0.72 x unroll's forward + backward. The forward soft-LM iterations are the same",
     )
     association: Literal["nearest", "projective"] = Field(
         "nearest",

@@ -11,9 +11,11 @@ smallest true mean difference that a two-sided paired t-test at 5% finds with 80
 of pairs and the observed standard deviation of the paired differences. It is exact for the t-test: the
 noncentral t distribution (df n - 1, noncentrality delta sqrt(n) / sd), both rejection tails, solved for
 delta; not the normal approximation (z_0.975 + z_0.8) sd / sqrt(n), which understates it at few pairs
-(n = 3: 5.65 sd / sqrt(n) exact against 2.80; n = 10: 3.15). The verdict says when the paper's claimed difference
+(n = 3: 5.65 sd / sqrt(n) exact against 2.80; n = 10: 3.15). The verdict says when the paper's claimed effect
 is smaller than the MDE: the design cannot detect an effect of the paper's size, so "not established"
-there is no evidence against the paper.
+there is no evidence against the paper. The paper's effect is read relatively, (slam - baseline) / |baseline|
+applied to our baseline's mean, since our metrics live on another scale (a synthetic benchmark, smaller models);
+its absolute difference is shown beside it.
 """
 
 from __future__ import annotations
@@ -79,13 +81,16 @@ def paired_differences(records: pd.DataFrame, confidence: float = 0.95) -> pd.Da
     Columns: table, dataset, metric, n_pairs, runs (the runs paired over, comma-separated), mean_diff, ci_low,
     ci_high (NaN below two pairs), sd_diff (standard deviation of the paired differences), mde (the minimum
     detectable difference at n_pairs, 80% power, 5% two-sided, from sd_diff), paper_diff (the paper's
-    slam - baseline, averaged over the same runs; NaN where the paper has none), detectable (whether
-    |paper_diff| >= mde; None where either is NaN), lower_is_better (None for metrics without a direction),
-    outcome.
+    slam - baseline, averaged over the same runs; NaN where the paper has none), paper_relative (the paper's
+    (slam - baseline) / |baseline| over the same runs), paper_at_our_scale (paper_relative times the mean of our
+    paired baseline values: the paper's effect on our metric's scale), detectable (whether |paper_at_our_scale|
+    >= mde: our benchmark and models are not the paper's, so its relative change is what carries over),
+    detectable_absolute (whether |paper_diff| >= mde), each None where a term is NaN, lower_is_better (None for
+    metrics without a direction), outcome.
     """
     slam = records[records["variant"] == "slam"].set_index(PAIR_KEY)["value"]
     base = records[records["variant"] == "baseline"].set_index(PAIR_KEY)["value"]
-    diffs = (slam - base).dropna().rename("diff").reset_index()
+    diffs = pd.concat([(slam - base).rename("diff"), base.rename("base")], axis=1).dropna().reset_index()
     rows = []
     for (table, dataset, metric), group in diffs.groupby(GROUP_KEY, sort=False):
         d = group["diff"].to_numpy(dtype=float)
@@ -100,24 +105,36 @@ def paired_differences(records: pd.DataFrame, confidence: float = 0.95) -> pd.Da
         runs = sorted(group["run"].astype(str).unique())
         lower = LOWER_IS_BETTER.get(metric)
         mde = minimum_detectable_difference(sd, n)
-        paper = _paper_diff(table, dataset, metric, runs)
-        detectable = None if math.isnan(mde) or math.isnan(paper) else bool(abs(paper) >= mde)
+        paper, relative = _paper_diff(table, dataset, metric, runs)
+        at_our_scale = relative * float(group["base"].mean())
         rows.append({"table": table, "dataset": dataset, "metric": metric, "n_pairs": n, "runs": ",".join(runs),
                      "mean_diff": mean, "ci_low": low, "ci_high": high, "sd_diff": sd, "mde": mde,
-                     "paper_diff": paper, "detectable": detectable, "lower_is_better": lower,
-                     "outcome": claim_outcome(low, high, lower)})
+                     "paper_diff": paper, "paper_relative": relative, "paper_at_our_scale": at_our_scale,
+                     "detectable": _at_least(at_our_scale, mde), "detectable_absolute": _at_least(paper, mde),
+                     "lower_is_better": lower, "outcome": claim_outcome(low, high, lower)})
     columns = ["table", "dataset", "metric", "n_pairs", "runs", "mean_diff", "ci_low", "ci_high", "sd_diff", "mde",
-               "paper_diff", "detectable", "lower_is_better", "outcome"]
+               "paper_diff", "paper_relative", "paper_at_our_scale", "detectable", "detectable_absolute",
+               "lower_is_better", "outcome"]
     return pd.DataFrame(rows, columns=columns)
 
 
-def _paper_diff(table: str, dataset: str, metric: str, runs: list[str]) -> float:
-    diffs = []
+def _paper_diff(table: str, dataset: str, metric: str, runs: list[str]) -> tuple[float, float]:
+    """The paper's slam - baseline and its relative change (slam - baseline) / |baseline|, each averaged over
+    `runs` (NaN where the paper has no pair; the relative change also where its baseline is 0)."""
+    diffs, relative = [], []
     for run in runs:
         s, b = (paper_value(table, dataset, run, metric, v) for v in ("slam", "baseline"))
         if s is not None and b is not None:
             diffs.append(s - b)
-    return sum(diffs) / len(diffs) if diffs else math.nan
+            if b != 0:
+                relative.append((s - b) / abs(b))
+    return (sum(diffs) / len(diffs) if diffs else math.nan,
+            sum(relative) / len(relative) if relative else math.nan)
+
+
+def _at_least(effect: float, mde: float) -> bool | None:
+    """|effect| >= mde, None where either is NaN."""
+    return None if math.isnan(mde) or math.isnan(effect) else bool(abs(effect) >= mde)
 
 
 def claim_outcome(ci_low: float, ci_high: float, lower_is_better: bool | None) -> str:
@@ -158,9 +175,14 @@ def _power_note(row: pd.Series) -> str:
     if paper is None or math.isnan(paper):
         return note + ", and the paper reports no difference to compare"
     note += f", the paper's claimed difference is {paper:.4g}"
-    if abs(paper) < mde:
-        return note + ": this design cannot detect an effect of the paper's size"
-    return note + ": an effect of the paper's size is detectable"
+    relative, scaled = row.get("paper_relative", math.nan), row.get("paper_at_our_scale", math.nan)
+    if relative is None or math.isnan(relative) or scaled is None or math.isnan(scaled):
+        return note + (": this design cannot detect an effect of the paper's size" if abs(paper) < mde
+                       else ": an effect of the paper's size is detectable")
+    note += f", its relative change {100 * relative:+.1f} % of our baseline is {scaled:.4g}"
+    if abs(scaled) < mde:
+        return note + ": this design cannot detect an effect of the paper's relative size"
+    return note + ": an effect of the paper's relative size is detectable"
 
 
 def verdict(differences: pd.DataFrame, table: str, uninformative: str | None = None) -> str:

@@ -8,6 +8,8 @@ every path they read reaches them as a papermill parameter, so that dvc.yaml nam
 
 from __future__ import annotations
 
+import importlib
+import sys
 from pathlib import Path
 
 from diffslam.errors import ParamsError
@@ -41,9 +43,24 @@ def parse_parameters(pairs: list[str]) -> dict[str, object]:
     return values
 
 
+def _import_jsonschema() -> None:
+    """Import jsonschema (nbformat's notebook validator) without `rfc3987_syntax`, its optional checker of the
+    'iri' string format, which compiles some 35 Earley grammars at import: 1.3 s of each report stage's
+    start (python-jsonschema/jsonschema#1428). The notebook schema checks no 'iri' string, and jsonschema
+    skips that checker when the module is missing; the block is lifted afterwards."""
+    if "jsonschema" in sys.modules or "rfc3987_syntax" in sys.modules:
+        return
+    sys.modules["rfc3987_syntax"] = None
+    try:
+        importlib.import_module("jsonschema")
+    finally:
+        del sys.modules["rfc3987_syntax"]
+
+
 def render_report(name: str, parameters: dict[str, object], notebooks: Path = NOTEBOOKS,
                   out_dir: Path = REPORTS) -> tuple[Path, Path]:
     """Execute the notebook `name` with `parameters` and export it; returns the (notebook, HTML) paths."""
+    _import_jsonschema()
     import nbformat
     import papermill
     from nbconvert import HTMLExporter

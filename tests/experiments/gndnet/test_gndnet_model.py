@@ -8,13 +8,20 @@ import numpy as np
 import pytest
 import torch
 
+from diffslam.config.slam import IcpParams, SlamParams
 from diffslam.data.frame import GROUND, STATIC, UNLABELLED
 from diffslam.data.grid import GridSpec
 from diffslam.errors import DataError, ParamsError
-from diffslam.experiments.gndnet.config import GndNetGridParams, GndNetModelParams, GndNetParams, GndNetSelectionParams
+from diffslam.experiments.gndnet.config import (
+    GndNetGridParams,
+    GndNetModelParams,
+    GndNetParams,
+    GndNetSelectionParams,
+    GndNetSlamParams,
+)
 from diffslam.experiments.gndnet.evaluation import evaluate_frames, frame_metrics, summarise
 from diffslam.experiments.gndnet.frames import crop_elevation, make_frame
-from diffslam.experiments.gndnet.task import elevation_loss, nonground_weights
+from diffslam.experiments.gndnet.task import elevation_loss, gndnet_slam_params, nonground_weights
 from diffslam.models.gndnet import GndNet
 from diffslam.models.pillars import PillarFeatureNet, encode_scans, pillar_features, point_cells
 
@@ -87,6 +94,15 @@ def _frame(labels):
                        [-1.5, -1.5, -1.0, 0]], np.float32)
     elevation = np.full((4, 4), -1.0, np.float32)
     return make_frame(points, labels, elevation, grid, None, "test/0")
+
+
+def test_gndnet_slam_params_take_the_branch_s_association_and_keep_the_rest():
+    slam = SlamParams(icp=IcpParams(association="nearest", window=1, iterations=7))
+    resolved = gndnet_slam_params(slam, GndNetSlamParams(association="projective", pixel_window=5))
+    assert (resolved.icp.association, resolved.icp.window, resolved.icp.iterations) == ("projective", 5, 7)
+    assert resolved.loss == slam.loss and slam.icp.association == "nearest"  # the section itself unchanged
+    with pytest.raises(ValueError, match="pixel_window must be odd"):
+        GndNetSlamParams(pixel_window=4)
 
 
 def test_frame_metrics_count_ground_points_and_cells():

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from diffslam.cli import main
+from diffslam.experiments import catalogue  # noqa: F401  (registers the built-in experiments)
 from diffslam.experiments.common.registry import get_experiment
 from diffslam.experiments.slam_branch.check import HEADING_TARGET_DEG, LENGTH_TARGET
 
@@ -65,6 +66,7 @@ def test_the_json_holds_each_model_s_trajectories_errors_medians_and_verdicts(ti
             assert entry["met"][kind] == {"length": median["length"] <= LENGTH_TARGET,
                                           "heading": median["heading_deg"] <= HEADING_TARGET_DEG}
     assert result["models"]["ae"]["icp"]["association"] == "projective"  # range_images.slam's association
-    assert result["models"]["gndnet"]["icp"]["association"] == "nearest"  # slam.icp, from its run folder
+    gndnet_icp = result["models"]["gndnet"]["icp"]  # slam.icp from its run folder, with gndnet.slam's association
+    assert (gndnet_icp["association"], gndnet_icp["window"]) == ("projective", 3)
     assert {e["icp"]["iterations"] for e in result["models"].values()} == {3}
     assert result["models"]["gndnet"]["dataset"] == "kitti" and result["models"]["dslr"]["dataset"] == "carla64"

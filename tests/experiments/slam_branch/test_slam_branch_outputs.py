@@ -50,6 +50,8 @@ def test_gndnet_record_keeps_every_scan_and_the_run_s_own_icp_parameters(tiny_ru
     record = gndnet_record(other, tiny_runs.runs["gndnet"], 5)  # 5 scans: not whole windows of 3
     meta = load_model_state(tiny_runs.runs["gndnet"], torch.device("cpu"))[1]
     assert record.icp.model_dump() == meta["slam"]["icp"] and record.icp.iterations == 3
+    branch = params.gndnet.slam  # the run's icp is resolved with GndNet's own association
+    assert (record.icp.association, record.icp.window) == (branch.association, branch.pixel_window)
     assert (record.dataset, record.sequence, record.frame_step) == ("kitti", "01", 1)
     assert record.points.shape == (5, 12, 24, 3) and record.weights.shape == (5, 12, 24)
     assert record.projection.height == 12 and record.projection.width == 24

@@ -38,7 +38,7 @@ class DSLRParams(Section):
     max_eval_frames: int = Field(16, ge=1, description="first frames of each test run for the Chamfer distance")
     adversarial_weight: float = Field(0.01, ge=0, description="weight of the adversarial BCE beside the L1 to static")
     discriminator: DiscriminatorParams = DiscriminatorParams()
-    autoencoder: PretrainingParams = _stage(32, adam(0.002).model_copy(update={"lr_step_epochs": 12, "lr_decay": 0.4}))
+    autoencoder: PretrainingParams = _stage(48, adam(0.002).model_copy(update={"lr_step_epochs": 16, "lr_decay": 0.4}))
     pair_discriminator: PretrainingParams = _stage(10)
     training: TrainingParams = TrainingParams(epochs=9, warmup_epochs=2, slam_every=2, gamma="auto", batch_size=8,
                                               optimiser=adam().model_copy(update={"lr_step_epochs": 4,

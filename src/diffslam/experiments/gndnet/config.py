@@ -67,13 +67,29 @@ class GndNetSlamParams(Section):
     """Windows of contiguous training scans for the SLAM loss (contiguous after taking every `frame_step`-th).
 
     The SLAM branch's range images keep every `row_stride`-th beam and `col_stride`-th column (1, 1: the
-    full scan), which bounds the odometry's cost per window.
+    full scan), which bounds the odometry's cost per window. `association` and `pixel_window` replace
+    `slam.icp.association` and `slam.icp.window` when the task is built (`gndnet_slam_params`).
     """
 
     window: int = Field(4, ge=2)
     windows_per_batch: int = Field(1, ge=1)
     row_stride: int = Field(2, ge=1)
     col_stride: int = Field(4, ge=1)
+    association: Literal["projective", "nearest"] = Field(
+        "projective", description="ICP correspondences of the SLAM branch: 'projective' (on the strided range "
+        "images, over a pixel_window x pixel_window search) or KD-tree 'nearest'. Default projective, window 3: "
+        "on the validation sequence 10 (16 SLAM scans, the trained baseline seed 0) it lands a median step-length "
+        "error of 2.2 % on the model's scans and 1.6 % on the targets (KD-tree: 2.1 %, 4.2 %), heading "
+        "0.10 / 0.08 deg (0.08 / 0.07), in 0.41 s against the KD-tree's 0.57 s; the single pixel (window 1): 7.1 %, "
+        "5.8 % (benchmarks/bench_slam_branch_choices.py)")
+    pixel_window: int = Field(3, ge=1, description="k of the projective k x k pixel search (odd)")
+
+    @field_validator("pixel_window")
+    @classmethod
+    def _odd(cls, value: int) -> int:
+        if value % 2 == 0:
+            raise PydanticCustomError("even_window", "pixel_window must be odd (a window centred on a pixel)")
+        return value
 
 
 def _default_training() -> TrainingParams:

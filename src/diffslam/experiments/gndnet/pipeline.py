@@ -115,7 +115,7 @@ def train_gndnet(params: Params, variant: str, seed: int, out_dir: str | Path, *
     seed_everything(seed)
     task, bset = build_task(params, resolve_device(params.runtime))
     meta = {"model": "gndnet", "variant": variant, "gndnet": params.gndnet.model_dump(),
-            "slam": params.slam.model_dump(),
+            "slam": task.slam_params.model_dump(),  # as the branch resolved it (GndNet's own association)
             "data": data_record(bset, "train", gndnet_splits(bset, params.gndnet)["train"]),
             "train_frames": len(task.frames), "gamma": training.gamma}
     if variant == "slam":

@@ -1,6 +1,6 @@
 """A trained baseline run's outputs and targets as scan sequences, exactly as the model's SLAM branch sees them.
 
-For each model, the first frames of the first test sequence of its data set:
+For each model, the first frames of the first test sequence of its data set (or of a named sequence):
   ae      AE_lidar's reconstructions of its `ae.scans` images; targets the same images; weights (both sides):
           the target's returns; the branch's range layout at `range_images.slam.pixel_stride`.
   dslr    DSLR's translations of the dynamic images (a stage-3 run folder); targets the paired static
@@ -9,7 +9,8 @@ For each model, the first frames of the first test sequence of its data set:
           the predicted non-ground weights; targets the same points with the true weights.
 Each comes with the ICP parameters its SLAM branch trains with (`branch_icp`): AE_lidar and DSLR
 `slam.icp` with `range_images.slam.association` (`branch_slam_params`, as their tasks), GndNet the `slam`
-section stored in its run folder (which, like its `gndnet` parameters, travels with the model).
+section stored in its run folder (which, like its `gndnet` parameters, travels with the model) with its
+`gndnet.slam` association (`gndnet_slam_params`, as its task).
 Models run on the CPU (a few frames; no training).
 """
 
@@ -94,35 +95,37 @@ def _range_record(params: Params, model: str, dataset: str, name: str, run: Path
                         range_branch_icp(params))
 
 
-def ae_record(params: Params, run: str | Path, frames: int) -> BranchRecord:
-    """AE_lidar's reconstructions of the first `frames` frames of its data set's first test sequence."""
+def ae_record(params: Params, run: str | Path, frames: int, sequence: str | None = None) -> BranchRecord:
+    """AE_lidar's reconstructions of the first `frames` frames of `sequence` of its data set (None: the first
+    test sequence)."""
     from diffslam.experiments.ae.pipeline import load_autoencoder, reconstruct
 
     model, meta = load_autoencoder(run, torch.device("cpu"))
     dataset = meta.get("dataset", params.ae.dataset)
-    name = open_set(params.data.root, dataset).split("test")[0]
+    name = sequence or open_set(params.data.root, dataset).split("test")[0]
     (dynamic, static, poses), layout = _range_sequence(params, dataset, name, frames, meta["scale_m"])
     images = dynamic if params.ae.scans == "dynamic" else static
     return _range_record(params, "ae", dataset, name, Path(run), reconstruct(model, images), images, poses, layout)
 
 
-def dslr_record(params: Params, run: str | Path, frames: int) -> BranchRecord:
-    """DSLR's translations (dynamic -> static) of the first `frames` frames of the first test sequence of the
-    data set the stage-3 run folder `run` was trained on."""
+def dslr_record(params: Params, run: str | Path, frames: int, sequence: str | None = None) -> BranchRecord:
+    """DSLR's translations (dynamic -> static) of the first `frames` frames of `sequence` (None: the first test
+    sequence) of the data set the stage-3 run folder `run` was trained on."""
     from diffslam.experiments.dslr.pipeline import dslr_splits, load_translator
 
     model, meta = load_translator(run, torch.device("cpu"))
     dataset = meta["dataset"]
-    name = dslr_splits(open_set(params.data.root, dataset), dataset)[1][0]
+    name = sequence or dslr_splits(open_set(params.data.root, dataset), dataset)[1][0]
     (dynamic, static, poses), layout = _range_sequence(params, dataset, name, frames, meta["scale_m"])
     with torch.no_grad():
         pred = torch.cat([model.translate(chunk) for chunk in dynamic.split(16)])
     return _range_record(params, "dslr", dataset, name, Path(run), pred, static, poses, layout)
 
 
-def gndnet_record(params: Params, run: str | Path, frames: int) -> BranchRecord:
-    """GndNet's SLAM scans (the first `frames` of every `frame_step`-th scan) of the first test sequence:
-    predicted and true non-ground weights on the same points, with the run's own gndnet and slam parameters."""
+def gndnet_record(params: Params, run: str | Path, frames: int, sequence: str | None = None) -> BranchRecord:
+    """GndNet's SLAM scans (the first `frames` of every `frame_step`-th scan) of `sequence` (None: the first
+    test sequence): predicted and true non-ground weights on the same points, with the run's own gndnet and
+    slam parameters."""
     from diffslam.experiments.gndnet.pipeline import load_frames, load_gndnet, open_gndnet_set
     from diffslam.experiments.gndnet.task import GndNetTask
 
@@ -130,7 +133,7 @@ def gndnet_record(params: Params, run: str | Path, frames: int) -> BranchRecord:
     model, gndnet, meta = load_gndnet(run, device)
     slam = SlamParams.model_validate(meta["slam"]) if "slam" in meta else params.slam
     bset = open_gndnet_set(params)
-    name = bset.split("test")[0]
+    name = sequence or bset.split("test")[0]
     step = gndnet.frame_step
     loaded, _ = load_frames(bset, [name], gndnet, step, device)
     count = min(len(loaded), frames)
@@ -153,15 +156,17 @@ def gndnet_record(params: Params, run: str | Path, frames: int) -> BranchRecord:
         return x.flatten(0, 1).numpy()
 
     return BranchRecord("gndnet", bset.name, name, str(run), flat(scans), flat(scans), flat(w_pred), flat(w_true),
-                        np.asarray(poses, dtype=np.float64), projection, slam.icp, step)
+                        np.asarray(poses, dtype=np.float64), projection, task.slam_params.icp, step)
 
 
-def model_record(params: Params, model: str, run: str | Path, frames: int) -> BranchRecord:
-    """The record of `model` (one of `MODELS`) from its run folder `run`."""
+def model_record(params: Params, model: str, run: str | Path, frames: int,
+                 sequence: str | None = None) -> BranchRecord:
+    """The record of `model` (one of `MODELS`) from its run folder `run`, on `sequence` (None: its data set's
+    first test sequence; e.g. a validation sequence, to choose the branch's parameters)."""
     if model == "ae":
-        return ae_record(params, run, frames)
+        return ae_record(params, run, frames, sequence)
     if model == "dslr":
-        return dslr_record(params, run, frames)
+        return dslr_record(params, run, frames, sequence)
     if model == "gndnet":
-        return gndnet_record(params, run, frames)
+        return gndnet_record(params, run, frames, sequence)
     raise ParamsError(f"no SLAM-branch outputs for model '{model}' (known: {', '.join(MODELS)})")

@@ -1,4 +1,4 @@
-# smoke: the whole pipeline in at most 3 minutes on a 2-core CPU, to check that every stage runs and every
+# smoke: the whole pipeline in about 4 minutes on a 2-core CPU (from an empty dvc.lock), to check that every stage runs and every
 # table and report is written. One seed, a few frames, 2-3 epochs (the last one model-only): its numbers mean nothing.
 # Apply with `diffslam profile apply smoke`, undo with `diffslam profile apply default`.
 data:

@@ -200,7 +200,7 @@ range_images:                 # shared by AE_lidar and DSLR (the same autoencode
     {window: 3, windows_per_batch: 8, slam_windows_per_batch: 1, max_windows_per_epoch: null, pixel_stride: 1,
      association: projective}
 dslr:
-  datasets: [carla64, ard16]  # add kitti (trains on every sequence but 08, tests on 08, the paper): +4.6 min
+  datasets: [carla64, ard16]  # add kitti (trains on every sequence but 08, tests on 08, the paper): +4.6 min at 32 stage-1 epochs
   seeds: [0, 1, 2]
   max_train_frames: 256       # in all; the first frames of each training sequence (contiguous, for SLAM windows)
   max_eval_frames: 16         # first frames of each test run for the Chamfer distance
@@ -233,16 +233,16 @@ ae:
   seeds: [0, 1, 2]
   max_train_frames: 320       # every frame of the 8 training blocks (40 each)
   max_eval_frames: 16
-  training:                   # the paper: SLAM every 10th epoch; here 4 SLAM epochs (21, 24, 27, 30), then a model-only one
-    epochs: 31                # ~1,240 Adam steps (issue 11: 480 left it near the mean training image)
-    warmup_epochs: 18
+  training:                   # the paper: SLAM every 10th epoch; here 4 SLAM epochs (52, 55, 58, 61), then a model-only one
+    epochs: 62                # ~2,480 Adam steps; 31 epochs: training L1 0.0138 and still falling 1 %/epoch, validation
+    warmup_epochs: 49         # Chamfer (run 08, seed 0) 8.44; 62 epochs: L1 0.0100, 7.38 (mean scan 21.91)
     slam_every: 3
     gamma: auto               # chosen on the validation block (metrics/gamma/ae.json); a number overrides
     gamma_grid: [0.0001, 0.001, 0.01, 1.0]   # tried by the gamma-selection stage when gamma is auto
     slam_gradient: cap        # sum (the paper) | cap (|gamma g_slam| <= ratio |g_model|) | balance
     slam_grad_ratio: 1.0
     batch_size: 8
-    optimiser: {name: adam, lr: 0.002, momentum: 0.0, weight_decay: 0.0, lr_step_epochs: 10, lr_decay: 0.4,
+    optimiser: {name: adam, lr: 0.002, momentum: 0.0, weight_decay: 0.0, lr_step_epochs: 20, lr_decay: 0.4,
                 grad_clip: null}
 navigation:                   # KISS-ICP on DSLR's translations of each SLAM run (Table 3)
   runs:

@@ -235,7 +235,8 @@ ae:
   max_eval_frames: 16
   training:                   # the paper: SLAM every 10th epoch; here 4 SLAM epochs (52, 55, 58, 61), then a model-only one
     epochs: 62                # ~2,480 Adam steps; 31 epochs: training L1 0.0138 and still falling 1 %/epoch, validation
-    warmup_epochs: 49         # Chamfer (run 08, seed 0) 8.44; 62 epochs: L1 0.0100, 7.38 (mean scan 21.91)
+    warmup_epochs: 49         # Chamfer (run 08, seed 0) 8.44; 62 epochs: L1 0.0100, 7.38-7.41 (mean scan 21.91);
+                              # 93 epochs 7.49 and base_channels 32 7.77: the validation plateau, so more data is the lever left
     slam_every: 3
     gamma: auto               # chosen on the validation block (metrics/gamma/ae.json); a number overrides
     gamma_grid: [0.0001, 0.001, 0.01, 1.0]   # tried by the gamma-selection stage when gamma is auto

@@ -61,13 +61,14 @@ data:
       height: 1.73
       range_noise_std: 0.02
       dropout: 0.02
-    splits:
-      train: ['00', '01', '02', '03', '04', '05', '06', '07']
+    splits:                   # training: 16 blocks of 20 frames. Validation run 08, AE seeds 0/1: 8 x 40 7.41/7.57,
+                              # 16 x 20 6.82/6.91, 32 x 10 9.36 (seed 0); DSLR seed 0: 11.21 -> 10.86
+      train: ['00', '01', '02', '03', '04', '05', '06', '07', '15', '16', '17', '18', '19', '20', '21', '22']
       val: ['08']
       test: ['09', '10', '11', '12', '13', '14']
       slam: ['0', '1', '2', '3']
     frames:
-      train: 40
+      train: 20
       val: 40
       test: 40
       slam: 300
@@ -114,6 +115,7 @@ data:
 slam:
   icp:
     iterations: 10
+    tolerance: 0.0              # > 0: stop once every pair's step is shorter (m + rad); 0: always `iterations` (the paper)
     max_distance: 1.0
     initial_damping: 1.0e-4
     lambda_min: 0.5
@@ -231,7 +233,7 @@ ae:
   dataset: carla64
   scans: dynamic              # the autoencoder reconstructs (and its SLAM loss compares with) the dynamic scans
   seeds: [0, 1, 2]
-  max_train_frames: 320       # every frame of the 8 training blocks (40 each)
+  max_train_frames: 320       # every frame of the 16 training blocks (20 each)
   max_eval_frames: 16
   training:                   # the paper: SLAM every 10th epoch; here 4 SLAM epochs (52, 55, 58, 61), then a model-only one
     epochs: 62                # ~2,480 Adam steps; 31 epochs: training L1 0.0138 and still falling 1 %/epoch, validation

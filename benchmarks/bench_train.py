@@ -1,6 +1,6 @@
 """Time of a baseline epoch and of a SLAM epoch of a model's training, measured in one run, and their ratio.
 
-    python benchmarks/bench_train.py gndnet [--params params.yaml] [--epochs-each 3] [--cache DIR]
+    python benchmarks/bench_train.py gndnet [--params params.yaml] [--epochs-each 3] [--cache DIR] [--init RUN]
 
 Each model registers a builder `params, device -> (task, TrainingParams)` in `BUILDERS`; the benchmark
 builds the task's reference trajectories (odometry on the targets) as the SLAM training stage does before
@@ -8,6 +8,9 @@ its first epoch, written to / read from `DIR/<model>_references.npz` (default: a
 afresh), and prints the seconds that took; then it trains the same task for `--epochs-each` baseline
 epochs, then as many SLAM epochs (L_model + gamma * L_slam, the first SLAM epoch included), and prints the
 mean seconds of each and the ratio SLAM / baseline (target: at most 2, with the stage-built cache free).
+`--init RUN` starts from a trained run's final weights (e.g. models/ae/carla64/baseline/seed0) instead of
+fresh ones, so that the SLAM epochs register outputs like those of the training's own SLAM epochs, which
+come after the warm-up (an untrained model's outputs take the ICP more iterations to converge).
 """
 
 from __future__ import annotations
@@ -24,7 +27,8 @@ import torch
 
 from diffslam.config import DEFAULT_PARAMS, Params, load_params
 from diffslam.config.training import TrainingParams
-from diffslam.train import TrainTask, build_optimiser, resolve_device, seed_everything, train_epoch
+from diffslam.errors import DataError
+from diffslam.train import TrainTask, build_optimiser, load_model_state, resolve_device, seed_everything, train_epoch
 
 
 def _gndnet(params: Params, device: torch.device) -> tuple[TrainTask, TrainingParams]:
@@ -50,6 +54,20 @@ BUILDERS: dict[str, Callable[[Params, torch.device], tuple[TrainTask, TrainingPa
     "gndnet": _gndnet, "ae": _ae, "dslr": _dslr}
 
 
+def load_weights(task: TrainTask, model: str, run: Path, device: torch.device) -> None:
+    """Start `task` from a trained run folder: its `model.pt`, or for DSLR the whole stage-3 model (`dslr.pt`:
+    its frozen autoencoder and discriminator too, not only the trained dynamic encoder)."""
+    try:
+        if model == "dslr":
+            from diffslam.experiments.dslr.pipeline import load_translator
+
+            task.dslr.load_state_dict(load_translator(run, device)[0].state_dict())
+        else:
+            task.model.load_state_dict(load_model_state(run, device)[0])
+    except RuntimeError as err:
+        raise DataError(f"{run}: not a trained {model} run of these params ({str(err).splitlines()[0]})") from None
+
+
 def time_epochs(task: TrainTask, training: TrainingParams, epochs_each: int) -> dict[str, list[float]]:
     """Seconds of each of `epochs_each` baseline epochs, then of as many SLAM epochs, on one optimiser."""
     optimiser, _ = build_optimiser(task.model.parameters(), training.optimiser)
@@ -71,11 +89,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--cache", type=Path, default=None, help="folder of the reference cache (default: temporary)")
     parser.add_argument("--gamma", type=float, default=1.0,
                         help="the SLAM epochs' weight where the params say `gamma: auto` (it does not change the cost)")
+    parser.add_argument("--init", type=Path, default=None, help="a trained run folder whose model.pt to start from")
     args = parser.parse_args(argv)
     params = load_params(args.params)
     device = resolve_device(params.runtime)
     seed_everything(0)
     task, training = BUILDERS[args.model](params, device)
+    if args.init is not None:
+        load_weights(task, args.model, args.init, device)
     if isinstance(training.gamma, str):
         training = training.model_copy(update={"gamma": args.gamma})
     with tempfile.TemporaryDirectory() as tmp:
@@ -85,7 +106,7 @@ def main(argv: list[str] | None = None) -> int:
     times = time_epochs(task, training, args.epochs_each)
     base, slam = statistics.mean(times["baseline"]), statistics.mean(times["slam"])
     print(f"model {args.model}  device {device}  torch threads {torch.get_num_threads()}  "
-          f"epochs each {args.epochs_each}")
+          f"epochs each {args.epochs_each}  weights {args.init or 'fresh'}")
     print(f"reference cache  {built:8.2f} s   (the SLAM stage's, before its first epoch: not timed below)")
     each = {k: " ".join(f"{t:.2f}" for t in v) for k, v in times.items()}
     print(f"baseline epoch   {base:8.2f} s   (each: {each['baseline']})")

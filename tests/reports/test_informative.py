@@ -141,17 +141,41 @@ def test_checklist_measures_every_target_on_fake_tables():
     assert status["SLAM runs: KISS-ICP on the true static scans ATE <= 1 m on every run"] == "NOT MET"
     assert status["aim: DSLR Chamfer below copy_input (translation beats the copy)"] == "NOT MET (aim)"
     assert status["aim: AE_lidar Chamfer <= 0.2 x mean_scan"] == "NOT MET (aim)"
+    navigation = ("aim: KISS-ICP on the baseline DSLR translations within 20% of the true length and ATE <= 3 x "
+                  "dynamic_input, on every tracked run")
+    assert status[navigation] == "not measured (aim)"  # no trajectories folder given
+
+
+def test_checklist_judges_table3_navigation_from_the_trajectories(tmp_path):
+    folder = tmp_path / "carla64" / "1"
+    _write_traj(folder / "ground_truth.txt", _poses(np.arange(11.0)))  # 10 m
+    _write_traj(folder / "baseline_seed0.txt", _poses(np.arange(11.0) * 0.9))  # 9 m
+    _write_traj(folder / "baseline_seed1.txt", _poses(np.arange(11.0) * 0.3))  # 3 m: stood nearly still
+    rows = [("table3", "carla64", "1", "ate", "dynamic_input", 0, 0.2),
+            ("table3", "carla64", "1", "ate", "true_static", 0, 0.1),
+            ("table3", "carla64", "1", "ate", "baseline", 0, 0.5)]
+    target = "aim: KISS-ICP on the baseline DSLR translations"
+
+    def line(records):
+        frame = checklist_frame(checklist(aggregate_seeds(records), records, tmp_path))
+        return frame[frame["target"].str.startswith(target)].iloc[0]
+
+    good = line(_records(rows))
+    assert good["status"] == "met (aim)" and "carla64 run 1: length 0.90 x, ATE 0.5 / 0.6 m" in good["measured"]
+    short = line(_records(rows + [("table3", "carla64", "1", "ate", "baseline", 1, 0.5)]))
+    assert short["status"] == "NOT MET (aim)" and "length 0.30 x" in short["measured"]
 
 
 def test_checklist_reads_the_files_and_names_targets_it_cannot_measure(outputs, tmp_path):
-    frame = checklist_from_files(outputs / "tables", outputs / "metrics" / "records")
-    assert len(frame) == 11 and "not measured" not in " ".join(frame["status"])
+    frame = checklist_from_files(outputs / "tables", outputs / "metrics" / "records",
+                                 outputs / "metrics" / "trajectories")
+    assert len(frame) == 12 and "not measured" not in " ".join(frame["status"])
     assert frame.loc[frame["target"] == "GndNet: MSE below ransac_plane", "status"].item() == "met"
     rows = [("table2", "carla64", "avg_9_14", "chamfer", "baseline", s, 1.0) for s in range(2)]
     write_results(_records(rows), tmp_path / "tables" / "table2_dslr_chamfer.csv",
                   tmp_path / "records" / "table2_dslr_chamfer.csv")
     bare = checklist_from_files(tmp_path / "tables", tmp_path / "records")
-    assert len(bare) == 11 and set(bare["status"]) == {"not measured", "not measured (aim)"}
+    assert len(bare) == 12 and set(bare["status"]) == {"not measured", "not measured (aim)"}
 
 
 def test_table_reports_state_the_reference_comparison(outputs, tmp_path):

@@ -70,6 +70,23 @@ def test_nearest_neighbour_icp_recovers_known_motions_exactly():
     assert (result.error < 1e-12).all()
 
 
+def test_tolerance_stops_early_at_the_same_solution():
+    """With a tolerance the soft LM stops once every pair's step is shorter than it: fewer iterations than
+    the cap, the same converged transform; tolerance 0 always runs the cap (the paper's fixed count)."""
+    cloud = raycast(torch.eye(4, dtype=torch.float64), SphericalProjection.uniform(16, 10.0, -30.0, 128))
+    cloud = cloud.reshape(-1, 3)
+    truths = [_pose(a, t, seed) for seed, (a, t) in enumerate(MOTIONS[:2])]
+    sources = torch.stack([se3.transform_points(se3.inverse(p), cloud) for p in truths])
+    targets = cloud.expand(len(truths), -1, -1)
+    fixed = icp(sources, targets, config=IcpParams(iterations=30, max_distance=3.0))
+    early = icp(sources, targets, config=IcpParams(iterations=30, max_distance=3.0, tolerance=1e-6))
+    assert fixed.iterations == 30 and 1 < early.iterations < 30
+    assert torch.allclose(early.transform, fixed.transform, atol=1e-5)
+    for T, truth in zip(early.transform, truths, strict=True):
+        dt, dr = _errors(T, truth)
+        assert dt < 1e-5 and dr < 1e-4, (dt, dr)
+
+
 def _kitti(index: int, voxel: float) -> np.ndarray:
     o3d = pytest.importorskip("open3d")
     points = np.fromfile(KITTI / f"{index:06d}.bin", dtype=np.float32).reshape(-1, 4)[:, :3]

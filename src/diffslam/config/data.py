@@ -139,9 +139,10 @@ class DataParams(Section):
     roadside: RoadsideParams = RoadsideParams()
     scene: SceneParams = SceneParams()
     ego: EgoParams = EgoParams()
-    carla64: SetParams = SetParams(
-        splits={"train": _names(0, 7), "val": ["08"], "test": _names(9, 14), "slam": ["0", "1", "2", "3"]},
-        frames={"train": 40, "val": 40, "test": 40, "slam": 300},
+    carla64: SetParams = SetParams(  # training: 16 blocks of 20 frames (issue 11: more scenes, same frames)
+        splits={"train": _names(0, 7) + _names(15, 22), "val": ["08"], "test": _names(9, 14),
+                "slam": ["0", "1", "2", "3"]},
+        frames={"train": 20, "val": 40, "test": 40, "slam": 300},
     )
     ard16: SetParams = SetParams(
         sensor=SensorParams(beams=16, fov_up_deg=15.0, fov_down_deg=-15.0, width=1024, max_range=100.0,

@@ -18,7 +18,15 @@ from diffslam.config.base import Section
 class IcpParams(Section):
     """Point-to-plane ICP with soft Levenberg-Marquardt."""
 
-    iterations: int = Field(10, ge=1, description="LM iterations per scan pair")
+    iterations: int = Field(10, ge=1, description="LM iterations per scan pair (at most, with a tolerance)")
+    tolerance: float = Field(
+        0.0, ge=0, description="stop before `iterations` once every pair's last applied step is shorter than "
+        "this (norm of the twist [v, w], metres and radians together); 0: always `iterations` (the paper). "
+        "Default 0: on the trained AE_lidar / DSLR outputs of their own SLAM batches the 10th step is still "
+        "up to 4 cm long (GndNet's converge), so 1e-3 saves no training time there (benchmarks/"
+        "bench_train.py --init), while target scans converge in 3-5 steps (the reference trajectories, the "
+        "slam-branch check: about 20 % faster at 1e-3)",
+    )
     max_distance: float = Field(1.0, gt=0, description="maximum correspondence distance, metres")
     initial_damping: float = Field(1e-4, ge=0, description="LM damping at the first iteration (authors: 1e-4)")
     lambda_min: float = Field(0.5, gt=0, description="damping factor when the look-ahead improves")

@@ -9,7 +9,9 @@ Must hold: AE_lidar Chamfer <= 0.5 x `mean_scan` and below `pooled_code` for eve
 DSLR Chamfer <= 0.5 x `mean_scan` for every seed and dataset (Table 2); GndNet MSE <= 0.5 x
 `constant_elevation` and below `ransac_plane`, IoU at least `ransac_plane`'s, for every seed (Table 1);
 `constant_elevation` MSE >= 0.25 m^2; KISS-ICP on the true static scans ATE <= 1 m on every run (Table 3).
-Aimed for (reported, not required): AE_lidar and DSLR <= 0.2 x `mean_scan`; DSLR against `copy_input`.
+Aimed for (reported, not required): AE_lidar and DSLR <= 0.2 x `mean_scan`; DSLR against `copy_input`; KISS-ICP
+on the baseline DSLR translations within 20 % of the true length with ATE <= 3 x `dynamic_input` on every run
+where it tracks the true static scans (Table 3; needs the navigation stage's trajectories).
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from diffslam.reports.informative import TRACKED_ATE_M
+from diffslam.reports.informative import ATE_FACTOR, LENGTH_TOLERANCE, TRACKED_ATE_M, navigation_checks
 from diffslam.reports.load import load_records, load_table, records_path
 
 
@@ -79,9 +81,11 @@ def _higher_target(records: pd.DataFrame, table: pd.DataFrame, name: str, metric
     return "; ".join(parts), all(met)
 
 
-def checklist(tables: pd.DataFrame, records: pd.DataFrame) -> list[Target]:
+def checklist(tables: pd.DataFrame, records: pd.DataFrame,
+              trajectories_dir: str | Path | None = None) -> list[Target]:
     """Every target of issue 11 sections 3 and 4 with its measured values, from all tables' long forms
-    (concatenated) and all their per-seed records (concatenated)."""
+    (concatenated), all their per-seed records (concatenated) and the navigation stage's KITTI-format
+    trajectories under `trajectories_dir` (None: Table 3's navigation aim is not measured)."""
     out = []
 
     def add(section, target, result, required=True):
@@ -105,6 +109,9 @@ def checklist(tables: pd.DataFrame, records: pd.DataFrame) -> list[Target]:
         _ratio_target(records, tables, "table2", "chamfer", "mean_scan", 0.2, "dataset"), required=False)
     add("3", "aim: DSLR Chamfer below copy_input (translation beats the copy)",
         _ratio_target(records, tables, "table2", "chamfer", "copy_input", None, "dataset"), required=False)
+    add("3", f"aim: KISS-ICP on the baseline DSLR translations within {LENGTH_TOLERANCE:.0%} of the true length "
+        f"and ATE <= {ATE_FACTOR:g} x dynamic_input, on every tracked run",
+        _navigation_target(tables, records, trajectories_dir), required=False)
     add("4", "Ground: constant_elevation MSE >= 0.25 m²", _constant_target(tables))
     add("4", f"SLAM runs: KISS-ICP on the true static scans ATE <= {TRACKED_ATE_M:g} m on every run",
         _static_target(tables))
@@ -116,6 +123,21 @@ def _constant_target(tables: pd.DataFrame) -> tuple[str, bool | None]:
     if not refs:
         return "not measured (no constant_elevation row in table1)", None
     return "; ".join(f"{d}: {v:.4g} m²" for (d, _), v in refs.items()), all(v >= 0.25 for v in refs.values())
+
+
+def _navigation_target(tables: pd.DataFrame, records: pd.DataFrame,
+                       trajectories_dir: str | Path | None) -> tuple[str, bool | None]:
+    """Table 3's rule (`informative.navigation_checks`) per tracked run and baseline seed."""
+    if trajectories_dir is None or records[records["table"] == "table3"].empty:
+        return "not measured (no table3 records or no trajectories folder)", None
+    checks = navigation_checks(tables, records, trajectories_dir)
+    tracked = checks[checks["tracked"]]
+    if tracked.empty:
+        return "not measured (KISS-ICP tracks the true static scans on no run)", None
+    parts = [f"{d} run {r}: " + ", ".join(f"length {c.length_ratio:.2f} x, ATE {c.ate:.3g} / {c.ate_limit:.3g} m"
+                                          for c in group.sort_values("seed").itertuples())
+             for (d, r), group in tracked.groupby(["dataset", "run"], sort=False)]
+    return "per seed: " + "; ".join(parts), bool(tracked["ok"].all())
 
 
 def _static_target(tables: pd.DataFrame) -> tuple[str, bool | None]:
@@ -137,13 +159,15 @@ def checklist_frame(targets: list[Target]) -> pd.DataFrame:
                         columns=["section", "status", "target", "measured"])
 
 
-def checklist_from_files(tables_dir: str | Path = "tables",
-                         records_dir: str | Path = "metrics/records") -> pd.DataFrame:
-    """`checklist_frame` of every table CSV under `tables_dir` and the records beside each (`records_path`)."""
+def checklist_from_files(tables_dir: str | Path = "tables", records_dir: str | Path = "metrics/records",
+                         trajectories_dir: str | Path | None = None) -> pd.DataFrame:
+    """`checklist_frame` of every table CSV under `tables_dir`, the records beside each (`records_path`) and
+    the navigation trajectories under `trajectories_dir` (None: Table 3's aim not measured)."""
     paths = sorted(Path(tables_dir).glob("*.csv"))
     tables = [load_table(p) for p in paths]
     records = [load_records(records_path(p, records_dir)) for p in paths if records_path(p, records_dir).is_file()]
     empty_t = pd.DataFrame(columns=["table", "dataset", "run", "metric", "variant", "mean"])
     empty_r = pd.DataFrame(columns=["table", "dataset", "run", "metric", "variant", "seed", "value"])
     return checklist_frame(checklist(pd.concat(tables, ignore_index=True) if tables else empty_t,
-                                     pd.concat(records, ignore_index=True) if records else empty_r))
+                                     pd.concat(records, ignore_index=True) if records else empty_r,
+                                     trajectories_dir))

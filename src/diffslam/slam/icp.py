@@ -37,7 +37,7 @@ class IcpResult:
     transform: torch.Tensor
     error: torch.Tensor
     correspondences: torch.Tensor
-    iterations: int
+    iterations: int  # soft-LM iterations run: `iterations`, or fewer once converged (`tolerance`)
 
 
 @dataclass
@@ -152,7 +152,7 @@ def _lookahead_error(xi, pieces):
 
 
 def _soft_lm_step(T, damping, src, src_w, target, params: IcpParams):
-    """One soft-LM iteration -> (new T, new damping, r0, count, H)."""
+    """One soft-LM iteration -> (new T, new damping, r0, count, H, the applied step's twist norm (B,))."""
     H, g, r0, count, pieces = _system(T, src, src_w, target, params.max_distance)
     xi = _solve(H, g, damping)
     r1 = _lookahead_error(xi, pieces)
@@ -162,7 +162,8 @@ def _soft_lm_step(T, damping, src, src_w, target, params: IcpParams):
         step = (1 + torch.exp(-params.step_sharpness * diff)) ** (-1.0 / params.nu)
     else:
         step = torch.sigmoid(-params.step_sharpness * diff)
-    return se3.se3_exp(step[:, None] * xi) @ T, damping * lam, r0, count, H
+    applied = step[:, None] * xi
+    return se3.se3_exp(applied) @ T, damping * lam, r0, count, H, applied.detach().norm(dim=-1)
 
 
 def _warn_if_degenerate(count: torch.Tensor, H: torch.Tensor) -> None:
@@ -217,12 +218,16 @@ def icp(
          else init.detach().to(dtype=src.dtype, device=src.device))
     damping = torch.full((B,), params.initial_damping, dtype=src.dtype, device=src.device)
     implicit = params.backward == "implicit"
+    done = 0
     with torch.set_grad_enabled(torch.is_grad_enabled() and not implicit):
-        for _ in range(params.iterations):
-            T, damping, r0, count, H = _soft_lm_step(T, damping, src, src_w, tgt, params)
+        while done < params.iterations:
+            T, damping, r0, count, H, moved = _soft_lm_step(T, damping, src, src_w, tgt, params)
+            done += 1
+            if params.tolerance > 0 and float(moved.max()) < params.tolerance:
+                break
     if implicit:
         T = T.detach()
         H, g, r0, count, _ = _system(T, src, src_w, tgt, params.max_distance)
         T = se3.se3_exp(_solve(H, g, torch.full_like(damping, params.initial_damping))) @ T
     _warn_if_degenerate(count, H)
-    return IcpResult(T, r0, count, params.iterations)
+    return IcpResult(T, r0, count, done)

@@ -10,7 +10,8 @@ epochs, then as many SLAM epochs (L_model + gamma * L_slam, the first SLAM epoch
 mean seconds of each and the ratio SLAM / baseline (target: at most 2, with the stage-built cache free).
 `--init RUN` starts from a trained run's final weights (e.g. models/ae/carla64/baseline/seed0) instead of
 fresh ones, so that the SLAM epochs register outputs like those of the training's own SLAM epochs, which
-come after the warm-up (an untrained model's outputs take the ICP more iterations to converge).
+come after the warm-up: an untrained model's outputs are unlike them (DSLR's frozen, untrained decoder gives
+scans with almost no ICP correspondences, so its fresh-weight SLAM epoch times an ICP with nothing to pair).
 """
 
 from __future__ import annotations
@@ -64,8 +65,10 @@ def load_weights(task: TrainTask, model: str, run: Path, device: torch.device) -
             task.dslr.load_state_dict(load_translator(run, device)[0].state_dict())
         else:
             task.model.load_state_dict(load_model_state(run, device)[0])
-    except RuntimeError as err:
-        raise DataError(f"{run}: not a trained {model} run of these params ({str(err).splitlines()[0]})") from None
+    except RuntimeError as err:  # torch's message: a header line, then the missing / unexpected / misfit keys
+        lines = [line.strip() for line in str(err).splitlines() if line.strip()]
+        detail = (lines[1] if len(lines) > 1 else lines[0])[:160] if lines else type(err).__name__
+        raise DataError(f"{run}: not a trained {model} run of these params ({detail})") from None
 
 
 def time_epochs(task: TrainTask, training: TrainingParams, epochs_each: int) -> dict[str, list[float]]:
@@ -89,7 +92,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--cache", type=Path, default=None, help="folder of the reference cache (default: temporary)")
     parser.add_argument("--gamma", type=float, default=1.0,
                         help="the SLAM epochs' weight where the params say `gamma: auto` (it does not change the cost)")
-    parser.add_argument("--init", type=Path, default=None, help="a trained run folder whose model.pt to start from")
+    parser.add_argument("--init", type=Path, default=None,
+                        help="a trained run folder to start from (its model.pt; DSLR: its dslr.pt)")
     args = parser.parse_args(argv)
     params = load_params(args.params)
     device = resolve_device(params.runtime)
@@ -116,4 +120,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    try:
+        sys.exit(main())
+    except DataError as err:
+        sys.exit(f"bench_train: {err}")

@@ -67,14 +67,15 @@ stages:
     outs:  # grid, metric per gamma, choice and rule: read by the training stages, not a DVC metric
       - metrics/gamma/gndnet.json:
           cache: false
-  train_gndnet:
+  train_gndnet:  # both variants of a seed at once, sharing the cores (runtime.jobs; diffslam.train.jobs)
     matrix:
-      variant: [baseline, slam]
       seed: ${gndnet.seeds}
     cmd: >-
-      diffslam train gndnet --variant ${item.variant} --seed ${item.seed}
-      --out models/gndnet/${item.variant}/seed${item.seed}
-      --curves metrics/curves/gndnet/${item.variant}_seed${item.seed}.csv --gamma metrics/gamma/gndnet.json
+      diffslam jobs
+      "train gndnet --variant baseline --seed ${item.seed} --out models/gndnet/baseline/seed${item.seed}
+      --curves metrics/curves/gndnet/baseline_seed${item.seed}.csv --gamma metrics/gamma/gndnet.json"
+      "train gndnet --variant slam --seed ${item.seed} --out models/gndnet/slam/seed${item.seed}
+      --curves metrics/curves/gndnet/slam_seed${item.seed}.csv --gamma metrics/gamma/gndnet.json"
     deps:
       - metrics/gamma/gndnet.json
       - ${data.root}/${gndnet.dataset}
@@ -103,8 +104,11 @@ stages:
       - slam
       - runtime
     outs:
-      - models/gndnet/${item.variant}/seed${item.seed}
-      - metrics/curves/gndnet/${item.variant}_seed${item.seed}.csv:
+      - models/gndnet/baseline/seed${item.seed}
+      - models/gndnet/slam/seed${item.seed}
+      - metrics/curves/gndnet/baseline_seed${item.seed}.csv:
+          cache: false
+      - metrics/curves/gndnet/slam_seed${item.seed}.csv:
           cache: false
   evaluate_gndnet:
     matrix:
@@ -247,14 +251,15 @@ stages:
     outs:  # grid, metric per gamma, choice and rule: read by the training stages, not a DVC metric
       - metrics/gamma/ae.json:
           cache: false
-  train_ae:
+  train_ae:  # both variants of a seed at once, sharing the cores (runtime.jobs)
     matrix:
-      variant: [baseline, slam]
       seed: ${ae.seeds}
     cmd: >-
-      diffslam train ae --variant ${item.variant} --seed ${item.seed}
-      --out models/ae/${ae.dataset}/${item.variant}/seed${item.seed}
-      --curves metrics/curves/ae/${ae.dataset}/${item.variant}/seed${item.seed}.csv --gamma metrics/gamma/ae.json
+      diffslam jobs
+      "train ae --variant baseline --seed ${item.seed} --out models/ae/${ae.dataset}/baseline/seed${item.seed}
+      --curves metrics/curves/ae/${ae.dataset}/baseline/seed${item.seed}.csv --gamma metrics/gamma/ae.json"
+      "train ae --variant slam --seed ${item.seed} --out models/ae/${ae.dataset}/slam/seed${item.seed}
+      --curves metrics/curves/ae/${ae.dataset}/slam/seed${item.seed}.csv --gamma metrics/gamma/ae.json"
     deps:
       - metrics/gamma/ae.json
       - ${data.root}/${ae.dataset}
@@ -278,8 +283,11 @@ stages:
       - slam
       - runtime
     outs:
-      - models/ae/${ae.dataset}/${item.variant}/seed${item.seed}
-      - metrics/curves/ae/${ae.dataset}/${item.variant}/seed${item.seed}.csv:
+      - models/ae/${ae.dataset}/baseline/seed${item.seed}
+      - models/ae/${ae.dataset}/slam/seed${item.seed}
+      - metrics/curves/ae/${ae.dataset}/baseline/seed${item.seed}.csv:
+          cache: false
+      - metrics/curves/ae/${ae.dataset}/slam/seed${item.seed}.csv:
           cache: false
   references_ae:  # Tables 4 and A2's reference predictors (no trained model)
     cmd: diffslam evaluate ae-references --out metrics/references/ae.csv
@@ -344,14 +352,13 @@ stages:
       - metrics/records/tableA2_ae_chamfer_runs.csv:
           cache: false
   # --- DSLR: Tables 2, 3, A1 ---
-  dslr_pretrain:
+  dslr_pretrain:  # every seed of a dataset at once, sharing the cores (runtime.jobs; --for reads dslr.seeds)
     matrix:
       dataset: ${dslr.datasets}
-      seed: ${dslr.seeds}
     cmd: >-
-      diffslam train dslr-pretrain --dataset ${item.dataset} --seed ${item.seed}
-      --out models/dslr/${item.dataset}/pretrain/seed${item.seed}
-      --curves metrics/curves/dslr/${item.dataset}/pretrain/seed${item.seed}.csv
+      diffslam jobs --for seed=dslr.seeds
+      "train dslr-pretrain --dataset ${item.dataset} --seed {seed} --out models/dslr/${item.dataset}/pretrain/seed{seed}
+      --curves metrics/curves/dslr/${item.dataset}/pretrain/seed{seed}.csv"
     deps:
       - ${data.root}
       - src/diffslam/experiments/__init__.py
@@ -368,6 +375,7 @@ stages:
       - src/diffslam/slam
       - src/diffslam/train
     params:  # stages 1-2 have no SLAM loss: neither `slam` nor the SLAM branch
+      - dslr.seeds
       - dslr.max_train_frames
       - dslr.discriminator
       - dslr.autoencoder
@@ -375,11 +383,9 @@ stages:
       - range_images.preprocess
       - range_images.model
       - runtime
-    outs:
-      - models/dslr/${item.dataset}/pretrain/seed${item.seed}
-      - metrics/curves/dslr/${item.dataset}/pretrain/seed${item.seed}_autoencoder.csv:
-          cache: false
-      - metrics/curves/dslr/${item.dataset}/pretrain/seed${item.seed}_discriminator.csv:
+    outs:  # one folder a dataset (a stage's outputs cannot come from a list either)
+      - models/dslr/${item.dataset}/pretrain
+      - metrics/curves/dslr/${item.dataset}/pretrain:
           cache: false
   # stage 3's gamma chosen on CARLA-64's validation block (run 08) from its seed-0 stages 1-2: the shared
   # warm-up, then one SLAM and one model-only epoch per gamma of the grid; one gamma for every DSLR set
@@ -414,17 +420,20 @@ stages:
     outs:  # grid, metric per gamma, choice and rule: read by the training stages, not a DVC metric
       - metrics/gamma/dslr.json:
           cache: false
-  train_dslr:
+  train_dslr:  # both variants of a dataset's seed at once, sharing the cores (runtime.jobs)
     matrix:
       dataset: ${dslr.datasets}
-      variant: [baseline, slam]
       seed: ${dslr.seeds}
     cmd: >-
-      diffslam train dslr --dataset ${item.dataset} --variant ${item.variant} --seed ${item.seed}
+      diffslam jobs
+      "train dslr --dataset ${item.dataset} --variant baseline --seed ${item.seed}
       --pretrained models/dslr/${item.dataset}/pretrain/seed${item.seed}
-      --out models/dslr/${item.dataset}/${item.variant}/seed${item.seed}
-      --curves metrics/curves/dslr/${item.dataset}/${item.variant}/seed${item.seed}.csv
-      --gamma metrics/gamma/dslr.json
+      --out models/dslr/${item.dataset}/baseline/seed${item.seed}
+      --curves metrics/curves/dslr/${item.dataset}/baseline/seed${item.seed}.csv --gamma metrics/gamma/dslr.json"
+      "train dslr --dataset ${item.dataset} --variant slam --seed ${item.seed}
+      --pretrained models/dslr/${item.dataset}/pretrain/seed${item.seed}
+      --out models/dslr/${item.dataset}/slam/seed${item.seed}
+      --curves metrics/curves/dslr/${item.dataset}/slam/seed${item.seed}.csv --gamma metrics/gamma/dslr.json"
     deps:
       - metrics/gamma/dslr.json
       - models/dslr/${item.dataset}/pretrain/seed${item.seed}
@@ -451,8 +460,11 @@ stages:
       - slam
       - runtime
     outs:
-      - models/dslr/${item.dataset}/${item.variant}/seed${item.seed}
-      - metrics/curves/dslr/${item.dataset}/${item.variant}/seed${item.seed}.csv:
+      - models/dslr/${item.dataset}/baseline/seed${item.seed}
+      - models/dslr/${item.dataset}/slam/seed${item.seed}
+      - metrics/curves/dslr/${item.dataset}/baseline/seed${item.seed}.csv:
+          cache: false
+      - metrics/curves/dslr/${item.dataset}/slam/seed${item.seed}.csv:
           cache: false
   references_dslr:  # Tables 2 and A1's reference predictors (no trained model)
     cmd: diffslam evaluate dslr-references --out metrics/references/dslr.csv

@@ -5,6 +5,7 @@ runtime:                      # where training runs; nproc > 1: `diffslam train`
   nproc: 1                    # processes on this machine (one per GPU); global batch = nproc x batch_size
   mixed_precision: false      # bfloat16 autocast on CUDA (SLAM loss stays float32)
   threads: null               # torch threads per process (null: torch's default)
+  jobs: auto                  # training commands a stage runs at once: auto (all on CPU, cores shared; 1 on CUDA) | N
 data:
   root: data/benchmark
   seed: 0

@@ -39,7 +39,7 @@ def smoke_repo(tmp_path_factory) -> SmokeRepo:
     run(["git", "clone", "--quiet", str(ROOT), str(repo)], repo.parent, env, 60)
     (repo / ".venv").symlink_to(Path(sys.prefix), target_is_directory=True)  # the README's `.venv/bin/...`
     run([str(bin_dir / "diffslam"), "profile", "apply", "smoke"], repo, env, 60)
-    # The committed lock holds the default run's stages (65 entries, ~8,000 lines); DVC re-reads and rewrites
+    # The committed lock holds the default run's stages (49 entries, ~5,700 lines); DVC re-reads and rewrites
     # the whole lock after every stage (~2 s each at that size), and the smoke profile re-runs every stage
     # anyway, so starting from no lock cuts the smoke run from ~5.5 to ~4 minutes and tests the same stages.
     (repo / "dvc.lock").unlink(missing_ok=True)

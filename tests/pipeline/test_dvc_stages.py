@@ -126,13 +126,32 @@ def _covered(path: Path, deps: list[Path]) -> bool:
     return any(path == dep or dep in path.parents for dep in deps)
 
 
+def _command_words(words: list[str]) -> list[str]:
+    """The command words of `diffslam <words>` (up to the first option)."""
+    return [w for w in words[:2] if not w.startswith("-")][:2]
+
+
+def _jobs_lines(words: list[str]) -> list[str]:
+    """The quoted command lines of `diffslam jobs [--for NAME=KEY] [--logs DIR] [--params FILE] LINE...`."""
+    lines, skip = [], False
+    for word in words:
+        if skip or word.startswith("-"):
+            skip = not skip and word in {"--for", "--logs", "--params"}
+            continue
+        lines.append(word)
+    return lines
+
+
 def _diffslam_commands(cmd: str) -> list[list[str]]:
-    """The `diffslam ...` command words (up to the first option) of each `&&` part of a stage command."""
+    """The `diffslam ...` command words of each `&&` part of a stage command; for `diffslam jobs "..." ...`,
+    `jobs` itself and the words of each command it runs."""
     out = []
     for part in cmd.split("&&"):
         words = shlex.split(part)
         if words and words[0] == "diffslam":
-            out.append([w for w in words[1:3] if not w.startswith("-")][: 2])
+            out.append(_command_words(words[1:]))
+            if words[1] == "jobs":
+                out += [_command_words(shlex.split(line)) for line in _jobs_lines(words[2:])]
     return out
 
 

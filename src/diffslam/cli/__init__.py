@@ -25,6 +25,7 @@ COMMANDS = {
     "report_commands": ("check-params", "profile", "ablate", "report", "readme-results", "headline",
                         "trajectory-plots"),
     "slam_commands": ("register", "odometry", "traj-metrics", "chamfer"),
+    "job_commands": ("jobs",),
 }
 """Command module -> the top-level commands and command groups it registers. A command none of them names
 (`--help`, a typo) loads every module, in this order, that of `diffslam --help`."""

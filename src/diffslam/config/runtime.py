@@ -1,4 +1,4 @@
-"""Parameters of where and how to run: device, number of processes, mixed precision, threads.
+"""Parameters of where and how to run: device, number of processes, mixed precision, threads, parallel jobs.
 
 `nproc > 1` makes `diffslam train ...` re-execute itself under `torchrun --standalone --nproc_per_node
 nproc` (see `diffslam.train.launch`), one process per GPU (or per CPU share with gloo); each process trains on
@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from typing import Literal
 
-from pydantic import Field
+from pydantic import Field, field_validator
 
 from diffslam.config.base import Section
 
@@ -22,9 +22,20 @@ class RuntimeParams(Section):
     mixed_precision: bfloat16 autocast of the loss computation on CUDA (the SLAM loss stays float32);
                      ignored, with a warning, on CPU.
     threads:         torch intra-op threads per process (null: torch's default; under torchrun 1).
+    jobs:            commands a `diffslam jobs` stage runs at once (the variants or seeds it trains); auto:
+                     all of them on CPU, sharing the cores, and one after the other on CUDA or with nproc > 1
+                     (`diffslam.train.jobs`); an integer caps the number at once.
     """
 
     device: Literal["auto", "cpu", "cuda"] = "auto"
     nproc: int = Field(1, ge=1)
     mixed_precision: bool = False
     threads: int | None = Field(None, ge=1)
+    jobs: Literal["auto"] | int = "auto"
+
+    @field_validator("jobs", mode="before")
+    @classmethod
+    def _auto_or_positive(cls, value: object) -> object:
+        if value == "auto" or (isinstance(value, int) and not isinstance(value, bool) and value >= 1):
+            return value
+        raise ValueError(f"must be 'auto' or a whole number >= 1, not {value!r}")

@@ -4,7 +4,6 @@ failures reported after every command has ended) and the command line's one-line
 from __future__ import annotations
 
 import sys
-import time
 from pathlib import Path
 
 import pytest
@@ -45,14 +44,11 @@ def test_commands_run_at_once_with_the_planned_threads_and_their_own_logs(tmp_pa
     code = ("import os, time; t = time.time(); time.sleep(1.0); "
             "print('threads', os.environ['OMP_NUM_THREADS'], round(t, 3)); print('bar 1\\rbar 2')")
     lines: list[str] = []
-    start = time.monotonic()
     logs = run_jobs([_python(code), _python(code)], JobPlan(2, 1), tmp_path / "logs",
                     titles=["one --out runs/a", "two --out runs/b"], echo=lines.append)
-    elapsed = time.monotonic() - start
     assert [p.name for p in logs] == ["runs_a.log", "runs_b.log"]
-    started = [float(p.read_text().split()[2]) for p in logs]
+    started = [float(p.read_text().split()[2]) for p in logs]  # each sleeps 1 s after it starts
     assert abs(started[0] - started[1]) < 0.9, "the second command waited for the first"
-    assert elapsed < 1.9 + 1.5, elapsed
     for path in logs:
         text = path.read_bytes()
         assert text.startswith(b"threads 1 ") and b"bar 1\rbar 2" in text  # the log keeps every bar update

@@ -202,6 +202,9 @@ range_images:                 # shared by AE_lidar and DSLR (the same autoencode
   slam:                       # the SLAM branch: windows of contiguous scans; its own ICP association
     {window: 3, windows_per_batch: 8, slam_windows_per_batch: 1, max_windows_per_epoch: null, pixel_stride: 1,
      association: projective}
+  augment:                    # baseline batches, both variants: mirror (p 1/2) and a yaw of <= 8 of 256 columns
+    mirror: true
+    max_shift_columns: 8
 dslr:
   datasets: [carla64, ard16]  # add kitti (trains on every sequence but 08, tests on 08, the paper): +4.6 min at 32 stage-1 epochs
   seeds: [0, 1, 2]
@@ -236,10 +239,10 @@ ae:
   seeds: [0, 1, 2]
   max_train_frames: 320       # every frame of the 16 training blocks (20 each)
   max_eval_frames: 16
-  training:                   # the paper: SLAM every 10th epoch; here 4 SLAM epochs (52, 55, 58, 61), then a model-only one
-    epochs: 62                # ~2,480 Adam steps; 31 epochs: training L1 0.0138 and still falling 1 %/epoch, validation
-    warmup_epochs: 49         # Chamfer (run 08, seed 0) 8.44; 62 epochs: L1 0.0100, 7.38-7.41 (mean scan 21.91);
-                              # 93 epochs 7.49 and base_channels 32 7.77: the validation plateau, so more data is the lever left
+  training:                   # the paper: SLAM every 10th epoch; here 4 SLAM epochs (70, 73, 76, 79), then a model-only one
+    epochs: 80                # ~3,200 Adam steps. Validation Chamfer (run 08), seeds 0/1, with range_images.augment:
+    warmup_epochs: 67         # 62 epochs 5.59/6.58, 80 epochs 5.18/5.67 (without augmentation, 62 epochs 6.66/6.92;
+                              # then 93 epochs and base_channels 32 did not help); latent 256 at 62 epochs: 5.70 (seed 0)
     slam_every: 3
     gamma: auto               # chosen on the validation block (metrics/gamma/ae.json); a number overrides
     gamma_grid: [0.0001, 0.001, 0.01, 1.0]   # tried by the gamma-selection stage when gamma is auto

@@ -60,22 +60,14 @@ def usable_cores() -> int:
         return os.cpu_count() or 1
 
 
-def on_accelerator(runtime: RuntimeParams) -> bool:
-    """Whether training runs on CUDA (runtime.device cuda, or auto with a visible GPU)."""
-    if runtime.device == "cpu":
-        return False
-    if runtime.device == "cuda":
-        return True
-    import torch
-
-    return torch.cuda.is_available()
-
-
 def plan_jobs(runtime: RuntimeParams, commands: int, cores: int | None = None,
               accelerator: bool | None = None) -> JobPlan:
     """The plan for `commands` commands under `runtime` on `cores` CPU cores (default: this machine's)."""
     cores = usable_cores() if cores is None else cores
-    accelerator = on_accelerator(runtime) if accelerator is None else accelerator
+    if accelerator is None:
+        from diffslam.train.device import resolve_device  # imports torch: only when the plan needs the device
+
+        accelerator = resolve_device(runtime).type == "cuda"
     if runtime.jobs == "auto":
         concurrent = 1 if accelerator or runtime.nproc > 1 else commands
     else:

@@ -25,7 +25,7 @@ class AEParams(Section):
     max_train_frames: int = Field(320, ge=1, description="frames in all, the first ones of each training block")
     max_eval_frames: int = Field(16, ge=1, description="first frames of each run for the Chamfer distance")
     training: TrainingParams = TrainingParams(
-        epochs=62, warmup_epochs=49, slam_every=3, gamma="auto", batch_size=8,
+        epochs=80, warmup_epochs=67, slam_every=3, gamma="auto", batch_size=8,
         optimiser=adam(0.002).model_copy(update={"lr_step_epochs": 20, "lr_decay": 0.4}),
     )
 

@@ -114,7 +114,7 @@ class AdversarialTask(RangeTask):
         device = next(dslr.parameters()).device
         super().__init__(dslr.dynamic_encoder, self._translate, data.dynamic.to(device), data.static.to(device),
                          data, params.dslr.training.batch_size, params.range_images.slam,
-                         branch_slam_params(params.slam, params.range_images.slam))
+                         branch_slam_params(params.slam, params.range_images.slam), params.range_images.augment)
 
     def _translate(self, dynamic: torch.Tensor) -> torch.Tensor:
         self._code = self.dslr.dynamic_encoder(dynamic)
@@ -160,7 +160,7 @@ def pretrain(params: Params, dataset: str, seed: int, out: str | Path, curves_pa
     both = torch.cat((dynamic, static))
     stage1 = RangeTask(model.autoencoder, model.autoencoder, both, both, data,
                        params.dslr.autoencoder.batch_size, params.range_images.slam,
-                       branch_slam_params(params.slam, params.range_images.slam))
+                       branch_slam_params(params.slam, params.range_images.slam), params.range_images.augment)
     fit(stage1, params.dslr.autoencoder.schedule(), out / "autoencoder", seed=seed, use_slam=False, resume=resume,
         curves_path=curves.with_name(f"{curves.stem}_autoencoder.csv"), meta=meta,
         desc=f"dslr {dataset} seed{seed} autoencoder")

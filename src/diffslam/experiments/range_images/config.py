@@ -72,6 +72,16 @@ class SlamBranchParams(Section):
         "'projective' on the range grid (the decoded images are organised) or KD-tree 'nearest'")
 
 
+class AugmentParams(Section):
+    """Training-time augmentation of baseline batches (`diffslam.experiments.range_images.augment`), both variants
+    alike. Chosen on the validation block (CARLA-64 run 08, AE_lidar seeds 0 and 1; see params.yaml)."""
+
+    mirror: bool = Field(True, description="mirror each frame left to right with probability 1/2")
+    max_shift_columns: int = Field(8, ge=0, description="turn each frame by a uniform circular shift of at most "
+                                   "this many columns (8 of CARLA-64's 256: +-11 degrees of yaw; of ARD-16's 512: "
+                                   "+-5.6); 0: none")
+
+
 def adam(lr: float = 1e-3) -> OptimiserParams:
     """Adam without weight decay or step decay (DCGAN-style autoencoders)."""
     return OptimiserParams(name="adam", lr=lr, momentum=0.0, weight_decay=0.0, lr_step_epochs=1000, lr_decay=1.0)
@@ -84,3 +94,4 @@ class RangeImageParams(Section):
     preprocess: PreprocessParams = PreprocessParams()
     model: ModelParams = ModelParams()
     slam: SlamBranchParams = SlamBranchParams()
+    augment: AugmentParams = AugmentParams()

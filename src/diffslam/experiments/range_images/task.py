@@ -1,9 +1,10 @@
 """The `TrainTask` (see `diffslam.train`) of models that map polar range images to polar range images.
 
 AE_lidar (input = target) and DSLR's stages (dynamic -> static) share it. Baseline epochs draw shuffled
-minibatches of single frames; SLAM epochs draw non-overlapping windows of `slam.window` contiguous frames
-(`slam.windows_per_batch` per batch, at most `slam.max_windows_per_epoch` per epoch, in shuffled order),
-on which the model loss is computed over all the window's frames and L_slam over each window.
+minibatches of single frames, each mirrored and turned at random (`augment`, inputs and targets alike);
+SLAM epochs draw non-overlapping windows of `slam.window` contiguous frames (`slam.windows_per_batch` per
+batch, at most `slam.max_windows_per_epoch` per epoch, in shuffled order, not augmented), on which
+the model loss is computed over all the window's frames and L_slam over each window.
 """
 
 from __future__ import annotations
@@ -16,7 +17,8 @@ from torch import nn
 
 from diffslam.config.slam import SlamParams
 from diffslam.errors import DataError
-from diffslam.experiments.range_images.config import SlamBranchParams
+from diffslam.experiments.range_images.augment import apply_transforms, draw_transforms
+from diffslam.experiments.range_images.config import AugmentParams, SlamBranchParams
 from diffslam.experiments.range_images.data import RangeSequences
 from diffslam.experiments.range_images.losses import range_slam_loss, reconstruction_loss, reference_trajectories
 from diffslam.slam.reference import cached_references, fingerprint, tensor_digest
@@ -40,11 +42,12 @@ class RangeTask:
 
     def __init__(self, model: nn.Module, forward: Callable[[torch.Tensor], torch.Tensor], inputs: torch.Tensor,
                  targets: torch.Tensor, data: RangeSequences, batch_size: int, branch: SlamBranchParams,
-                 slam: SlamParams):
+                 slam: SlamParams, augment: AugmentParams | None = None):
         self.model = model
         self.forward = forward
         self.inputs, self.targets = inputs, targets
         self.data, self.batch_size, self.branch, self.slam = data, batch_size, branch, slam
+        self.augment = augment if augment is not None and (augment.mirror or augment.max_shift_columns) else None
         self._reference: dict[int, torch.Tensor] = {}
 
     def window_starts(self) -> torch.Tensor:
@@ -57,7 +60,11 @@ class RangeTask:
         if not slam:
             order = torch.randperm(self.inputs.shape[0], generator=generator)
             for chunk in order.split(self.batch_size):
-                yield {"frames": chunk}
+                if self.augment is None:
+                    yield {"frames": chunk}
+                else:
+                    mirror, shift = draw_transforms(len(chunk), self.augment, generator)
+                    yield {"frames": chunk, "mirror": mirror, "shift": shift}
             return
         starts = self.window_starts()
         order = starts[torch.randperm(len(starts), generator=generator)][: self.branch.max_windows_per_epoch]
@@ -81,6 +88,9 @@ class RangeTask:
         device = self.inputs.device
         frames = frames.to(device)
         inputs, targets = self.inputs[frames], self.targets[frames]
+        if "mirror" in batch:
+            inputs = apply_transforms(inputs, batch["mirror"], batch["shift"])
+            targets = apply_transforms(targets, batch["mirror"], batch["shift"])
         pred = self.forward(inputs)
         terms = {"l1": reconstruction_loss(pred, targets), **self.extra_model_losses(inputs, pred, frames)}
         terms["model"] = sum(terms.values())

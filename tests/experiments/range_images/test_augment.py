@@ -56,6 +56,7 @@ def test_only_baseline_batches_are_augmented():
     task = _task(AugmentParams(mirror=True, max_shift_columns=2))
     baseline = list(task.batches(False, torch.Generator().manual_seed(0)))
     assert all("mirror" in b and len(b["mirror"]) == len(b["frames"]) for b in baseline)
+    assert any(b["mirror"].any() or b["shift"].any() for b in baseline)  # some transform is not the identity
     assert all("mirror" not in b for b in task.batches(True, torch.Generator().manual_seed(0)))
     # an identity model reconstructs a transformed pair exactly: inputs and targets got the same transform
     assert all(float(task.losses(b, slam=False)["l1"]) == 0.0 for b in baseline)

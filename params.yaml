@@ -242,7 +242,9 @@ ae:
   training:                   # the paper: SLAM every 10th epoch; here 4 SLAM epochs (70, 73, 76, 79), then a model-only one
     epochs: 80                # ~3,200 Adam steps. Validation Chamfer (run 08), seeds 0/1, with range_images.augment:
     warmup_epochs: 67         # 62 epochs 5.59/6.58, 80 epochs 5.18/5.67 (without augmentation, 62 epochs 6.66/6.92;
-                              # then 93 epochs and base_channels 32 did not help); latent 256 at 62 epochs: 5.70 (seed 0)
+                              # then 93 epochs and base_channels 32 did not help); latent 256 at 62 epochs: 5.70 (seed 0).
+                              # Dense bottleneck + fused Adam: 80 epochs 4.95/5.01; 120 epochs (lr_step_epochs 30)
+                              # 5.41/4.45; base_channels 32 at 80 epochs 5.87/5.55
     slam_every: 3
     gamma: auto               # chosen on the validation block (metrics/gamma/ae.json); a number overrides
     gamma_grid: [0.0001, 0.001, 0.01, 1.0]   # tried by the gamma-selection stage when gamma is auto

@@ -89,3 +89,15 @@ def test_resume_with_other_training_params_is_refused_naming_the_key(tmp_path, c
     with pytest.raises(ParamsError, match=key.replace("(", r"\(").replace(")", r"\)")):
         fit(_Tiny(), changed, tmp_path, seed=0, use_slam=True, resume=True)
     fit(_Tiny(), _training(), tmp_path, seed=0, use_slam=True, resume=True)  # the same params still resume
+
+
+def test_weights_of_another_model_version_are_a_data_error_naming_the_file(tmp_path):
+    """A model.pt saved before a layer was renamed or resized: one line naming the file, not load_state_dict's."""
+    model = nn.Sequential(nn.Linear(3, 4), nn.ReLU(), nn.Linear(4, 2))
+    renamed = {f"old.{k}": v for k, v in model.state_dict().items()}
+    with pytest.raises(DataError, match=r"run/model.pt: its weights do not fit this Sequential \(keys .* differ\)"):
+        checkpoint.load_weights(model, renamed, tmp_path / "run" / "model.pt")
+    resized = {**model.state_dict(), "2.weight": torch.zeros(5, 4)}
+    with pytest.raises(DataError, match="tensor shapes differ"):
+        checkpoint.load_weights(model, resized, "run/model.pt")
+    checkpoint.load_weights(model, nn.Sequential(nn.Linear(3, 4), nn.ReLU(), nn.Linear(4, 2)).state_dict(), "x")

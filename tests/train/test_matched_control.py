@@ -11,11 +11,12 @@ from diffslam.train import fit, seed_everything
 
 
 def test_autoencoder_baseline_is_the_slam_runs_matched_control(tmp_path):
-    """Warm-up 8 epochs (an untrained decoder's SLAM term has no gradient: with augmented batches, after 4 it
-    still had none, after 6 and 8 it had), one window epoch, a last epoch."""
+    """Warm-up 12 epochs (the SLAM term of a decoder this little trained has no gradient: its ICP stands still.
+    Measured with the dense bottleneck and fused Adam: none after 4, 6, 8 and 10 warm-up epochs, a gradient
+    after 12), one window epoch, a last epoch."""
     make_set(tmp_path / "data", "carla64", {"train": ["00", "01"], "val": ["08"], "test": ["09"], "slam": ["0"]})
     raw = small_params(tmp_path / "data")
-    raw["ae"]["training"].update(epochs=10, warmup_epochs=8, slam_every=1)
+    raw["ae"]["training"].update(epochs=14, warmup_epochs=12, slam_every=1)
     params = Params.model_validate(raw)
 
     def run(variant: str, gamma: float):
@@ -26,8 +27,8 @@ def test_autoencoder_baseline_is_the_slam_runs_matched_control(tmp_path):
         return task.model.state_dict(), result.curves
 
     (base, base_curves), (slam, slam_curves) = run("baseline", 0.0), run("slam", 0.0)
-    assert slam_curves["slam_grad_ratio"].iloc[8] > 0 and base_curves["loss_slam"].isna().all()
-    assert base_curves["windows"].tolist() == slam_curves["windows"].tolist() == [0] * 8 + [1, 0]
+    assert slam_curves["slam_grad_ratio"].iloc[12] > 0 and base_curves["loss_slam"].isna().all()
+    assert base_curves["windows"].tolist() == slam_curves["windows"].tolist() == [0] * 12 + [1, 0]
     assert base_curves["batches"].tolist() == slam_curves["batches"].tolist()
     assert all(torch.equal(base[k], slam[k]) for k in base)
     weighted, _ = run("slam", 1e-3)

@@ -4,6 +4,10 @@ Encoder: `stages` strided convs (kernel 4, stride 2, padding 1; channels base, 2
 batch norm after the first), then one conv whose kernel covers the remaining map -> a (B, latent) code.
 Decoder: the mirror image with transposed convs and a Tanh on the 2 output channels (d, z), which lie in
 [-1, 1] after scaling by the dataset's global maximum. DSLR uses the same network as its autoencoder.
+
+The map-covering conv and its transposed mirror are computed as dense layers on the flattened map: the same
+function and parameters (a conv whose kernel is the whole input is a matrix product), about 3x faster on CPU
+than the convolution kernels, whose backward pass took a third of a training step.
 """
 
 from __future__ import annotations
@@ -39,11 +43,11 @@ class RangeEncoder(nn.Module):
                 layers.append(nn.BatchNorm2d(out))
             layers.append(nn.LeakyReLU(0.2, inplace=True))
             channels = out
-        layers.append(nn.Conv2d(channels, params.latent, (bh, bw)))
         self.net = nn.Sequential(*layers)
+        self.to_code = nn.Linear(channels * bh * bw, params.latent)
 
     def forward(self, images: torch.Tensor) -> torch.Tensor:
-        return self.net(images).flatten(1)
+        return self.to_code(self.net(images).flatten(1))
 
 
 class RangeDecoder(nn.Module):
@@ -53,8 +57,9 @@ class RangeDecoder(nn.Module):
         super().__init__()
         bh, bw = _bottleneck_size(height, width, params.stages)
         channels = params.base_channels * 2 ** (params.stages - 1)
-        layers: list[nn.Module] = [nn.ConvTranspose2d(params.latent, channels, (bh, bw), bias=False),
-                                   nn.BatchNorm2d(channels), nn.ReLU(inplace=True)]
+        self.map_shape = (channels, bh, bw)
+        self.from_code = nn.Linear(params.latent, channels * bh * bw, bias=False)
+        layers: list[nn.Module] = [nn.BatchNorm2d(channels), nn.ReLU(inplace=True)]
         for i in reversed(range(params.stages)):
             last = i == 0
             out = out_channels if last else params.base_channels * 2 ** (i - 1)
@@ -65,7 +70,7 @@ class RangeDecoder(nn.Module):
         self.latent = params.latent
 
     def forward(self, codes: torch.Tensor) -> torch.Tensor:
-        return self.net(codes[:, :, None, None])
+        return self.net(self.from_code(codes).view(-1, *self.map_shape))
 
 
 class RangeAutoencoder(nn.Module):

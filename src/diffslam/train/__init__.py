@@ -31,7 +31,7 @@ Contract (stable; other models code against it):
   by DDP, rank 0 writes; see `diffslam.train.distributed`.
 """
 
-from diffslam.train.checkpoint import load_model_state
+from diffslam.train.checkpoint import load_model_state, load_weights
 from diffslam.train.device import resolve_device
 from diffslam.train.gamma import GammaChoice, gamma_file, read_chosen_gamma, resolve_gamma, select_gamma
 from diffslam.train.schedule import build_optimiser, is_slam_epoch, is_window_epoch, slam_epochs
@@ -39,5 +39,5 @@ from diffslam.train.seeding import derive_seed, seed_everything
 from diffslam.train.trainer import FitResult, TrainTask, Validation, fit, train_epoch
 
 __all__ = ["FitResult", "GammaChoice", "TrainTask", "Validation", "build_optimiser", "derive_seed", "fit",
-           "gamma_file", "is_slam_epoch", "is_window_epoch", "load_model_state", "read_chosen_gamma",
+           "gamma_file", "is_slam_epoch", "is_window_epoch", "load_model_state", "load_weights", "read_chosen_gamma",
            "resolve_device", "resolve_gamma", "seed_everything", "select_gamma", "slam_epochs", "train_epoch"]

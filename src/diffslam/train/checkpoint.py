@@ -66,6 +66,18 @@ def load_model_state(run_dir: str | Path, device: torch.device | str | None = No
     return obj["state_dict"], obj["meta"]
 
 
+def load_weights(module: torch.nn.Module, state: dict, source: str | Path) -> None:
+    """Load `state` into `module`, or a one-line `DataError` naming `source` when its tensors do not fit the
+    module (a run saved by another version of the model, or with other model parameters)."""
+    try:
+        module.load_state_dict(state)
+    except RuntimeError as err:
+        missing = sorted(set(module.state_dict()) ^ set(state))[:3]
+        detail = f"keys {', '.join(missing)} differ" if missing else "tensor shapes differ"
+        raise DataError(f"{source}: its weights do not fit this {type(module).__name__} ({detail}): "
+                        "re-run the stage that trained it") from err
+
+
 def _flatten(obj: object, prefix: str = "") -> dict[str, object]:
     if isinstance(obj, dict):
         out: dict[str, object] = {}

@@ -210,7 +210,7 @@ def fit(
     if resume and ckpt_path.is_file():
         state = checkpoint.load(ckpt_path, next(task.model.parameters()).device)
         checkpoint.check_resume_identity(state["identity"], identity, ckpt_path)
-        task.model.load_state_dict(state["model"])
+        checkpoint.load_weights(task.model, state["model"], ckpt_path)
         optimiser.load_state_dict(state["optimiser"])
         scheduler.load_state_dict(state["scheduler"])
         rows, start = state["curves"], state["epoch"] + 1

@@ -76,6 +76,21 @@ def test_autoencoder_shapes_and_size_check():
         RangeAutoencoder(36, 256, ModelParams())
 
 
+def test_dense_bottleneck_is_the_map_covering_convolution():
+    """The encoder's last layer and the decoder's first are Caccia's map-covering (transposed) convs, as matrices."""
+    torch.manual_seed(0)
+    model = RangeAutoencoder(16, 64, ModelParams(base_channels=4, stages=2, latent=8))
+    features = torch.randn(3, 8, 4, 16)
+    conv = torch.nn.Conv2d(8, 8, (4, 16))
+    conv.weight.data = model.encoder.to_code.weight.data.view(8, 8, 4, 16)
+    conv.bias.data = model.encoder.to_code.bias.data
+    torch.testing.assert_close(model.encoder.to_code(features.flatten(1)), conv(features).flatten(1))
+    codes = torch.randn(3, 8)
+    deconv = torch.nn.ConvTranspose2d(8, 8, (4, 16), bias=False)
+    deconv.weight.data = model.decoder.from_code.weight.data.view(8, 4, 16, 8).permute(3, 0, 1, 2)
+    torch.testing.assert_close(model.decoder.from_code(codes).view(3, 8, 4, 16), deconv(codes[:, :, None, None]))
+
+
 def test_slam_branch_is_zero_at_the_target_and_differentiable():
     seq = make_sequence("a", 3)
     scale = planar_maximum(seq.static, PRE)

@@ -35,7 +35,16 @@ from diffslam.experiments.range_images.losses import branch_slam_params, chamfer
 from diffslam.experiments.range_images.task import REFERENCES_FILE, RangeTask
 from diffslam.models.autoencoder import RangeAutoencoder
 from diffslam.reports.tables import RECORD_COLUMNS, write_results
-from diffslam.train import fit, gamma_file, load_model_state, resolve_device, resolve_gamma, seed_everything
+from diffslam.train import (
+    fit,
+    gamma_file,
+    load_model_state,
+    load_weights,
+    resolve_device,
+    resolve_gamma,
+    seed_everything,
+)
+from diffslam.train.checkpoint import FINAL_MODEL
 from diffslam.train.gamma import GammaChoice, sweep_gamma
 
 log = logging.getLogger(__name__)
@@ -138,7 +147,7 @@ def load_autoencoder(folder: str | Path, device: torch.device) -> tuple[RangeAut
     """The trained model of a run folder (in eval mode) and its metadata."""
     state, meta = load_model_state(folder, device)
     model = RangeAutoencoder(meta["height"], meta["width"], ModelParams(**meta["model"])).to(device)
-    model.load_state_dict(state)
+    load_weights(model, state, Path(folder) / FINAL_MODEL)
     return model.eval(), meta
 
 

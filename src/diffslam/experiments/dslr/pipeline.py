@@ -38,6 +38,7 @@ from diffslam.train import (
     fit,
     gamma_file,
     load_model_state,
+    load_weights,
     resolve_device,
     resolve_gamma,
     seed_everything,
@@ -187,8 +188,8 @@ def build_adversarial_task(params: Params, dataset: str, device: torch.device,
                             f"{data.layout.scale_m}: re-run the pretrain stage")
     model = build_dslr(meta).to(device)
     if pretrained is not None:
-        model.autoencoder.load_state_dict(ae_state)
-        model.discriminator.load_state_dict(disc_state)
+        load_weights(model.autoencoder, ae_state, pretrained / "autoencoder")
+        load_weights(model.discriminator, disc_state, pretrained / "discriminator")
     model.start_adversarial()
     _freeze(model.autoencoder)
     _freeze(model.discriminator)
@@ -220,5 +221,5 @@ def load_translator(folder: str | Path, device: torch.device) -> tuple[DSLR, dic
     """A trained DSLR (eval mode) from a stage-3 run folder, and its metadata."""
     obj = checkpoint.load(Path(folder) / TRANSLATOR, device)
     model = build_dslr(obj["meta"]).to(device)
-    model.load_state_dict(obj["state_dict"])
+    load_weights(model, obj["state_dict"], Path(folder) / TRANSLATOR)
     return model.eval(), obj["meta"]

@@ -39,10 +39,12 @@ from diffslam.train import (
     fit,
     gamma_file,
     load_model_state,
+    load_weights,
     resolve_device,
     resolve_gamma,
     seed_everything,
 )
+from diffslam.train.checkpoint import FINAL_MODEL
 from diffslam.train.gamma import GammaChoice, sweep_gamma
 
 log = logging.getLogger(__name__)
@@ -182,7 +184,7 @@ def load_gndnet(run_dir: str | Path, device: torch.device) -> tuple[GndNet, GndN
         raise DataError(f"{run_dir}: not a GndNet run (model '{meta.get('model')}')")
     gndnet = GndNetParams.model_validate(meta["gndnet"])
     model = GndNet(gndnet.model).to(device)
-    model.load_state_dict(state)
+    load_weights(model, state, Path(run_dir) / FINAL_MODEL)
     return model.eval(), gndnet, meta
 
 

@@ -198,7 +198,9 @@ range_images:                 # shared by AE_lidar and DSLR (the same autoencode
     min_planar_radius_m: 2.65
     max_range_m: 80.0
     fill_holes: true
-  model: {base_channels: 16, stages: 3, latent: 128}   # DSLR's own: base 64, latent 160; Caccia: base 64, latent 128-512
+  model:                      # DSLR's own: base 64, latent 160; Caccia: base 64, latent 128-512
+    {base_channels: 16, stages: 3, latent: 128,
+     norm: group, norm_groups: 8}   # Caccia's: batch. Validation Chamfer (run 08), AE_lidar seeds 0/1: batch 4.95/5.01, group 4.61/4.08
   slam:                       # the SLAM branch: windows of contiguous scans; its own ICP association
     {window: 3, windows_per_batch: 8, slam_windows_per_batch: 1, max_windows_per_epoch: null, pixel_stride: 1,
      association: projective}

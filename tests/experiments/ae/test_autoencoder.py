@@ -76,6 +76,19 @@ def test_autoencoder_shapes_and_size_check():
         RangeAutoencoder(36, 256, ModelParams())
 
 
+def test_group_norm_reconstructs_each_scan_alone_and_batch_norm_is_caccias():
+    """`norm: group` (the default): a scan's reconstruction in training mode does not depend on the other scans of
+    its batch; `norm: batch` couples them through the batch statistics."""
+    torch.manual_seed(0)
+    scans = torch.randn(4, 2, 16, 64)
+    for norm, alone in (("group", True), ("batch", False)):
+        model = RangeAutoencoder(16, 64, ModelParams(base_channels=8, stages=2, latent=8, norm=norm)).train()
+        kinds = {type(m) for m in model.modules()}
+        assert (torch.nn.GroupNorm in kinds, torch.nn.BatchNorm2d in kinds) == (alone, not alone)
+        same = torch.allclose(model(scans)[:2], model(scans[:2]), atol=1e-6)
+        assert same == alone
+
+
 def test_dense_bottleneck_is_the_map_covering_convolution():
     """The encoder's last layer and the decoder's first are Caccia's map-covering (transposed) convs, as matrices."""
     torch.manual_seed(0)

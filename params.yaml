@@ -200,7 +200,9 @@ range_images:                 # shared by AE_lidar and DSLR (the same autoencode
     fill_holes: true
   model:                      # DSLR's own: base 64, latent 160; Caccia: base 64, latent 128-512
     {base_channels: 16, stages: 3, latent: 128,
-     norm: group, norm_groups: 8}   # Caccia's: batch. Validation Chamfer (run 08), AE_lidar seeds 0/1: batch 4.95/5.01, group 4.61/4.08
+     norm: batch, norm_groups: 8}   # validation (run 08), group against batch: Chamfer better (AE seeds 0/1 4.61/4.08
+                                    # vs 4.95/5.01, DSLR 6.42 vs 7.41), SLAM-branch heading worse (AE 0.53 vs 0.36 deg,
+                                    # DSLR 0.70 vs 0.48; the target is 0.5)
   slam:                       # the SLAM branch: windows of contiguous scans; its own ICP association
     {window: 3, windows_per_batch: 8, slam_windows_per_batch: 1, max_windows_per_epoch: null, pixel_stride: 1,
      association: projective}

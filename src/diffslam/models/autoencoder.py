@@ -5,9 +5,11 @@ a norm after the first), then one conv whose kernel covers the remaining map -> 
 Decoder: the mirror image with transposed convs and a Tanh on the 2 output channels (d, z), which lie in
 [-1, 1] after scaling by the dataset's global maximum. DSLR uses the same network as its autoencoder.
 
-The norm is Caccia's BatchNorm (`model.norm: batch`) or, by default, GroupNorm (`group`): each scan normalised by
-its own statistics, which on the validation block (CARLA-64 run 08) lowered AE_lidar's Chamfer distance from
-4.95 / 5.01 to 4.61 / 4.08 (seeds 0 / 1) at the same schedule.
+The norm is Caccia's BatchNorm (`model.norm: batch`, the default) or GroupNorm (`group`, each scan normalised by
+its own statistics). On the validation block (CARLA-64 run 08) GroupNorm lowered the Chamfer distance (AE_lidar
+seeds 0 / 1: 4.95 / 5.01 -> 4.61 / 4.08; DSLR seed 0: 7.41 -> 6.42) but its outputs carry the motion worse: the
+SLAM branch's median heading error on them rose from 0.36 to 0.53 deg (AE_lidar) and 0.48 to 0.70 deg (DSLR),
+past the 0.5 deg the branch must meet, so BatchNorm stays the default.
 
 The map-covering conv and its transposed mirror are computed as dense layers on the flattened map: the same
 function and parameters (a conv whose kernel is the whole input is a matrix product), about 3x faster on CPU

@@ -48,9 +48,9 @@ class ModelParams(Section):
     base_channels: int = Field(16, ge=1, description="channels of the first conv; doubled per stride-2 stage")
     stages: int = Field(3, ge=1, description="number of stride-2 conv stages (rows and columns must divide 2^stages)")
     latent: int = Field(128, ge=1, description="size of the 1 x 1 latent code (Caccia: 128-512, DSLR: 160)")
-    norm: Literal["group", "batch"] = Field(
-        "group", description="normalisation after the inner (transposed) convs: group (GroupNorm, each scan by its "
-                             "own statistics) or batch (Caccia's and DCGAN's BatchNorm)")
+    norm: Literal["batch", "group"] = Field(
+        "batch", description="normalisation after the inner (transposed) convs: batch (Caccia's and DCGAN's "
+                             "BatchNorm) or group (GroupNorm, each scan by its own statistics)")
     norm_groups: int = Field(8, ge=1, description="GroupNorm's groups (the largest divisor of a layer's channels "
                                                    "up to this)")
 

@@ -77,8 +77,8 @@ def test_autoencoder_shapes_and_size_check():
 
 
 def test_group_norm_reconstructs_each_scan_alone_and_batch_norm_is_caccias():
-    """`norm: group` (the default): a scan's reconstruction in training mode does not depend on the other scans of
-    its batch; `norm: batch` couples them through the batch statistics."""
+    """`norm: group`: a scan's reconstruction in training mode does not depend on the other scans of its batch;
+    `norm: batch` (the default, Caccia's) couples them through the batch statistics."""
     torch.manual_seed(0)
     scans = torch.randn(4, 2, 16, 64)
     for norm, alone in (("group", True), ("batch", False)):

@@ -205,7 +205,7 @@ range_images:                 # shared by AE_lidar and DSLR (the same autoencode
                                     # DSLR 0.70 vs 0.48; the target is 0.5)
   slam:                       # the SLAM branch: windows of contiguous scans; its own ICP association
     {window: 3, windows_per_batch: 8, slam_windows_per_batch: 1, max_windows_per_epoch: null, pixel_stride: 1,
-     association: projective}
+     association: projective, pairs: batched}   # pairs: replaces slam.icp.pairs (validation: as accurate, fewer ICP calls)
   augment:                    # baseline batches, both variants: mirror (p 1/2) and a yaw of <= 8 of 256 columns
     mirror: true
     max_shift_columns: 8

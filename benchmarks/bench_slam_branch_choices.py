@@ -37,6 +37,9 @@ CHOICES: dict[str, dict] = {
     "KD-tree nearest": {"association": "nearest"},
     "9 x 9 PCA normals": {"normal_window": 9},
     "20 iterations": {"iterations": 20},
+    "5 iterations": {"iterations": 5},
+    "pairs batched": {"pairs": "batched"},
+    "batched, 5 iterations": {"pairs": "batched", "iterations": 5},
 }
 """Choice name -> the `slam.icp` keys it sets on top of the model's resolved ICP parameters."""
 

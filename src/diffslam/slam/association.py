@@ -73,13 +73,14 @@ class ProjectiveIndex:
     def pixels(self, query: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         """query: (B, N, 3) points in the target frame -> (row (B, N), column (B, N) int64, inside (B, N))."""
         with torch.no_grad():
-            q = query.detach()
-            planar = torch.hypot(q[..., 0], q[..., 1])
-            el = torch.atan2(q[..., 2], planar)
-            az = torch.atan2(q[..., 1], q[..., 0])
+            # contiguous coordinate planes: atan2 and hypot on the strided x / y / z views are ~5x slower
+            x, y, z = query.detach().movedim(-1, 0).contiguous().unbind(0)
+            planar = torch.hypot(x, y)
+            el = torch.atan2(z, planar)
+            az = torch.atan2(y, x)
             col = torch.floor((1.0 - az / math.pi) * 0.5 * self.width).long().clamp_(0, self.width - 1)
-            row = self._rows[torch.searchsorted(self._mid.to(el.dtype), el.contiguous())]
-            inside = (el >= self._lo) & (el <= self._hi) & ((planar > 0) | (q[..., 2] != 0))
+            row = self._rows[torch.searchsorted(self._mid.to(el.dtype), el)]
+            inside = (el >= self._lo) & (el <= self._hi) & ((planar > 0) | (z != 0))
         return row, col, inside
 
     def associate(self, query: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:

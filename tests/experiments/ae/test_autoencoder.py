@@ -119,11 +119,14 @@ def test_slam_branch_is_zero_at_the_target_and_differentiable():
     assert float(range_slam_loss(pred, target, layout, slam, 1, cached)) == pytest.approx(float(loss))
 
 
-def test_branch_association_replaces_the_slam_sections_once():
+def test_branch_association_and_pairs_replace_the_slam_sections_once():
     slam = SlamParams()
-    resolved = branch_slam_params(slam, SlamBranchParams(association="projective"))
+    resolved = branch_slam_params(slam, SlamBranchParams(association="projective", pairs="batched"))
     assert slam.icp.association == "nearest" and resolved.icp.association == "projective"
-    assert resolved.icp.model_copy(update={"association": "nearest"}) == slam.icp and resolved.loss == slam.loss
+    assert slam.icp.pairs == "sequential" and resolved.icp.pairs == "batched"
+    original = resolved.icp.model_copy(update={"association": "nearest", "pairs": "sequential"})
+    assert original == slam.icp and resolved.loss == slam.loss
+    assert branch_slam_params(slam, SlamBranchParams(pairs="sequential")).icp.pairs == "sequential"
 
 
 def test_chamfer_per_scan_is_zero_for_identical_scans_and_grows_with_error():

@@ -24,7 +24,9 @@ from diffslam.experiments.slam_branch.check import (
 )
 from diffslam.experiments.slam_branch.outputs import BranchRecord
 
-ICP = branch_slam_params(SlamParams(), SlamBranchParams(association="projective")).icp
+ICP = branch_slam_params(SlamParams(), SlamBranchParams(association="projective", pairs="sequential")).icp
+"""Sequential pairs: on this toy street's 8 sparse beams the identity start of batched pairs stops short of
+the 0.5 m steps (0.43 m for the first, 1.59 m of 2.0 m after four), the constant-velocity guess does not."""
 
 
 def _motion(yaw_deg: float, x: float, y: float = 0.0) -> np.ndarray:

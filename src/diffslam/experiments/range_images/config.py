@@ -75,6 +75,14 @@ class SlamBranchParams(Section):
         "projective", description="ICP correspondences of the SLAM branch (replaces slam.icp.association when a "
         "range-image task is built): "
         "'projective' on the range grid (the decoded images are organised) or KD-tree 'nearest'")
+    pairs: Literal["sequential", "batched"] = Field(
+        "batched", description="replaces slam.icp.pairs for the branch: 'batched' registers all pairs of the "
+        "SLAM windows in one ICP call from the identity, 'sequential' one call per step from the previous "
+        "step's motion. Default batched: on the validation block (CARLA-64 run 08, benchmarks/"
+        "bench_slam_branch_choices.py) it is as accurate on the baselines' outputs (AE 12.1 % / 0.35 deg, "
+        "DSLR 10.6 % / 0.48 deg; sequential 12.3 % / 0.36, 10.5 % / 0.48) and halves the ICP calls; its SLAM-loss "
+        "gradient differs from sequential's less than 10 iterations' does from 20's (GndNet's branch keeps "
+        "sequential: from the identity its 2-frame steps are missed)")
 
 
 class AugmentParams(Section):

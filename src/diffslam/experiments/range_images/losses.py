@@ -42,9 +42,10 @@ def _slam_scans(images: torch.Tensor, layout: RangeLayout, stride: int) -> tuple
 
 
 def branch_slam_params(slam: SlamParams, branch: SlamBranchParams) -> SlamParams:
-    """`slam` with the SLAM branch's own ICP association (`branch.association` replaces
-    `slam.icp.association`): resolved once, when a range-image task is built."""
-    return slam.model_copy(update={"icp": slam.icp.model_copy(update={"association": branch.association})})
+    """`slam` with the SLAM branch's own ICP association and pairing (`branch.association`, `branch.pairs`
+    replace `slam.icp.association`, `slam.icp.pairs`): resolved once, when a range-image task is built."""
+    icp = slam.icp.model_copy(update={"association": branch.association, "pairs": branch.pairs})
+    return slam.model_copy(update={"icp": icp})
 
 
 def reference_trajectories(target: torch.Tensor, layout: RangeLayout, slam: SlamParams,

@@ -8,7 +8,7 @@ For each model, the first frames of the first test sequence of its data set (or 
   gndnet  GndNet's SLAM scans (every `frame_step`-th scan, the strided range images of `gndnet.slam`) with
           the predicted non-ground weights; targets the same points with the true weights.
 Each comes with the ICP parameters its SLAM branch trains with (`branch_icp`): AE_lidar and DSLR
-`slam.icp` with `range_images.slam.association` (`branch_slam_params`, as their tasks), GndNet the `slam`
+`slam.icp` with `range_images.slam.association` and `.pairs` (`branch_slam_params`, as their tasks), GndNet the `slam`
 section stored in its run folder (which, like its `gndnet` parameters, travels with the model) with its
 `gndnet.slam` association (`gndnet_slam_params`, as its task).
 Models run on the CPU (a few frames; no training).

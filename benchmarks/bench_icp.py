@@ -32,6 +32,8 @@ from diffslam.config import DEFAULT_PARAMS, load_params
 from diffslam.config.slam import IcpParams, SlamParams
 from diffslam.data.projection import SphericalProjection
 from diffslam.data.sim.world import simulate_sequence
+from diffslam.experiments.gndnet.task import gndnet_slam_params
+from diffslam.experiments.range_images.losses import branch_slam_params
 from diffslam.slam import icp, odometry, slam_loss
 
 DEFAULT_DATA = Path(__file__).resolve().parents[2] / "shared" / "data" / "kitti-velodyne-sample"
@@ -121,12 +123,14 @@ def pose_error(T: np.ndarray, ref: np.ndarray) -> tuple[float, float]:
 
 def profile_windows(params_path: Path) -> dict[str, tuple[torch.Tensor, torch.Tensor, SphericalProjection, IcpParams]]:
     """The SLAM windows that the default profile's training feeds to `slam_loss`, on simulated scans:
-    name -> (points (B, T, h, w, 3), weights (B, T, h, w), projection, the task's ICP parameters).
+    name -> (points (B, T, h, w, 3), weights (B, T, h, w), projection, the task's resolved ICP parameters:
+    `slam.icp` with GndNet's `gndnet.slam` association and pixel window, or AE/DSLR's `range_images.slam`
+    association and pairs, as their tasks resolve them).
 
     GndNet: `gndnet.slam.windows_per_batch` windows of `gndnet.slam.window` scans of the kitti sensor at
     every `row_stride`-th beam and `col_stride`-th column, with soft non-ground weights (z above the
-    sensor-height ground plane); AE/DSLR: `ae.slam.slam_windows_per_batch` windows of `ae.slam.window` scans
-    of the carla64 crop (rows 5:45, every 2nd column), association `ae.slam.association`."""
+    sensor-height ground plane); AE/DSLR: `range_images.slam.slam_windows_per_batch` windows of
+    `range_images.slam.window` scans of the carla64 crop (rows 5:45, every 2nd column)."""
     params = load_params(params_path)
     out = {}
     g = params.gndnet.slam
@@ -138,7 +142,8 @@ def profile_windows(params_path: Path) -> dict[str, tuple[torch.Tensor, torch.Te
     pts = pts.reshape(g.windows_per_batch, g.window, *pts.shape[1:]).float()
     sel = params.gndnet.selection
     weights = torch.sigmoid((pts[..., 2] + sensor.height - sel.tau) / sel.temperature) * (pts.abs().sum(-1) > 0)
-    out["gndnet"] = (pts, weights, SphericalProjection(full.elevation_deg[:: g.row_stride], width), params.slam.icp)
+    out["gndnet"] = (pts, weights, SphericalProjection(full.elevation_deg[:: g.row_stride], width),
+                     gndnet_slam_params(params.slam, g).icp)
     a = params.range_images.slam
     sensor = params.data.set_params(params.ae.dataset).sensor
     full = SphericalProjection.uniform(sensor.beams, sensor.fov_up_deg, sensor.fov_down_deg, sensor.width)
@@ -149,23 +154,26 @@ def profile_windows(params_path: Path) -> dict[str, tuple[torch.Tensor, torch.Te
     pts = pts[:, :: a.pixel_stride, :: a.pixel_stride].reshape(windows, a.window, *pts.shape[1:])
     proj = SphericalProjection(full.elevation_deg[crop.row_start:crop.row_stop:a.pixel_stride],
                                pts.shape[3])
-    icp_params = params.slam.icp.model_copy(update={"association": a.association})
-    out["ae / dslr"] = (pts, (pts.abs().sum(-1) > 0).float(), proj, icp_params)
+    out["ae / dslr"] = (pts, (pts.abs().sum(-1) > 0).float(), proj, branch_slam_params(params.slam, a).icp)
     return out
 
 
 def slam_window_figures(params_path: Path, iterations: int, repeats: int, device: torch.device) -> None:
     """Time and autograd memory of one SLAM batch as training runs it (`slam_loss` against a cached
     reference, gradient to the predicted points and weights), per association, backward and iterations."""
-    print(f"\nSLAM batches of the profile {params_path} (simulated scans)")
+    print(f"\nSLAM batches of the profile {params_path} (simulated scans; before: issue 13's starting point, "
+          "slam.icp's association with difference normals, sequential pairs)")
+    before = load_params(params_path).slam.icp.association
     print("| task | points | association | backward | iterations | forward CPU ms | fwd+bwd CPU ms | "
           "x before unroll fwd+bwd | graph memory MiB |")
     print("|---|---|---|---|---|---|---|---|---|")
     for task, (pts, weights, proj, icp_params) in profile_windows(params_path).items():
         pts, weights = pts.to(device), weights.to(device)
-        variants = [(f"before: {icp_params.association}, difference normals",
-                     {"organised_normals": "differences", "window": 1}),
-                    (f"default: {icp_params.association}, PCA normals", {"organised_normals": "window"}),
+        default = f"window {icp_params.window}" if icp_params.window > 1 else icp_params.association
+        variants = [(f"before: {before}, difference normals",
+                     {"association": before, "organised_normals": "differences", "window": 1,
+                      "pairs": "sequential"}),
+                    (f"default: {default}, {icp_params.pairs} pairs", {}),
                     ("projective, PCA normals", {"association": "projective", "window": 1,
                                                  "organised_normals": "window"}),
                     ("window 3, PCA normals", {"association": "projective", "window": 3,

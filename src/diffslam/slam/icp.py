@@ -43,18 +43,18 @@ class IcpResult:
 @dataclass
 class _Target:
     """A target scan prepared once per ICP call: its index, and per point x, y, z, normal, weight packed in
-    one (B * M, 7) table (weight zero where there is no return or no normal), so that each iteration
-    gathers its correspondences with a single `index_select`."""
+    one (7, B * M) table of coordinate planes (weight zero where there is no return or no normal), so that
+    each iteration gathers its correspondences with a single `index_select`, as planes."""
 
-    packed: torch.Tensor  # (B * M, 7)
+    planes: torch.Tensor  # (7, B * M)
     size: int  # M
     index: NearestNeighbourIndex | TorchNearestNeighbourIndex | ProjectiveIndex | WindowIndex
 
     def gather(self, idx: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-        """(B, N) indices into M -> (points (B, N, 3), normals (B, N, 3), weights (B, N))."""
+        """(B, N) indices into M -> (points (3, B, N), normals (3, B, N), weights (B, N))."""
         offsets = torch.arange(idx.shape[0], device=idx.device)[:, None] * self.size
-        rows = self.packed.index_select(0, (idx + offsets).reshape(-1)).reshape(*idx.shape, 7)
-        return rows[..., :3], rows[..., 3:6], rows[..., 6]
+        rows = self.planes.index_select(1, (idx + offsets).reshape(-1)).view(7, *idx.shape)
+        return rows[:3], rows[3:6], rows[6]
 
 
 def point_validity(points: torch.Tensor, weights: torch.Tensor | None) -> torch.Tensor:
@@ -102,44 +102,49 @@ def _prepare_target(points, weights, params: IcpParams, projection) -> _Target:
     else:
         nearest = NearestNeighbourIndex if flat.device.type == "cpu" else TorchNearestNeighbourIndex  # GPU: torch
         index = nearest(flat, ok, params.max_distance)
-    packed = torch.cat((flat, normals, w[..., None]), dim=-1).reshape(-1, 7)
-    return _Target(packed, flat.shape[1], index)
+    planes = torch.cat((flat, normals, w[..., None]), dim=-1).reshape(-1, 7).T.contiguous()
+    return _Target(planes, flat.shape[1], index)
 
 
-def _cross(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
-    """Cross product of (..., 3) vectors, written out: several times faster on CPU than `linalg.cross`
-    for the many-point tensors of every iteration."""
-    ax, ay, az = a.unbind(-1)
-    bx, by, bz = b.unbind(-1)
-    return torch.stack((ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx), dim=-1)
+def _planes(points: torch.Tensor) -> torch.Tensor:
+    """(B, N, 3) points -> (3, B, N) contiguous coordinate planes: per-point arithmetic on whole planes runs
+    ~1.6 x faster on CPU than on the interleaved x, y, z of (B, N, 3), and every iteration does a lot of it."""
+    return points.permute(2, 0, 1).contiguous()
+
+
+def _transform(T: torch.Tensor, planes: torch.Tensor) -> torch.Tensor:
+    """(B, 4, 4) transforms applied to (3, B, N) point planes -> (3, B, N) (as a (B, 3, N) product viewed as
+    planes: a batched matrix product is the fastest CPU form here, ahead of `einsum` and written-out rows)."""
+    return torch.bmm(T[:, :3, :3], planes.transpose(0, 1)).transpose(0, 1) + T[:, :3, 3].T[..., None]
 
 
 def _dot(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
-    """Dot products of (..., 3) vectors, the three products added by hand: ~2.5 x faster on CPU than
-    `.sum(-1)` over a size-3 axis, for the many-point tensors of every iteration."""
+    """(3, B, N) planes -> (B, N) dot products of their vectors."""
     m = a * b
-    return m[..., 0] + m[..., 1] + m[..., 2]
+    return m[0] + m[1] + m[2]
 
 
 def _system(T, src, src_w, target: _Target, max_distance: float):
     """Associate and build the normalised point-to-plane system at pose T.
 
+    src: (3, B, N) source point planes; src_w: (B, N).
     Returns (H (B, 6, 6), g (B, 6), r0 (B,), weighted count (B,), and the pieces the look-ahead needs).
     """
-    p = se3.transform_points(T, src)
-    idx, found = target.index.associate(p)
+    p = _transform(T, src)
+    idx, found = target.index.associate(p.permute(1, 2, 0))  # a (B, N, 3) view of the planes
     d, n, tw = target.gather(idx)
+    e = d - p
     with torch.no_grad():
-        gap = p - d
-        found = found & (_dot(gap, gap) < max_distance**2)
+        found = found & (_dot(e, e) < max_distance**2)
     w = src_w * tw * found
     count = w.sum(-1)
     norm = count.clamp_min(1e-9)
-    b = _dot(d - p, n)
-    A = torch.cat((n, _cross(p, n)), dim=-1)
-    Aw = A * w[..., None]
-    H = Aw.transpose(-1, -2) @ A / norm[:, None, None]
-    g = (Aw * b[..., None]).sum(-2) / norm[:, None]  # a sum, not a (6, N) x (N, 1) product: ~3x faster on CPU
+    b = _dot(e, n)
+    (px, py, pz), (nx, ny, nz) = p, n
+    A = torch.stack((nx, ny, nz, py * nz - pz * ny, pz * nx - px * nz, px * ny - py * nx))  # (6, B, N): [n, p x n]
+    Aw = A * w
+    H = torch.bmm(Aw.transpose(0, 1), A.permute(1, 2, 0)) / norm[:, None, None]
+    g = (Aw * b).sum(-1).T / norm[:, None]
     r0 = (w * b * b).sum(-1) / norm
     return H, g, r0, count, (p, d, n, w, norm)
 
@@ -154,8 +159,7 @@ def _solve(H, g, damping):
 
 def _lookahead_error(xi, pieces):
     p, d, n, w, norm = pieces
-    p1 = se3.transform_points(se3.se3_exp(xi), p)
-    b1 = _dot(d - p1, n)
+    b1 = _dot(d - _transform(se3.se3_exp(xi), p), n)
     return (w * b1 * b1).sum(-1) / norm
 
 
@@ -219,7 +223,7 @@ def icp(
     if target.shape[0] != B:
         raise DataError(f"source has {B} scans but target has {target.shape[0]}")
     tgt = _prepare_target(target, target_weights, params, projection)
-    src = source.reshape(B, -1, 3)
+    src = _planes(source.reshape(B, -1, 3))
     src_valid = point_validity(source, source_weights).reshape(B, -1)
     src_w = src_valid.to(src.dtype) if source_weights is None else source_weights.reshape(B, -1) * src_valid
     T = (se3.identity(B, dtype=src.dtype, device=src.device) if init is None

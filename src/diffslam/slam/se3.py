@@ -145,8 +145,8 @@ def transform_points(T: torch.Tensor, points: torch.Tensor) -> torch.Tensor:
     """Apply (..., 4, 4) transforms to (..., N, 3) points.
 
     As one fused multiply-add with the contiguous (..., 4, 3) block [R^T; t^T] (`baddbmm` for a batch of
-    clouds): on CPU about 1.4 x faster than `points @ R^T + t` with the strided transpose, and ICP calls
-    this twice per iteration."""
+    clouds): on CPU about 1.4 x faster than `points @ R^T + t` with the strided transpose. (ICP's inner loop
+    works on coordinate planes instead, with its own transform.)"""
     M = T[..., :3, :].transpose(-1, -2).contiguous()
     if points.ndim == 3 and M.ndim == 3:
         return torch.baddbmm(M[:, 3:], points, M[:, :3])

@@ -70,6 +70,28 @@ def test_nearest_neighbour_icp_recovers_known_motions_exactly():
     assert (result.error < 1e-12).all()
 
 
+@pytest.mark.parametrize("association", ["projective", "nearest"])
+def test_each_pair_of_a_batch_is_registered_as_if_alone(association):
+    """The iterations run on (3, B, N) coordinate planes; a batch of different pairs, weighted, must give
+    each pair the transform, error, count and weight gradient of that pair registered alone."""
+    target = raycast(torch.eye(4, dtype=torch.float64), PROJ).float()
+    truths = [_pose(a, t, seed) for seed, (a, t) in enumerate(MOTIONS[:3])]
+    sources = torch.stack([raycast(p, PROJ) for p in truths]).float()
+    weights = torch.rand(sources.shape[:-1], generator=torch.Generator().manual_seed(0))
+    params = IcpParams(iterations=8, max_distance=3.0, association=association)
+    w = weights.clone().requires_grad_(True)
+    batch = icp(sources, target.expand(3, -1, -1, -1), w, config=params, projection=PROJ)
+    batch.transform.sum().backward()
+    for b in range(3):
+        wb = weights[b:b + 1].clone().requires_grad_(True)
+        alone = icp(sources[b:b + 1], target[None], wb, config=params, projection=PROJ)
+        alone.transform.sum().backward()
+        assert torch.allclose(batch.transform[b], alone.transform[0], atol=1e-5)
+        assert torch.allclose(batch.error[b], alone.error[0], rtol=1e-4, atol=1e-7)
+        assert torch.allclose(batch.correspondences[b], alone.correspondences[0], rtol=1e-5)
+        assert torch.allclose(w.grad[b], wb.grad[0], rtol=1e-3, atol=1e-6)
+
+
 def test_tolerance_stops_early_at_the_same_solution():
     """With a tolerance the soft LM stops once every pair's step is shorter than it: fewer iterations than
     the cap, the same converged transform; tolerance 0 always runs the cap (the paper's fixed count)."""

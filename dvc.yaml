@@ -382,6 +382,8 @@ stages:
       - dslr.pair_discriminator
       - range_images.preprocess
       - range_images.model
+      - range_images.reconstruction_loss
+      - range_images.augment
       - runtime
     outs:  # one folder a dataset (a stage's outputs cannot come from a list either)
       - models/dslr/${item.dataset}/pretrain
@@ -414,7 +416,9 @@ stages:
       - dslr.adversarial_weight
       - dslr.training
       - range_images.preprocess
+      - range_images.reconstruction_loss
       - range_images.slam
+      - range_images.augment
       - slam
       - runtime
     outs:  # grid, metric per gamma, choice and rule: read by the training stages, not a DVC metric
@@ -456,7 +460,9 @@ stages:
       - dslr.adversarial_weight
       - dslr.training
       - range_images.preprocess
+      - range_images.reconstruction_loss
       - range_images.slam
+      - range_images.augment
       - slam
       - runtime
     outs:

@@ -82,7 +82,8 @@ def build_task(params: Params, device: torch.device) -> tuple[RangeTask, dict]:
     meta = {"height": int(height), "width": int(width), "scale_m": data.layout.scale_m, "dataset": ae.dataset,
             "model": params.range_images.model.model_dump()}
     task = RangeTask(model, model, images, images, data, ae.training.batch_size, params.range_images.slam,
-                     branch_slam_params(params.slam, params.range_images.slam), params.range_images.augment)
+                     branch_slam_params(params.slam, params.range_images.slam), params.range_images.augment,
+                     params.range_images.reconstruction_loss)
     return task, meta
 
 

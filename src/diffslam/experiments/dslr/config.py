@@ -36,7 +36,8 @@ class DSLRParams(Section):
     seeds: list[int] = Field(default_factory=lambda: [0, 1, 2])
     max_train_frames: int = Field(256, ge=1, description="frames in all, the first ones of each training sequence")
     max_eval_frames: int = Field(16, ge=1, description="first frames of each test run for the Chamfer distance")
-    adversarial_weight: float = Field(0.01, ge=0, description="weight of the adversarial BCE beside the L1 to static")
+    adversarial_weight: float = Field(0.01, ge=0, description="weight of the adversarial BCE beside the "
+                                      "reconstruction loss to the static scan")
     discriminator: DiscriminatorParams = DiscriminatorParams()
     autoencoder: PretrainingParams = _stage(48, adam(0.002).model_copy(update={"lr_step_epochs": 16, "lr_decay": 0.4}))
     pair_discriminator: PretrainingParams = _stage(10)

@@ -1,11 +1,13 @@
 """DSLR with and without the SLAM loss: its three training stages on a paired (dynamic, static) set.
 
-Stage 1 (`pretrain`, shared by both variants of a seed): the autoencoder on static and dynamic scans (L1).
+Stage 1 (`pretrain`, shared by both variants of a seed): the autoencoder on static and dynamic scans
+(`range_images.reconstruction_loss`, L1 in the paper).
 Stage 2 (`pretrain`): the pair discriminator on the frozen autoencoder's latents, (static_i, static_j) -> 1
 and (static_i, dynamic_j) -> 0 (BCE). Stage 3 (`train_adversarial`, per variant): the dynamic-scan encoder,
-from the autoencoder's encoder, with the decoder and discriminator frozen; L_model = L1(decoded, paired static)
-+ adversarial_weight * BCE(D(static partner, code), 1); the SLAM variant adds gamma * L_slam between odometry
-on the translated windows and on the paired static windows, on the schedule's epochs (warm-up, every k-th).
+from the autoencoder's encoder, with the decoder and discriminator frozen; L_model = the reconstruction loss of
+(decoded, paired static) + adversarial_weight * BCE(D(static partner, code), 1); the SLAM variant adds
+gamma * L_slam between odometry on the translated windows and on the paired static windows, on the schedule's
+epochs (warm-up, every k-th).
 Splits: CARLA-64 / ARD-16 train on `train` and test on `test`; KITTI trains on every sequence but 08 and tests
 on 08, as the paper.
 """
@@ -115,7 +117,8 @@ class AdversarialTask(RangeTask):
         device = next(dslr.parameters()).device
         super().__init__(dslr.dynamic_encoder, self._translate, data.dynamic.to(device), data.static.to(device),
                          data, params.dslr.training.batch_size, params.range_images.slam,
-                         branch_slam_params(params.slam, params.range_images.slam), params.range_images.augment)
+                         branch_slam_params(params.slam, params.range_images.slam), params.range_images.augment,
+                         params.range_images.reconstruction_loss)
 
     def _translate(self, dynamic: torch.Tensor) -> torch.Tensor:
         self._code = self.dslr.dynamic_encoder(dynamic)
@@ -161,7 +164,8 @@ def pretrain(params: Params, dataset: str, seed: int, out: str | Path, curves_pa
     both = torch.cat((dynamic, static))
     stage1 = RangeTask(model.autoencoder, model.autoencoder, both, both, data,
                        params.dslr.autoencoder.batch_size, params.range_images.slam,
-                       branch_slam_params(params.slam, params.range_images.slam), params.range_images.augment)
+                       branch_slam_params(params.slam, params.range_images.slam), params.range_images.augment,
+                       params.range_images.reconstruction_loss)
     fit(stage1, params.dslr.autoencoder.schedule(), out / "autoencoder", seed=seed, use_slam=False, resume=resume,
         curves_path=curves.with_name(f"{curves.stem}_autoencoder.csv"), meta=meta,
         desc=f"dslr {dataset} seed{seed} autoencoder")

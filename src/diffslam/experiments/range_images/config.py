@@ -106,5 +106,10 @@ class RangeImageParams(Section):
 
     preprocess: PreprocessParams = PreprocessParams()
     model: ModelParams = ModelParams()
+    reconstruction_loss: Literal["l1", "l2"] = Field(
+        "l2", description="the autoencoders' reconstruction error on polar images: 'l1' the mean absolute error "
+        "(Caccia's and DSLR's), 'l2' the mean squared error, which the squared distances of the Chamfer metric "
+        "reward. l2 on the validation block (CARLA-64 run 08, seed 0): AE_lidar 3.56 against 4.95, DSLR 6.56 "
+        "against 7.41")
     slam: SlamBranchParams = SlamBranchParams()
     augment: AugmentParams = AugmentParams()

@@ -1,6 +1,6 @@
 """Losses and metrics shared by AE_lidar and DSLR on polar range images.
 
-- `reconstruction_loss`: L1 between polar images (Caccia's and DSLR's reconstruction loss).
+- `reconstruction_loss`: L1 (Caccia's and DSLR's reconstruction loss) or L2 between polar images.
 - `range_slam_loss`: the SLAM branch. Decoded (B, T, 2, h, w) polar images -> metric xyz through the layout
   (differentiable) -> `diffslam.slam.slam_loss` against the target windows, with projective association on
   the (strided) range grid. Pixels whose target is empty (a row without any return) are weighted 0. The
@@ -22,10 +22,20 @@ from diffslam.experiments.range_images.preprocess import RangeLayout
 from diffslam.metrics.chamfer import chamfer_distance
 from diffslam.slam import odometry, slam_loss
 
+RECONSTRUCTION_LOSSES = ("l1", "l2")
 
-def reconstruction_loss(pred: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
-    """Mean absolute error between (B, 2, h, w) polar images (normalised units)."""
-    return (pred - target).abs().mean()
+
+def reconstruction_loss(pred: torch.Tensor, target: torch.Tensor, kind: str = "l1") -> torch.Tensor:
+    """Error between (B, 2, h, w) polar images (normalised units): "l1" the mean absolute error (the papers'),
+    "l2" the mean squared error. The Chamfer metric sums squared distances, so a few returns far off (e.g. a
+    distant building seen through a gap, 30 m from its neighbours) dominate it; L1's gradient does not grow
+    with the error and lets the decoder smooth them away, L2's does."""
+    error = pred - target
+    if kind == "l1":
+        return error.abs().mean()
+    if kind == "l2":
+        return (error * error).mean()
+    raise ValueError(f"reconstruction_loss: unknown kind {kind!r} (l1, l2)")
 
 
 def strided_layout(layout: RangeLayout, stride: int) -> RangeLayout:

@@ -20,7 +20,12 @@ from diffslam.errors import DataError
 from diffslam.experiments.range_images.augment import apply_transforms, draw_transforms
 from diffslam.experiments.range_images.config import AugmentParams, SlamBranchParams
 from diffslam.experiments.range_images.data import RangeSequences
-from diffslam.experiments.range_images.losses import range_slam_loss, reconstruction_loss, reference_trajectories
+from diffslam.experiments.range_images.losses import (
+    RECONSTRUCTION_LOSSES,
+    range_slam_loss,
+    reconstruction_loss,
+    reference_trajectories,
+)
 from diffslam.slam.reference import cached_references, fingerprint, tensor_digest
 
 REFERENCE_CHUNK = 32
@@ -30,7 +35,8 @@ REFERENCES_FILE = "references.npz"
 
 
 class RangeTask:
-    """Trains `model` so that `forward(inputs[i])` reconstructs `targets[i]` (L1), plus gamma * L_slam.
+    """Trains `model` so that `forward(inputs[i])` reconstructs `targets[i]` (`reconstruction`: "l1" or "l2",
+    `reconstruction_loss`; the curves' term is named after it), plus gamma * L_slam.
 
     model:   the trainable module (what the optimiser and checkpoints cover).
     forward: (B, 2, h, w) inputs -> (B, 2, h, w) predictions, through `model` (and any frozen parts).
@@ -42,8 +48,11 @@ class RangeTask:
 
     def __init__(self, model: nn.Module, forward: Callable[[torch.Tensor], torch.Tensor], inputs: torch.Tensor,
                  targets: torch.Tensor, data: RangeSequences, batch_size: int, branch: SlamBranchParams,
-                 slam: SlamParams, augment: AugmentParams | None = None):
+                 slam: SlamParams, augment: AugmentParams | None = None, reconstruction: str = "l1"):
+        if reconstruction not in RECONSTRUCTION_LOSSES:
+            raise ValueError(f"RangeTask: unknown reconstruction loss {reconstruction!r} {RECONSTRUCTION_LOSSES}")
         self.model = model
+        self.reconstruction = reconstruction
         self.forward = forward
         self.inputs, self.targets = inputs, targets
         self.data, self.batch_size, self.branch, self.slam = data, batch_size, branch, slam
@@ -92,7 +101,8 @@ class RangeTask:
             inputs = apply_transforms(inputs, batch["mirror"], batch["shift"])
             targets = apply_transforms(targets, batch["mirror"], batch["shift"])
         pred = self.forward(inputs)
-        terms = {"l1": reconstruction_loss(pred, targets), **self.extra_model_losses(inputs, pred, frames)}
+        terms = {self.reconstruction: reconstruction_loss(pred, targets, self.reconstruction),
+                 **self.extra_model_losses(inputs, pred, frames)}
         terms["model"] = sum(terms.values())
         if slam:
             b = len(batch["windows"])

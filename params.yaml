@@ -203,9 +203,10 @@ range_images:                 # shared by AE_lidar and DSLR (the same autoencode
      norm: batch, norm_groups: 8}   # validation (run 08), group against batch: Chamfer better (AE seeds 0/1 4.61/4.08
                                     # vs 4.95/5.01, DSLR 6.42 vs 7.41), SLAM-branch heading worse (AE 0.53 vs 0.36 deg,
                                     # DSLR 0.70 vs 0.48; the target is 0.5)
-  reconstruction_loss: l2     # l1 (Caccia's, DSLR's) | l2. Validation (run 08, seed 0): AE_lidar 3.56 vs 4.95 (l1 + 100 l2:
-                              # 3.65), DSLR (carla64) 6.56 vs 7.41; with l1, 0.6-0.7 of the AE's test Chamfer on runs 10
-                              # and 14 came from the 0.3-0.6 % of returns beyond 60 m that it smoothed away
+  reconstruction_loss: l1     # l1 (Caccia's, DSLR's) | l2. Validation (run 08, seed 0), Chamfer / SLAM branch's median
+                              # step-length error on AE_lidar's outputs: l1 4.95 / 12.1 %, l2 3.56 / 89.8 %, l1 + 100 l2
+                              # 3.65 / 52.3 %, berHu (quadratic beyond 0.05) 3.78 / 11.8 % (heading 0.52 deg); DSLR l2
+                              # 6.56 vs 7.41. l2 meets 0.5 x mean_scan on runs 10 and 14 but its outputs lose the motion
   slam:                       # the SLAM branch: windows of contiguous scans; its own ICP association
     {window: 3, windows_per_batch: 8, slam_windows_per_batch: 1, max_windows_per_epoch: null, pixel_stride: 1,
      association: projective, pairs: batched}   # pairs: replaces slam.icp.pairs (validation: as accurate, fewer ICP calls)

@@ -23,7 +23,6 @@ gndnet:
     optimiser: {name: sgd, lr: 0.01, momentum: 0.9, weight_decay: 0.0005, lr_step_epochs: 15, lr_decay: 0.8}
 range_images:
   model: {base_channels: 64, latent: 160}  # DSLR's and AE_lidar's paper scale
-  reconstruction_loss: l1                  # the papers' loss
 dslr:
   seeds: [0, 1, 2]
   max_train_frames: 16384

@@ -59,4 +59,4 @@ def test_an_unknown_loss_is_refused_by_the_task_and_the_params():
         _task("l3")
     with pytest.raises(ValueError, match="reconstruction_loss"):
         RangeImageParams.model_validate({"reconstruction_loss": "l3"})
-    assert RangeImageParams().reconstruction_loss == "l2"
+    assert RangeImageParams().reconstruction_loss == "l1"  # the papers'; l2 blurs the motion away

@@ -107,9 +107,10 @@ class RangeImageParams(Section):
     preprocess: PreprocessParams = PreprocessParams()
     model: ModelParams = ModelParams()
     reconstruction_loss: Literal["l1", "l2"] = Field(
-        "l2", description="the autoencoders' reconstruction error on polar images: 'l1' the mean absolute error "
+        "l1", description="the autoencoders' reconstruction error on polar images: 'l1' the mean absolute error "
         "(Caccia's and DSLR's), 'l2' the mean squared error, which the squared distances of the Chamfer metric "
-        "reward. l2 on the validation block (CARLA-64 run 08, seed 0): AE_lidar 3.56 against 4.95, DSLR 6.56 "
-        "against 7.41")
+        "reward. On the validation block (CARLA-64 run 08, seed 0) l2 lowers the Chamfer distance (AE_lidar 3.56 "
+        "against 4.95, DSLR 6.56 against 7.41) but blurs the structure the SLAM branch registers: its odometry on "
+        "AE_lidar's outputs misses the step length by a median 89.8 % (l1: 12.1 %), so l1 stays")
     slam: SlamBranchParams = SlamBranchParams()
     augment: AugmentParams = AugmentParams()

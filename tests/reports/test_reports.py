@@ -93,6 +93,22 @@ def test_verdict_says_when_the_design_cannot_detect_the_papers_effect():
     narrow = verdict(differences(0.0005), "table1")
     assert "an effect of the paper's relative size is detectable" in narrow
     assert "smallest difference these 3 pairs" in narrow and "its relative change -5.3 % of our baseline" in narrow
+    # it holds here (-0.02 against the paper's -0.0063 at our scale), and the verdict says how large it is
+    assert "it holds" in narrow and "the measured difference is 317 % of the paper's relative effect" in narrow
+    assert "the measured difference is" not in verdict(differences(0.05), "table1")  # not established: no size
+
+
+def test_verdict_gives_a_tiny_established_effect_its_size_beside_the_papers():
+    """Table 4's situation: an interval that excludes zero for 0.5 % of the paper's relative improvement."""
+    rows = [("table4", "carla64", "avg_9_14", "chamfer", "baseline", s, 9.0) for s in range(3)]
+    rows += [("table4", "carla64", "avg_9_14", "chamfer", "slam", s, 9.0 - d)
+             for s, d in enumerate((0.0029, 0.003, 0.0031))]
+    row = paired_differences(_records(rows)).iloc[0]
+    assert row["outcome"] == "holds"
+    share = 100 * row["mean_diff"] / row["paper_at_our_scale"]
+    assert 0.1 < share < 1.0
+    assert f"the measured difference is {share:.3g} % of the paper's relative effect at our scale" in verdict(
+        paired_differences(_records(rows)), "table4")
 
 
 def test_unpaired_records_are_left_out():

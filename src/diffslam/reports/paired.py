@@ -163,7 +163,17 @@ def _clause(row: pd.Series) -> str:
     ci = f"slam - baseline = {row['mean_diff']:.4g}, 95% CI [{row['ci_low']:.4g}, {row['ci_high']:.4g}], {n} pairs"
     verb = {"holds": "it holds", "contradicted": "it is contradicted (the SLAM loss makes it worse)",
             "not established": "it is not established (the interval contains zero)"}[row["outcome"]]
-    return f"for {where} {verb} ({ci}){_power_note(row)}"
+    return f"for {where} {verb} ({ci}){_power_note(row)}{_size_note(row)}"
+
+
+def _size_note(row: pd.Series) -> str:
+    """An established effect's size as a share of the paper's relative effect at our scale: an interval can
+    exclude zero for a difference a hundred times smaller than the paper's, which supports no practical claim."""
+    scaled = row.get("paper_at_our_scale", math.nan)
+    if row["outcome"] not in ("holds", "contradicted") or scaled is None or math.isnan(scaled) or scaled == 0:
+        return ""
+    return (f"; the measured difference is {100 * row['mean_diff'] / scaled:.3g} % of the paper's relative effect "
+            "at our scale")
 
 
 def _power_note(row: pd.Series) -> str:

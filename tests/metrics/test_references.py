@@ -117,6 +117,23 @@ def test_ransac_plane_of_a_planar_scene_is_exact_and_skips_walls():
     assert np.array_equal(again, elevation)
 
 
+@pytest.mark.parametrize("scene", [2, 3])
+def test_ransac_plane_is_repeatable_on_a_bumpy_ground(scene):
+    """Rolling terrain has many near-best planes: with Open3D's threads sharing the seeded sampler, 20 calls
+    gave two different planes on each of these scenes (2 threads); on one thread they give one. Open3D's own
+    thread limit is left as it was."""
+    import open3d as o3d
+
+    rng = np.random.default_rng(scene)
+    xy = rng.uniform(-9.5, 9.5, size=(6000, 2))
+    z = -1.73 + 0.2 * np.sin(xy[:, 0] / 2) + 0.15 * np.cos(xy[:, 1] / 3) + rng.normal(0, 0.05, 6000)
+    points = np.column_stack((xy, z))
+    threads = o3d.utility.get_max_threads()
+    planes = {ransac_plane(points, GRID)[0].tobytes() for _ in range(20)}
+    assert len(planes) == 1
+    assert o3d.utility.get_max_threads() == threads
+
+
 def test_ransac_plane_ignores_missing_returns_and_fails_without_a_ground():
     rng = np.random.default_rng(1)
     points, _ = _planar_scene(rng, walls=False)

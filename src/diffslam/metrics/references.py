@@ -15,6 +15,8 @@ Each is a pure function of the data a model would see, evaluated with the model'
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
+from contextlib import contextmanager
 
 import numpy as np
 import open3d as o3d
@@ -37,6 +39,20 @@ def constant_elevation(train_elevation: np.ndarray | list[np.ndarray], shape: tu
     return np.full(shape, values.mean(), dtype=np.float32)
 
 
+@contextmanager
+def _open3d_single_thread() -> Iterator[None]:
+    """Open3D on one thread inside the block, its thread limit restored after. Its parallel RANSAC hands the
+    seeded sampler's draws to the threads in whatever order they ask, so a seeded `segment_plane` still varies
+    from run to run on some scans (Open3D issue 7270; measured here: the RANSAC plane's Table 1 precision
+    0.96397 and 0.96402 in two runs of the same data); on one thread the draws come in order."""
+    previous = o3d.utility.get_max_threads()
+    o3d.utility.set_max_threads(1)
+    try:
+        yield
+    finally:
+        o3d.utility.set_max_threads(previous)
+
+
 def ransac_plane(points: np.ndarray, grid: GridSpec, *, distance_threshold: float = 0.15, ransac_n: int = 3,
                  iterations: int = 200, max_tilt_deg: float = 20.0, attempts: int = 4,
                  seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
@@ -46,7 +62,8 @@ def ransac_plane(points: np.ndarray, grid: GridSpec, *, distance_threshold: floa
     Open3D's `segment_plane` finds the plane with most inliers within `distance_threshold`; a plane tilted
     more than `max_tilt_deg` from horizontal (a wall) is removed with its inliers and the search repeated,
     up to `attempts` times. The elevation of a cell is the plane's z at the cell centre; the ground points
-    are the plane's inliers. Open3D's sampler is seeded with `seed`, so the result is deterministic.
+    are the plane's inliers. Open3D's sampler is seeded with `seed` and runs on one thread, so the result is
+    deterministic.
     """
     xyz = np.asarray(points, dtype=np.float64)[:, :3]
     _, _, inside = grid.cell_index(xyz)
@@ -57,7 +74,8 @@ def ransac_plane(points: np.ndarray, grid: GridSpec, *, distance_threshold: floa
         if candidates.size < max(ransac_n, 3):
             break
         cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(xyz[candidates]))
-        (a, b, c, d), inliers = cloud.segment_plane(distance_threshold, ransac_n, iterations)
+        with _open3d_single_thread():
+            (a, b, c, d), inliers = cloud.segment_plane(distance_threshold, ransac_n, iterations)
         inliers = candidates[np.asarray(inliers, dtype=np.int64)]
         if abs(c) / math.sqrt(a * a + b * b + c * c) >= cos_max:
             xc, yc = grid.centres()

@@ -15,6 +15,7 @@ from diffslam.config.data import SET_NAMES
 from diffslam.data.benchmark import open_set
 from diffslam.data.stats import set_figures, summarise
 from diffslam.errors import ParamsError
+from diffslam.filelock import output_lock
 
 ParamsOpt = Annotated[Path, typer.Option("--params", "-p", help="parameter file")]
 SetsOpt = Annotated[list[str] | None, typer.Option("--set", "-s", help="only this set (repeatable)")]
@@ -58,11 +59,12 @@ def prepare_command(
     logging.basicConfig(level=logging.INFO, format="%(message)s")
     data = load_params(params).data
     chosen = _check_sets(sets)
-    prepare(data, chosen)
-    # the figures cover every complete set under the root, so rebuilding one set keeps the others' figures
-    present = tuple(n for n in SET_NAMES if n in chosen or (Path(data.root) / n / "meta.json").is_file())
-    figures = _figures(data.root, present)
-    write_json(stats_out, figures)
+    with output_lock(data.root):  # a second prepare of this root waits, the figures included
+        prepare(data, chosen)
+        # the figures cover every complete set under the root, so rebuilding one set keeps the others' figures
+        present = tuple(n for n in SET_NAMES if n in chosen or (Path(data.root) / n / "meta.json").is_file())
+        figures = _figures(data.root, present)
+        write_json(stats_out, figures)
     _print_summary(figures)
     typer.echo(f"wrote {stats_out}")
 

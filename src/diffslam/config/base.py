@@ -17,9 +17,11 @@ DEFAULT_PARAMS = Path("params.yaml")
 
 
 class Section(BaseModel):
-    """Base of every params section: unknown keys are errors, so a typo never passes silently."""
+    """Base of every params section: unknown keys are errors, so a typo never passes silently, and every float
+    (a field, or an item of a tuple, list or mapping) must be finite: a NaN or inf learning rate, gamma or angle
+    would otherwise run to the end and produce a silently wrong model."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
 def _known_keys(model: type[BaseModel], loc: tuple) -> list[str]:
@@ -35,11 +37,19 @@ def _known_keys(model: type[BaseModel], loc: tuple) -> list[str]:
 
 def _format_errors(source: str, model: type[BaseModel], err: ValidationError) -> str:
     lines = []
-    for e in err.errors():
+    errors = err.errors()
+    # a non-finite value of a union such as `float | "auto"` fails every branch: report only its finite check
+    not_finite = {e["loc"][:-1] for e in errors if e["type"] == "finite_number" and e["loc"][-1] == "float"}
+    for e in errors:
+        if e["loc"][:-1] in not_finite and e["type"] != "finite_number":
+            continue
         key = ".".join(str(p) for p in e["loc"])
         if e["type"] == "extra_forbidden":
             hint = difflib.get_close_matches(str(e["loc"][-1]), _known_keys(model, e["loc"]), n=1)
             msg = "unknown key" + (f" (did you mean '{hint[0]}'?)" if hint else "")
+        elif e["type"] == "finite_number":
+            key = ".".join(str(p) for p in e["loc"] if p != "float")  # the union branch of e.g. `float | "auto"`
+            msg = f"must be a finite number, got {e['input']}"
         else:
             msg = e["msg"]
         lines.append(f"{source}: {key}: {msg}")
@@ -54,13 +64,38 @@ def validate(model: type[M], values: dict, source: str) -> M:
         raise ParamsError(_format_errors(source, model, err)) from None
 
 
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """PyYAML's safe loader refusing a key given twice in one mapping (plain PyYAML keeps the last silently)."""
+
+    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict:
+        seen: dict[object, int] = {}
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=True)
+            line = key_node.start_mark.line + 1
+            if key in seen:
+                raise ParamsError(f"{key_node.start_mark.name}: line {line}: duplicate key '{key}' (first given on "
+                                  f"line {seen[key]})")
+            seen[key] = line
+        return super().construct_mapping(node, deep=deep)
+
+
 def read_yaml(path: str | Path) -> dict:
-    """Read a YAML mapping; a `ParamsError` naming the file when it is missing or not a mapping."""
+    """Read a YAML mapping; a `ParamsError` naming the file when it is missing, not UTF-8 text, not valid YAML,
+    holds a key twice in one mapping, or is not a mapping."""
     path = Path(path)
     if not path.is_file():
         raise ParamsError(f"{path}: no such parameter file")
     try:
-        values = yaml.safe_load(path.read_text()) or {}
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as err:
+        raise ParamsError(f"{path}: not UTF-8 text (byte {err.start}: {err.reason})") from None
+    try:
+        loader = _UniqueKeyLoader(text)
+        loader.name = str(path)
+        try:
+            values = loader.get_single_data() or {}
+        finally:
+            loader.dispose()
     except yaml.YAMLError as err:
         raise ParamsError(f"{path}: not valid YAML: {err}") from None
     if not isinstance(values, dict):

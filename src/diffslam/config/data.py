@@ -7,6 +7,7 @@ blocks, `gndnet`: GndNet's processed npy). Either way `diffslam prepare` writes 
 
 from __future__ import annotations
 
+import re
 from typing import Literal
 
 from pydantic import Field, model_validator
@@ -94,6 +95,10 @@ class EgoParams(Section):
     rate_hz: float = Field(10.0, gt=0, description="sweeps per second; consecutive frames are consecutive sweeps")
 
 
+SEQUENCE_NAME = re.compile(r"[A-Za-z0-9_-][A-Za-z0-9_.-]*")
+"""A sequence name: a plain file name (its `.npz` lies in the set's folder), never a path or a hidden file."""
+
+
 class SetParams(Section):
     """One set: its sensor, its splits (split name -> sequence names) and frames per sequence of each split.
 
@@ -118,6 +123,15 @@ class SetParams(Section):
         bad = sorted(k for k, v in self.frames.items() if v < 0 or (v == 0 and self.source == "synthetic"))
         if bad:
             raise ValueError(f"frames: split(s) {bad} need a positive frame count (0 = all, for real data only)")
+        owner: dict[str, str] = {}
+        for split, names in self.splits.items():
+            for name in names:
+                if not SEQUENCE_NAME.fullmatch(name):
+                    raise ValueError(f"splits.{split}: sequence name {name!r} is not a plain name (letters, digits, "
+                                     f"'_', '-', '.'; not starting with '.'): it names a file under the set's folder")
+                if owner.setdefault(name, split) != split:
+                    raise ValueError(f"splits: sequence '{name}' is in both '{owner[name]}' and '{split}' (the splits "
+                                     f"of a set must be disjoint, or a model is tested on its training data)")
         return self
 
 
@@ -133,7 +147,7 @@ class DataParams(Section):
     """The `data` section of params.yaml: where the benchmark lives and how each set is made."""
 
     root: str = "data/benchmark"
-    seed: int = 0
+    seed: int = Field(0, ge=0, description="numpy seeds are non-negative")
     grid: GridParams = GridParams()
     terrain: TerrainParams = TerrainParams()
     roadside: RoadsideParams = RoadsideParams()

@@ -1,8 +1,10 @@
 """Building the benchmark described by params `data`: simulate (or import) each set into `root/<set>/`.
 
-A set is built in a hidden folder beside the old one (`root/.<set>.building`), its meta.json written last, and
-swapped in only when complete: a failed or killed `prepare` (a missing source, a corrupt file, an interrupt)
-leaves the previous set as it was. Imported sets' source folders are checked before anything is simulated.
+A set is built in a hidden folder beside the old one (`root/.<set>.building.<unique>`, its own for each run), its
+meta.json written last, and swapped in only when complete: a failed or killed `prepare` (a missing source, a
+corrupt file, an interrupt) leaves the previous set as it was. Runs on one root hold its lock
+(`diffslam.filelock`): a second `prepare` waits for the first, saying who holds the root, instead of both
+rebuilding the same folders. Imported sets' source folders are checked before anything is simulated.
 """
 
 from __future__ import annotations
@@ -10,6 +12,7 @@ from __future__ import annotations
 import logging
 import os
 import shutil
+import tempfile
 import zlib
 from pathlib import Path
 
@@ -22,6 +25,7 @@ from diffslam.data.importers import import_sequence
 from diffslam.data.sim.lidar import projection_of
 from diffslam.data.sim.world import simulate_sequence
 from diffslam.data.validate import require_dir
+from diffslam.filelock import output_lock
 
 log = logging.getLogger(__name__)
 
@@ -80,12 +84,17 @@ def prepare_set(data: DataParams, set_name: str) -> Path:
     """Build one set under `data.root`, beside the existing one, and swap it in when complete; returns its folder."""
     sp = data.set_params(set_name)
     check_source(set_name, sp)
+    with output_lock(data.root):
+        return _build_set(data, set_name, sp)
+
+
+def _build_set(data: DataParams, set_name: str, sp: SetParams) -> Path:
     set_dir = Path(data.root) / set_name
     if _aside(set_dir).is_dir() and not set_dir.exists():  # a swap killed between its two renames
         os.replace(_aside(set_dir), set_dir)
-    build_dir = set_dir.with_name(f".{set_name}.building")
-    shutil.rmtree(build_dir, ignore_errors=True)
-    build_dir.mkdir(parents=True)
+    for stale in set_dir.parent.glob(f".{set_name}.building*"):  # of killed runs: the root's lock is ours
+        shutil.rmtree(stale, ignore_errors=True)
+    build_dir = Path(tempfile.mkdtemp(prefix=f".{set_name}.building.", dir=set_dir.parent))
     try:
         frames: dict[str, int] = {}
         for split, names in sp.splits.items():
@@ -112,4 +121,5 @@ def prepare(data: DataParams, sets: tuple[str, ...] = SET_NAMES) -> list[Path]:
     """Build every set of `sets` (all three by default); every imported set's source is checked first."""
     for name in sets:
         check_source(name, data.set_params(name))
-    return [prepare_set(data, name) for name in sets]
+    with output_lock(data.root):
+        return [prepare_set(data, name) for name in sets]

@@ -4,20 +4,41 @@ Formats: KITTI velodyne `.bin` (float32 x, y, z, reflectance records of 16 bytes
 a missing 4th column reads as intensity 0), `.ply` and `.pcd` (through Open3D, once their header has been checked
 against their body by `diffslam.data.cloud_headers`; intensity 0, or the red channel of the colours where present).
 Every problem (missing file, truncated file, wrong shape or dtype, NaN/inf, an empty scan) is a `DataError` naming
-the file.
+the file. The size a file announces (its header; for `.bin`, its length) is checked against `max_points()`
+(`DEFAULT_MAX_POINTS`, 10 million points, overridable with the environment variable `DIFFSLAM_MAX_SCAN_POINTS`)
+before anything else is read, so a huge or sparse file is refused in milliseconds instead of filling memory.
 """
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
 
-from diffslam.data.cloud_headers import pcd_point_count, ply_vertex_count
-from diffslam.data.validate import check_points, load_npy, require_file
-from diffslam.errors import DataError
+from diffslam.data.cloud_headers import MAX_POINTS_ENV, pcd_point_count, ply_vertex_count
+from diffslam.data.validate import check_points, require_file
+from diffslam.errors import DataError, ParamsError
 
 FORMATS = (".bin", ".npy", ".ply", ".pcd")
+DEFAULT_MAX_POINTS = 10_000_000
+"""Largest scan read, in points: some 20 times a 128-beam sensor's sweep, 160 MB as float32 x, y, z, intensity."""
+
+
+def max_points() -> int:
+    """The largest scan read: `DIFFSLAM_MAX_SCAN_POINTS` when set (a positive integer), else `DEFAULT_MAX_POINTS`."""
+    text = os.environ.get(MAX_POINTS_ENV, "").strip()
+    if not text:
+        return DEFAULT_MAX_POINTS
+    if not text.isdigit() or int(text) < 1:
+        raise ParamsError(f"{MAX_POINTS_ENV}={text!r}: expected a positive whole number of points")
+    return int(text)
+
+
+def _check_size(path: Path, points: int) -> None:
+    if points > max_points():
+        raise DataError(f"{path}: {points} points, more than the maximum of {max_points()} (raise it with "
+                        f"{MAX_POINTS_ENV} if the scan is genuine)")
 
 
 def read_bin(path: str | Path) -> np.ndarray:
@@ -26,6 +47,7 @@ def read_bin(path: str | Path) -> np.ndarray:
     size = path.stat().st_size
     if size % 16:
         raise DataError(f"{path}: truncated .bin scan ({size} bytes is not a multiple of 16, one float32 x4 record)")
+    _check_size(path, size // 16)
     return check_points(np.fromfile(path, dtype=np.float32).reshape(-1, 4), path)
 
 
@@ -35,10 +57,34 @@ def _with_intensity(points: np.ndarray, path: Path) -> np.ndarray:
     return check_points(points, path)
 
 
+def _npy_shape(path: Path) -> tuple[int, ...]:
+    """The shape in a .npy file's header, checked against `max_points()` and the file's size before its data are
+    read; `DataError` naming the file otherwise."""
+    fmt = np.lib.format
+    with open(path, "rb") as fh:
+        version = fmt.read_magic(fh)
+        read_header = fmt.read_array_header_1_0 if version == (1, 0) else fmt.read_array_header_2_0
+        shape, _, dtype = read_header(fh)
+        offset = fh.tell()
+    if dtype.hasobject:
+        raise ValueError("an object array (a pickle), not numbers")
+    _check_size(path, shape[0] if shape else 1)
+    needed = int(np.prod(shape, dtype=np.int64)) * dtype.itemsize
+    if path.stat().st_size - offset < needed:
+        raise DataError(f"{path}: truncated .npy: its header announces {shape} {dtype} ({needed} bytes), the file "
+                        f"holds {path.stat().st_size - offset}")
+    return shape
+
+
 def read_npy(path: str | Path) -> np.ndarray:
-    """An (N, 3) or (N, >= 4) float array stored as .npy."""
-    path = Path(path)
-    return _with_intensity(load_npy(path), path)
+    """An (N, 3) or (N, >= 4) float array stored as .npy; its header's shape is checked before its data are read."""
+    path = require_file(path, "scan file")
+    try:
+        _npy_shape(path)
+        array = np.load(path, allow_pickle=False)
+    except (OSError, ValueError, EOFError) as err:
+        raise DataError(f"{path}: not a readable .npy array ({err})") from None
+    return _with_intensity(array, path)
 
 
 def read_open3d(path: str | Path) -> np.ndarray:
@@ -46,7 +92,8 @@ def read_open3d(path: str | Path) -> np.ndarray:
     import open3d as o3d
 
     path = require_file(path, "scan file")
-    announced = ply_vertex_count(path) if path.suffix.lower() == ".ply" else pcd_point_count(path)
+    count = ply_vertex_count if path.suffix.lower() == ".ply" else pcd_point_count
+    announced = count(path, max_points())
     if announced == 0:
         raise DataError(f"{path}: empty scan (the header announces no points)")
     cloud = o3d.io.read_point_cloud(str(path), format=path.suffix.lower()[1:], remove_nan_points=False,

@@ -68,7 +68,13 @@ def load_model_state(run_dir: str | Path, device: torch.device | str | None = No
 
 def load_weights(module: torch.nn.Module, state: dict, source: str | Path) -> None:
     """Load `state` into `module`, or a one-line `DataError` naming `source` when its tensors do not fit the
-    module (a run saved by another version of the model, or with other model parameters)."""
+    module (a run saved by another version of the model, or with other model parameters) or when a floating
+    tensor holds NaN or inf (a diverged run: its outputs would be NaN, and its metrics with them)."""
+    for key, value in state.items():
+        if isinstance(value, torch.Tensor) and value.is_floating_point() and not torch.isfinite(value).all():
+            bad = int((~torch.isfinite(value)).sum())
+            raise DataError(f"{source}: tensor '{key}' holds {bad} NaN or inf value(s) of {value.numel()} "
+                            "(a diverged run): re-run the stage that trained it")
     try:
         module.load_state_dict(state)
     except RuntimeError as err:

@@ -188,6 +188,15 @@ def load_gndnet(run_dir: str | Path, device: torch.device) -> tuple[GndNet, GndN
     return model.eval(), gndnet, meta
 
 
+def _finite_prediction(model: GndNet, frames: list, gndnet: GndNetParams, run_dir: str | Path) -> torch.Tensor:
+    """The model's (B, nx, ny) elevation of `frames`; `DataError` naming the run when it holds NaN or inf (a
+    diverged model would otherwise be scored on the frames whose metrics happen to stay finite)."""
+    pred = model(pillar_batch(frames, gndnet.grid))
+    if not torch.isfinite(pred).all():
+        raise DataError(f"{run_dir}: the model predicts NaN or inf elevation for {frames[0].source}: not evaluated")
+    return pred
+
+
 def evaluate_gndnet(params: Params, run_dir: str | Path, out_json: str | Path | None = None) -> dict:
     """GndNet's protocol on every frame of the test split; the summary (and per-sequence means) as a dict,
     written to `out_json` when given."""
@@ -197,7 +206,7 @@ def evaluate_gndnet(params: Params, run_dir: str | Path, out_json: str | Path | 
     per_frame = []
     for name in bset.split("test"):
         frames, _ = load_frames(bset, [name], gndnet, 1, device)
-        per_frame.append(evaluate_frames(lambda fs: model(pillar_batch(fs, gndnet.grid)), frames,
+        per_frame.append(evaluate_frames(lambda fs: _finite_prediction(model, fs, gndnet, run_dir), frames,
                                          model_grid(gndnet.grid), gndnet.selection.tau))
     table = pd.concat(per_frame, ignore_index=True)
     table["sequence"] = table["source"].str.split("/").str[0]

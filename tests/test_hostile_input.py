@@ -1,0 +1,144 @@
+"""Hostile or careless input through the command line: each case gets one `diffslam: error:` line naming the file,
+key or value and exit status 2, never a traceback, a silent default or a silently wrong result."""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import struct
+import sys
+from pathlib import Path
+from unittest import mock
+
+import numpy as np
+import pytest
+import torch
+
+from diffslam.atomic import write_json
+from diffslam.cli import main
+from diffslam.errors import DataError
+from diffslam.train.checkpoint import load_weights
+
+
+def cli(*args) -> tuple[int, str, str]:
+    """(exit status, stdout, stderr) of `diffslam ARGS` run in this process through `main`."""
+    out, err = io.StringIO(), io.StringIO()
+    with mock.patch.object(sys, "argv", ["diffslam", *map(str, args)]), contextlib.redirect_stdout(out), \
+            contextlib.redirect_stderr(err):
+        try:
+            main()
+            code = 0
+        except SystemExit as stop:
+            code = stop.code or 0
+    return code, out.getvalue(), err.getvalue()
+
+
+def refused(*args) -> str:
+    """The one error line of a command that must exit 2."""
+    code, _, err = cli(*args)
+    lines = [line for line in err.splitlines() if line.startswith("diffslam: error:")]
+    assert code == 2 and len(lines) == 1 and "Traceback" not in err, (code, err)
+    return lines[0]
+
+
+# --- parameters -----------------------------------------------------------------------------------------------
+
+@pytest.mark.parametrize(("text", "key"), [
+    ("gndnet:\n  training:\n    gamma: .nan\n", "gndnet.training.gamma: must be a finite number, got nan"),
+    ("gndnet:\n  training:\n    gamma: .inf\n", "gndnet.training.gamma: must be a finite number, got inf"),
+    ("gndnet:\n  training:\n    optimiser: {lr: .inf}\n", "gndnet.training.optimiser.lr: must be a finite"),
+    ("gndnet:\n  training:\n    gamma_grid: [0.1, .nan]\n", "gndnet.training.gamma_grid.1: must be a finite"),
+    ("data:\n  carla64:\n    sensor: {fov_up_deg: .nan}\n", "data.carla64.sensor.fov_up_deg: must be a finite"),
+    ("data:\n  seed: -5\n", "data.seed"),
+    ("data:\n  carla64:\n    splits: {train: ['00', '01'], test: ['01']}\n    frames: {train: 2, test: 2}\n",
+     "sequence '01' is in both 'train' and 'test'"),
+    ("data:\n  carla64:\n    splits: {train: ['../../escaped']}\n    frames: {train: 2}\n",
+     "'../../escaped' is not a plain name"),
+    ("data:\n  seed: 1\n  root: x\n  seed: 2\n", "line 4: duplicate key 'seed' (first given on line 2)"),
+])
+def test_bad_params_are_refused_naming_the_key(tmp_path, text, key):
+    path = tmp_path / "p.yaml"
+    path.write_text(text)
+    line = refused("check-params", path)
+    assert str(path) in line and key in line
+
+
+def test_a_params_file_that_is_not_utf8_is_refused(tmp_path):
+    path = tmp_path / "p.yaml"
+    path.write_bytes(b"data:\n  root: \xff\xfe\n")
+    assert "not UTF-8 text" in refused("check-params", path)
+
+
+# --- scans ------------------------------------------------------------------------------------------------------
+
+def _ply_with_list(path: Path, n: int, keep: float) -> None:
+    header = (b"ply\nformat binary_little_endian 1.0\nelement vertex %d\nproperty float x\nproperty float y\n"
+              b"property float z\nproperty list uchar int idx\nend_header\n" % n)
+    body = b"".join(struct.pack("<fffBii", i, i % 3, i % 5, 2, 1, 2) for i in range(n))
+    path.write_bytes(header + body[: int(len(body) * keep)])
+
+
+def test_a_truncated_ply_with_a_list_property_is_refused(tmp_path):
+    _ply_with_list(tmp_path / "cut.ply", 40, 0.5)
+    _ply_with_list(tmp_path / "whole.ply", 40, 1.0)
+    assert "truncated .ply: the file ends in vertex 20 of 40" in refused("chamfer", tmp_path / "cut.ply",
+                                                                         tmp_path / "whole.ply")
+    code, out, _ = cli("chamfer", tmp_path / "whole.ply", tmp_path / "whole.ply")
+    assert code == 0 and float(out) == 0.0
+
+
+@pytest.mark.parametrize("suffix", [".bin", ".pcd", ".ply", ".npy"])
+def test_a_huge_sparse_scan_is_refused_before_it_is_read(tmp_path, suffix, monkeypatch):
+    """A 1 GB sparse file: refused from its size or header, without reading it (read_bytes would take seconds)."""
+    path = tmp_path / f"huge{suffix}"
+    header = {".bin": b"", ".pcd": b"", ".npy": b"",
+              ".ply": b"ply\nformat binary_little_endian 1.0\nelement vertex 80000000\nproperty float x\n"
+                      b"property float y\nproperty float z\nend_header\n"}[suffix]
+    if suffix == ".npy":
+        np.lib.format.write_array_header_1_0(open(path, "wb"), {"descr": "<f4", "fortran_order": False,
+                                                                "shape": (80_000_000, 4)})
+    else:
+        path.write_bytes(header)
+    with open(path, "r+b") as fh:
+        fh.truncate(1 << 30)
+    monkeypatch.setattr(Path, "read_bytes", lambda self: pytest.fail(f"{self} read whole"))
+    line = refused("chamfer", path, path)
+    assert str(path) in line
+    assert ("more than the maximum of 10000000" in line) or ("no 'DATA' line within 65536 bytes" in line)
+
+
+def test_the_scan_size_limit_is_overridable(tmp_path, monkeypatch):
+    scan = np.random.default_rng(0).normal(size=(50, 4)).astype(np.float32)
+    scan.tofile(tmp_path / "s.bin")
+    monkeypatch.setenv("DIFFSLAM_MAX_SCAN_POINTS", "49")
+    assert "50 points, more than the maximum of 49" in refused("chamfer", tmp_path / "s.bin", tmp_path / "s.bin")
+    monkeypatch.setenv("DIFFSLAM_MAX_SCAN_POINTS", "50")
+    assert cli("chamfer", tmp_path / "s.bin", tmp_path / "s.bin")[0] == 0
+    monkeypatch.setenv("DIFFSLAM_MAX_SCAN_POINTS", "many")
+    assert "DIFFSLAM_MAX_SCAN_POINTS='many'" in refused("chamfer", tmp_path / "s.bin", tmp_path / "s.bin")
+
+
+def test_a_pcd_whose_points_are_not_width_by_height_is_refused(tmp_path):
+    rows = "\n".join("1 2 3" for _ in range(6))
+    (tmp_path / "c.pcd").write_text("VERSION .7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 3\n"
+                                    f"HEIGHT 1\nPOINTS 6\nDATA ascii\n{rows}\n")
+    line = refused("chamfer", tmp_path / "c.pcd", tmp_path / "c.pcd")
+    assert "c.pcd: PCD header's POINTS 6 is not WIDTH x HEIGHT = 3" in line
+
+
+# --- models and metrics -----------------------------------------------------------------------------------------
+
+def test_weights_holding_nan_are_refused_naming_the_tensor():
+    model = torch.nn.Linear(2, 2)
+    state = {k: v.clone() for k, v in model.state_dict().items()}
+    state["weight"][0, 1] = float("nan")
+    with pytest.raises(DataError, match=r"model.pt: tensor 'weight' holds 1 NaN or inf value\(s\) of 4"):
+        load_weights(model, state, "run/model.pt")
+
+
+def test_metrics_json_never_holds_a_bare_nan(tmp_path):
+    write_json(tmp_path / "m.json", {"mse": float("nan"), "per": [np.float32("inf"), 1.5], "n": np.int64(3)})
+    text = (tmp_path / "m.json").read_text()
+    assert "NaN" not in text and "Infinity" not in text
+    assert json.loads(text) == {"mse": None, "per": [None, 1.5], "n": 3}

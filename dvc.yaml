@@ -14,8 +14,10 @@ stages:
     deps:
       - src/diffslam/data
       - src/diffslam/config
+      - src/diffslam/cpu_pin.py
     params:
       - data
+      - runtime.cpu_isa   # the level the data are made at (dvc.lock records it; threads do not change the data)
     outs:
       - ${data.root}
       - metrics/dataset.json:

@@ -21,12 +21,14 @@ def _python(code: str) -> list[str]:
 
 @pytest.mark.parametrize(("runtime", "commands", "cores", "accelerator", "expected"), [
     (RuntimeParams(), 2, 2, False, JobPlan(2, 1)),             # the two variants of a seed on this machine
-    (RuntimeParams(), 3, 16, False, JobPlan(3, 5)),            # the cores shared out
-    (RuntimeParams(), 3, 2, False, JobPlan(3, 1)),             # never fewer than one thread
-    (RuntimeParams(), 2, 2, True, JobPlan(1, None)),           # one GPU: one after the other, as alone
-    (RuntimeParams(nproc=2), 2, 8, False, JobPlan(1, None)),   # each command launches torchrun itself
-    (RuntimeParams(jobs=2), 5, 8, False, JobPlan(2, 4)),       # an integer caps the number at once
-    (RuntimeParams(jobs=4), 2, 8, False, JobPlan(2, 4)),       # never more than there are commands
+    (RuntimeParams(), 3, 16, False, JobPlan(3, 1)),            # the CPU pin: one thread on every machine
+    (RuntimeParams(), 2, 2, True, JobPlan(1, 1)),              # one GPU: one after the other, pinned threads
+    (RuntimeParams(cpu_isa="native"), 3, 16, False, JobPlan(3, 5)),   # unpinned: the cores shared out
+    (RuntimeParams(cpu_isa="native"), 3, 2, False, JobPlan(3, 1)),    # never fewer than one thread
+    (RuntimeParams(cpu_isa="native"), 2, 2, True, JobPlan(1, None)),  # as alone: the default threads
+    (RuntimeParams(nproc=2, cpu_isa="native"), 2, 8, False, JobPlan(1, None)),  # each launches torchrun itself
+    (RuntimeParams(jobs=2, cpu_isa="native"), 5, 8, False, JobPlan(2, 4)),      # an integer caps the number
+    (RuntimeParams(jobs=4, cpu_isa="native"), 2, 8, False, JobPlan(2, 4)),      # never more than the commands
     (RuntimeParams(threads=3), 2, 2, False, JobPlan(2, 3)),    # runtime.threads wins
 ])
 def test_plan(runtime, commands, cores, accelerator, expected):

@@ -5,8 +5,11 @@ pandas, seconds that were most of the start-up of a light pipeline stage such as
 `app`, the application with every module's commands, imports them all when named (`from diffslam.cli
 import app`, as the tests do).
 
-`main` also turns the package's input errors (`DiffslamError`) into a one-line message on stderr and exit
-status 2, so that a bad file or parameter never shows a traceback.
+`main` first puts the process under the CPU pin of `params.yaml`'s `runtime` section (`diffslam.cpu_pin`: one
+instruction-set level and thread count for numpy, torch, oneDNN, MKL and OpenBLAS), before any command module
+imports them; the processes a command starts inherit it. `main` also turns the package's input errors
+(`DiffslamError`) into a one-line message on stderr and exit status 2, so that a bad file or parameter never
+shows a traceback.
 """
 
 from __future__ import annotations
@@ -16,6 +19,7 @@ import sys
 
 import typer
 
+from diffslam import cpu_pin
 from diffslam.cli import application
 from diffslam.errors import DiffslamError
 
@@ -50,8 +54,9 @@ def __getattr__(name: str) -> typer.Typer:
 def main() -> None:
     """Console entry point: `sys.argv`'s first word, when not an option, picks the command module to load."""
     first = sys.argv[1] if len(sys.argv) > 1 and not sys.argv[1].startswith("-") else None
-    app = load_commands(first)
     try:
+        cpu_pin.apply(sys.argv[1:])
+        app = load_commands(first)
         app()
     except DiffslamError as err:
         print(f"diffslam: error: {err}", file=sys.stderr)

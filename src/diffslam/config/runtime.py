@@ -1,4 +1,5 @@
-"""Parameters of where and how to run: device, number of processes, mixed precision, threads, parallel jobs.
+"""Parameters of where and how to run: device, number of processes, mixed precision, threads, parallel jobs,
+and the CPU pin (`cpu_isa`: one instruction-set level for every numeric library; `diffslam.cpu_pin`).
 
 `nproc > 1` makes `diffslam train ...` re-execute itself under `torchrun --standalone --nproc_per_node
 nproc` (see `diffslam.train.launch`), one process per GPU (or per CPU share with gloo); each process trains on
@@ -12,6 +13,7 @@ from typing import Literal
 from pydantic import Field, field_validator
 
 from diffslam.config.base import Section
+from diffslam.cpu_pin import CPU_LEVELS, DEFAULT_LEVEL, resolve
 
 
 class RuntimeParams(Section):
@@ -21,10 +23,15 @@ class RuntimeParams(Section):
     nproc:           training processes on this machine; > 1 launches torchrun (gloo on CPU, nccl on CUDA).
     mixed_precision: bfloat16 autocast of the loss computation on CUDA (the SLAM loss stays float32);
                      ignored, with a warning, on CPU.
-    threads:         torch intra-op threads per process (null: torch's default; under torchrun 1).
+    threads:         torch / OpenMP / MKL / OpenBLAS threads per process. null: 1 under the CPU pin (reductions in
+                     the same order on every machine), the libraries' default with `cpu_isa: native`.
     jobs:            commands a `diffslam jobs` stage runs at once (the variants or seeds it trains); auto:
                      all of them on CPU, sharing the cores, and one after the other on CUDA or with nproc > 1
                      (`diffslam.train.jobs`); an integer caps the number at once.
+    cpu_isa:         the instruction-set level numpy, torch, oneDNN, MKL and OpenBLAS run at in every `diffslam`
+                     process, set by the command line's entry before they load (`diffslam.cpu_pin`): avx2 (the
+                     same bits on every x86-64 CPU that has AVX2; a CPU without it gets an error naming it) or
+                     native (the pin off: the machine's own kernels, faster where it has more, other bits).
     """
 
     device: Literal["auto", "cpu", "cuda"] = "auto"
@@ -32,6 +39,12 @@ class RuntimeParams(Section):
     mixed_precision: bool = False
     threads: int | None = Field(None, ge=1)
     jobs: Literal["auto"] | int = "auto"
+    cpu_isa: Literal[CPU_LEVELS] = DEFAULT_LEVEL
+
+    @property
+    def fixed_threads(self) -> int | None:
+        """Threads every process of a run uses: `threads`, else the pin's (None: unpinned, the default)."""
+        return resolve(self.cpu_isa, self.threads).threads
 
     @field_validator("jobs", mode="before")
     @classmethod

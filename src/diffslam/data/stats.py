@@ -118,4 +118,13 @@ def summarise(per_sequence: dict[str, dict[str, float]]) -> dict[str, float]:
             squared = key.endswith("rms_m")
             mean = np.average(values[ok] ** 2 if squared else values[ok], weights=frames[ok])
             out[key] = float(np.sqrt(mean) if squared else mean)
-    return out
+    return out | runtime_figures()
+
+
+def runtime_figures() -> dict[str, object]:
+    """The CPU pin the set was made under (`diffslam.cpu_pin`): the declared level (`cpu_isa`: avx2, or native
+    when unpinned), the threads, numpy's dispatched SIMD group and OpenBLAS's kernel family, so that the
+    figures and DVC's record of them say at what level the bits were made."""
+    from diffslam.cpu_pin import dispatch_report
+
+    return dispatch_report(with_torch=False)

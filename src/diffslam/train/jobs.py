@@ -7,8 +7,9 @@ the baseline and the SLAM variant of a seed (or a dataset's seeds) as concurrent
 the same work in about 0.55-0.6 of the time. Each process trains exactly as it would alone with that
 many threads: the results depend on the seed and the thread count, not on what runs beside it.
 
-How many at once (`runtime.jobs`): `auto` runs every command of the call together on CPU, each with
-`max(1, cores // commands)` torch threads (or `runtime.threads` when set); on CUDA, or with
+How many at once (`runtime.jobs`): `auto` runs every command of the call together on CPU, each with the
+CPU pin's threads (`runtime.threads`, 1 when null: the same reductions on every machine), or unpinned
+(`runtime.cpu_isa: native`) `max(1, cores // commands)`; on CUDA, or with
 `runtime.nproc > 1` (each command then launches torchrun itself), `auto` runs them one after the other.
 An integer caps the number at once (memory: each holds its own data and model).
 
@@ -74,8 +75,8 @@ def plan_jobs(runtime: RuntimeParams, commands: int, cores: int | None = None,
         concurrent = runtime.jobs
     concurrent = max(1, min(concurrent, commands))
     if concurrent == 1:  # one at a time: each command runs as it would alone
-        return JobPlan(1, runtime.threads)
-    return JobPlan(concurrent, runtime.threads or max(1, cores // concurrent))
+        return JobPlan(1, runtime.fixed_threads)
+    return JobPlan(concurrent, runtime.fixed_threads or max(1, cores // concurrent))
 
 
 def log_name(argv: list[str]) -> str:

@@ -117,6 +117,8 @@ data:
       test: 40
 slam:
   icp:
+    backend: open3d             # open3d (Open3D solves, implicit gradient in torch) | torch (the soft LM, eq. 4-5)
+    refine_steps: 2             # open3d, weighted problems: weighted Gauss-Newton steps in torch after the library
     iterations: 10
     tolerance: 0.0              # > 0: stop once every pair's step is shorter (m + rad); 0: always `iterations` (the paper)
     max_distance: 1.0

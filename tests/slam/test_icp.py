@@ -1,5 +1,6 @@
-"""Point-to-plane soft-LM ICP: known transforms recovered, agreement with Open3D on real KITTI pairs,
-gradients against finite differences (unroll and implicit), degenerate input, association and normals."""
+"""Point-to-plane soft-LM ICP (the 'torch' backend): known transforms recovered, agreement with Open3D on real
+KITTI pairs, gradients against finite differences (unroll and implicit), association and normals (bad and
+degenerate input on both backends: test_icp_bad_input.py)."""
 
 import math
 from pathlib import Path
@@ -11,7 +12,6 @@ from helpers.room import raycast
 
 from diffslam.config.slam import IcpParams
 from diffslam.data.projection import SphericalProjection
-from diffslam.errors import DataError
 from diffslam.slam import association as association_module
 from diffslam.slam import icp, se3
 from diffslam.slam.association import ProjectiveIndex, organise
@@ -49,7 +49,7 @@ def test_organised_icp_recovers_known_motions(gate, association):
     motions = MOTIONS if association == "projective" else MOTIONS[:3]
     truths = [_pose(a, t, seed) for seed, (a, t) in enumerate(motions)]
     sources = torch.stack([raycast(p, PROJ) for p in truths]).float()
-    params = IcpParams(iterations=30, max_distance=3.0, gate=gate, association=association,
+    params = IcpParams(backend="torch", iterations=30, max_distance=3.0, gate=gate, association=association,
                        organised_normals="differences")  # window normals: tests/test_slam_window.py
     result = icp(sources, target.float().expand(len(truths), -1, -1, -1), config=params, projection=PROJ)
     for T, truth in zip(result.transform, truths, strict=True):
@@ -63,7 +63,8 @@ def test_nearest_neighbour_icp_recovers_known_motions_exactly():
     cloud = cloud.reshape(-1, 3)
     truths = [_pose(a, t, seed) for seed, (a, t) in enumerate(MOTIONS)]
     sources = torch.stack([se3.transform_points(se3.inverse(p), cloud) for p in truths])
-    result = icp(sources, cloud.expand(len(truths), -1, -1), config=IcpParams(iterations=30, max_distance=3.0))
+    params = IcpParams(backend="torch", iterations=30, max_distance=3.0)
+    result = icp(sources, cloud.expand(len(truths), -1, -1), config=params)
     for T, truth in zip(result.transform, truths, strict=True):
         dt, dr = _errors(T, truth)
         assert dt < 1e-6 and dr < 1e-5, (dt, dr)
@@ -78,7 +79,7 @@ def test_each_pair_of_a_batch_is_registered_as_if_alone(association):
     truths = [_pose(a, t, seed) for seed, (a, t) in enumerate(MOTIONS[:3])]
     sources = torch.stack([raycast(p, PROJ) for p in truths]).float()
     weights = torch.rand(sources.shape[:-1], generator=torch.Generator().manual_seed(0))
-    params = IcpParams(iterations=8, max_distance=3.0, association=association)
+    params = IcpParams(backend="torch", iterations=8, max_distance=3.0, association=association)
     w = weights.clone().requires_grad_(True)
     batch = icp(sources, target.expand(3, -1, -1, -1), w, config=params, projection=PROJ)
     batch.transform.sum().backward()
@@ -100,8 +101,8 @@ def test_tolerance_stops_early_at_the_same_solution():
     truths = [_pose(a, t, seed) for seed, (a, t) in enumerate(MOTIONS[:2])]
     sources = torch.stack([se3.transform_points(se3.inverse(p), cloud) for p in truths])
     targets = cloud.expand(len(truths), -1, -1)
-    fixed = icp(sources, targets, config=IcpParams(iterations=30, max_distance=3.0))
-    early = icp(sources, targets, config=IcpParams(iterations=30, max_distance=3.0, tolerance=1e-6))
+    fixed = icp(sources, targets, config=IcpParams(backend="torch", iterations=30, max_distance=3.0))
+    early = icp(sources, targets, config=IcpParams(backend="torch", iterations=30, max_distance=3.0, tolerance=1e-6))
     assert fixed.iterations == 30 and 1 < early.iterations < 30
     assert torch.allclose(early.transform, fixed.transform, atol=1e-5)
     for T, truth in zip(early.transform, truths, strict=True):
@@ -128,7 +129,7 @@ def test_real_kitti_pair_agrees_with_open3d():
     ref = reg.registration_icp(a, b, 1.0, np.eye(4), reg.TransformationEstimationPointToPlane(),
                                reg.ICPConvergenceCriteria(max_iteration=30)).transformation
     ours = icp(torch.from_numpy(src).float()[None], torch.from_numpy(tgt).float()[None],
-               config=IcpParams(iterations=30)).transform[0]
+               config=IcpParams(backend="torch", iterations=30)).transform[0]
     dt, dr = _errors(ours.double(), torch.tensor(np.array(ref)))
     assert dt < 0.02 and dr < 0.2, (dt, dr)
     assert 0.3 < float(ours[0, 3]) < 1.2  # the car moves forward by about 0.7 m
@@ -139,7 +140,8 @@ def test_known_motions_of_a_real_kitti_scan_are_recovered():
     cloud = torch.from_numpy(_kitti(0, 1.0)).float()
     truths = [_pose(a, t, seed) for seed, (a, t) in enumerate(MOTIONS)]
     sources = torch.stack([se3.transform_points(se3.inverse(p).float(), cloud) for p in truths])
-    result = icp(sources, cloud.expand(len(truths), -1, -1), config=IcpParams(iterations=30, max_distance=3.0))
+    params = IcpParams(backend="torch", iterations=30, max_distance=3.0)
+    result = icp(sources, cloud.expand(len(truths), -1, -1), config=params)
     for T, truth in zip(result.transform, truths, strict=True):
         dt, dr = _errors(T, truth)
         assert dt < 1e-4 and dr < 1e-3, (dt, dr)
@@ -159,7 +161,7 @@ def _fd_setup():
 @pytest.mark.parametrize("backward,iterations", [("unroll", 5), ("implicit", 40)])
 def test_gradients_match_finite_differences_with_frozen_correspondences(backward, iterations, monkeypatch):
     source, target, weights = _fd_setup()
-    params = IcpParams(iterations=iterations, backward=backward, max_distance=2.0)
+    params = IcpParams(backend="torch", iterations=iterations, backward=backward, max_distance=2.0)
     probe = torch.randn(4, 4, generator=torch.Generator().manual_seed(5), dtype=torch.float64)
     seen = []
     original = association_module.NearestNeighbourIndex.associate
@@ -206,42 +208,9 @@ def test_implicit_memory_graph_does_not_grow_with_iterations():
 
         src = source.clone().requires_grad_(True)
         with torch.autograd.graph.saved_tensors_hooks(pack, lambda t: t):
-            icp(src, target, weights, config=IcpParams(iterations=iterations, backward="implicit"))
+            icp(src, target, weights, config=IcpParams(backend="torch", iterations=iterations, backward="implicit"))
         sizes[iterations] = sum(saved)
     assert sizes[3] == sizes[12]
-
-
-def test_degenerate_inputs_are_finite_and_warn():
-    g = torch.Generator().manual_seed(0)
-    plane = torch.cat((torch.rand(400, 2, generator=g) * 10, torch.zeros(400, 1)), dim=1)[None]
-    src = plane.clone().requires_grad_(True)
-    with pytest.warns(RuntimeWarning, match="degenerate"):
-        result = icp(src, plane + torch.tensor([0.1, 0.0, 0.05]))
-    result.transform.sum().backward()
-    assert torch.isfinite(result.transform).all() and torch.isfinite(src.grad).all()
-    assert abs(float(result.transform[0, 2, 3].detach()) - 0.05) < 1e-4  # the plane's normal direction is still solved
-
-    few = torch.randn(1, 5, 3, generator=g)
-    with pytest.warns(RuntimeWarning, match="fewer than 6"):
-        assert torch.isfinite(icp(few, few + 0.01).transform).all()
-
-    cloud = torch.randn(1, 200, 3, generator=g) * 5
-    w = torch.zeros(1, 200, requires_grad=True)
-    with pytest.warns(RuntimeWarning, match="fewer than 6"):
-        result = icp(cloud, cloud + 0.1, w)
-    result.transform.sum().backward()
-    assert torch.equal(result.transform[0], torch.eye(4)) and torch.isfinite(w.grad).all()
-
-
-def test_bad_input_raises_data_error():
-    with pytest.raises(DataError, match="source"):
-        icp(torch.zeros(1, 10, 2), torch.zeros(1, 10, 3))
-    bad = torch.randn(1, 10, 3)
-    bad[0, 0, 0] = float("nan")
-    with pytest.raises(DataError, match="NaN"):
-        icp(torch.randn(1, 10, 3), bad)
-    with pytest.raises(DataError, match="weights"):
-        icp(torch.randn(1, 10, 3), torch.randn(1, 10, 3), torch.ones(1, 9))
 
 
 def test_projective_index_matches_the_projection():

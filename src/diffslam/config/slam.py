@@ -16,8 +16,23 @@ from diffslam.config.base import Section
 
 
 class IcpParams(Section):
-    """Point-to-plane ICP with soft Levenberg-Marquardt."""
+    """Point-to-plane ICP: Open3D's iterations with the implicit gradient, or the soft Levenberg-Marquardt."""
 
+    backend: Literal["open3d", "torch"] = Field(
+        "open3d",
+        description="'open3d': Open3D's point-to-plane `registration_icp` (`iterations`, `max_distance`, on "
+        "CPU float64 copies) solves, then torch takes Gauss-Newton steps at its final correspondences and "
+        "differentiates the solution by the implicit function theorem (to source points, target points and "
+        "their normals, weights); 'torch': the soft LM below (eq. 4-5), with `backward` unroll or implicit. "
+        "The 'open3d' backend applies to nearest-neighbour association with the implicit backward: "
+        "`association: projective` on organised scans (a projection given) and `backward: unroll` run the "
+        "torch soft LM whatever this says. Default 'open3d': about Open3D's cost (docs/icp.md)",
+    )
+    refine_steps: int = Field(
+        2, ge=1, description="'open3d' backend, weighted problems: weighted Gauss-Newton steps in torch at "
+        "the library's final correspondences (the library takes no weights; the last step carries the "
+        "gradient). Unweighted problems take one step, the gradient's",
+    )
     iterations: int = Field(10, ge=1, description="LM iterations per scan pair (at most, with a tolerance)")
     tolerance: float = Field(
         0.0, ge=0, description="stop before `iterations` once every pair's last applied step is shorter than "

@@ -1,4 +1,5 @@
-"""Differentiable point-to-plane ICP with the paper's soft Levenberg-Marquardt (eq. 4, 5), batched over pairs.
+"""Differentiable point-to-plane ICP, batched over pairs: the entry point `icp`, and the paper's soft
+Levenberg-Marquardt (eq. 4, 5), the 'torch' backend (the default 'open3d' backend: `icp_compiled`).
 
 Each iteration: associate (indices without gradient), build the weighted point-to-plane system
 `A = [n, p x n]`, `b = n . (d - p)` normalised by the weighted number of correspondences (so residuals are
@@ -13,7 +14,6 @@ function theorem's, so memory does not grow with the number of iterations.
 
 from __future__ import annotations
 
-import warnings
 from dataclasses import dataclass
 
 import torch
@@ -23,21 +23,19 @@ from diffslam.data.projection import SphericalProjection
 from diffslam.errors import DataError
 from diffslam.slam import se3
 from diffslam.slam.association import NearestNeighbourIndex, ProjectiveIndex, WindowIndex
+from diffslam.slam.icp_compiled import compiled_icp
 from diffslam.slam.normals import pca_normals, range_image_normals, window_normals
+from diffslam.slam.point_to_plane import (
+    IcpResult,
+    check_scans,
+    dot,
+    point_validity,
+    solve_damped,
+    to_planes,
+    transform_planes,
+    warn_if_degenerate,
+)
 from diffslam.slam.torch_neighbours import TorchNearestNeighbourIndex
-
-MIN_CORRESPONDENCES = 6.0  # a 6-DoF solve needs at least six (weighted) correspondences
-
-
-@dataclass
-class IcpResult:
-    """transform: (B, 4, 4) maps source points into the target frame; error: (B,) weighted mean squared
-    point-to-plane residual (m^2) at the last association; correspondences: (B,) weighted count there."""
-
-    transform: torch.Tensor
-    error: torch.Tensor
-    correspondences: torch.Tensor
-    iterations: int  # soft-LM iterations run: `iterations`, or fewer once converged (`tolerance`)
 
 
 @dataclass
@@ -55,28 +53,6 @@ class _Target:
         offsets = torch.arange(idx.shape[0], device=idx.device)[:, None] * self.size
         rows = self.planes.index_select(1, (idx + offsets).reshape(-1)).view(7, *idx.shape)
         return rows[:3], rows[3:6], rows[6]
-
-
-def point_validity(points: torch.Tensor, weights: torch.Tensor | None) -> torch.Tensor:
-    """(..., 3) points and optional (...) weights -> (...) bool: a return (not all zeros) with weight > 0."""
-    valid = points.detach().abs().sum(-1) > 0
-    if weights is not None:
-        valid = valid & (weights.detach() > 0)
-    return valid
-
-
-def check_scans(points: torch.Tensor, weights: torch.Tensor | None, name: str) -> None:
-    """Raise `DataError` naming `name` on a wrong shape or non-finite values."""
-    if points.ndim not in (3, 4) or points.shape[-1] != 3:
-        raise DataError(f"{name}: expected (B, N, 3) or (B, H, W, 3) points, got shape {tuple(points.shape)}")
-    if not torch.isfinite(points).all():
-        raise DataError(f"{name}: points hold NaN or inf")
-    if weights is not None:
-        if weights.shape != points.shape[:-1]:
-            raise DataError(f"{name}: weights of shape {tuple(weights.shape)} do not match points "
-                            f"{tuple(points.shape)}")
-        if not torch.isfinite(weights).all():
-            raise DataError(f"{name}: weights hold NaN or inf")
 
 
 def _prepare_target(points, weights, params: IcpParams, projection) -> _Target:
@@ -106,40 +82,22 @@ def _prepare_target(points, weights, params: IcpParams, projection) -> _Target:
     return _Target(planes, flat.shape[1], index)
 
 
-def _planes(points: torch.Tensor) -> torch.Tensor:
-    """(B, N, 3) points -> (3, B, N) contiguous coordinate planes: per-point arithmetic on whole planes runs
-    ~1.6 x faster on CPU than on the interleaved x, y, z of (B, N, 3), and every iteration does a lot of it."""
-    return points.permute(2, 0, 1).contiguous()
-
-
-def _transform(T: torch.Tensor, planes: torch.Tensor) -> torch.Tensor:
-    """(B, 4, 4) transforms applied to (3, B, N) point planes -> (3, B, N) (as a (B, 3, N) product viewed as
-    planes: a batched matrix product is the fastest CPU form here, ahead of `einsum` and written-out rows)."""
-    return torch.bmm(T[:, :3, :3], planes.transpose(0, 1)).transpose(0, 1) + T[:, :3, 3].T[..., None]
-
-
-def _dot(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
-    """(3, B, N) planes -> (B, N) dot products of their vectors."""
-    m = a * b
-    return m[0] + m[1] + m[2]
-
-
 def _system(T, src, src_w, target: _Target, max_distance: float):
     """Associate and build the normalised point-to-plane system at pose T.
 
     src: (3, B, N) source point planes; src_w: (B, N).
     Returns (H (B, 6, 6), g (B, 6), r0 (B,), weighted count (B,), and the pieces the look-ahead needs).
     """
-    p = _transform(T, src)
+    p = transform_planes(T, src)
     idx, found = target.index.associate(p.permute(1, 2, 0))  # a (B, N, 3) view of the planes
     d, n, tw = target.gather(idx)
     e = d - p
     with torch.no_grad():
-        found = found & (_dot(e, e) < max_distance**2)
+        found = found & (dot(e, e) < max_distance**2)
     w = src_w * tw * found
     count = w.sum(-1)
     norm = count.clamp_min(1e-9)
-    b = _dot(e, n)
+    b = dot(e, n)
     (px, py, pz), (nx, ny, nz) = p, n
     A = torch.stack((nx, ny, nz, py * nz - pz * ny, pz * nx - px * nz, px * ny - py * nx))  # (6, B, N): [n, p x n]
     Aw = A * w
@@ -149,24 +107,16 @@ def _system(T, src, src_w, target: _Target, max_distance: float):
     return H, g, r0, count, (p, d, n, w, norm)
 
 
-def _solve(H, g, damping):
-    """xi = (H + (damping + floor) I)^-1 g; the floor (1e-6 of H's mean diagonal) keeps degenerate systems
-    (a plane, no correspondences) finite without changing well-posed ones."""
-    eye = torch.eye(6, dtype=H.dtype, device=H.device)
-    floor = 1e-6 * torch.diagonal(H, dim1=-2, dim2=-1).mean(-1).detach() + 1e-12
-    return torch.linalg.solve(H + (damping + floor)[:, None, None] * eye, g[..., None])[..., 0]
-
-
 def _lookahead_error(xi, pieces):
     p, d, n, w, norm = pieces
-    b1 = _dot(d - _transform(se3.se3_exp(xi), p), n)
+    b1 = dot(d - transform_planes(se3.se3_exp(xi), p), n)
     return (w * b1 * b1).sum(-1) / norm
 
 
 def _soft_lm_step(T, damping, src, src_w, target, params: IcpParams):
     """One soft-LM iteration -> (new T, new damping, r0, count, H, the applied step's twist norm (B,))."""
     H, g, r0, count, pieces = _system(T, src, src_w, target, params.max_distance)
-    xi = _solve(H, g, damping)
+    xi = solve_damped(H, g, damping)
     r1 = _lookahead_error(xi, pieces)
     diff = (r1 - r0).clamp(-70.0, 70.0)
     lam = params.lambda_min + (params.lambda_max - params.lambda_min) / (1 + params.D * torch.exp(-params.sigma * diff))
@@ -178,17 +128,12 @@ def _soft_lm_step(T, damping, src, src_w, target, params: IcpParams):
     return se3.se3_exp(applied) @ T, damping * lam, r0, count, H, applied.detach().norm(dim=-1)
 
 
-def _warn_if_degenerate(count: torch.Tensor, H: torch.Tensor) -> None:
-    with torch.no_grad():
-        few = bool((count < MIN_CORRESPONDENCES).any())
-        eig = torch.linalg.eigvalsh(H.double())
-        flat = bool((eig[:, 0] <= 1e-8 * eig[:, -1].clamp_min(1e-30)).any())
-    if few:
-        warnings.warn("ICP: fewer than 6 weighted correspondences in some pair; its transform is unconstrained",
-                      RuntimeWarning, stacklevel=3)
-    elif flat:
-        warnings.warn("ICP: degenerate geometry (e.g. a single plane) in some pair; the transform is "
-                      "unconstrained along some directions", RuntimeWarning, stacklevel=3)
+def uses_library(params: IcpParams, projected: bool) -> bool:
+    """Whether `icp` runs the 'open3d' backend: chosen, with the implicit backward (a library's iterations
+    cannot be unrolled) and nearest-neighbour association (`projected`: organised scans with a projection,
+    where 'projective' association, which the library does not offer, applies)."""
+    return (params.backend == "open3d" and params.backward == "implicit"
+            and not (projected and params.association == "projective"))
 
 
 def resolve_icp_params(config: IcpParams | None) -> IcpParams:
@@ -214,6 +159,8 @@ def icp(
     `window` x `window` pixel search when window > 1, else nearest neighbour over the valid pixels), metres.
     Pixels with no return are zeros. *_weights: (B, N) / (B, H, W) in [0, 1], differentiable.
     init: (B, 4, 4) initial source-to-target transform (identity when None); it gets no gradient.
+    Backend `config.backend` (`uses_library`): Open3D's iterations on CPU copies and the implicit gradient
+    (`icp_compiled`), or the soft LM below. Gradients flow to both scans' points and weights.
     Returns an `IcpResult` whose transform maps source points into the target frame.
     """
     params = resolve_icp_params(config)
@@ -222,8 +169,10 @@ def icp(
     B = source.shape[0]
     if target.shape[0] != B:
         raise DataError(f"source has {B} scans but target has {target.shape[0]}")
+    if uses_library(params, target.ndim == 4 and projection is not None):
+        return compiled_icp(source, target, source_weights, target_weights, init, params)
     tgt = _prepare_target(target, target_weights, params, projection)
-    src = _planes(source.reshape(B, -1, 3))
+    src = to_planes(source.reshape(B, -1, 3))
     src_valid = point_validity(source, source_weights).reshape(B, -1)
     src_w = src_valid.to(src.dtype) if source_weights is None else source_weights.reshape(B, -1) * src_valid
     T = (se3.identity(B, dtype=src.dtype, device=src.device) if init is None
@@ -240,6 +189,6 @@ def icp(
     if implicit:
         T = T.detach()
         H, g, r0, count, _ = _system(T, src, src_w, tgt, params.max_distance)
-        T = se3.se3_exp(_solve(H, g, torch.full_like(damping, params.initial_damping))) @ T
-    _warn_if_degenerate(count, H)
+        T = se3.se3_exp(solve_damped(H, g, torch.full_like(damping, params.initial_damping))) @ T
+    warn_if_degenerate(count, H)
     return IcpResult(T, r0, count, done)

@@ -92,7 +92,7 @@ def pca_normals(points: torch.Tensor, valid: torch.Tensor, k: int) -> tuple[torc
     """Normals of unorganised clouds from the PCA of the k nearest neighbours.
 
     points: (B, N, 3) metres; valid: (B, N) bool. Neighbour indices come from a KD-tree on the CPU (chunked
-    torch distances on other devices, `torch_neighbours`) and carry no gradient; the normal is `_pca`'s,
+    torch distances on other devices, `torch_neighbours`) and carry no gradient; the normal is `neighbourhood_normals`',
     with the eigenvector's exact gradient.
     Returns (normals (B, N, 3), valid (B, N)); fewer than 3 neighbours or a degenerate patch -> invalid.
     """
@@ -108,12 +108,14 @@ def pca_normals(points: torch.Tensor, valid: torch.Tensor, k: int) -> tuple[torc
     have = idx_t >= 0
     gather = idx_t.clamp_min(0)
     nbrs = points[torch.arange(B, device=points.device)[:, None, None], gather]  # (B, N, k, 3)
-    return _pca(nbrs, have.to(points.dtype), valid & (have.sum(-1) >= 3))
+    return neighbourhood_normals(nbrs, have.to(points.dtype), valid & (have.sum(-1) >= 3))
 
 
-def _pca(nbrs: torch.Tensor, wk: torch.Tensor, valid: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+def neighbourhood_normals(nbrs: torch.Tensor, wk: torch.Tensor, valid: torch.Tensor
+                          ) -> tuple[torch.Tensor, torch.Tensor]:
     """Normals of (..., k, 3) neighbourhoods with (..., k) weights in [0, 1], where `valid` (...): the
-    weighted covariance's smallest-eigenvalue eigenvector (`_normal_of_covariance`)."""
+    weighted covariance's smallest-eigenvalue eigenvector (`_normal_of_covariance`), differentiable with
+    respect to the neighbours' coordinates (the neighbour sets themselves are fixed by the caller)."""
     wk = wk[..., None]
     count = wk.sum(-2).clamp_min(1e-9)
     mean = (nbrs * wk).sum(-2) / count

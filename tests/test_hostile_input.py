@@ -142,3 +142,79 @@ def test_metrics_json_never_holds_a_bare_nan(tmp_path):
     text = (tmp_path / "m.json").read_text()
     assert "NaN" not in text and "Infinity" not in text
     assert json.loads(text) == {"mse": None, "per": [None, 1.5], "n": 3}
+
+
+# --- odometry commands ------------------------------------------------------------------------------------------
+
+def _room(shift: float = 0.0) -> np.ndarray:
+    """Points on a floor and two walls (a cloud ICP can register), moved `shift` metres along x."""
+    u = np.random.default_rng(0).uniform(size=(3, 150, 2))
+    floor = np.c_[u[0] * 10 - 5, np.full(150, -1.5)]
+    wall_x = np.c_[np.full(150, 6.0), u[1, :, 0] * 10 - 5, u[1, :, 1] * 3 - 1.5]
+    wall_y = np.c_[u[2, :, 0] * 10 - 5, np.full(150, -5.0), u[2, :, 1] * 3 - 1.5]
+    return (np.vstack((floor, wall_x, wall_y)) + [shift, 0, 0]).astype(np.float32)
+
+
+def test_register_without_overlap_fails_with_the_correspondence_count(tmp_path):
+    np.save(tmp_path / "a.npy", _room())
+    np.save(tmp_path / "far.npy", _room(500.0))
+    line = refused("register", tmp_path / "a.npy", tmp_path / "far.npy")
+    assert "0 correspondences" in line and "far.npy" in line
+    code, out, _ = cli("register", tmp_path / "a.npy", tmp_path / "a.npy", "--json")
+    assert code == 0 and json.loads(out)["correspondences"] >= 6
+
+
+@pytest.mark.parametrize("command", ["register", "odometry"])
+def test_a_named_params_file_that_is_missing_is_an_error(tmp_path, command):
+    np.save(tmp_path / "a.npy", _room())
+    np.save(tmp_path / "b.npy", _room(0.2))
+    args = (tmp_path / "a.npy", tmp_path / "b.npy") if command == "register" else (tmp_path, "-o", tmp_path / "p.txt")
+    assert "missing.yaml: no such parameter file" in refused(command, *args, "-p", tmp_path / "missing.yaml")
+
+
+def test_odometry_out_an_existing_folder_is_refused(tmp_path):
+    np.save(tmp_path / "a.npy", _room())
+    np.save(tmp_path / "b.npy", _room(0.2))
+    (tmp_path / "out").mkdir()
+    assert f"--out {tmp_path / 'out'}: is a folder" in refused("odometry", tmp_path, "-o", tmp_path / "out")
+
+
+def _tum(path: Path, stamps: list[float]) -> Path:
+    path.write_text("".join(f"{t} {0.5 * i} {0.1 * i * i} 0 0 0 0 1\n" for i, t in enumerate(stamps)))
+    return path
+
+
+def test_tum_trajectories_are_associated_by_timestamp(tmp_path):
+    stamps = [0.1 * i for i in range(10)]
+    ref = _tum(tmp_path / "ref.txt", stamps)
+    shifted = _tum(tmp_path / "shifted.txt", [t + 100 for t in stamps])
+    assert "0 of 10 poses matched by timestamp within 0.01 s" in refused("traj-metrics", shifted, ref,
+                                                                         "--format", "tum")
+    # the estimate's poses 2..9 at the reference's stamps 2..9: paired by time, the error is zero; by line order
+    # (the reference's first 8 poses) it would not be
+    tail = tmp_path / "tail.txt"
+    tail.write_text("".join(ref.read_text().splitlines(keepends=True)[2:]))
+    code, out, err = cli("traj-metrics", tail, ref, "--format", "tum", "--align", "none")
+    report = json.loads(out)
+    assert code == 0 and report["poses"] == 8 and report["ate_rmse_m"] < 1e-9, err
+    lines = ref.read_text().splitlines(keepends=True)
+    swapped = tmp_path / "swapped.txt"
+    swapped.write_text("".join([lines[1], lines[0], *lines[2:]]))
+    assert "line 2: timestamp 0.000000 is not after line 1's 0.100000" in refused("traj-metrics", swapped, ref,
+                                                                                  "--format", "tum")
+
+
+def test_data_root_set_to_a_file_is_refused(tmp_path):
+    (tmp_path / "root").write_text("not a folder")
+    (tmp_path / "p.yaml").write_text(f"data:\n  root: {tmp_path / 'root'}\n")
+    line = refused("prepare", "-p", tmp_path / "p.yaml", "--set", "ard16", "--stats-out", tmp_path / "s.json")
+    assert f"data.root: {tmp_path / 'root'} is a file" in line
+
+
+def test_a_gndnet_run_given_as_an_autoencoder_run_is_refused(tmp_path):
+    from diffslam.experiments.ae.pipeline import load_autoencoder
+    from diffslam.train import checkpoint
+
+    checkpoint.save({"state_dict": {}, "meta": {"model": "gndnet", "variant": "baseline"}}, tmp_path / "model.pt")
+    with pytest.raises(DataError, match="model.pt: not a range-image autoencoder run \\(a run of gndnet"):
+        load_autoencoder(tmp_path, "cpu")

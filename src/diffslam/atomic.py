@@ -1,11 +1,14 @@
 """Atomic file writes: write to a temporary file in the same folder, then rename it into place.
 
 A killed process therefore leaves either the previous file or the new one, never a half-written file
-that a later pipeline stage could take as valid.
+that a later pipeline stage could take as valid; a full disk leaves the previous file and a one-line error.
 """
 
 from __future__ import annotations
 
+import contextlib
+import errno
+import glob
 import json
 import math
 import os
@@ -15,18 +18,58 @@ from pathlib import Path
 
 import numpy as np
 
+from diffslam.errors import OutputError
+
+WRITE_ERRORS = {errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EACCES, errno.EPERM, errno.EISDIR, errno.ENOTDIR,
+                errno.EFBIG, errno.EIO, errno.EEXIST}
+"""The errnos of an output that cannot be written, turned into `OutputError`s naming the output."""
+
+
+def output_error(path: str | Path, err: OSError) -> OutputError:
+    """A one-line `OutputError` naming `path` and why it could not be written."""
+    return OutputError(f"{path}: cannot write it ({err.strerror or err}); the previous file, if any, is kept")
+
+
+def _remove_stale(path: Path) -> None:
+    """Remove the temporary files that killed writers of `path` left (their process no longer runs)."""
+    for stale in path.parent.glob(f".{glob.escape(path.name)}.*.tmp{glob.escape(path.suffix)}"):
+        pid = stale.name[len(path.name) + 2:].split(".", 1)[0]
+        if pid.isdigit() and not _running(int(pid)):
+            stale.unlink(missing_ok=True)
+
+
+def _running(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
 
 @contextmanager
 def atomic_path(path: str | Path) -> Iterator[Path]:
-    """Yield a temporary path beside `path`; on success it replaces `path`, on error it is removed."""
+    """Yield a temporary path beside `path`; on success it replaces `path`, on error it is removed (and the
+    previous `path` kept). A full disk, a read-only folder or a folder at `path` is an `OutputError`."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
+    if path.is_dir():
+        raise OutputError(f"{path}: is a folder; give the path of a file to write")
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp{path.suffix}")
     try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        _remove_stale(path)
         yield tmp
         os.replace(tmp, path)
+    except OutputError:
+        raise
+    except OSError as err:
+        if err.errno not in WRITE_ERRORS:
+            raise
+        raise output_error(path, err) from None
     finally:
-        tmp.unlink(missing_ok=True)
+        with contextlib.suppress(OSError):
+            tmp.unlink(missing_ok=True)
 
 
 def atomic_write(path: str | Path, writer: Callable[[Path], object]) -> Path:

@@ -16,3 +16,7 @@ class ParamsError(DiffslamError, ValueError):
 
 class DataError(DiffslamError, ValueError):
     """A data file is missing, truncated, of the wrong shape or dtype, or holds NaN/inf or no points."""
+
+
+class OutputError(DiffslamError, OSError):
+    """An output cannot be written: a full disk, a read-only folder, a folder where a file should go."""

@@ -2,7 +2,7 @@
 
 `output_lock(folder)` holds an exclusive `fcntl.flock` on `folder/.diffslam.lock` for the duration of a
 `with` block. The lock file records who holds it (pid, host, command, start time); a second run waits for it,
-saying once who holds it, or with `timeout_s` raises a `DataError` naming the holder. The operating system
+saying who holds it, or with `timeout_s` raises a `DataError` naming the holder. The operating system
 releases the lock when its holder exits, killed or not, so a stale lock file never blocks a later run; a run
 that finishes removes the file, so it never lingers among the outputs.
 Locking is re-entrant within one process (a library call inside a command that already holds the lock).
@@ -10,6 +10,7 @@ Locking is re-entrant within one process (a library call inside a command that a
 
 from __future__ import annotations
 
+import contextlib
 import fcntl
 import logging
 import os
@@ -63,8 +64,9 @@ def output_lock(folder: str | Path, timeout_s: float | None = None) -> Iterator[
         return
     fd = _acquire(path, timeout_s)
     try:
-        os.pwrite(fd, (f"pid {os.getpid()} on {socket.gethostname()} ({' '.join(sys.argv[:2])}) since "
-                       f"{time.strftime('%Y-%m-%d %H:%M:%S')}\n").encode(), 0)
+        with contextlib.suppress(OSError):  # who holds it is for the waiters' message: a full disk may refuse it
+            os.pwrite(fd, (f"pid {os.getpid()} on {socket.gethostname()} ({' '.join(sys.argv[:2])}) since "
+                           f"{time.strftime('%Y-%m-%d %H:%M:%S')}\n").encode(), 0)
         _held[path] = 1
         try:
             yield path
@@ -79,7 +81,7 @@ def _acquire(path: Path, timeout_s: float | None) -> int:
     """An open descriptor of `path` holding its flock, the file still the one at `path` (a holder removes it
     on release, so a waiter that locked the removed file tries again)."""
     deadline = None if timeout_s is None else time.monotonic() + timeout_s
-    said = False
+    said = ""
     while True:
         fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
         while not _try_lock(fd):
@@ -88,10 +90,10 @@ def _acquire(path: Path, timeout_s: float | None) -> int:
                 os.close(fd)
                 raise DataError(f"{path}: locked by {holder}" + ("; wait for it to finish" if not timeout_s else
                                                                  f" (still, after {timeout_s:g} s)"))
-            if not said:
+            if holder != said:  # once per holder
                 log.warning("%s: locked by %s; waiting for it to finish", path, holder)
                 print(f"diffslam: waiting: {path} is locked by {holder}", file=sys.stderr, flush=True)
-                said = True
+                said = holder
             time.sleep(POLL_S)
         try:
             if os.stat(path).st_ino == os.fstat(fd).st_ino:

@@ -15,7 +15,6 @@ from diffslam.config.data import SET_NAMES
 from diffslam.data.benchmark import open_set
 from diffslam.data.stats import set_figures, summarise
 from diffslam.errors import ParamsError
-from diffslam.filelock import output_lock
 
 ParamsOpt = Annotated[Path, typer.Option("--params", "-p", help="parameter file")]
 SetsOpt = Annotated[list[str] | None, typer.Option("--set", "-s", help="only this set (repeatable)")]
@@ -54,12 +53,12 @@ def prepare_command(
     stats_out: Annotated[Path, typer.Option(help="where to write the realism figures")] = Path("metrics/dataset.json"),
 ) -> None:
     """Build the benchmark of params `data` (simulated, or imported from real data) under `data.root`."""
-    from diffslam.data.prepare import prepare
+    from diffslam.data.prepare import prepare, root_lock
 
     logging.basicConfig(level=logging.INFO, format="%(message)s")
     data = load_params(params).data
     chosen = _check_sets(sets)
-    with output_lock(data.root):  # a second prepare of this root waits, the figures included
+    with root_lock(data):  # a second prepare of this root waits, the figures included
         prepare(data, chosen)
         # the figures cover every complete set under the root, so rebuilding one set keeps the others' figures
         present = tuple(n for n in SET_NAMES if n in chosen or (Path(data.root) / n / "meta.json").is_file())

@@ -25,17 +25,34 @@ from diffslam.config.slam import SlamParams
 from diffslam.data.scan_io import FORMATS, read_scan
 from diffslam.errors import DataError, ParamsError
 from diffslam.metrics.chamfer import chamfer_distance
-from diffslam.metrics.trajectory import read_poses, rigid_poses, trajectory_report, write_kitti_poses
+from diffslam.metrics.trajectory import (
+    MAX_TIME_DIFF_S,
+    associate,
+    read_poses,
+    read_tum,
+    rigid_poses,
+    trajectory_report,
+    write_kitti_poses,
+)
 from diffslam.slam.icp import icp
 from diffslam.slam.odometry import odometry_sequence
 
 log = logging.getLogger(__name__)
-ParamsOpt = Annotated[Path, typer.Option("--params", "-p", help="parameter file (its `slam` section)")]
+ParamsOpt = Annotated[Path | None, typer.Option(
+    "--params", "-p", help="parameter file (its `slam` section); default: params.yaml when present, else the defaults")]
 VoxelOpt = Annotated[float, typer.Option("--voxel", help="voxel size in metres to downsample scans with (0: none)")]
 
 
-def _slam_params(path: Path) -> SlamParams:
-    return load_params(path).slam if path.is_file() else SlamParams()
+def _slam_params(path: Path | None) -> SlamParams:
+    """The `slam` section of `path`; without `--params`, of params.yaml when present, else the defaults. A
+    parameter file that was named must exist (a typo would otherwise run silently with the defaults)."""
+    if path is None:
+        return load_params(DEFAULT_PARAMS).slam if DEFAULT_PARAMS.is_file() else SlamParams()
+    return load_params(path).slam
+
+
+MIN_CORRESPONDENCES = 6
+"""Fewest correspondences that constrain all six degrees of freedom of a point-to-plane registration."""
 
 
 MAX_VOXELS_PER_AXIS = 2**20
@@ -100,7 +117,7 @@ def register(
     init: Annotated[Path | None, typer.Option("--init", help="initial 4 x 4 transform (text or .npy)")] = None,
     as_json: Annotated[bool, typer.Option("--json", help="print JSON with iterations and final error")] = False,
     voxel: VoxelOpt = 0.0,
-    params: ParamsOpt = DEFAULT_PARAMS,
+    params: ParamsOpt = None,
 ) -> None:
     """Print the 4 x 4 transform that maps SOURCE into TARGET's frame (point-to-plane soft-LM ICP)."""
     config = _slam_params(params).icp
@@ -109,6 +126,10 @@ def register(
     with torch.no_grad():
         result = icp(src[None], tgt[None], init=guess, config=config)
     T = result.transform[0].double().numpy()
+    found = float(result.correspondences[0])
+    if found < MIN_CORRESPONDENCES:
+        raise DataError(f"{source} -> {target}: {found:g} correspondences within the ICP's reach (at least "
+                        f"{MIN_CORRESPONDENCES} are needed): the scans do not overlap; give --init near the answer")
     if as_json:
         typer.echo(json.dumps({"transform": T.tolist(), "iterations": result.iterations,
                                "error_m2": float(result.error[0]),
@@ -122,9 +143,11 @@ def odometry_command(
     scans_dir: Annotated[Path, typer.Argument(help="folder of scans, registered in name order")],
     out: Annotated[Path, typer.Option("--out", "-o", help="KITTI-format poses file to write")],
     voxel: VoxelOpt = 0.0,
-    params: ParamsOpt = DEFAULT_PARAMS,
+    params: ParamsOpt = None,
 ) -> None:
     """Write the KITTI-format poses of the scans in SCANS_DIR (first pose identity)."""
+    if out.is_dir():
+        raise ParamsError(f"--out {out}: is a folder; give the path of the poses file to write")
     if not scans_dir.is_dir():
         raise DataError(f"{scans_dir}: no such folder of scans")
     files = sorted(p for p in scans_dir.iterdir() if p.suffix.lower() in FORMATS)
@@ -143,17 +166,26 @@ def odometry_command(
 @app.command("traj-metrics")
 def traj_metrics(
     est: Annotated[Path, typer.Argument(help="estimated trajectory")],
-    ref: Annotated[Path, typer.Argument(help="reference trajectory (same number of poses)")],
+    ref: Annotated[Path, typer.Argument(help="reference trajectory (kitti: as many poses; tum: paired by time)")],
     fmt: Annotated[str, typer.Option("--format", help="kitti | tum")] = "kitti",
     align: Annotated[str, typer.Option("--align", help="se3 | sim3 | origin | none")] = "se3",
     delta: Annotated[int, typer.Option("--delta", help="RPE pair distance in frames")] = 1,
+    max_diff: Annotated[float, typer.Option("--max-diff", help="tum: largest timestamp difference (s) of poses "
+                                            "paired by time")] = MAX_TIME_DIFF_S,
 ) -> None:
     """Print ATE and RPE (evo's definitions) as JSON: ate_rmse_m, rpe_trans_rmse_m, rpe_rot_rmse_deg, ..."""
     if fmt not in ("kitti", "tum"):
         raise DataError(f"--format: unknown trajectory format '{fmt}' (kitti, tum)")
     if align not in ("se3", "sim3", "origin", "none"):
         raise DataError(f"--align: unknown alignment '{align}' (se3, sim3, origin, none)")
-    report = trajectory_report(read_poses(est, fmt), read_poses(ref, fmt), align, delta, (str(est), str(ref)))
+    names = (str(est), str(ref))
+    if fmt == "tum":  # paired by timestamp, as evo does
+        (t_est, p_est), (t_ref, p_ref) = read_tum(est), read_tum(ref)
+        i_est, i_ref = associate(t_est, t_ref, names, max_diff)
+        report = trajectory_report(p_est[i_est], p_ref[i_ref], align, delta, names)
+        report["max_time_diff_s"] = max_diff
+    else:
+        report = trajectory_report(read_poses(est, fmt), read_poses(ref, fmt), align, delta, names)
     typer.echo(json.dumps(report, indent=2))
 
 

@@ -14,10 +14,12 @@ import os
 import shutil
 import tempfile
 import zlib
+from contextlib import AbstractContextManager
 from pathlib import Path
 
 import numpy as np
 
+from diffslam.atomic import output_error
 from diffslam.config.data import SET_NAMES, DataParams, SetParams
 from diffslam.data.benchmark import Sequence, save_sequence, write_meta
 from diffslam.data.grid import GridSpec
@@ -25,6 +27,7 @@ from diffslam.data.importers import import_sequence
 from diffslam.data.sim.lidar import projection_of
 from diffslam.data.sim.world import simulate_sequence
 from diffslam.data.validate import require_dir
+from diffslam.errors import ParamsError
 from diffslam.filelock import output_lock
 
 log = logging.getLogger(__name__)
@@ -80,11 +83,18 @@ def _swap_in(build_dir: Path, set_dir: Path) -> None:
     shutil.rmtree(old, ignore_errors=True)
 
 
+def root_lock(data: DataParams) -> AbstractContextManager[Path]:
+    """The lock of `data.root` (`diffslam.filelock`); `ParamsError` naming the key when the root is a file."""
+    if Path(data.root).exists() and not Path(data.root).is_dir():
+        raise ParamsError(f"data.root: {data.root} is a file, not a folder for the benchmark")
+    return output_lock(data.root)
+
+
 def prepare_set(data: DataParams, set_name: str) -> Path:
     """Build one set under `data.root`, beside the existing one, and swap it in when complete; returns its folder."""
     sp = data.set_params(set_name)
     check_source(set_name, sp)
-    with output_lock(data.root):
+    with root_lock(data):
         return _build_set(data, set_name, sp)
 
 
@@ -94,7 +104,10 @@ def _build_set(data: DataParams, set_name: str, sp: SetParams) -> Path:
         os.replace(_aside(set_dir), set_dir)
     for stale in set_dir.parent.glob(f".{set_name}.building*"):  # of killed runs: the root's lock is ours
         shutil.rmtree(stale, ignore_errors=True)
-    build_dir = Path(tempfile.mkdtemp(prefix=f".{set_name}.building.", dir=set_dir.parent))
+    try:
+        build_dir = Path(tempfile.mkdtemp(prefix=f".{set_name}.building.", dir=set_dir.parent))
+    except OSError as err:
+        raise output_error(set_dir, err) from None
     try:
         frames: dict[str, int] = {}
         for split, names in sp.splits.items():
@@ -121,5 +134,5 @@ def prepare(data: DataParams, sets: tuple[str, ...] = SET_NAMES) -> list[Path]:
     """Build every set of `sets` (all three by default); every imported set's source is checked first."""
     for name in sets:
         check_source(name, data.set_params(name))
-    with output_lock(data.root):
+    with root_lock(data):
         return [prepare_set(data, name) for name in sets]

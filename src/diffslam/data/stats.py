@@ -6,9 +6,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from diffslam.data.benchmark import BenchmarkSet
+from diffslam.data.benchmark import NPZ_ERRORS, BenchmarkSet
 from diffslam.data.frame import DYNAMIC, GROUND, STATIC
 from diffslam.data.grid import GridSpec
+from diffslam.errors import DataError
 
 ELEVATION_HALF_M = 20.0
 """The ground figures use the cells within this many metres (in x and in y) of the sensor: GndNet's grid here."""
@@ -88,8 +89,12 @@ def mean_elevation(bset: BenchmarkSet) -> np.ndarray:
     """(nx, ny) the mean elevation of each cell over every frame of the set (NaN where never known)."""
     total, count = 0.0, 0.0
     for name in bset.frames:
-        with np.load(bset.path / f"{name}.npz") as arrays:
-            e = arrays["elevation"].astype(np.float64)
+        file = bset.path / f"{name}.npz"
+        try:
+            with np.load(file, allow_pickle=False) as arrays:
+                e = arrays["elevation"].astype(np.float64)
+        except NPZ_ERRORS as err:
+            raise DataError(f"{file}: cannot read sequence ({type(err).__name__}: {err})") from None
         total = total + np.nansum(e, axis=0)
         count = count + np.isfinite(e).sum(axis=0)
     with np.errstate(invalid="ignore", divide="ignore"):

@@ -1,7 +1,9 @@
 """Trajectory metrics with evo's definitions: absolute (ATE/APE) and relative (RPE) pose errors.
 
-Trajectories are (T, 4, 4) arrays of poses (sensor to world), associated by index. Statistics are evo's
-rmse, mean, median, std, min, max; translation in metres, rotation in degrees.
+Trajectories are (T, 4, 4) arrays of poses (sensor to world), associated by index; TUM files carry timestamps,
+and `associate` pairs their poses by time first, as evo does (each pose of the shorter trajectory with the
+nearest stamp of the other, within `MAX_TIME_DIFF_S`). Statistics are evo's rmse, mean, median, std, min, max;
+translation in metres, rotation in degrees.
 APE: E_i = inv(P_est_i) P_ref_i after alignment; RPE: the error of the relative motions `delta` frames apart.
 
 Every pose must be rigid: a rotation part within `ROTATION_TOL` of orthonormal with determinant +1 (rounding
@@ -26,6 +28,11 @@ from diffslam.errors import DataError
 Alignment = Literal["se3", "sim3", "origin", "none"]
 STATISTICS = ("rmse", "mean", "median", "std", "min", "max")
 ROTATION_TOL = 1e-3
+MAX_TIME_DIFF_S = 0.01
+"""Largest |t_est - t_ref| (seconds) of two TUM poses taken as the same instant (evo's default `t_max_diff`)."""
+MIN_MATCHED_SHARE = 0.5
+"""Fewest matched poses, as a share of the shorter trajectory: below it the trajectories hardly overlap in time
+(shifted stamps, another run) and their errors would measure the association, not the estimate."""
 """Largest |R^T R - I| (max entry) and |det R - 1| of a pose that is taken as a rounded rotation."""
 
 
@@ -152,11 +159,9 @@ def _tum_rows_to_poses(rows: np.ndarray, path: Path, lines: list[int]) -> np.nda
     return poses
 
 
-def read_poses(path: str | Path, fmt: Literal["kitti", "tum"] = "kitti") -> np.ndarray:
-    """Read a KITTI (12 numbers a line: the 3 x 4 pose, row-major) or TUM (t x y z qx qy qz qw) trajectory file
-    -> (T, 4, 4) rigid poses. Blank lines and lines starting with '#' are skipped; any other problem is a
-    `DataError` naming the file and the line."""
-    path = Path(path)
+def _read_rows(path: Path, fmt: str) -> tuple[np.ndarray, list[int]]:
+    """(rows of numbers, their line numbers) of a KITTI (12 a line) or TUM (8 a line) file; blank lines and
+    lines starting with '#' skipped; `DataError` naming the file and line otherwise."""
     if not path.is_file():
         raise DataError(f"{path}: no such trajectory file")
     if fmt not in ("kitti", "tum"):
@@ -183,12 +188,55 @@ def read_poses(path: str | Path, fmt: Literal["kitti", "tum"] = "kitti") -> np.n
         lines.append(number)
     if not rows:
         raise DataError(f"{path}: no poses")
-    table = np.array(rows)
-    if fmt == "kitti":
-        poses = np.tile(np.eye(4), (len(rows), 1, 1))
-        poses[:, :3] = table.reshape(-1, 3, 4)
-    else:
-        poses = _tum_rows_to_poses(table, path, lines)
+    return np.array(rows), lines
+
+
+def read_tum(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
+    """(stamps (T,) in seconds, (T, 4, 4) rigid poses) of a TUM file (t x y z qx qy qz qw a line); `DataError`
+    naming the line where a timestamp is not after the one before (lines out of time order)."""
+    path = Path(path)
+    table, lines = _read_rows(path, "tum")
+    stamps = table[:, 0]
+    back = np.flatnonzero(np.diff(stamps) <= 0)
+    if len(back):
+        i = int(back[0]) + 1
+        raise DataError(f"{path}: line {lines[i]}: timestamp {stamps[i]:.6f} is not after line {lines[i - 1]}'s "
+                        f"{stamps[i - 1]:.6f} (TUM poses must be in time order, each stamp once)")
+    return stamps, rigid_poses(_tum_rows_to_poses(table, path, lines), str(path), [f"line {n}" for n in lines])
+
+
+def associate(stamps_est: np.ndarray, stamps_ref: np.ndarray, names: tuple[str, str] = NAMES,
+              max_diff: float = MAX_TIME_DIFF_S) -> tuple[np.ndarray, np.ndarray]:
+    """Indices (into est, into ref) of the poses paired by time, evo's association: each stamp of the shorter
+    trajectory with the nearest stamp of the other when within `max_diff` seconds. `DataError` naming both
+    trajectories when fewer than 2, or fewer than `MIN_MATCHED_SHARE` of the shorter one's poses, match."""
+    if not np.isfinite(max_diff) or max_diff < 0:
+        raise DataError(f"maximum time difference {max_diff} s: must be a finite number >= 0")
+    swap = len(stamps_est) > len(stamps_ref)
+    short, other = (stamps_ref, stamps_est) if swap else (stamps_est, stamps_ref)
+    nearest = np.clip(np.searchsorted(other, short), 1, max(len(other) - 1, 1))
+    nearest = np.where(np.abs(other[nearest - 1] - short) <= np.abs(other[nearest] - short), nearest - 1, nearest)
+    if len(other) == 1:
+        nearest = np.zeros(len(short), dtype=int)
+    matched = np.flatnonzero(np.abs(other[nearest] - short) <= max_diff)
+    need = max(2, int(np.ceil(MIN_MATCHED_SHARE * len(short))))
+    if len(matched) < need:
+        raise DataError(f"{names[0]}, {names[1]}: {len(matched)} of {len(short)} poses matched by timestamp within "
+                        f"{max_diff:g} s; at least {need} are needed (do the trajectories cover the same time?)")
+    first, second = matched, nearest[matched]
+    return (second, first) if swap else (first, second)
+
+
+def read_poses(path: str | Path, fmt: Literal["kitti", "tum"] = "kitti") -> np.ndarray:
+    """Read a KITTI (12 numbers a line: the 3 x 4 pose, row-major) or TUM (t x y z qx qy qz qw, `read_tum`)
+    trajectory file -> (T, 4, 4) rigid poses. Blank lines and lines starting with '#' are skipped; any other
+    problem is a `DataError` naming the file and the line."""
+    path = Path(path)
+    if fmt == "tum":
+        return read_tum(path)[1]
+    table, lines = _read_rows(path, fmt)
+    poses = np.tile(np.eye(4), (len(table), 1, 1))
+    poses[:, :3] = table.reshape(-1, 3, 4)
     return rigid_poses(poses, str(path), [f"line {n}" for n in lines])
 
 

@@ -17,6 +17,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from diffslam.atomic import atomic_write
 from diffslam.errors import DataError
 from diffslam.reports.load import load_kitti_poses, load_records, load_table
 from diffslam.reports.paired import paired_differences
@@ -57,9 +58,8 @@ def headline_metrics(table: pd.DataFrame, records: pd.DataFrame) -> dict[str, di
 def write_headline(table_path: str | Path, records_path: str | Path, out: str | Path) -> dict:
     """Write `headline_metrics` of a table file and its records file as JSON to `out`; returns it."""
     headline = headline_metrics(load_table(table_path), load_records(records_path))
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(headline, indent=2) + "\n", encoding="utf-8")
+    text = json.dumps(headline, indent=2, allow_nan=False) + "\n"
+    atomic_write(out, lambda tmp: tmp.write_text(text, encoding="utf-8"))
     return headline
 
 
@@ -73,7 +73,7 @@ def write_trajectory_csvs(trajectories: str | Path, out_dir: str | Path) -> list
     for path in files:
         poses = load_kitti_poses(path)
         target = Path(out_dir) / f"{path.parent.parent.name}_{path.parent.name}" / f"{path.stem}.csv"
-        target.parent.mkdir(parents=True, exist_ok=True)
-        pd.DataFrame({"x": poses[:, 0, 3], "y": poses[:, 1, 3]}).round(4).to_csv(target, index=False)
+        frame = pd.DataFrame({"x": poses[:, 0, 3], "y": poses[:, 1, 3]}).round(4)
+        atomic_write(target, lambda tmp, frame=frame: frame.to_csv(tmp, index=False))
         written.append(target)
     return written

@@ -8,11 +8,13 @@ every path they read reaches them as a papermill parameter, so that dvc.yaml nam
 
 from __future__ import annotations
 
+import difflib
 import importlib
 import sys
 from pathlib import Path
 
-from diffslam.errors import ParamsError
+from diffslam.atomic import atomic_path
+from diffslam.errors import DataError, ParamsError
 
 NOTEBOOKS = Path("notebooks")
 REPORTS = Path("reports")
@@ -57,9 +59,33 @@ def _import_jsonschema() -> None:
         del sys.modules["rfc3987_syntax"]
 
 
+def check_parameters(source: Path, parameters: dict[str, object]) -> None:
+    """`ParamsError` naming each parameter that the notebook's `parameters` cell does not define (papermill would
+    only warn and run the notebook on its default paths), with the closest known name."""
+    import papermill
+
+    known = list(papermill.inspect_notebook(str(source)))
+    unknown = [name for name in parameters if name not in known]
+    if unknown:
+        hints = {n: difflib.get_close_matches(n, known, n=1) for n in unknown}
+        names = ", ".join(f"'{n}'" + (f" (did you mean '{hints[n][0]}'?)" if hints[n] else "") for n in unknown)
+        raise ParamsError(f"{source}: no parameter {names} in its parameters cell (known: {', '.join(known)})")
+
+
+def _failure(source: Path, err: Exception) -> DataError:
+    """A one-line `DataError` for a notebook that raised: the cell's exception, not papermill's traceback."""
+    ename, evalue = getattr(err, "ename", type(err).__name__), getattr(err, "evalue", str(err))
+    cell = getattr(err, "exec_count", None)
+    first = (str(evalue).strip().splitlines() or [""])[0]
+    return DataError(f"{source}: the report failed in cell {cell}: {ename}: {first} (the previous report is kept)")
+
+
 def render_report(name: str, parameters: dict[str, object], notebooks: Path = NOTEBOOKS,
                   out_dir: Path = REPORTS) -> tuple[Path, Path]:
-    """Execute the notebook `name` with `parameters` and export it; returns the (notebook, HTML) paths."""
+    """Execute the notebook `name` with `parameters` and export it; returns the (notebook, HTML) paths.
+
+    Both are written to temporary files beside their targets and renamed into place only once both are complete,
+    so a failed, killed or full-disk run leaves the previous notebook and HTML as they were."""
     _import_jsonschema()
     import nbformat
     import papermill
@@ -69,12 +95,16 @@ def render_report(name: str, parameters: dict[str, object], notebooks: Path = NO
     if not source.is_file():
         known = sorted(p.stem for p in Path(notebooks).glob("*.ipynb"))
         raise ParamsError(f"{source}: no such report notebook (known: {', '.join(known) or 'none'})")
+    check_parameters(source, parameters)
     out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
     executed, html = out_dir / f"{name}.ipynb", out_dir / f"{name}.html"
-    papermill.execute_notebook(str(source), str(executed), parameters=parameters, kernel_name="python3",
-                               log_output=True, progress_bar=False)
-    exporter = HTMLExporter(exclude_input=True, exclude_input_prompt=True, exclude_output_prompt=True)
-    body, _ = exporter.from_notebook_node(nbformat.read(executed, as_version=4))
-    html.write_text(body, encoding="utf-8")
+    with atomic_path(executed) as tmp_nb, atomic_path(html) as tmp_html:
+        try:
+            papermill.execute_notebook(str(source), str(tmp_nb), parameters=parameters, kernel_name="python3",
+                                       log_output=True, progress_bar=False)
+        except papermill.PapermillExecutionError as err:
+            raise _failure(source, err) from None
+        exporter = HTMLExporter(exclude_input=True, exclude_input_prompt=True, exclude_output_prompt=True)
+        body, _ = exporter.from_notebook_node(nbformat.read(tmp_nb, as_version=4))
+        tmp_html.write_text(body, encoding="utf-8")
     return executed, html

@@ -66,6 +66,16 @@ def load_model_state(run_dir: str | Path, device: torch.device | str | None = No
     return obj["state_dict"], obj["meta"]
 
 
+def require_meta(meta: dict, keys: tuple[str, ...], source: str | Path, what: str) -> dict:
+    """`meta` when it holds every key of `keys` with a mapping at 'model' where asked; else a `DataError` naming
+    `source` as not a run of `what` (e.g. a GndNet run given where an autoencoder run is expected)."""
+    missing = [k for k in keys if k not in meta]
+    if missing or ("model" in keys and not isinstance(meta["model"], dict)):
+        kind = meta.get("model") if isinstance(meta.get("model"), str) else "another model"
+        raise DataError(f"{source}: not a {what} run (a run of {kind}; its metadata lacks {missing or ['model']})")
+    return meta
+
+
 def load_weights(module: torch.nn.Module, state: dict, source: str | Path) -> None:
     """Load `state` into `module`, or a one-line `DataError` naming `source` when its tensors do not fit the
     module (a run saved by another version of the model, or with other model parameters) or when a floating

@@ -44,7 +44,7 @@ from diffslam.train import (
     resolve_gamma,
     seed_everything,
 )
-from diffslam.train.checkpoint import FINAL_MODEL
+from diffslam.train.checkpoint import FINAL_MODEL, require_meta
 from diffslam.train.gamma import GammaChoice, sweep_gamma
 
 log = logging.getLogger(__name__)
@@ -147,6 +147,7 @@ def select_ae_gamma(params: Params, out_json: str | Path) -> GammaChoice:
 def load_autoencoder(folder: str | Path, device: torch.device) -> tuple[RangeAutoencoder, dict]:
     """The trained model of a run folder (in eval mode) and its metadata."""
     state, meta = load_model_state(folder, device)
+    require_meta(meta, ("height", "width", "scale_m", "model"), Path(folder) / FINAL_MODEL, "range-image autoencoder")
     model = RangeAutoencoder(meta["height"], meta["width"], ModelParams(**meta["model"])).to(device)
     load_weights(model, state, Path(folder) / FINAL_MODEL)
     return model.eval(), meta

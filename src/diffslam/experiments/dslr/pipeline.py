@@ -224,6 +224,8 @@ def train_adversarial(params: Params, dataset: str, variant: str, seed: int, pre
 def load_translator(folder: str | Path, device: torch.device) -> tuple[DSLR, dict]:
     """A trained DSLR (eval mode) from a stage-3 run folder, and its metadata."""
     obj = checkpoint.load(Path(folder) / TRANSLATOR, device)
+    checkpoint.require_meta(obj.get("meta") if isinstance(obj.get("meta"), dict) else {},
+                            ("height", "width", "scale_m", "model", "discriminator"), Path(folder) / TRANSLATOR, "DSLR")
     model = build_dslr(obj["meta"]).to(device)
     load_weights(model, obj["state_dict"], Path(folder) / TRANSLATOR)
     return model.eval(), obj["meta"]

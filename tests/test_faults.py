@@ -17,7 +17,7 @@ import pytest
 import yaml
 from test_hostile_input import cli, refused
 
-from diffslam.filelock import LOCK_NAME, output_lock
+from diffslam.errors import DataError
 
 SET = {"splits": {"train": ["a", "b"]}, "frames": {"train": 2},
        "sensor": {"beams": 8, "width": 64, "fov_up_deg": 2.0, "fov_down_deg": -24.8}}
@@ -62,6 +62,8 @@ def _diffslam(*args, **kwargs) -> subprocess.Popen:
 def test_concurrent_prepares_take_turns_and_keep_the_set_whole(prepared, tmp_path):
     """Two prepares of one root, started while the root is locked and released together: one builds while the
     other waits, saying who holds the root; the set is whole afterwards, no build folder or lock file left."""
+    from diffslam.filelock import output_lock
+
     params, root = prepared
     before = _set_files(root)
     logs = [tmp_path / "first.err", tmp_path / "second.err"]
@@ -82,12 +84,14 @@ def test_concurrent_prepares_take_turns_and_keep_the_set_whole(prepared, tmp_pat
 
 
 def test_a_held_lock_names_its_holder(tmp_path):
+    from diffslam.filelock import LOCK_NAME, output_lock
+
     holder = subprocess.Popen([sys.executable, "-c", "import sys, time\nfrom diffslam.filelock import output_lock\n"
                                f"with output_lock({str(tmp_path)!r}):\n    print('held', flush=True)\n"
                                "    time.sleep(60)"], stdout=subprocess.PIPE, text=True)
     try:
         assert holder.stdout.readline().strip() == "held"
-        with pytest.raises(Exception, match=f"locked by pid {holder.pid} on "), output_lock(tmp_path, timeout_s=0):
+        with pytest.raises(DataError, match=f"locked by pid {holder.pid} on "), output_lock(tmp_path, timeout_s=0):
             pass
     finally:
         holder.kill()

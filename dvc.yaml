@@ -25,6 +25,7 @@ stages:
   dataset_report:
     cmd: diffslam report dataset -p root=${data.root} -p stats_path=metrics/dataset.json
     deps:
+      - src/diffslam/cpu_pin.py
       - notebooks/dataset.ipynb
       - src/diffslam/reports
       - src/diffslam/data
@@ -41,6 +42,7 @@ stages:
   gamma_gndnet:
     cmd: diffslam train gndnet-gamma --out metrics/gamma/gndnet.json
     deps:
+      - src/diffslam/cpu_pin.py
       - ${data.root}/${gndnet.dataset}
       - src/diffslam/experiments/__init__.py
       - src/diffslam/experiments/common
@@ -79,6 +81,7 @@ stages:
       "train gndnet --variant slam --seed ${item.seed} --out models/gndnet/slam/seed${item.seed}
       --curves metrics/curves/gndnet/slam_seed${item.seed}.csv --gamma metrics/gamma/gndnet.json"
     deps:
+      - src/diffslam/cpu_pin.py
       - metrics/gamma/gndnet.json
       - ${data.root}/${gndnet.dataset}
       - src/diffslam/experiments/__init__.py
@@ -120,6 +123,7 @@ stages:
       diffslam evaluate gndnet --run models/gndnet/${item.variant}/seed${item.seed}
       --out metrics/gndnet/${item.variant}_seed${item.seed}.json
     deps:
+      - src/diffslam/cpu_pin.py
       - models/gndnet/${item.variant}/seed${item.seed}
       - ${data.root}/${gndnet.dataset}
       - src/diffslam/experiments/__init__.py
@@ -143,6 +147,7 @@ stages:
   gndnet_slam_gradient:
     cmd: diffslam evaluate gndnet-gradient --out metrics/gndnet_slam_gradient.json
     deps:
+      - src/diffslam/cpu_pin.py
       - ${data.root}/${gndnet.dataset}
       - src/diffslam/experiments/__init__.py
       - src/diffslam/experiments/common
@@ -174,6 +179,7 @@ stages:
   references_gndnet:  # Table 1's reference predictors: no trained model, so they re-run only with the data
     cmd: diffslam evaluate gndnet-references --out metrics/references/gndnet.csv
     deps:
+      - src/diffslam/cpu_pin.py
       - ${data.root}/${gndnet.dataset}
       - src/diffslam/experiments/__init__.py
       - src/diffslam/experiments/common
@@ -200,6 +206,7 @@ stages:
       diffslam table gndnet --metrics-dir metrics/gndnet --out tables/table1_gndnet.csv
       --records metrics/records/table1_gndnet.csv --references metrics/references/gndnet.csv
     deps:
+      - src/diffslam/cpu_pin.py
       - metrics/gndnet
       - metrics/references/gndnet.csv
       - ${data.root}/${gndnet.dataset}
@@ -228,6 +235,7 @@ stages:
   gamma_ae:
     cmd: diffslam train ae-gamma --out metrics/gamma/ae.json
     deps:
+      - src/diffslam/cpu_pin.py
       - ${data.root}/${ae.dataset}
       - src/diffslam/experiments/__init__.py
       - src/diffslam/experiments/common
@@ -263,6 +271,7 @@ stages:
       "train ae --variant slam --seed ${item.seed} --out models/ae/${ae.dataset}/slam/seed${item.seed}
       --curves metrics/curves/ae/${ae.dataset}/slam/seed${item.seed}.csv --gamma metrics/gamma/ae.json"
     deps:
+      - src/diffslam/cpu_pin.py
       - metrics/gamma/ae.json
       - ${data.root}/${ae.dataset}
       - src/diffslam/experiments/__init__.py
@@ -294,6 +303,7 @@ stages:
   references_ae:  # Tables 4 and A2's reference predictors (no trained model)
     cmd: diffslam evaluate ae-references --out metrics/references/ae.csv
     deps:
+      - src/diffslam/cpu_pin.py
       - ${data.root}/${ae.dataset}
       - src/diffslam/experiments/__init__.py
       - src/diffslam/experiments/common
@@ -321,6 +331,7 @@ stages:
       diffslam evaluate ae --runs models/ae/${ae.dataset} --out metrics/ae/chamfer.json
       --tables tables --records metrics/records --references metrics/references/ae.csv
     deps:
+      - src/diffslam/cpu_pin.py
       - models/ae/${ae.dataset}
       - metrics/references/ae.csv
       - ${data.root}/${ae.dataset}
@@ -362,6 +373,7 @@ stages:
       "train dslr-pretrain --dataset ${item.dataset} --seed {seed} --out models/dslr/${item.dataset}/pretrain/seed{seed}
       --curves metrics/curves/dslr/${item.dataset}/pretrain/seed{seed}.csv"
     deps:
+      - src/diffslam/cpu_pin.py
       - ${data.root}
       - src/diffslam/experiments/__init__.py
       - src/diffslam/experiments/common
@@ -397,6 +409,7 @@ stages:
     cmd: >-
       diffslam train dslr-gamma --pretrained models/dslr/carla64/pretrain/seed0 --out metrics/gamma/dslr.json
     deps:
+      - src/diffslam/cpu_pin.py
       - models/dslr/carla64/pretrain/seed0
       - ${data.root}/carla64
       - src/diffslam/experiments/__init__.py
@@ -441,6 +454,7 @@ stages:
       --out models/dslr/${item.dataset}/slam/seed${item.seed}
       --curves metrics/curves/dslr/${item.dataset}/slam/seed${item.seed}.csv --gamma metrics/gamma/dslr.json"
     deps:
+      - src/diffslam/cpu_pin.py
       - metrics/gamma/dslr.json
       - models/dslr/${item.dataset}/pretrain/seed${item.seed}
       - ${data.root}
@@ -477,6 +491,7 @@ stages:
   references_dslr:  # Tables 2 and A1's reference predictors (no trained model)
     cmd: diffslam evaluate dslr-references --out metrics/references/dslr.csv
     deps:
+      - src/diffslam/cpu_pin.py
       - ${data.root}
       - src/diffslam/experiments/__init__.py
       - src/diffslam/experiments/common
@@ -504,6 +519,7 @@ stages:
       diffslam evaluate dslr --models models/dslr --out metrics/dslr/chamfer.json
       --tables tables --records metrics/records --references metrics/references/dslr.csv
     deps:
+      - src/diffslam/cpu_pin.py
       - models/dslr
       - metrics/references/dslr.csv
       - ${data.root}
@@ -542,6 +558,7 @@ stages:
       diffslam evaluate navigation --models models/dslr --out metrics/navigation/kiss_icp.json
       --trajectories metrics/trajectories --tables tables --records metrics/records
     deps:
+      - src/diffslam/cpu_pin.py
       - models/dslr
       - ${data.root}
       - src/diffslam/experiments/__init__.py
@@ -578,6 +595,7 @@ stages:
       diffslam ablate --params params.yaml --out metrics/ablations.csv --models models/ablations
       --gamma metrics/gamma/gndnet.json
     deps:
+      - src/diffslam/cpu_pin.py
       - metrics/gamma/gndnet.json
       - src/diffslam/experiments/ablations
       - ${data.root}/${gndnet.dataset}
@@ -608,6 +626,7 @@ stages:
       diffslam figures gndnet --baseline models/gndnet/baseline/seed${gndnet.seeds[0]}
       --slam models/gndnet/slam/seed${gndnet.seeds[0]} --out reports/figures/gndnet_elevation.npz
     deps:
+      - src/diffslam/cpu_pin.py
       - models/gndnet/baseline/seed${gndnet.seeds[0]}
       - models/gndnet/slam/seed${gndnet.seeds[0]}
       - ${data.root}/${gndnet.dataset}
@@ -635,6 +654,7 @@ stages:
       --baseline models/dslr/${dslr.datasets[0]}/baseline/seed${dslr.seeds[0]}
       --slam models/dslr/${dslr.datasets[0]}/slam/seed${dslr.seeds[0]} --out reports/figures/dslr_range_images.npz
     deps:
+      - src/diffslam/cpu_pin.py
       - models/dslr/${dslr.datasets[0]}/baseline/seed${dslr.seeds[0]}
       - models/dslr/${dslr.datasets[0]}/slam/seed${dslr.seeds[0]}
       - ${data.root}
@@ -662,6 +682,7 @@ stages:
       diffslam figures ae --baseline models/ae/${ae.dataset}/baseline/seed${ae.seeds[0]}
       --slam models/ae/${ae.dataset}/slam/seed${ae.seeds[0]} --out reports/figures/ae_range_images.npz
     deps:
+      - src/diffslam/cpu_pin.py
       - models/ae/${ae.dataset}/baseline/seed${ae.seeds[0]}
       - models/ae/${ae.dataset}/slam/seed${ae.seeds[0]}
       - ${data.root}/${ae.dataset}
@@ -691,6 +712,7 @@ stages:
       --dslr-run models/dslr/${dslr.datasets[0]}/baseline/seed${dslr.seeds[0]}
       --ae-run models/ae/${ae.dataset}/baseline/seed${ae.seeds[0]} --frames 12 --out metrics/slam_branch.json
     deps:
+      - src/diffslam/cpu_pin.py
       - models/gndnet/baseline/seed${gndnet.seeds[0]}
       - models/dslr/${dslr.datasets[0]}/baseline/seed${dslr.seeds[0]}
       - models/ae/${ae.dataset}/baseline/seed${ae.seeds[0]}
@@ -730,6 +752,7 @@ stages:
       diffslam headline --table tables/${item.table}.csv --records metrics/records/${item.table}.csv
       --out metrics/headline/${item.table}.json
     deps:
+      - src/diffslam/cpu_pin.py
       - src/diffslam/reports
       - tables/${item.table}.csv
       - metrics/records/${item.table}.csv
@@ -739,6 +762,7 @@ stages:
   trajectory_plots:
     cmd: diffslam trajectory-plots --trajectories metrics/trajectories --out metrics/plots/trajectories
     deps:
+      - src/diffslam/cpu_pin.py
       - src/diffslam/reports
       - metrics/trajectories
     outs:
@@ -752,6 +776,7 @@ stages:
       -p seed=${gndnet.seeds[0]} -p elevation_path=reports/figures/gndnet_elevation.npz
       -p slam_branch_path=metrics/slam_branch.json
     deps:
+      - src/diffslam/cpu_pin.py
       - notebooks/table1_gndnet.ipynb
       - src/diffslam/reports
       - tables/table1_gndnet.csv
@@ -773,6 +798,7 @@ stages:
       -p seed=${dslr.seeds[0]} -p range_path=reports/figures/dslr_range_images.npz
       -p slam_branch_path=metrics/slam_branch.json
     deps:
+      - src/diffslam/cpu_pin.py
       - notebooks/table2_dslr.ipynb
       - src/diffslam/reports
       - tables/table2_dslr_chamfer.csv
@@ -794,6 +820,7 @@ stages:
       -p records_path=metrics/records/table3_dslr_slam.csv -p trajectories_dir=metrics/trajectories
       -p seed=${dslr.seeds[0]}
     deps:
+      - src/diffslam/cpu_pin.py
       - notebooks/table3_navigation.ipynb
       - src/diffslam/reports
       - tables/table3_dslr_slam.csv
@@ -812,6 +839,7 @@ stages:
       -p seed=${ae.seeds[0]} -p range_path=reports/figures/ae_range_images.npz
       -p slam_branch_path=metrics/slam_branch.json
     deps:
+      - src/diffslam/cpu_pin.py
       - notebooks/table4_ae.ipynb
       - src/diffslam/reports
       - tables/table4_ae_chamfer.csv
@@ -830,9 +858,11 @@ stages:
   report_overview:
     cmd: >-
       diffslam report overview -p tables_dir=tables -p records_dir=metrics/records
-      -p trajectories_dir=metrics/trajectories
+      -p trajectories_dir=metrics/trajectories -p stats_path=metrics/dataset.json
     deps:
+      - src/diffslam/cpu_pin.py
       - notebooks/overview.ipynb
+      - metrics/dataset.json
       - src/diffslam/reports
       - metrics/trajectories
       - tables/table1_gndnet.csv
@@ -857,6 +887,7 @@ stages:
       diffslam report ablations -p results_path=metrics/ablations.csv
       -p references_path=metrics/references/${ablations.model}.csv -p gamma_dir=metrics/gamma
     deps:
+      - src/diffslam/cpu_pin.py
       - notebooks/ablations.ipynb
       - src/diffslam/reports
       - metrics/ablations.csv

@@ -1,10 +1,18 @@
-"""Whether a table's baseline beats its references, the 'uninformative' verdict, and issue 11's checklist."""
+"""Whether a table's baseline beats its references on the primary metric, the 'uninformative' verdict, the
+secondary metrics reported beside it, and the checklist of the benchmark's and the models' targets."""
 
 import numpy as np
 import pandas as pd
 import pytest
 
-from diffslam.reports.informative import REFERENCES, navigation_checks, reference_comparisons, uninformative_reason
+from diffslam.reports.informative import (
+    REFERENCES,
+    navigation_checks,
+    reference_comparisons,
+    reference_summary,
+    secondary_note,
+    uninformative_reason,
+)
 from diffslam.reports.notebook import table_report
 from diffslam.reports.paired import paired_differences, verdict
 from diffslam.reports.readme import results_markdown
@@ -38,26 +46,52 @@ def test_verdict_reads_uninformative_where_the_baseline_loses_to_a_reference():
     records = _chamfer([1.0, 1.2, 1.1], [0.5, 0.6, 0.55], {"copy_input": 0.5, "mean_scan": 3.0})
     table = aggregate_seeds(records)
     reason = uninformative_reason(table)
-    assert reason.startswith("uninformative: the baseline does not beat copy_input (")
-    assert "mean_scan" not in reason.split("(")[0]
+    assert reason == ("uninformative: the baseline does not beat copy_input on Chamfer distance "
+                      "(carla64 run avg_9_14: baseline 1.1, copy_input 0.5)")
     text = verdict(paired_differences(records), "table2", reason)
-    assert "uninformative: the baseline does not beat copy_input" in text
+    assert text.startswith("uninformative: the baseline does not beat copy_input")
     assert "holds" not in text and "not established" not in text
     informative = _chamfer([1.0, 1.2, 1.1], [0.5, 0.6, 0.55], {"copy_input": 2.0, "mean_scan": 3.0})
     assert uninformative_reason(aggregate_seeds(informative)) is None
     assert "holds" in verdict(paired_differences(informative), "table2", None)
 
 
-def test_higher_is_better_metrics_compare_the_other_way():
-    rows = [("table1", "semantickitti", "test", "miou", "baseline", s, 0.8) for s in range(2)]
-    rows += [("table1", "semantickitti", "test", "miou", "ransac_plane", 0, 0.9),
-             ("table1", "semantickitti", "test", "mse", "baseline", 0, 0.1),
-             ("table1", "semantickitti", "test", "mse", "ransac_plane", 0, 0.2),
+def test_many_failing_cells_are_counted_not_listed():
+    rows = [("tableA1", "carla64", run, "chamfer", variant, s, value) for run in ("09", "10", "11")
+            for variant, value in (("baseline", 2.0), ("slam", 1.9)) for s in range(3)]
+    rows += [("tableA1", "carla64", run, "chamfer", "copy_input", 0, 1.0) for run in ("09", "10", "11")]
+    reason = uninformative_reason(aggregate_seeds(_records(rows)))
+    assert reason == ("uninformative: the baseline does not beat copy_input on Chamfer distance "
+                      "(in 3 cells (listed in the reference comparison))")
+
+
+def _table1(precision_base, precision_ransac, mse_base=0.03, mse_ransac=0.25):
+    rows = [("table1", "semantickitti", "test", "mse", "baseline", s, mse_base + 0.001 * s) for s in range(3)]
+    rows += [("table1", "semantickitti", "test", "precision", "baseline", s, v) for s, v in enumerate(precision_base)]
+    rows += [("table1", "semantickitti", "test", "mse", "ransac_plane", 0, mse_ransac),
+             ("table1", "semantickitti", "test", "precision", "ransac_plane", 0, precision_ransac),
              ("table1", "semantickitti", "test", "frames", "baseline", 0, 10.0),
              ("table1", "semantickitti", "test", "frames", "ransac_plane", 0, 5.0)]
-    reason = uninformative_reason(aggregate_seeds(_records(rows)))
-    assert reason.startswith("uninformative: the baseline does not beat ransac_plane (miou")
-    assert "mse" not in reason and "frames" not in reason
+    return aggregate_seeds(_records(rows))
+
+
+def test_only_the_primary_metric_decides_and_a_secondary_loss_is_reported_beside_it():
+    """Table 1's case: precision 0.0009 below RANSAC's inside a seed spread of 0.007, MSE far below RANSAC's."""
+    table = _table1([0.956, 0.963, 0.970], 0.9642)
+    comparisons = reference_comparisons(table).set_index("metric")
+    assert comparisons.loc["mse", "primary"] and not comparisons.loc["precision", "primary"]
+    assert comparisons.loc["precision", "within_spread"] and comparisons.loc["precision", "trail"] > 0
+    assert uninformative_reason(table) is None  # the MSE beats RANSAC's: informative
+    note = secondary_note(table)
+    assert note == ("Not decisive (a secondary metric): precision on semantickitti run test: baseline 0.963 against "
+                    "ransac_plane's 0.9642 (within its seed std 0.007).")
+    assert reference_summary(table) == "On MSE, the baseline beats ransac_plane in 1 of 1 cell(s). " + note
+    beyond = secondary_note(_table1([0.900, 0.901, 0.902], 0.9642))
+    assert "beyond its seed std 0.001" in beyond
+    assert uninformative_reason(_table1([0.900, 0.901, 0.902], 0.9642)) is None  # still not decisive
+    lost = uninformative_reason(_table1([0.97, 0.97, 0.97], 0.9, mse_base=0.3))  # the MSE loses: uninformative
+    assert lost.startswith("uninformative: the baseline does not beat ransac_plane on MSE (semantickitti run test")
+    assert "frames" not in lost and "precision" not in lost
 
 
 def _poses(xs):
@@ -85,7 +119,7 @@ def test_table3_rule_checks_length_and_ate_on_tracked_runs(tmp_path):
     short = _records(rows + [("table3", "carla64", "1", "ate", "baseline", 0, 0.5),
                              ("table3", "carla64", "1", "ate", "baseline", 1, 0.5)])
     reason = uninformative_reason(aggregate_seeds(short), short, tmp_path)
-    assert reason.startswith("uninformative: the baseline does not beat dynamic_input") and "seed 1" in reason
+    assert reason.startswith("uninformative: the baseline does not beat dynamic_input on ATE") and "seed 1" in reason
     far = _records(rows + [("table3", "carla64", "1", "ate", "baseline", 0, 0.7)])  # > 3 x 0.2
     assert "seed 0" in uninformative_reason(aggregate_seeds(far), far, tmp_path)
     untracked = _records([(*r[:6], 5.0) if r[4] == "true_static" else r for r in far.itertuples(index=False)])
@@ -98,8 +132,8 @@ def test_readme_results_say_uninformative(outputs, tmp_path):
                   tables / "table2_dslr_chamfer.csv", records / "table2_dslr_chamfer.csv")
     text = results_markdown(tables, records, outputs / "metrics" / "trajectories")
     block = text.split("**Table 2: DSLR, Chamfer distance**")[1].split("**Table A1")[0]
-    assert "*Verdict:* The comparison of table2 is uninformative: the baseline does not beat copy_input" in block
-    assert "The baseline beats copy_input in 0 of 1 cell(s), mean_scan in 1 of 1 cell(s)." in block
+    assert "*Verdict:* uninformative: the baseline does not beat copy_input on Chamfer distance" in block
+    assert "On Chamfer distance, the baseline beats copy_input in 0 of 1 cell(s), mean_scan in 1 of 1 cell(s)." in block
 
 
 def _fake_tables():
@@ -181,8 +215,8 @@ def test_checklist_reads_the_files_and_names_targets_it_cannot_measure(outputs, 
 def test_table_reports_state_the_reference_comparison(outputs, tmp_path):
     t1 = table_report(outputs / "tables/table1_gndnet.csv", outputs / "metrics/records/table1_gndnet.csv",
                       rows="variant")
-    assert t1.verdict.startswith("The paper's claim") and t1.verdict.endswith(
-        "The baseline beats constant_elevation in 4 of 4 cell(s), ransac_plane in 4 of 4 cell(s).")
+    assert t1.verdict.startswith("MSE on semantickitti: ") and t1.verdict.endswith(
+        "On MSE, the baseline beats constant_elevation in 1 of 1 cell(s), ransac_plane in 1 of 1 cell(s).")
     assert {"constant_elevation", "ransac_plane"} <= set(t1.layout.index)
     assert (t1.table.loc[t1.table["variant"].isin(["constant_elevation", "ransac_plane"]), "n_seeds"] == 1).all()
     t3 = table_report(outputs / "tables/table3_dslr_slam.csv", outputs / "metrics/records/table3_dslr_slam.csv",
@@ -191,7 +225,7 @@ def test_table_reports_state_the_reference_comparison(outputs, tmp_path):
     write_results(_chamfer([1.0, 1.2, 1.1], [0.5, 0.6, 0.55], {"copy_input": 0.5, "mean_scan": 3.0}),
                   tmp_path / "t2.csv", tmp_path / "r2.csv")
     t2 = table_report(tmp_path / "t2.csv", tmp_path / "r2.csv")
-    assert t2.verdict.startswith("The comparison of table2 is uninformative: the baseline does not beat copy_input")
+    assert t2.verdict.startswith("uninformative: the baseline does not beat copy_input on Chamfer distance")
     assert t2.references.set_index("reference").loc["copy_input", "beats"] == False  # noqa: E712
 
 

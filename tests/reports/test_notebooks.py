@@ -23,7 +23,7 @@ def test_table_report_keeps_its_own_table(outputs):
     report = table_report(outputs / "tables/tableA1_dslr_chamfer_runs.csv",
                           outputs / "metrics/records/tableA1_dslr_chamfer_runs.csv")
     assert set(report.differences["table"]) == {"tableA1"}
-    assert report.verdict.startswith("The paper's claim that the SLAM loss improves the results of tableA1")
+    assert report.verdict.startswith("Chamfer distance on ")
     assert report.layout.index.names == ["dataset", "run"]
 
 
@@ -41,8 +41,9 @@ def test_overview_notebook_executes_through_the_report_runner(outputs):
                                    f"trajectories_dir={outputs / 'metrics/trajectories'}"])
     executed, html = render_report("overview", parameters, NOTEBOOKS, outputs / "reports")
     text = executed.read_text()
-    assert "**table3.** The paper" in text and "image/png" in text
-    assert "Issue 11 targets" in text and "constant_elevation MSE" in text and "pooled_code" in text
+    assert "**table3.** ATE on " in text and "image/png" in text
+    assert "Targets, measured" in text and "constant_elevation MSE" in text and "pooled_code" in text
+    assert "length_ratio" in text  # Table 3's navigation check, per run and seed
     assert html.stat().st_size > 0 and "<html" in html.read_text()[:2000].lower()
     page = html.read_text()
     # the HTML opens with the coloured summary, and hides the code the executed notebook keeps

@@ -18,7 +18,7 @@ from diffslam.reports import (
     plots,
     verdict,
 )
-from diffslam.reports.paired import minimum_detectable_difference
+from diffslam.reports.paired import BELOW_PRACTICAL, PRACTICAL_FRACTION, minimum_detectable_difference
 from diffslam.reports.tables import write_results
 
 COLS = ["table", "dataset", "run", "metric", "variant", "seed", "value"]
@@ -86,29 +86,36 @@ def test_verdict_says_when_the_design_cannot_detect_the_papers_effect():
     assert math.isclose(wide["paper_diff"], 0.72 - 0.76) and not wide["detectable"]
     assert math.isclose(wide["paper_at_our_scale"], (0.72 - 0.76) / 0.76 * 0.12)
     assert not wide["detectable_absolute"]
-    assert "cannot detect an effect of the paper's relative size" in verdict(differences(0.05), "table1")
+    assert "not detectable by this design" in verdict(differences(0.05), "table1")
     middle = differences(0.005)
     assert middle.iloc[0]["detectable_absolute"] and not middle.iloc[0]["detectable"]
-    assert "cannot detect an effect of the paper's relative size" in verdict(middle, "table1")
+    assert "not detectable by this design" in verdict(middle, "table1")
     narrow = verdict(differences(0.0005), "table1")
-    assert "an effect of the paper's relative size is detectable" in narrow
-    assert "smallest difference these 3 pairs" in narrow and "its relative change -5.3 % of our baseline" in narrow
+    assert "is -0.00632 at our scale, detectable" in narrow
+    assert "3 pairs; MDE 0.00" in narrow and "the paper's -5.3 % is" in narrow
     # it holds here (-0.02 against the paper's -0.0063 at our scale), and the verdict says how large it is
-    assert "it holds" in narrow and "the measured difference is 317 % of the paper's relative effect" in narrow
-    assert "the measured difference is" not in verdict(differences(0.05), "table1")  # not established: no size
+    assert narrow.startswith("MSE on semantickitti: holds: 317 % of the paper's effect (slam - baseline -0.02")
+    assert "% of the paper's effect" not in verdict(differences(0.05), "table1")  # not established: no size
 
 
-def test_verdict_gives_a_tiny_established_effect_its_size_beside_the_papers():
-    """Table 4's situation: an interval that excludes zero for 0.5 % of the paper's relative improvement."""
-    rows = [("table4", "carla64", "avg_9_14", "chamfer", "baseline", s, 9.0) for s in range(3)]
-    rows += [("table4", "carla64", "avg_9_14", "chamfer", "slam", s, 9.0 - d)
-             for s, d in enumerate((0.0029, 0.003, 0.0031))]
-    row = paired_differences(_records(rows)).iloc[0]
-    assert row["outcome"] == "holds"
-    share = 100 * row["mean_diff"] / row["paper_at_our_scale"]
-    assert 0.1 < share < 1.0
-    assert f"the measured difference is {share:.3g} % of the paper's relative effect at our scale" in verdict(
-        paired_differences(_records(rows)), "table4")
+def test_an_effect_below_practical_size_is_not_established():
+    """Table 4's situation: an interval that excludes zero for 0.5 % of the paper's relative improvement reads
+    "not established (effect below practical size)", with its size; at 10 % of it, the claim holds."""
+    def rows(shift):
+        out = [("table4", "carla64", "avg_9_14", "chamfer", "baseline", s, 9.0) for s in range(3)]
+        return _records(out + [("table4", "carla64", "avg_9_14", "chamfer", "slam", s, 9.0 - shift - d)
+                               for s, d in enumerate((-0.0001, 0.0, 0.0001))])
+
+    tiny = paired_differences(rows(0.003)).iloc[0]
+    assert tiny["ci_high"] < 0 and tiny["outcome"] == BELOW_PRACTICAL
+    share = 100 * tiny["mean_diff"] / tiny["paper_at_our_scale"]
+    assert 0.1 < share < 1.0 and math.isclose(tiny["effect_share"], share / 100)
+    assert verdict(paired_differences(rows(0.003)), "table4").startswith(
+        f"Chamfer distance on carla64: not established (effect below practical size): {share:.3g} % of the paper's")
+    practical = -PRACTICAL_FRACTION * tiny["paper_at_our_scale"] * 1.01  # just above a tenth of the paper's
+    assert paired_differences(rows(practical)).iloc[0]["outcome"] == "holds"
+    worse = paired_differences(rows(-0.003)).iloc[0]  # a tiny worsening is not a contradiction either
+    assert worse["ci_low"] > 0 and worse["outcome"] == BELOW_PRACTICAL and worse["effect_share"] < 0
 
 
 def test_unpaired_records_are_left_out():
@@ -117,12 +124,15 @@ def test_unpaired_records_are_left_out():
     assert paired_differences(_records(rows)).empty
 
 
-@pytest.mark.parametrize(("low", "high", "lower", "expected"), [
-    (-2.0, -1.0, True, "holds"), (1.0, 2.0, True, "contradicted"), (-1.0, 1.0, True, "not established"),
-    (1.0, 2.0, False, "holds"), (-2.0, -1.0, False, "contradicted"), (math.nan, math.nan, True, "untestable"),
-    (-2.0, -1.0, None, "untestable")])
-def test_claim_outcome(low, high, lower, expected):
-    assert claim_outcome(low, high, lower) == expected
+@pytest.mark.parametrize(("low", "high", "lower", "share", "expected"), [
+    (-2.0, -1.0, True, math.nan, "holds"), (1.0, 2.0, True, math.nan, "contradicted"),
+    (-1.0, 1.0, True, math.nan, "not established"), (1.0, 2.0, False, math.nan, "holds"),
+    (-2.0, -1.0, False, math.nan, "contradicted"), (math.nan, math.nan, True, math.nan, "untestable"),
+    (-2.0, -1.0, None, math.nan, "untestable"), (-2.0, -1.0, True, 0.5, "holds"),
+    (-2.0, -1.0, True, 0.05, BELOW_PRACTICAL), (1.0, 2.0, True, -0.05, BELOW_PRACTICAL),
+    (1.0, 2.0, True, -0.2, "contradicted"), (-1.0, 1.0, True, 0.01, "not established")])
+def test_claim_outcome(low, high, lower, share, expected):
+    assert claim_outcome(low, high, lower, share) == expected
 
 
 def test_verdict_is_computed_from_the_numbers():
@@ -133,10 +143,12 @@ def test_verdict_is_computed_from_the_numbers():
     better = verdict(paired_differences(_records(rows([0.6, 0.62, 0.61]))), "table1")
     worse = verdict(paired_differences(_records(rows([0.4, 0.42, 0.41]))), "table1")
     mixed = verdict(paired_differences(_records(rows([0.4, 0.6, 0.5]))), "table1")
-    assert "results of table1 holds for 1 of the 1 metric(s)" in better and "it holds" in better
-    assert "is contradicted for 1 of the 1" in worse and "holds for" not in worse
-    assert "not established" in mixed
-    assert "cannot be tested" in verdict(paired_differences(_records(rows([0.6]))[:2]), "table1")
+    # the paper reports the same mIoU with and without the SLAM loss: the interval alone decides, and says so
+    assert better.startswith("mIoU on semantickitti: holds (the paper reports no effect to size it against) (")
+    assert better.count(". ") == 0  # one short sentence
+    assert worse.startswith("mIoU on semantickitti: contradicted (") and "holds" not in worse
+    assert mixed.startswith("mIoU on semantickitti: not established (slam - baseline")
+    assert "untestable" in verdict(paired_differences(_records(rows([0.6]))[:2]), "table1")
 
 
 def test_layout_places_paper_beside_ours(tmp_path):

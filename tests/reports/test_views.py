@@ -8,7 +8,7 @@ import pytest
 from diffslam.errors import DataError
 from diffslam.reports.headline import headline_metrics, write_headline, write_trajectory_csvs
 from diffslam.reports.load import load_records, load_table
-from diffslam.reports.summary import OUTCOME_COLOURS, report_summary, summary_rows
+from diffslam.reports.summary import OUTCOME_COLOURS, outcome_of, report_summary, summary_rows
 
 
 def _leaves(tree):
@@ -66,7 +66,7 @@ def test_summary_rows_carry_ours_beside_the_papers_and_the_outcome(outputs):
     assert mse["paper"] == "0.72 vs 0.76, Δ -0.04" and mse["claim"] == "SLAM loss lowers MSE (semantickitti)"
     means = records[records["metric"] == "mse"].groupby("variant")["value"].mean()
     assert mse["ours"].startswith(f"{means['slam']:.3g} vs {means['baseline']:.3g}")
-    assert set(rows["verdict"]) <= set(OUTCOME_COLOURS)
+    assert {outcome_of(v) for v in rows["verdict"]} <= set(OUTCOME_COLOURS)
     assert list(summary_rows(records, primary_only=True)["claim"]) == ["SLAM loss lowers MSE (semantickitti)"]
 
 
@@ -75,6 +75,8 @@ def test_summary_colours_each_row_by_its_verdict_and_keeps_the_long_verdicts(out
     html, verdicts = report_summary(paths)
     rows = summary_rows(pd.concat([load_records(p) for p in paths]))
     assert html.count("<tr style='background:") == len(rows)
-    for outcome in rows["verdict"]:
-        assert OUTCOME_COLOURS[outcome] in html
-    assert len(verdicts) == 2 and verdicts[0].startswith("The paper's claim") and "table3" in verdicts[1]
+    for verdict in rows["verdict"]:
+        assert OUTCOME_COLOURS[outcome_of(verdict)] in html
+    # no trajectories given: Table 3's navigation rule cannot be checked, and its full verdict says so
+    assert list(verdicts) == ["table1", "table3"] and verdicts["table1"].startswith("MSE on semantickitti: ")
+    assert verdicts["table3"].startswith("uninformative: the navigation rule needs")

@@ -1,16 +1,23 @@
-"""Is a table's comparison informative? Whether the trained baseline beats each reference predictor (issue 11).
+"""Is a table's comparison informative? Whether the trained baseline beats each reference predictor.
 
 A paired slam - baseline difference says something about the SLAM loss only when the baseline model has learned
 its task. Each table carries reference rows (`diffslam.metrics.references`, one deterministic seed): Table 1
 `constant_elevation` and `ransac_plane`, Tables 2 / A1 `copy_input` and `mean_scan`, Tables 4 / A2 `mean_scan`
-and `pooled_code`. The baseline *beats* a reference when its mean over seeds is better (lower; higher for mIoU,
-precision and recall) in every (dataset, run, metric) cell where both stand. Where it does not, the table's
-verdict is "uninformative: the baseline does not beat <reference>".
+and `pooled_code`. The baseline *beats* a reference in a (dataset, run, metric) cell when its mean over seeds is
+better (lower; higher for mIoU, precision and recall). Only the table's primary metric decides
+(`headline.PRIMARY_METRIC`: Table 1 MSE, Tables 2 / A1 / 4 / A2 Chamfer, Table 3 ATE): where the baseline does
+not beat a reference there, the table's verdict is "uninformative: the baseline does not beat <reference> ...".
+A secondary metric where it trails a reference is reported beside the verdict, not decisive, and says whether
+the gap is within the baseline's seed standard deviation (then it is seed noise, as Table 1's precision 0.0009
+below RANSAC's inside a seed spread of 0.007 was).
 
-Table 3 has no learned-free predictor of DSLR's output; its rule (issue 11, section 3): on every run where
-KISS-ICP tracks the true static scans (their ATE <= 1 m), KISS-ICP on each baseline DSLR translation travels
-within 20% of the true trajectory's length and has ATE <= 3 x the `dynamic_input` reference's. The lengths
-come from the KITTI-format trajectories the navigation stage writes.
+Table 3 has no learned-free predictor of DSLR's output; its rule, on ATE: on every run where KISS-ICP tracks
+the true static scans (their ATE <= 1 m), KISS-ICP on each baseline DSLR translation travels within 20% of the
+true trajectory's length and has ATE <= 3 x the `dynamic_input` reference's. The lengths come from the
+KITTI-format trajectories the navigation stage writes.
+
+Verdict sentences stay short: up to LISTED_CASES failing cells are named in them, more are counted, and every
+cell is in the comparison tables (`reference_comparisons`, `navigation_checks`) that the reports show.
 """
 
 from __future__ import annotations
@@ -21,8 +28,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from diffslam.reports.headline import PRIMARY_METRIC
 from diffslam.reports.load import load_kitti_poses
-from diffslam.reports.paired import LOWER_IS_BETTER
+from diffslam.reports.paired import LOWER_IS_BETTER, METRIC_LABELS
 
 REFERENCES = {"table1": ("constant_elevation", "ransac_plane"),
               "table2": ("copy_input", "mean_scan"), "tableA1": ("copy_input", "mean_scan"),
@@ -30,6 +38,7 @@ REFERENCES = {"table1": ("constant_elevation", "ransac_plane"),
 TRACKED_ATE_M = 1.0
 LENGTH_TOLERANCE = 0.2
 ATE_FACTOR = 3.0
+LISTED_CASES = 2
 
 
 def better(value: float, other: float, metric: str) -> bool:
@@ -39,20 +48,36 @@ def better(value: float, other: float, metric: str) -> bool:
 
 def reference_comparisons(table: pd.DataFrame) -> pd.DataFrame:
     """One row per (dataset, run, metric, reference) of a long-form table where both the baseline and the
-    reference have a value: columns table, dataset, run, metric, reference, baseline, value, beats."""
-    columns = ["table", "dataset", "run", "metric", "reference", "baseline", "value", "beats"]
+    reference have a value: columns table, dataset, run, metric, primary (the table's primary metric: only it
+    decides), reference, baseline, baseline_std (over seeds; NaN for one seed), value, beats, trail (how far the
+    baseline is worse than the reference; <= 0 where it beats or ties), within_spread (it trails by less than
+    its seed std: seed noise)."""
+    columns = ["table", "dataset", "run", "metric", "primary", "reference", "baseline", "baseline_std", "value",
+               "beats", "trail", "within_spread"]
     rows = []
     for (name, dataset, run, metric), cell in table.groupby(["table", "dataset", "run", "metric"], sort=False):
         if metric not in LOWER_IS_BETTER:
             continue
         means = dict(zip(cell["variant"], cell["mean"].astype(float), strict=True))
+        spreads = dict(zip(cell["variant"], cell["std"].astype(float), strict=True)) if "std" in cell else {}
         if "baseline" not in means or not math.isfinite(means["baseline"]):
             continue
+        base, std = means["baseline"], spreads.get("baseline", math.nan)
         for reference in REFERENCES.get(name, ()):
             if reference in means and math.isfinite(means[reference]):
-                rows.append((name, dataset, run, metric, reference, means["baseline"], means[reference],
-                             better(means["baseline"], means[reference], metric)))
+                value = means[reference]
+                trail = base - value if LOWER_IS_BETTER[metric] else value - base
+                rows.append((name, dataset, run, metric, PRIMARY_METRIC.get(name) == metric, reference, base, std,
+                             value, better(base, value, metric), trail, bool(0 < trail < std)))
     return pd.DataFrame(rows, columns=columns)
+
+
+def _cells(lost: pd.DataFrame) -> str:
+    """The failing cells in words when there are at most LISTED_CASES, else their count."""
+    if len(lost) > LISTED_CASES:
+        return f"in {len(lost)} cells (listed in the reference comparison)"
+    return "; ".join(f"{r.dataset} run {r.run}: baseline {r.baseline:.4g}, {r.reference} {r.value:.4g}"
+                     for r in lost.itertuples())
 
 
 def path_length(poses: np.ndarray) -> float:
@@ -88,9 +113,9 @@ def navigation_checks(table: pd.DataFrame, records: pd.DataFrame, trajectories_d
 
 def uninformative_reason(table: pd.DataFrame, records: pd.DataFrame | None = None,
                          trajectories_dir: str | Path | None = None) -> str | None:
-    """Why the table's slam/baseline comparison says nothing, computed from its numbers; None when it is
-    informative (the baseline beats every reference in every cell; for Table 3, the navigation rule holds).
-    Table 3 without records or trajectories cannot be checked, and says so."""
+    """Why the table's slam/baseline comparison says nothing, computed from its numbers on its primary metric;
+    None when it is informative (the baseline beats every reference in every primary cell; for Table 3, the
+    navigation rule holds). Table 3 without records or trajectories cannot be checked, and says so."""
     name = str(table["table"].iloc[0])
     if name == "table3":
         if records is None or trajectories_dir is None:
@@ -101,25 +126,47 @@ def uninformative_reason(table: pd.DataFrame, records: pd.DataFrame | None = Non
             return "uninformative: KISS-ICP tracks the true static scans (ATE <= 1 m) on no run"
         if failed.empty:
             return None
-        cases = "; ".join(f"{r.dataset} run {r.run} seed {r.seed}: length {r.length_ratio:.2f} x the true one, "
-                          f"ATE {r.ate:.3g} m against {r.ate_limit:.3g} m (3 x dynamic_input)"
-                          for r in failed.itertuples())
-        return ("uninformative: the baseline does not beat dynamic_input (KISS-ICP on the baseline DSLR "
+        tracked = int(checks["tracked"].sum())
+        cases = (f"on {len(failed)} of {tracked} tracked (run, seed) pairs (listed in the navigation check)"
+                 if len(failed) > LISTED_CASES else
+                 "; ".join(f"{r.dataset} run {r.run} seed {r.seed}: length {r.length_ratio:.2f} x the true one, "
+                           f"ATE {r.ate:.3g} m against {r.ate_limit:.3g} m" for r in failed.itertuples()))
+        return ("uninformative: the baseline does not beat dynamic_input on ATE (KISS-ICP on the baseline DSLR "
                 f"translations must travel within 20% of the true length with ATE <= 3 x dynamic_input's): {cases}")
     comparisons = reference_comparisons(table)
-    lost = comparisons[~comparisons["beats"]]
+    lost = comparisons[comparisons["primary"] & ~comparisons["beats"]]
     if lost.empty:
         return None
     references = list(dict.fromkeys(lost["reference"]))
-    cases = "; ".join(f"{r.metric} on {r.dataset} run {r.run}: baseline {r.baseline:.4g}, {r.reference} {r.value:.4g}"
-                      for r in lost.itertuples())
-    return f"uninformative: the baseline does not beat {', '.join(references)} ({cases})"
+    label = METRIC_LABELS.get(PRIMARY_METRIC.get(name, ""), PRIMARY_METRIC.get(name, ""))
+    return f"uninformative: the baseline does not beat {', '.join(references)} on {label} ({_cells(lost)})"
+
+
+def secondary_note(table: pd.DataFrame) -> str:
+    """The secondary metrics where the baseline trails a reference, not decisive (empty when there are none):
+    each with its gap and whether that is within the baseline's seed standard deviation."""
+    comparisons = reference_comparisons(table)
+    lost = comparisons[~comparisons["primary"] & ~comparisons["beats"]]
+    if lost.empty:
+        return ""
+    if len(lost) > LISTED_CASES:
+        noise = int(lost["within_spread"].sum())
+        return (f"Not decisive: on secondary metrics the baseline trails a reference in {len(lost)} cells, {noise} "
+                "of them by less than its seed std (listed in the reference comparison).")
+    parts = []
+    for r in lost.itertuples():
+        spread = "no seed spread" if math.isnan(r.baseline_std) else (
+            f"{'within' if r.within_spread else 'beyond'} its seed std {r.baseline_std:.2g}")
+        parts.append(f"{METRIC_LABELS.get(r.metric, r.metric)} on {r.dataset} run {r.run}: baseline "
+                     f"{r.baseline:.4g} against {r.reference}'s {r.value:.4g} ({spread})")
+    return "Not decisive (a secondary metric): " + "; ".join(parts) + "."
 
 
 def reference_summary(table: pd.DataFrame, records: pd.DataFrame | None = None,
                       trajectories_dir: str | Path | None = None) -> str:
-    """One sentence: in how many cells the baseline beats each reference; for Table 3 (given its records and
-    trajectories), on how many tracked runs and seeds the navigation rule holds."""
+    """One sentence: in how many primary-metric cells the baseline beats each reference (then the secondary
+    metrics where it trails, `secondary_note`); for Table 3 (given its records and trajectories), on how many
+    tracked runs and seeds the navigation rule holds."""
     if str(table["table"].iloc[0]) == "table3":
         if records is None or trajectories_dir is None:
             return "The navigation rule was not checked (no records or trajectories given)."
@@ -131,8 +178,12 @@ def reference_summary(table: pd.DataFrame, records: pd.DataFrame | None = None,
                 f"with ATE <= 3 x dynamic_input's for {int(tracked['ok'].sum())} of {len(tracked)} (run, seed) "
                 "pair(s).")
     comparisons = reference_comparisons(table)
-    if comparisons.empty:
+    primary = comparisons[comparisons["primary"]]
+    if primary.empty:
         return "This table has no reference rows to compare the baseline with."
+    metric = str(primary["metric"].iloc[0])
     parts = [f"{reference} in {int(group['beats'].sum())} of {len(group)} cell(s)"
-             for reference, group in comparisons.groupby("reference", sort=False)]
-    return "The baseline beats " + ", ".join(parts) + "."
+             for reference, group in primary.groupby("reference", sort=False)]
+    note = secondary_note(table)
+    return (f"On {METRIC_LABELS.get(metric, metric)}, the baseline beats " + ", ".join(parts) + "."
+            + (f" {note}" if note else ""))

@@ -16,6 +16,13 @@ is smaller than the MDE: the design cannot detect an effect of the paper's size,
 there is no evidence against the paper. The paper's effect is read relatively, (slam - baseline) / |baseline|
 applied to our baseline's mean, since our metrics live on another scale (a synthetic benchmark, smaller models);
 its absolute difference is shown beside it.
+
+Practical size: an interval can exclude zero for a difference far below anything the paper claims (three
+seeds of nearly identical runs give a narrow interval), and such a difference moves with the last bits of the
+data, e.g. from one CPU to another. So a claim "holds" (or is "contradicted") only when its interval excludes
+zero and the measured difference is at least PRACTICAL_FRACTION of the paper's relative effect at our scale;
+otherwise it is "not established (effect below practical size)". Where the paper gives no effect to size it
+against, the interval alone decides.
 """
 
 from __future__ import annotations
@@ -33,8 +40,11 @@ LOWER_IS_BETTER = {"mse": True, "chamfer": True, "ate": True, "rpe_trans": True,
 METRIC_LABELS = {"mse": "MSE", "chamfer": "Chamfer distance", "ate": "ATE", "rpe_trans": "RPE (translation)",
                  "rpe_rot": "RPE (rotation)", "miou": "mIoU", "precision": "precision", "recall": "recall",
                  "frames": "frames"}
-OUTCOME_WORDS = {"holds": "holds", "contradicted": "is contradicted", "not established": "is not established",
-                 "untestable": "cannot be tested"}
+PRACTICAL_FRACTION = 0.10
+"""The smallest |slam - baseline|, as a share of |the paper's relative effect at our scale|, that counts."""
+BELOW_PRACTICAL = "not established (effect below practical size)"
+OUTCOMES = ("holds", "contradicted", "not established", BELOW_PRACTICAL, "untestable")
+"""Every outcome of a comparison; a table's verdict may instead be "uninformative" (`informative`)."""
 PAIR_KEY = ["table", "dataset", "run", "metric", "seed"]
 GROUP_KEY = ["table", "dataset", "metric"]
 
@@ -86,7 +96,8 @@ def paired_differences(records: pd.DataFrame, confidence: float = 0.95) -> pd.Da
     paired baseline values: the paper's effect on our metric's scale), detectable (whether |paper_at_our_scale|
     >= mde: our benchmark and models are not the paper's, so its relative change is what carries over),
     detectable_absolute (whether |paper_diff| >= mde), each None where a term is NaN, lower_is_better (None for
-    metrics without a direction), outcome.
+    metrics without a direction), effect_share (mean_diff / paper_at_our_scale: 1 is the paper's effect, negative
+    the opposite direction; NaN without a paper effect), outcome (`claim_outcome`).
     """
     slam = records[records["variant"] == "slam"].set_index(PAIR_KEY)["value"]
     base = records[records["variant"] == "baseline"].set_index(PAIR_KEY)["value"]
@@ -107,14 +118,16 @@ def paired_differences(records: pd.DataFrame, confidence: float = 0.95) -> pd.Da
         mde = minimum_detectable_difference(sd, n)
         paper, relative = _paper_diff(table, dataset, metric, runs)
         at_our_scale = relative * float(group["base"].mean())
+        share = mean / at_our_scale if math.isfinite(at_our_scale) and at_our_scale != 0 else math.nan
         rows.append({"table": table, "dataset": dataset, "metric": metric, "n_pairs": n, "runs": ",".join(runs),
                      "mean_diff": mean, "ci_low": low, "ci_high": high, "sd_diff": sd, "mde": mde,
                      "paper_diff": paper, "paper_relative": relative, "paper_at_our_scale": at_our_scale,
                      "detectable": _at_least(at_our_scale, mde), "detectable_absolute": _at_least(paper, mde),
-                     "lower_is_better": lower, "outcome": claim_outcome(low, high, lower)})
+                     "lower_is_better": lower, "effect_share": share,
+                     "outcome": claim_outcome(low, high, lower, share)})
     columns = ["table", "dataset", "metric", "n_pairs", "runs", "mean_diff", "ci_low", "ci_high", "sd_diff", "mde",
                "paper_diff", "paper_relative", "paper_at_our_scale", "detectable", "detectable_absolute",
-               "lower_is_better", "outcome"]
+               "lower_is_better", "effect_share", "outcome"]
     return pd.DataFrame(rows, columns=columns)
 
 
@@ -137,77 +150,76 @@ def _at_least(effect: float, mde: float) -> bool | None:
     return None if math.isnan(mde) or math.isnan(effect) else bool(abs(effect) >= mde)
 
 
-def claim_outcome(ci_low: float, ci_high: float, lower_is_better: bool | None) -> str:
-    """Whether "the SLAM loss improves the metric" holds given the CI of slam - baseline.
+def claim_outcome(ci_low: float, ci_high: float, lower_is_better: bool | None,
+                  effect_share: float = math.nan) -> str:
+    """Whether "the SLAM loss improves the metric" holds given the CI of slam - baseline and the measured
+    difference's share of the paper's relative effect at our scale (`effect_share`, NaN: no paper effect).
 
     "holds": the whole interval lies on the improving side of zero; "contradicted": on the worsening side;
+    either only when |effect_share| >= PRACTICAL_FRACTION (or there is no paper effect), else BELOW_PRACTICAL;
     "not established": the interval contains zero; "untestable": no interval (fewer than two pairs) or a
     metric without a better direction.
     """
     if lower_is_better is None or math.isnan(ci_low) or math.isnan(ci_high):
         return "untestable"
     improving_low, improving_high = (ci_low, ci_high) if lower_is_better else (-ci_high, -ci_low)
-    if improving_high < 0:
-        return "holds"
-    if improving_low > 0:
-        return "contradicted"
-    return "not established"
+    if improving_low <= 0 <= improving_high:
+        return "not established"
+    if math.isfinite(effect_share) and abs(effect_share) < PRACTICAL_FRACTION:
+        return BELOW_PRACTICAL
+    return "holds" if improving_high < 0 else "contradicted"
+
+
+def short_verdict(row: pd.Series) -> str:
+    """A comparison's outcome, with the measured share of the paper's effect where the interval excludes zero,
+    e.g. "holds: 45 % of the paper's effect", "not established (effect below practical size): 0.5 % of the
+    paper's effect". The summary table shows it; the long verdict's clause starts with it."""
+    outcome = row["outcome"]
+    share = row.get("effect_share", math.nan)
+    if outcome not in ("holds", "contradicted", BELOW_PRACTICAL):
+        return outcome
+    if share is None or not math.isfinite(share):
+        return f"{outcome} (the paper reports no effect to size it against)"
+    return f"{outcome}: {_percent(100 * share)} % of the paper's effect"
+
+
+def _percent(value: float) -> str:
+    """Three significant digits without an exponent (317, 45.3, 0.5, 0.034)."""
+    return f"{value:.0f}" if abs(value) >= 100 else f"{value:.3g}"
 
 
 def _clause(row: pd.Series) -> str:
+    """One comparison in one sentence: the short verdict, then its numbers."""
     label = METRIC_LABELS.get(row["metric"], row["metric"])
-    where = f"{label} on {row['dataset']}"
     n = int(row["n_pairs"])
     if row["outcome"] == "untestable":
-        return f"for {where} it cannot be tested (slam - baseline = {row['mean_diff']:.4g} from {n} pair)"
-    ci = f"slam - baseline = {row['mean_diff']:.4g}, 95% CI [{row['ci_low']:.4g}, {row['ci_high']:.4g}], {n} pairs"
-    verb = {"holds": "it holds", "contradicted": "it is contradicted (the SLAM loss makes it worse)",
-            "not established": "it is not established (the interval contains zero)"}[row["outcome"]]
-    return f"for {where} {verb} ({ci}){_power_note(row)}{_size_note(row)}"
-
-
-def _size_note(row: pd.Series) -> str:
-    """An established effect's size as a share of the paper's relative effect at our scale: an interval can
-    exclude zero for a difference a hundred times smaller than the paper's, which supports no practical claim."""
-    scaled = row.get("paper_at_our_scale", math.nan)
-    if row["outcome"] not in ("holds", "contradicted") or scaled is None or math.isnan(scaled) or scaled == 0:
-        return ""
-    return (f"; the measured difference is {100 * row['mean_diff'] / scaled:.3g} % of the paper's relative effect "
-            "at our scale")
+        return f"{label} on {row['dataset']}: untestable (slam - baseline {row['mean_diff']:.4g} from {n} pair)."
+    numbers = f"slam - baseline {row['mean_diff']:.4g}, 95% CI [{row['ci_low']:.4g}, {row['ci_high']:.4g}], {n} pairs"
+    return f"{label} on {row['dataset']}: {short_verdict(row)} ({numbers}{_power_note(row)})."
 
 
 def _power_note(row: pd.Series) -> str:
-    """The design's minimum detectable difference beside the paper's, and whether it can detect the latter."""
+    """The design's minimum detectable difference (MDE) beside the paper's effect at our scale."""
     mde, paper = row.get("mde", math.nan), row.get("paper_diff", math.nan)
     if mde is None or math.isnan(mde):
         return ""
-    note = f"; the smallest difference these {int(row['n_pairs'])} pairs detect (80% power, 5% two-sided) is {mde:.4g}"
+    note = f"; MDE {mde:.3g}"
     if paper is None or math.isnan(paper):
-        return note + ", and the paper reports no difference to compare"
-    note += f", the paper's claimed difference is {paper:.4g}"
+        return note + "; the paper reports no difference"
     relative, scaled = row.get("paper_relative", math.nan), row.get("paper_at_our_scale", math.nan)
     if relative is None or math.isnan(relative) or scaled is None or math.isnan(scaled):
-        return note + (": this design cannot detect an effect of the paper's size" if abs(paper) < mde
-                       else ": an effect of the paper's size is detectable")
-    note += f", its relative change {100 * relative:+.1f} % of our baseline is {scaled:.4g}"
-    if abs(scaled) < mde:
-        return note + ": this design cannot detect an effect of the paper's relative size"
-    return note + ": an effect of the paper's relative size is detectable"
+        return note + f"; the paper's difference {paper:.3g} is {'' if abs(paper) >= mde else 'not '}detectable"
+    detectable = "detectable" if abs(scaled) >= mde else "not detectable by this design"
+    return note + f"; the paper's {100 * relative:+.1f} % is {scaled:.3g} at our scale, {detectable}"
 
 
 def verdict(differences: pd.DataFrame, table: str, uninformative: str | None = None) -> str:
-    """One sentence, computed from `paired_differences` rows of `table`: does "the SLAM loss improves X" hold?
-
-    `uninformative` (from `diffslam.reports.informative.uninformative_reason`): why the baseline has not learned
-    the task; the verdict is then that reason instead of holds / contradicted / not established."""
+    """A short paragraph, computed from `paired_differences` rows of `table`: one sentence per compared metric,
+    each starting with its outcome (`short_verdict`); or, when the baseline has not learned the task,
+    `uninformative` (from `diffslam.reports.informative.uninformative_reason`, starting "uninformative: ")."""
     if uninformative is not None:
-        return f"The comparison of {table} is {uninformative}; the SLAM loss's effect is not judged here."
+        return f"{uninformative}; the SLAM loss's effect is not judged."
     rows = differences[(differences["table"] == table) & differences["lower_is_better"].notna()]
     if rows.empty:
-        return f"{table}: no paired slam/baseline results, so the paper's claim cannot be tested here."
-    clauses = "; ".join(_clause(r) for _, r in rows.iterrows())
-    counts = rows["outcome"].value_counts()
-    tally = ", ".join(f"{label} for {int(counts[outcome])}" for outcome, label in OUTCOME_WORDS.items()
-                      if outcome in counts)
-    return (f"The paper's claim that the SLAM loss improves the results of {table} {tally} of the "
-            f"{len(rows)} metric(s) here: {clauses}.")
+        return "untestable: no paired slam/baseline results."
+    return " ".join(_clause(r) for _, r in rows.iterrows())

@@ -1,9 +1,11 @@
-"""Issue 11's targets (sections 3 and 4) as a checklist of measured values, computed from the table files.
+"""The targets of the models and of the benchmark as a checklist of measured values, computed from the table files.
 
-Each target is one line: what it asks, the values measured (per seed, run or dataset, as the target is
-stated), and whether it is met. The inputs are the long-form tables and their per-seed records as the
-pipeline writes them (`tables/*.csv`, `metrics/records/*.csv`); a target whose rows are missing is listed as
-not measured rather than left out, so that the checklist always shows every target.
+Two groups, named by what they check: "models learn" (each baseline beats the references by the stated margins,
+so that a slam - baseline difference means something) and "benchmark" (the ground task is hard, KISS-ICP
+tracks the true static scans). Each target is one line: what it asks, the values measured (per seed, run or
+dataset, as the target is stated), and whether it is met. The inputs are the long-form tables and their
+per-seed records as the pipeline writes them (`tables/*.csv`, `metrics/records/*.csv`); a target whose rows are
+missing is listed as not measured rather than left out, so that the checklist always shows every target.
 
 Must hold: AE_lidar Chamfer <= 0.5 x `mean_scan` and below `pooled_code` for every seed and test run (Table A2);
 DSLR Chamfer <= 0.5 x `mean_scan` for every seed and dataset (Table 2); GndNet MSE <= 0.5 x
@@ -83,7 +85,7 @@ def _higher_target(records: pd.DataFrame, table: pd.DataFrame, name: str, metric
 
 def checklist(tables: pd.DataFrame, records: pd.DataFrame,
               trajectories_dir: str | Path | None = None) -> list[Target]:
-    """Every target of issue 11 sections 3 and 4 with its measured values, from all tables' long forms
+    """Every target of both groups with its measured values, from all tables' long forms
     (concatenated), all their per-seed records (concatenated) and the navigation stage's KITTI-format
     trajectories under `trajectories_dir` (None: Table 3's navigation aim is not measured)."""
     out = []
@@ -91,29 +93,29 @@ def checklist(tables: pd.DataFrame, records: pd.DataFrame,
     def add(section, target, result, required=True):
         out.append(Target(section, target, result[0], result[1], required))
 
-    add("3", "AE_lidar: Chamfer <= 0.5 x mean_scan on every test run",
+    add("models learn", "AE_lidar: Chamfer <= 0.5 x mean_scan on every test run",
         _ratio_target(records, tables, "tableA2", "chamfer", "mean_scan", 0.5, "run"))
-    add("3", "AE_lidar: Chamfer below pooled_code on every test run",
+    add("models learn", "AE_lidar: Chamfer below pooled_code on every test run",
         _ratio_target(records, tables, "tableA2", "chamfer", "pooled_code", None, "run"))
-    add("3", "DSLR: Chamfer <= 0.5 x mean_scan on every dataset",
+    add("models learn", "DSLR: Chamfer <= 0.5 x mean_scan on every dataset",
         _ratio_target(records, tables, "table2", "chamfer", "mean_scan", 0.5, "dataset"))
-    add("3", "GndNet: MSE <= 0.5 x constant_elevation",
+    add("models learn", "GndNet: MSE <= 0.5 x constant_elevation",
         _ratio_target(records, tables, "table1", "mse", "constant_elevation", 0.5, "dataset"))
-    add("3", "GndNet: MSE below ransac_plane",
+    add("models learn", "GndNet: MSE below ransac_plane",
         _ratio_target(records, tables, "table1", "mse", "ransac_plane", None, "dataset"))
-    add("3", "GndNet: IoU at least ransac_plane's",
+    add("models learn", "GndNet: IoU at least ransac_plane's",
         _higher_target(records, tables, "table1", "miou", "ransac_plane"))
-    add("3", "aim: AE_lidar Chamfer <= 0.2 x mean_scan",
+    add("models learn", "aim: AE_lidar Chamfer <= 0.2 x mean_scan",
         _ratio_target(records, tables, "tableA2", "chamfer", "mean_scan", 0.2, "run"), required=False)
-    add("3", "aim: DSLR Chamfer <= 0.2 x mean_scan",
+    add("models learn", "aim: DSLR Chamfer <= 0.2 x mean_scan",
         _ratio_target(records, tables, "table2", "chamfer", "mean_scan", 0.2, "dataset"), required=False)
-    add("3", "aim: DSLR Chamfer below copy_input (translation beats the copy)",
+    add("models learn", "aim: DSLR Chamfer below copy_input (translation beats the copy)",
         _ratio_target(records, tables, "table2", "chamfer", "copy_input", None, "dataset"), required=False)
-    add("3", f"aim: KISS-ICP on the baseline DSLR translations within {LENGTH_TOLERANCE:.0%} of the true length "
-        f"and ATE <= {ATE_FACTOR:g} x dynamic_input, on every tracked run",
+    add("models learn", f"aim: KISS-ICP on the baseline DSLR translations within {LENGTH_TOLERANCE:.0%} of the true "
+        f"length and ATE <= {ATE_FACTOR:g} x dynamic_input, on every tracked run",
         _navigation_target(tables, records, trajectories_dir), required=False)
-    add("4", "Ground: constant_elevation MSE >= 0.25 m²", _constant_target(tables))
-    add("4", f"SLAM runs: KISS-ICP on the true static scans ATE <= {TRACKED_ATE_M:g} m on every run",
+    add("benchmark", "Ground: constant_elevation MSE >= 0.25 m²", _constant_target(tables))
+    add("benchmark", f"SLAM runs: KISS-ICP on the true static scans ATE <= {TRACKED_ATE_M:g} m on every run",
         _static_target(tables))
     return out
 
@@ -149,7 +151,7 @@ def _static_target(tables: pd.DataFrame) -> tuple[str, bool | None]:
 
 
 def checklist_frame(targets: list[Target]) -> pd.DataFrame:
-    """The checklist as a table: section, status (met / NOT MET / not measured; 'aim' lines marked), target,
+    """The checklist as a table: section (its group), status (met / NOT MET / not measured; 'aim' lines marked), target,
     measured."""
     def status(t: Target) -> str:
         word = "not measured" if t.met is None else ("met" if t.met else "NOT MET")

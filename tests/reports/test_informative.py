@@ -62,7 +62,7 @@ def test_many_failing_cells_are_counted_not_listed():
     rows += [("tableA1", "carla64", run, "chamfer", "copy_input", 0, 1.0) for run in ("09", "10", "11")]
     reason = uninformative_reason(aggregate_seeds(_records(rows)))
     assert reason == ("uninformative: the baseline does not beat copy_input on Chamfer distance "
-                      "(in 3 cells (listed in the reference comparison))")
+                      "(in 3 cells, listed in the reference comparison)")
 
 
 def _table1(precision_base, precision_ransac, mse_base=0.03, mse_ransac=0.25):

@@ -75,7 +75,7 @@ def reference_comparisons(table: pd.DataFrame) -> pd.DataFrame:
 def _cells(lost: pd.DataFrame) -> str:
     """The failing cells in words when there are at most LISTED_CASES, else their count."""
     if len(lost) > LISTED_CASES:
-        return f"in {len(lost)} cells (listed in the reference comparison)"
+        return f"in {len(lost)} cells, listed in the reference comparison"
     return "; ".join(f"{r.dataset} run {r.run}: baseline {r.baseline:.4g}, {r.reference} {r.value:.4g}"
                      for r in lost.itertuples())
 
@@ -127,7 +127,7 @@ def uninformative_reason(table: pd.DataFrame, records: pd.DataFrame | None = Non
         if failed.empty:
             return None
         tracked = int(checks["tracked"].sum())
-        cases = (f"on {len(failed)} of {tracked} tracked (run, seed) pairs (listed in the navigation check)"
+        cases = (f"on {len(failed)} of {tracked} tracked (run, seed) pairs, listed in the navigation check"
                  if len(failed) > LISTED_CASES else
                  "; ".join(f"{r.dataset} run {r.run} seed {r.seed}: length {r.length_ratio:.2f} x the true one, "
                            f"ATE {r.ate:.3g} m against {r.ate_limit:.3g} m" for r in failed.itertuples()))

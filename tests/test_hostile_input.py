@@ -104,8 +104,9 @@ def test_a_huge_sparse_scan_is_refused_before_it_is_read(tmp_path, suffix, monke
         fh.truncate(1 << 30)
     monkeypatch.setattr(Path, "read_bytes", lambda self: pytest.fail(f"{self} read whole"))
     line = refused("chamfer", path, path)
-    assert str(path) in line
+    assert line.startswith(f"diffslam: error: {path}: ")
     assert ("more than the maximum of 10000000" in line) or ("no 'DATA' line within 65536 bytes" in line)
+    assert "not a readable" not in line
 
 
 def test_the_scan_size_limit_is_overridable(tmp_path, monkeypatch):

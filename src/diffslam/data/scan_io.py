@@ -82,20 +82,21 @@ def read_npy(path: str | Path) -> np.ndarray:
     try:
         _npy_shape(path)
         array = np.load(path, allow_pickle=False)
+    except DataError:
+        raise
     except (OSError, ValueError, EOFError) as err:
         raise DataError(f"{path}: not a readable .npy array ({err})") from None
     return _with_intensity(array, path)
 
 
 def read_open3d(path: str | Path) -> np.ndarray:
-    """A .ply or .pcd point cloud through Open3D."""
-    import open3d as o3d
-
+    """A .ply or .pcd point cloud through Open3D (imported once the header has passed its checks)."""
     path = require_file(path, "scan file")
     count = ply_vertex_count if path.suffix.lower() == ".ply" else pcd_point_count
     announced = count(path, max_points())
     if announced == 0:
         raise DataError(f"{path}: empty scan (the header announces no points)")
+    import open3d as o3d
     cloud = o3d.io.read_point_cloud(str(path), format=path.suffix.lower()[1:], remove_nan_points=False,
                                     remove_infinite_points=False)
     xyz = np.asarray(cloud.points)

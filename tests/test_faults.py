@@ -246,3 +246,16 @@ def test_a_killed_writers_temporary_file_is_removed_by_the_next_write(tmp_path):
     finally:
         writer.kill()
         writer.wait()
+
+
+def test_report_parameters_are_read_from_the_cell_whatever_its_comments(tmp_path):
+    from diffslam.errors import ParamsError
+    from diffslam.reports.render import check_parameters
+
+    book = nbformat.v4.new_notebook(cells=[nbformat.v4.new_code_cell(
+        'root = "data"  # a path\nfigure_dir = ""  # where to save them ("" = nowhere)\nseed: int = 0',
+        metadata={"tags": ["parameters"]})])
+    nbformat.write(book, tmp_path / "n.ipynb")
+    check_parameters(tmp_path / "n.ipynb", {"figure_dir": "x", "seed": 1, "root": "r"})
+    with pytest.raises(ParamsError, match="no parameter 'sead' \\(did you mean 'seed'\\?\\)"):
+        check_parameters(tmp_path / "n.ipynb", {"sead": 1})

@@ -8,8 +8,10 @@ every path they read reaches them as a papermill parameter, so that dvc.yaml nam
 
 from __future__ import annotations
 
+import ast
 import difflib
 import importlib
+import json
 import sys
 from pathlib import Path
 
@@ -59,12 +61,28 @@ def _import_jsonschema() -> None:
         del sys.modules["rfc3987_syntax"]
 
 
+def notebook_parameters(source: Path) -> list[str]:
+    """The names that the notebook's `parameters` cell assigns at its top level (papermill's own inspection
+    trips over some comments, e.g. one holding `("" = ...)`); `ParamsError` when it is not a notebook."""
+    try:
+        cells = json.loads(source.read_text(encoding="utf-8"))["cells"]
+        code = next(("".join(c["source"]) if isinstance(c["source"], list) else c["source"] for c in cells
+                     if "parameters" in c.get("metadata", {}).get("tags", [])), "")
+        tree = ast.parse(code)
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError, KeyError, TypeError, SyntaxError) as err:
+        raise ParamsError(f"{source}: not a readable report notebook ({type(err).__name__}: {err})") from None
+    names: dict[str, None] = {}
+    for node in tree.body:
+        targets = node.targets if isinstance(node, ast.Assign) else [node.target] if isinstance(
+            node, ast.AnnAssign) else []
+        names.update((t.id, None) for t in targets if isinstance(t, ast.Name))
+    return list(names)
+
+
 def check_parameters(source: Path, parameters: dict[str, object]) -> None:
     """`ParamsError` naming each parameter that the notebook's `parameters` cell does not define (papermill would
     only warn and run the notebook on its default paths), with the closest known name."""
-    import papermill
-
-    known = list(papermill.inspect_notebook(str(source)))
+    known = notebook_parameters(source)
     unknown = [name for name in parameters if name not in known]
     if unknown:
         hints = {n: difflib.get_close_matches(n, known, n=1) for n in unknown}

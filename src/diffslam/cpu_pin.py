@@ -180,6 +180,13 @@ def apply(argv: list[str], environ: dict[str, str] | None = None) -> Pin:
     return pin
 
 
+def pinned_threads() -> int | None:
+    """The thread count `apply` put this process under (None: unpinned, or not started by the command line), for
+    libraries with no environment switch of their own (KISS-ICP's TBB reductions)."""
+    value = os.environ.get(THREADS_MARKER, "")
+    return int(value) if value.isdigit() and int(value) >= 1 else None
+
+
 def _openblas_core() -> str | None:
     """The kernel family numpy's bundled OpenBLAS runs (e.g. Haswell, SkylakeX, Zen), None where not found."""
     import numpy
@@ -217,4 +224,4 @@ def dispatch_report(with_torch: bool = True) -> dict[str, object]:
 
 
 __all__ = ["CPU_LEVELS", "DEFAULT_LEVEL", "DEFAULT_THREADS", "LEVEL_ENV", "MARKER", "Pin", "apply", "check_cpu",
-           "dispatch_report", "read_pin", "resolve"]
+           "dispatch_report", "pinned_threads", "read_pin", "resolve"]

@@ -14,13 +14,20 @@ from kiss_icp.config import KISSConfig
 from kiss_icp.kiss_icp import KissICP
 from tqdm import tqdm
 
+from diffslam.cpu_pin import pinned_threads
 from diffslam.errors import DataError
 from diffslam.experiments.dslr.config import NavigationParams
 
 
 def kiss_config(params: NavigationParams) -> KISSConfig:
-    """KISS-ICP's configuration from the `navigation` params (scans are not deskewed: frames are synchronous)."""
+    """KISS-ICP's configuration from the `navigation` params (scans are not deskewed: frames are synchronous).
+
+    Its registration sums the point-to-plane system with a TBB parallel reduction whose split varies from run to
+    run on more than one thread (the poses then differ in the last digits every time); under the CPU pin it runs
+    on the pin's threads (`diffslam.cpu_pin`: 1 by default, the same poses every run and on every machine),
+    else on every core."""
     config = KISSConfig()
+    config.registration.max_num_threads = pinned_threads() or 0
     config.data.max_range = params.max_range_m
     config.data.min_range = params.min_range_m
     config.data.deskew = False

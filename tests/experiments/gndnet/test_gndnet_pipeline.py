@@ -291,3 +291,29 @@ def test_gamma_command_writes_the_choice_and_the_slam_stage_reads_it(tiny_params
                               "--curves", str(tmp_path / "x.csv"), "--gamma", str(tmp_path / "missing.json"),
                               "--params", str(params_file)])
     assert res.exit_code != 0 and "missing.json" in (res.output + str(res.exception))
+
+
+def _untrained_run(params: Params, folder: Path, poison) -> Path:
+    """A run folder holding an untrained GndNet's `model.pt`, its state changed by `poison(state)` first."""
+    from diffslam.train import checkpoint
+
+    state = GndNet(params.gndnet.model).state_dict()
+    poison(state)
+    checkpoint.save({"state_dict": state, "meta": {"model": "gndnet", "variant": "baseline", "seed": 0,
+                                                   "gndnet": params.gndnet.model_dump(), "data": {},
+                                                   "train_frames": 0}}, folder / "model.pt")
+    return folder
+
+
+def test_evaluation_refuses_a_diverged_model_and_writes_no_metrics(tiny_params, tmp_path, monkeypatch):
+    def nan_weight(state):
+        next(v for v in state.values() if v.is_floating_point()).view(-1)[0] = float("nan")
+
+    run = _untrained_run(tiny_params, tmp_path / "nan", nan_weight)
+    with pytest.raises(DataError, match="model.pt: tensor '.*' holds 1 NaN or inf value"):
+        evaluate_gndnet(tiny_params, run, tmp_path / "m.json")
+    run = _untrained_run(tiny_params, tmp_path / "finite", lambda state: None)
+    monkeypatch.setattr(GndNet, "forward", lambda self, batch: torch.full((1, 4, 4), float("inf")))
+    with pytest.raises(DataError, match="finite: the model predicts NaN or inf elevation"):
+        evaluate_gndnet(tiny_params, run, tmp_path / "m.json")
+    assert not (tmp_path / "m.json").exists()

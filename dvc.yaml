@@ -382,6 +382,7 @@ stages:
       - src/diffslam/models/__init__.py
       - src/diffslam/models/autoencoder.py
       - src/diffslam/models/dslr.py
+      - src/diffslam/models/inpainting.py
       - src/diffslam/config
       - src/diffslam/data
       - src/diffslam/metrics
@@ -419,6 +420,7 @@ stages:
       - src/diffslam/models/__init__.py
       - src/diffslam/models/autoencoder.py
       - src/diffslam/models/dslr.py
+      - src/diffslam/models/inpainting.py
       - src/diffslam/config
       - src/diffslam/data
       - src/diffslam/metrics
@@ -429,6 +431,7 @@ stages:
       - dslr.max_train_frames
       - dslr.max_eval_frames
       - dslr.adversarial_weight
+      - dslr.model
       - dslr.training
       - range_images.preprocess
       - range_images.reconstruction_loss
@@ -465,6 +468,7 @@ stages:
       - src/diffslam/models/__init__.py
       - src/diffslam/models/autoencoder.py
       - src/diffslam/models/dslr.py
+      - src/diffslam/models/inpainting.py
       - src/diffslam/config
       - src/diffslam/data
       - src/diffslam/metrics
@@ -474,6 +478,7 @@ stages:
     params:  # the model sizes come with the pretrained run folder
       - dslr.max_train_frames
       - dslr.adversarial_weight
+      - dslr.model
       - dslr.training
       - range_images.preprocess
       - range_images.reconstruction_loss
@@ -500,6 +505,7 @@ stages:
       - src/diffslam/models/__init__.py
       - src/diffslam/models/autoencoder.py
       - src/diffslam/models/dslr.py
+      - src/diffslam/models/inpainting.py
       - src/diffslam/config
       - src/diffslam/data
       - src/diffslam/metrics
@@ -530,6 +536,7 @@ stages:
       - src/diffslam/models/__init__.py
       - src/diffslam/models/autoencoder.py
       - src/diffslam/models/dslr.py
+      - src/diffslam/models/inpainting.py
       - src/diffslam/config
       - src/diffslam/data
       - src/diffslam/metrics
@@ -568,6 +575,7 @@ stages:
       - src/diffslam/models/__init__.py
       - src/diffslam/models/autoencoder.py
       - src/diffslam/models/dslr.py
+      - src/diffslam/models/inpainting.py
       - src/diffslam/config
       - src/diffslam/data
       - src/diffslam/metrics
@@ -665,6 +673,7 @@ stages:
       - src/diffslam/models/__init__.py
       - src/diffslam/models/autoencoder.py
       - src/diffslam/models/dslr.py
+      - src/diffslam/models/inpainting.py
       - src/diffslam/config
       - src/diffslam/data
       - src/diffslam/metrics
@@ -672,6 +681,7 @@ stages:
       - src/diffslam/slam
       - src/diffslam/train
     params:
+      - dslr.model.mask_tolerance_m
       - range_images.preprocess
       - runtime
     outs:
@@ -692,6 +702,7 @@ stages:
       - src/diffslam/experiments/range_images
       - src/diffslam/models/__init__.py
       - src/diffslam/models/autoencoder.py
+      - src/diffslam/models/inpainting.py
       - src/diffslam/config
       - src/diffslam/data
       - src/diffslam/metrics
@@ -700,6 +711,7 @@ stages:
       - src/diffslam/train
     params:
       - ae.scans
+      - dslr.model.mask_tolerance_m
       - range_images.preprocess
       - runtime
     outs:
@@ -727,6 +739,7 @@ stages:
       - src/diffslam/models/__init__.py
       - src/diffslam/models/autoencoder.py
       - src/diffslam/models/dslr.py
+      - src/diffslam/models/inpainting.py
       - src/diffslam/models/gndnet.py
       - src/diffslam/models/pillars.py
       - src/diffslam/config

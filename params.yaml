@@ -223,6 +223,18 @@ dslr:
   max_train_frames: 256       # in all; the first frames of each training sequence (contiguous, for SLAM windows)
   max_eval_frames: 16         # first frames of each test run for the Chamfer distance
   adversarial_weight: 0.01    # weight of the adversarial BCE beside the L1 to the paired static scan
+  model:                      # stage 3's translator: paper (DSLR's encoder -> frozen decoder) | inpaint (U-Net with
+                              # a dynamic-mask head; output = input where static, filled where dynamic). Validation
+                              # (run 08, seed 0; docs/dslr_translator.md): Chamfer / SLAM branch length error
+    arch: inpaint             # paper 7.80 / 12.9 %, copy_input 0.86 on the old benchmark; new one: copy_input 21.2 / 94 %
+    fill: chord               # new benchmark, learned mask: chord 7.98 / 9.1 %, nearest 4.48 / 23.1 % (arcs bias it)
+    residual: false           # a learned residual on the fill: 4.37 / 27.0 % (nearest) - no gain in 9 epochs
+    base_channels: 8          # the U-Net's; 16: 1.7 x the time a step
+    mask_tolerance_m: 0.5
+    mask_weight: 1.0          # 0.1: mask recall 0.18 on the old benchmark (1.0: 0.71; new benchmark 0.98, precision 0.92)
+    mask_pos_weight: 4.0
+    inpaint_weight: 1.0
+    validity_head: false
   discriminator: {hidden: 64, layers: 2}
   autoencoder:                # stage 1 (no SLAM loss, so no SLAM schedule): 3,072 Adam steps on carla64 (issue 11: 128 left a blur)
     epochs: 48                # 16 and 32 epochs: the L1 still fell 1.6 and 0.7 % an epoch at the end (curves/dslr/*/pretrain)
@@ -243,8 +255,8 @@ dslr:
     slam_gradient: cap        # sum (the paper) | cap (|gamma g_slam| <= ratio |g_model|) | balance
     slam_grad_ratio: 1.0
     batch_size: 8
-    optimiser: {name: adam, lr: 0.001, momentum: 0.0, weight_decay: 0.0, lr_step_epochs: 4, lr_decay: 0.5,
-                grad_clip: null}
+    optimiser: {name: adam, lr: 0.002, momentum: 0.0, weight_decay: 0.0, lr_step_epochs: 4, lr_decay: 0.5,
+                grad_clip: null}   # lr 0.002: the inpainting translator's mask (old benchmark, 1e-3: Chamfer 5.85 vs 3.62)
 ae:
   dataset: carla64
   scans: dynamic              # the autoencoder reconstructs (and its SLAM loss compares with) the dynamic scans

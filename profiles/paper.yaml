@@ -24,6 +24,7 @@ gndnet:
 range_images:
   model: {base_channels: 64, latent: 160}  # DSLR's and AE_lidar's paper scale
 dslr:
+  model: {arch: paper}        # DSLR's own translator (the default is the masked inpainting one)
   seeds: [0, 1, 2]
   max_train_frames: 16384
   max_eval_frames: 1024

@@ -5,6 +5,11 @@ discriminator on two concatenated latents (static-static pairs -> 1, static-dyna
 adversarial module: a dynamic-scan encoder (initialised from the autoencoder's encoder) trained so that the
 frozen discriminator calls (static, encoded dynamic) pairs static-static, and so that the frozen decoder
 turns its code into the paired static scan. `translate` is the whole model at test time.
+
+`InpaintingDSLR` (`dslr.model.arch: inpaint`) keeps stages 1-2 (the autoencoder and the pair discriminator on its
+latents) but replaces stage 3's dynamic encoder by a `MaskedInpainter`, whose output is the input where it
+predicts static and its inpainting where it predicts dynamic; the adversarial module then judges the frozen
+encoder's code of that composed output, i.e. of what was inpainted. `trainable` is stage 3's module either way.
 """
 
 from __future__ import annotations
@@ -16,6 +21,7 @@ from torch import nn
 
 from diffslam.experiments.dslr.config import DiscriminatorParams
 from diffslam.models.autoencoder import RangeAutoencoder
+from diffslam.models.inpainting import MaskedInpainter
 
 
 class PairDiscriminator(nn.Module):
@@ -44,6 +50,11 @@ class DSLR(nn.Module):
         self.discriminator = discriminator
         self.dynamic_encoder = copy.deepcopy(autoencoder.encoder)
 
+    @property
+    def trainable(self) -> nn.Module:
+        """What stage 3 trains: the dynamic encoder."""
+        return self.dynamic_encoder
+
     def start_adversarial(self) -> None:
         """Copy the trained autoencoder's encoder into the dynamic encoder (the start of stage 3)."""
         self.dynamic_encoder.load_state_dict(self.autoencoder.encoder.state_dict())
@@ -51,3 +62,27 @@ class DSLR(nn.Module):
     def translate(self, dynamic: torch.Tensor) -> torch.Tensor:
         """(B, 2, H, W) dynamic polar images -> (B, 2, H, W) translated static images."""
         return self.autoencoder.decode(self.dynamic_encoder(dynamic))
+
+
+class InpaintingDSLR(nn.Module):
+    """The autoencoder and pair discriminator of stages 1-2, and stage 3's masked inpainting translator."""
+
+    def __init__(self, autoencoder: RangeAutoencoder, discriminator: PairDiscriminator, translator: MaskedInpainter):
+        super().__init__()
+        self.autoencoder = autoencoder
+        self.discriminator = discriminator
+        self.translator = translator
+
+    @property
+    def trainable(self) -> nn.Module:
+        """What stage 3 trains: the inpainting translator."""
+        return self.translator
+
+    def start_adversarial(self) -> None:
+        """Nothing to copy: the translator starts from its own initialisation (it shares no layer with the
+        autoencoder, whose skip-free code it would not use)."""
+
+    def translate(self, dynamic: torch.Tensor) -> torch.Tensor:
+        """(B, 2, H, W) dynamic polar images -> (B, 2, H, W) translations: the input where the mask head says
+        static, the inpainting where it says dynamic."""
+        return self.translator.translate(dynamic)

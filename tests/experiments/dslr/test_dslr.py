@@ -56,7 +56,9 @@ def dslr_runs(tmp_path_factory):
     root = tmp_path_factory.mktemp("dslr")
     make_set(root / "data", "carla64", {"train": ["00", "01"], "val": ["08"], "test": ["09", "10"], "slam": ["0"]},
              frames=8)
-    params = Params.model_validate(small_params(root / "data"))
+    raw = small_params(root / "data")
+    raw["dslr"]["model"] = {"arch": "paper"}  # the paper's translator here; the inpainting one in its own test
+    params = Params.model_validate(raw)
     runs, curves = root / "models/dslr/carla64", root / "metrics/curves/dslr/carla64"
     pretrain(params, "carla64", 0, runs / "pretrain/seed0", curves / "pretrain/seed0.csv")
     for variant in ("baseline", "slam"):
@@ -108,6 +110,39 @@ def test_chamfer_and_navigation_tables(dslr_runs):
     for name in ("ground_truth", "dynamic_input", "true_static", "baseline_seed0", "slam_seed0"):
         assert np.loadtxt(folder / f"{name}.txt").shape == (8, 12)
     assert reports["carla64"]["0"]["slam_seed0"]["poses"] == 8
+
+
+@pytest.mark.slow
+def test_inpainting_stage_3_trains_only_the_translator_and_keeps_static_pixels(dslr_runs, tmp_path):
+    from diffslam.experiments.dslr.evaluation import evaluate_dslr_chamfer, translate
+    from diffslam.experiments.dslr.pipeline import load_dslr_training, load_translator, train_adversarial
+    from diffslam.models.dslr import InpaintingDSLR
+    from diffslam.train import load_model_state
+
+    root, params = dslr_runs
+    params = params.model_copy(update={"dslr": params.dslr.model_copy(
+        update={"model": params.dslr.model.model_copy(update={"arch": "inpaint", "validity_head": True})})})
+    pretrained = root / "models/dslr/carla64/pretrain/seed0"
+    run = tmp_path / "models/dslr/carla64/baseline/seed0"
+    train_adversarial(params, "carla64", "baseline", 0, pretrained, run, tmp_path / "c.csv")
+    model, meta = load_translator(run, torch.device("cpu"))
+    assert isinstance(model, InpaintingDSLR) and meta["translator"]["arch"] == "inpaint"
+    ae_state, _ = load_model_state(pretrained / "autoencoder")
+    for key, value in model.autoencoder.state_dict().items():
+        assert torch.equal(value, ae_state[key]), key
+    curves = pd.read_csv(tmp_path / "c.csv")
+    assert {"loss_mask", "loss_inpaint", "loss_adversarial", "loss_validity"} <= set(curves.columns)
+    dynamic = load_dslr_training(params, "carla64").dynamic[:4]
+    out = translate(model, dynamic)
+    with torch.no_grad():
+        _, logits, validity = model.translator(dynamic)
+    kept = ((logits <= 0) & (validity > 0)).expand_as(dynamic)
+    assert torch.equal(out[kept], dynamic[kept])
+    assert (out[(validity <= 0).expand_as(out)] == 0).all()
+    (tmp_path / "models/dslr/carla64/slam").symlink_to(run.parent)  # evaluation reads both variants
+    records = evaluate_dslr_chamfer(params.model_copy(update={"dslr": params.dslr.model_copy(
+        update={"seeds": [0]})}), tmp_path / "models/dslr")
+    assert np.isfinite(records["value"]).all() and (records["value"] > 0).all()
 
 
 def test_cli_rejects_an_unknown_variant_and_dataset(tmp_path):

@@ -1,5 +1,6 @@
-"""AE_lidar's figure samples: `input`, `baseline`, `slam` (F, h, w) planar-distance channel of the polar range
-images (normalised units) of the first test frames."""
+"""AE_lidar's figure samples of the first test frames: `input` (also the target), `baseline`, `slam` (F, h, w)
+planar distance of the polar range images in metres, and `dynamic_mask` (F, h, w) 1 where the dynamic and the
+static scan differ by more than `dslr.model.mask_tolerance_m` (the actors the reconstruction must keep)."""
 
 from __future__ import annotations
 
@@ -14,6 +15,7 @@ from diffslam.experiments.ae.pipeline import load_autoencoder, reconstruct
 from diffslam.experiments.common.figures import save_samples
 from diffslam.experiments.common.paths import VARIANTS
 from diffslam.experiments.range_images.data import build_range_sequences, load_sequences
+from diffslam.models.inpainting import dynamic_mask_target
 from diffslam.train import resolve_device
 
 
@@ -33,6 +35,9 @@ def ae_range_samples(params: Params, run_dirs: dict[str, Path], out: str | Path,
                                      meta["scale_m"], frames)
         dynamic, static, _ = data.sequence(name)
         images = dynamic if ae.scans == "dynamic" else static
-        arrays["input"] = images[:, 0].numpy()
-        arrays[variant] = reconstruct(model, images)[:, 0].numpy()
-    return save_samples(out, {k: arrays[k] for k in ("input", "baseline", "slam")})
+        scale = data.layout.scale_m
+        arrays["input"] = scale * images[:, 0].numpy()
+        arrays[variant] = scale * reconstruct(model, images)[:, 0].numpy()
+        mask = dynamic_mask_target(dynamic, static, params.dslr.model.mask_tolerance_m / scale)
+        arrays["dynamic_mask"] = mask[:, 0].numpy()
+    return save_samples(out, {k: arrays[k] for k in ("input", "baseline", "slam", "dynamic_mask")})

@@ -9,6 +9,8 @@ epochs, warm-up 15, k = 5 (7 SLAM epochs), latent 160, 64 base channels.
 
 from __future__ import annotations
 
+from typing import Literal
+
 from pydantic import Field, field_validator
 
 from diffslam.config.base import Section
@@ -21,6 +23,58 @@ class DiscriminatorParams(Section):
 
     hidden: int = Field(64, ge=1)
     layers: int = Field(2, ge=1)
+
+
+class DSLRModelParams(Section):
+    """Stage 3's translator. `paper`: DSLR's dynamic encoder into the autoencoder's frozen decoder (every output
+    pixel decoded from the bottleneck code). `inpaint`: a U-Net with a dynamic-mask head and an inpainting head
+    whose output keeps the input where the mask says static (`diffslam.models.inpainting`), trained on the pairs:
+    the reconstruction loss of the composed output, `inpaint_weight` x that of the inpainting head's full image,
+    `mask_weight` x the mask head's BCE against the pixels where the pair differs by more than
+    `mask_tolerance_m`, and the adversarial loss on the frozen encoder's code of the composed output."""
+
+    arch: Literal["paper", "inpaint"] = Field("inpaint", description="stage 3's translator (paper: DSLR's)")
+    mask_tolerance_m: float = Field(0.5, gt=0, description="a pixel is dynamic (the mask head's target) where "
+                                    "the dynamic and static scans differ by more than this, metres, in d or z")
+    mask_weight: float = Field(1.0, ge=0, description="weight of the mask head's BCE")
+    mask_pos_weight: float = Field(4.0, gt=0, description="BCE weight of a dynamic pixel against a static one "
+                                   "(a missed dynamic pixel keeps an actor; a false one is only inpainted)")
+    inpaint_weight: float = Field(1.0, ge=0, description="weight of the inpainting head's reconstruction loss "
+                                  "over the whole image (so it learns the static scene wherever the mask may fall)")
+    base_channels: int | None = Field(8, ge=1, description="the U-Net's full-resolution channels (doubled per "
+                                      "stage, range_images.model.stages of them); None: range_images.model's")
+    fill: Literal["chord", "nearest"] = Field("chord", description="the masked pixels' starting guess: the "
+                                              "straight chord between the bounding static returns of the row, or "
+                                              "a copy of the nearest one")
+    residual: bool = Field(False, description="a learned residual on the row-fill guess of the masked pixels "
+                           "(false: the row fill is the inpainting; the network learns only the mask)")
+    validity_head: bool = Field(False, description="a ray-drop head (BCE against the static scan's returns, "
+                                "weight mask_weight): pixels it calls no-return leave the output's point cloud")
+
+
+class DufomapParams(Section):
+    """DUFOMap's three settings (the names of its paper and package; defaults: its KITTI configuration)."""
+
+    resolution_m: float = Field(0.1, gt=0, description="voxel edge of its free/occupied map")
+    inflate_hits_m: float = Field(0.2, ge=0, description="d_s: distance around hits kept occupied")
+    inflate_unknown: int = Field(1, ge=0, description="d_p: voxels of unknown space inflated")
+
+
+class VisibilityParams(Section):
+    """The range-image visibility check: a point is dynamic where `min_votes` of the frames within `neighbours`
+    of its own see more than `margin_m` + `margin_rel` x its range beyond it along its ray."""
+
+    neighbours: int = Field(3, ge=1)
+    margin_m: float = Field(0.5, ge=0)
+    margin_rel: float = Field(0.02, ge=0)
+    min_votes: int = Field(1, ge=1)
+
+
+class RemovalParams(Section):
+    """The dynamic-removal references of Tables 2, A1 and 3 (`diffslam.experiments.dslr.removal`)."""
+
+    dufomap: DufomapParams = DufomapParams()
+    visibility: VisibilityParams = VisibilityParams()
 
 
 def _stage(epochs: int, optimiser: OptimiserParams | None = None) -> PretrainingParams:
@@ -38,12 +92,14 @@ class DSLRParams(Section):
     max_eval_frames: int = Field(16, ge=1, description="first frames of each test run for the Chamfer distance")
     adversarial_weight: float = Field(0.01, ge=0, description="weight of the adversarial BCE beside the "
                                       "reconstruction loss to the static scan")
+    model: DSLRModelParams = DSLRModelParams()
+    removal: RemovalParams = RemovalParams()
     discriminator: DiscriminatorParams = DiscriminatorParams()
     autoencoder: PretrainingParams = _stage(48, adam(0.002).model_copy(update={"lr_step_epochs": 16, "lr_decay": 0.4}))
     pair_discriminator: PretrainingParams = _stage(10)
     training: TrainingParams = TrainingParams(epochs=9, warmup_epochs=2, slam_every=2, gamma="auto", batch_size=8,
-                                              optimiser=adam().model_copy(update={"lr_step_epochs": 4,
-                                                                                  "lr_decay": 0.5}))
+                                              optimiser=adam(0.002).model_copy(update={"lr_step_epochs": 4,
+                                                                                       "lr_decay": 0.5}))
 
     _slam_epoch = field_validator("training")(require_slam_epoch)
 

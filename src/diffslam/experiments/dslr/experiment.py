@@ -55,13 +55,18 @@ def pretrain(dataset: DatasetOption, seed: SeedOption, out: RunOutOption,
 def train(dataset: DatasetOption, variant: VariantOption, seed: SeedOption,
           pretrained: Annotated[Path, typer.Option(help="Run folder of the stages 1-2 (dslr-pretrain).")],
           out: RunOutOption, curves: CurvesOption, gamma: GammaFileOption, resume: ResumeOption = False,
+          paper_arch: Annotated[bool, typer.Option("--paper-arch", help="Train the paper's translator "
+                                                   "(dslr.model.arch: paper) whatever params say (the "
+                                                   "dslr_paper row of Tables 2 and A1).")] = False,
           params: ParamsOption = DEFAULT_PARAMS) -> None:
-    """DSLR stage 3 (the adversarial dynamic encoder), with or without the SLAM loss."""
-    from diffslam.experiments.dslr.pipeline import train_adversarial
+    """DSLR stage 3 (the translator: the adversarial dynamic encoder, or the masked inpainting one), with or
+    without the SLAM loss."""
+    from diffslam.experiments.dslr.pipeline import paper_params, train_adversarial
 
     log_to_stderr()
-    train_adversarial(load_params(params), dataset, check_variant(variant), seed, pretrained, out, curves, resume,
-                      gamma_path=gamma)
+    loaded = load_params(params)
+    train_adversarial(paper_params(loaded) if paper_arch else loaded, dataset, check_variant(variant), seed,
+                      pretrained, out, curves, resume, gamma_path=gamma)
     typer.echo(f"dslr {dataset} {variant} seed {seed}: model in {out}")
 
 

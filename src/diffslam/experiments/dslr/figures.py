@@ -1,5 +1,6 @@
-"""DSLR's figure samples: `dynamic`, `baseline`, `slam`, `static` (F, h, w) planar-distance channel of the
-polar range images (normalised units of the preprocessing; 0 where no return) of the first test frames."""
+"""DSLR's figure samples of the first test frames: `dynamic`, `baseline`, `slam`, `static` (F, h, w) planar
+distance of the polar range images in metres (0 where no return), and `dynamic_mask` (F, h, w) 1 where the pair
+differs by more than `dslr.model.mask_tolerance_m` (what the translation must change)."""
 
 from __future__ import annotations
 
@@ -15,6 +16,7 @@ from diffslam.experiments.common.paths import VARIANTS
 from diffslam.experiments.dslr.evaluation import translate
 from diffslam.experiments.dslr.pipeline import dslr_splits, load_translator
 from diffslam.experiments.range_images.data import build_range_sequences, load_sequences
+from diffslam.models.inpainting import dynamic_mask_target
 from diffslam.train import resolve_device
 
 
@@ -33,6 +35,9 @@ def dslr_range_samples(params: Params, dataset: str, run_dirs: dict[str, Path], 
         data = build_range_sequences(sequences, bench.projection, pre.crop[dataset],
                                      pre, meta["scale_m"], frames)
         dynamic, static, _ = data.sequence(test[0])
-        arrays["dynamic"], arrays["static"] = dynamic[:, 0].numpy(), static[:, 0].numpy()
-        arrays[variant] = translate(model, dynamic)[:, 0].numpy()
-    return save_samples(out, {k: arrays[k] for k in ("dynamic", "baseline", "slam", "static")})
+        scale = data.layout.scale_m
+        arrays["dynamic"], arrays["static"] = scale * dynamic[:, 0].numpy(), scale * static[:, 0].numpy()
+        arrays[variant] = scale * translate(model, dynamic)[:, 0].numpy()
+        mask = dynamic_mask_target(dynamic, static, params.dslr.model.mask_tolerance_m / scale)
+        arrays["dynamic_mask"] = mask[:, 0].numpy()
+    return save_samples(out, {k: arrays[k] for k in ("dynamic", "baseline", "slam", "static", "dynamic_mask")})

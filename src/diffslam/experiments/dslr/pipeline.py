@@ -22,7 +22,7 @@ from torch import nn
 from diffslam.config import Params
 from diffslam.data.benchmark import open_set
 from diffslam.errors import DataError, ParamsError
-from diffslam.experiments.dslr.config import DiscriminatorParams
+from diffslam.experiments.dslr.config import DiscriminatorParams, DSLRModelParams
 from diffslam.experiments.range_images.config import ModelParams
 from diffslam.experiments.range_images.data import (
     RangeSequences,
@@ -31,10 +31,11 @@ from diffslam.experiments.range_images.data import (
     load_sequences,
     normalising_scale,
 )
-from diffslam.experiments.range_images.losses import branch_slam_params
+from diffslam.experiments.range_images.losses import branch_slam_params, reconstruction_loss
 from diffslam.experiments.range_images.task import REFERENCES_FILE, RangeTask
 from diffslam.models.autoencoder import RangeAutoencoder
-from diffslam.models.dslr import DSLR, PairDiscriminator
+from diffslam.models.dslr import DSLR, InpaintingDSLR, PairDiscriminator
+from diffslam.models.inpainting import MaskedInpainter, compose, drop_invalid, dynamic_mask_target
 from diffslam.train import (
     checkpoint,
     fit,
@@ -107,28 +108,50 @@ class DiscriminatorTask:
 
 
 class AdversarialTask(RangeTask):
-    """Stage 3: trains the dynamic encoder of `dslr` (decoder and discriminator frozen)."""
+    """Stage 3: trains `dslr.trainable` (the dynamic encoder, or the inpainting translator of the `inpaint`
+    architecture); the autoencoder and discriminator stay frozen."""
 
-    def __init__(self, dslr: DSLR, data: RangeSequences, params: Params):
+    def __init__(self, dslr: DSLR | InpaintingDSLR, data: RangeSequences, params: Params):
         self.dslr = dslr
         self.adversarial_weight = params.dslr.adversarial_weight
+        self.arch = params.dslr.model
+        self.mask_tolerance = params.dslr.model.mask_tolerance_m / data.layout.scale_m
         self.bce = nn.BCEWithLogitsLoss()
         self._code: torch.Tensor | None = None
+        self._heads: tuple[torch.Tensor, torch.Tensor, torch.Tensor | None] | None = None
         device = next(dslr.parameters()).device
-        super().__init__(dslr.dynamic_encoder, self._translate, data.dynamic.to(device), data.static.to(device),
+        self.mask_bce = nn.BCEWithLogitsLoss(pos_weight=torch.tensor(self.arch.mask_pos_weight, device=device))
+        super().__init__(dslr.trainable, self._translate, data.dynamic.to(device), data.static.to(device),
                          data, params.dslr.training.batch_size, params.range_images.slam,
                          branch_slam_params(params.slam, params.range_images.slam), params.range_images.augment,
                          params.range_images.reconstruction_loss)
 
     def _translate(self, dynamic: torch.Tensor) -> torch.Tensor:
+        if isinstance(self.dslr, InpaintingDSLR):
+            decoded, logits, validity = self.dslr.translator(dynamic)
+            self._heads = (decoded, logits, validity)
+            out = compose(dynamic, decoded, logits)
+            return out if validity is None else drop_invalid(out, validity)
         self._code = self.dslr.dynamic_encoder(dynamic)
         return self.dslr.autoencoder.decode(self._code)
 
-    def extra_model_losses(self, inputs: torch.Tensor, pred: torch.Tensor, frames: torch.Tensor) -> dict:
+    def extra_model_losses(self, inputs: torch.Tensor, targets: torch.Tensor, pred: torch.Tensor,
+                           frames: torch.Tensor) -> dict:
         with torch.no_grad():
             partner = self.dslr.autoencoder.encode(self.targets[frames.roll(1)])
-        logits = self.dslr.discriminator(partner, self._code)
-        return {"adversarial": self.adversarial_weight * self.bce(logits, torch.ones_like(logits))}
+        if self._heads is None:
+            logits = self.dslr.discriminator(partner, self._code)
+            return {"adversarial": self.adversarial_weight * self.bce(logits, torch.ones_like(logits))}
+        decoded, mask_logits, validity = self._heads
+        logits = self.dslr.discriminator(partner, self.dslr.autoencoder.encode(pred))
+        mask = dynamic_mask_target(inputs, targets, self.mask_tolerance)
+        terms = {"adversarial": self.adversarial_weight * self.bce(logits, torch.ones_like(logits)),
+                 "inpaint": self.arch.inpaint_weight * reconstruction_loss(decoded, targets, self.reconstruction),
+                 "mask": self.arch.mask_weight * self.mask_bce(mask_logits, mask)}
+        if validity is not None:
+            returns = (targets[:, :1] > 0).to(validity.dtype)
+            terms["validity"] = self.arch.mask_weight * self.bce(validity, returns)
+        return terms
 
 
 def _freeze(module: nn.Module) -> None:
@@ -143,11 +166,27 @@ def _meta(data: RangeSequences, dataset: str, params: Params) -> dict:
             "model": params.range_images.model.model_dump(), "discriminator": params.dslr.discriminator.model_dump()}
 
 
-def build_dslr(meta: dict) -> DSLR:
-    """An untrained DSLR of the sizes stored in a run's metadata."""
+def paper_params(params: Params) -> Params:
+    """`params` with stage 3's translator set to the paper's architecture (`dslr.model.arch: paper`): the
+    `dslr_paper` runs that show the paper's floor beside the default translator's."""
+    model = params.dslr.model.model_copy(update={"arch": "paper"})
+    return params.model_copy(update={"dslr": params.dslr.model_copy(update={"model": model})})
+
+
+def build_dslr(meta: dict) -> DSLR | InpaintingDSLR:
+    """An untrained DSLR of the architecture and sizes stored in a run's metadata (runs written before the
+    `inpaint` architecture existed hold no `translator` entry and are the paper's)."""
     model = ModelParams(**meta["model"])
     ae = RangeAutoencoder(meta["height"], meta["width"], model)
-    return DSLR(ae, PairDiscriminator(model.latent, DiscriminatorParams(**meta["discriminator"])))
+    discriminator = PairDiscriminator(model.latent, DiscriminatorParams(**meta["discriminator"]))
+    if DSLRModelParams(**meta.get("translator", {"arch": "paper"})).arch == "paper":
+        return DSLR(ae, discriminator)
+    translator = DSLRModelParams(**meta["translator"])
+    widths = model.model_copy(update={"base_channels": translator.base_channels or model.base_channels})
+    return InpaintingDSLR(ae, discriminator, MaskedInpainter(meta["height"], meta["width"], widths,
+                                                             validity=translator.validity_head,
+                                                             residual=translator.residual,
+                                                             fill=translator.fill))
 
 
 def pretrain(params: Params, dataset: str, seed: int, out: str | Path, curves_path: str | Path,
@@ -190,6 +229,7 @@ def build_adversarial_task(params: Params, dataset: str, device: torch.device,
         if abs(data.layout.scale_m - meta["scale_m"]) > 1e-6 * meta["scale_m"]:
             raise DataError(f"{pretrained}: pretrained on data with scale {meta['scale_m']}, now "
                             f"{data.layout.scale_m}: re-run the pretrain stage")
+    meta = {**meta, "translator": params.dslr.model.model_dump()}  # stage 3's, not a stages 1-2 setting
     model = build_dslr(meta).to(device)
     if pretrained is not None:
         load_weights(model.autoencoder, ae_state, pretrained / "autoencoder")
@@ -221,7 +261,7 @@ def train_adversarial(params: Params, dataset: str, variant: str, seed: int, pre
     return out
 
 
-def load_translator(folder: str | Path, device: torch.device) -> tuple[DSLR, dict]:
+def load_translator(folder: str | Path, device: torch.device) -> tuple[DSLR | InpaintingDSLR, dict]:
     """A trained DSLR (eval mode) from a stage-3 run folder, and its metadata."""
     obj = checkpoint.load(Path(folder) / TRANSLATOR, device)
     checkpoint.require_meta(obj.get("meta") if isinstance(obj.get("meta"), dict) else {},

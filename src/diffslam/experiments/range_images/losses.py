@@ -7,7 +7,7 @@
   reference trajectories (`reference_trajectories`) depend only on the targets and can be cached.
 - `chamfer_per_scan`: DSLR's Chamfer distance (sum of squared nearest-neighbour distances in both directions)
   between predicted and target scans, in the dataset's normalised coordinates, over pixels whose target holds
-  a return.
+  a return (and, on the predicted side, that the model did not drop).
 """
 
 from __future__ import annotations
@@ -91,8 +91,11 @@ def normalised_xyz(polar: torch.Tensor, layout: RangeLayout) -> torch.Tensor:
 
 @torch.no_grad()
 def chamfer_per_scan(pred: torch.Tensor, target: torch.Tensor, layout: RangeLayout) -> np.ndarray:
-    """(N,) DSLR Chamfer distances between (N, 2, h, w) predicted and target polar images."""
+    """(N,) DSLR Chamfer distances between (N, 2, h, w) predicted and target polar images. A predicted pixel
+    is a point where its target holds a return and it is not exactly 0 (a model that drops a pixel, e.g. by a
+    validity head, sets it to 0: no return, as the preprocessing writes one)."""
     pred_xyz = normalised_xyz(pred, layout).flatten(1, 2)
     target_xyz = normalised_xyz(target, layout).flatten(1, 2)
     keep = target[:, 0].flatten(1) > 0
-    return chamfer_distance(pred_xyz, target_xyz, variant="dslr", a_mask=keep, b_mask=keep).cpu().numpy()
+    returns = keep & (pred[:, 0].flatten(1) != 0)
+    return chamfer_distance(pred_xyz, target_xyz, variant="dslr", a_mask=returns, b_mask=keep).cpu().numpy()

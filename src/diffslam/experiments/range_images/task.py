@@ -83,8 +83,11 @@ class RangeTask:
         for group in order.split(self.branch.windows_per_batch):
             yield {"windows": group}
 
-    def extra_model_losses(self, inputs: torch.Tensor, pred: torch.Tensor, frames: torch.Tensor) -> dict:
-        """Further terms of L_model (none here; DSLR's adversarial stage adds its adversarial loss)."""
+    def extra_model_losses(self, inputs: torch.Tensor, targets: torch.Tensor, pred: torch.Tensor,
+                           frames: torch.Tensor) -> dict:
+        """Further terms of L_model from a batch's (augmented) inputs, targets and predictions and its frame
+        indices (none here; DSLR's adversarial stage adds its adversarial loss, and its inpainting translator
+        its mask and inpainting losses)."""
         return {}
 
     def losses(self, batch: dict, slam: bool) -> dict[str, torch.Tensor]:
@@ -102,7 +105,7 @@ class RangeTask:
             targets = apply_transforms(targets, batch["mirror"], batch["shift"])
         pred = self.forward(inputs)
         terms = {self.reconstruction: reconstruction_loss(pred, targets, self.reconstruction),
-                 **self.extra_model_losses(inputs, pred, frames)}
+                 **self.extra_model_losses(inputs, targets, pred, frames)}
         terms["model"] = sum(terms.values())
         if slam:
             b = len(batch["windows"])

@@ -5,13 +5,15 @@
 Each variant gets its own folder holding a copy of `--params` with `runtime.cpu_isa` set (and the `--set`
 overrides, dotted keys, YAML values), and runs the stages there as `python -m diffslam ...` (so through the
 command line's entry, as DVC runs them), in an environment cleared of every switch the pin sets: `prepare`
-(the benchmark under the folder, default profile unless overridden) and `train_ae` (`diffslam jobs` training
-AE_lidar's two variants of seed 0 at once, as the pipeline's stage does, on a short schedule: 6 epochs,
-SLAM epochs 4 and 5, gamma 0.01), each variant on its own data. The variants alternate (pinned first, then
-native, `--repeats` times) so that a drifting machine load weighs on both. Prints each stage's wall-clock and
-CPU seconds (user + system of the stage and every process it started, which other work on a shared machine
-disturbs less than the wall clock) per variant and their ratios pinned / native (> 1: the pin costs time), and
-whether the two variants' data are the same bits (on a CPU above AVX2 they are not: that is what the pin is for).
+(the benchmark under the folder, default profile unless overridden); `train_ae` (`diffslam jobs` training
+AE_lidar's two variants of seed 0 at once, as the pipeline's stage does, on a short schedule: 6 epochs, SLAM
+epochs 4 and 5, gamma 0.01); `gamma_ae` (`diffslam train ae-gamma` in one process, as its stage: the shared
+warm-up, then a SLAM and a model-only epoch per gamma of the grid). Each variant trains on its own data. The
+variants alternate (pinned first, then native, `--repeats` times) so that a drifting machine load weighs on
+both. Prints each stage's wall-clock and CPU seconds (user + system of the stage and every process it started,
+which other work on a shared machine disturbs less than the wall clock) per variant and their ratios pinned /
+native (> 1: the pin costs time), and whether the two variants' data are the same bits (on a CPU above AVX2
+they are not: that is what the pin is for).
 """
 
 from __future__ import annotations
@@ -47,7 +49,8 @@ def _stages(folder: Path) -> dict[str, list[str]]:
     train = [f"train ae --variant {v} --seed 0 --out {run}/{v} --curves {run}/{v}.csv --gamma {run}/none.json"
              for v in ("baseline", "slam")]
     return {"prepare": ["prepare", "--params", "params.yaml", "--stats-out", "dataset.json"],
-            "train_ae": ["jobs", *train]}
+            "train_ae": ["jobs", *train],
+            "gamma_ae": ["train", "ae-gamma", "--out", f"{run}/gamma.json"]}
 
 
 def _tree_md5(root: Path) -> str:
@@ -63,7 +66,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--params", type=Path, default=Path("params.yaml"))
     parser.add_argument("--repeats", type=int, default=1)
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
-    parser.add_argument("--stages", default="prepare,train_ae", help="comma-separated: prepare, train_ae")
+    parser.add_argument("--stages", default="prepare,train_ae,gamma_ae",
+                        help="comma-separated: prepare, train_ae, gamma_ae (each after prepare's data exist)")
     parser.add_argument("--keep", type=Path, default=None, help="work folder to keep (default: temporary)")
     args = parser.parse_args(argv)
     base = yaml.safe_load(args.params.read_text())

@@ -165,3 +165,27 @@ def test_kiss_icp_runs_on_the_pinned_threads(monkeypatch):
     assert cpu_pin.pinned_threads() == 1 and kiss_config(NavigationParams()).registration.max_num_threads == 1
     monkeypatch.delenv(cpu_pin.THREADS_MARKER)
     assert cpu_pin.pinned_threads() is None and kiss_config(NavigationParams()).registration.max_num_threads == 0
+
+
+KERNEL = """
+import json, sys
+import nbformat, papermill
+from diffslam import cpu_pin
+cpu_pin.apply(sys.argv[1:])
+nb = nbformat.v4.new_notebook()
+nb.cells = [nbformat.v4.new_code_cell("import json\\nfrom diffslam import cpu_pin\\n"
+                                      "print(json.dumps(cpu_pin.dispatch_report()))")]
+nbformat.write(nb, sys.argv[-1] + "/in.ipynb")
+papermill.execute_notebook(sys.argv[-1] + "/in.ipynb", sys.argv[-1] + "/out.ipynb", kernel_name="python3",
+                           progress_bar=False)
+print(nbformat.read(sys.argv[-1] + "/out.ipynb", as_version=4).cells[0].outputs[0]["text"])
+"""
+"""Apply the pin as `diffslam report` does (at its entry), then run a notebook with papermill: its kernel's view."""
+
+
+def test_a_report_notebook_s_kernel_runs_under_the_pin(tmp_path):
+    result = _python(KERNEL, "--params", _params(tmp_path, cpu_isa="avx2"), str(tmp_path))
+    assert result.returncode == 0, result.stderr[-3000:]
+    report = json.loads(result.stdout.strip().splitlines()[-1])
+    assert report["cpu_isa"] == "avx2" and report["torch_capability"] == "AVX2" and report["numpy_simd"] == "X86_V3"
+    assert report["torch_threads"] == 1

@@ -91,3 +91,15 @@ def test_the_summary_states_the_cpu_level_the_benchmark_was_made_at(tmp_path):
     assert cpu_line(tmp_path / "missing.json") == "" and cpu_line(None) == ""
     html, _ = report_summary(_write(tmp_path, _every_verdict()), stats_path=stats)
     assert "Made without the CPU pin" in html
+
+
+def test_the_readme_results_open_with_the_cpu_level(tmp_path):
+    from diffslam.reports.readme import results_markdown
+
+    stats = tmp_path / "dataset.json"
+    stats.write_text(json.dumps({"kitti": {"summary": {"cpu_isa": "avx2", "threads": 1, "numpy_simd": "X86_V3",
+                                                       "openblas_core": "Haswell"}, "sequences": {}}}))
+    text = results_markdown(tmp_path / "tables", tmp_path / "records", tmp_path / "trajectories", stats)
+    assert text.startswith("Made under the CPU pin at avx2 (numpy X86_V3, OpenBLAS Haswell, 1 thread(s)): an x86-64")
+    assert not results_markdown(tmp_path / "tables", tmp_path / "records", tmp_path, tmp_path / "none").startswith(
+        "Made")

@@ -1,8 +1,9 @@
 """The README's Results section, written from the table files so that it always shows what the run measured.
 
 `results_markdown` renders each table (ours mean ± std over seeds beside the paper's value, for the slam and
-baseline variants) with its computed verdict; `update_readme` replaces the text between the two markers
-`<!-- results:start -->` and `<!-- results:end -->` of README.md with it.
+baseline variants) with its computed verdict, after a line saying at which CPU level the benchmark was made
+(`summary.cpu_line`: under the CPU pin, what a reader on another CPU gets); `update_readme` replaces the text
+between the two markers `<!-- results:start -->` and `<!-- results:end -->` of README.md with it.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from diffslam.errors import DataError
 from diffslam.reports.informative import reference_summary, uninformative_reason
 from diffslam.reports.load import load_records, load_table, records_path
 from diffslam.reports.paired import paired_differences, verdict
+from diffslam.reports.summary import cpu_line
 
 START, END = "<!-- results:start -->", "<!-- results:end -->"
 TABLES = {"table1_gndnet": "Table 1: GndNet (MSE m², mIoU, precision, recall)",
@@ -54,10 +56,13 @@ def table_markdown(table: pd.DataFrame) -> str:
 
 
 def results_markdown(tables_dir: str | Path = "tables", records_dir: str | Path = "metrics/records",
-                     trajectories_dir: str | Path = "metrics/trajectories") -> str:
+                     trajectories_dir: str | Path = "metrics/trajectories",
+                     stats_path: str | Path = "metrics/dataset.json") -> str:
     """The Results section's body for every table file found (missing ones are named); a verdict is
-    "uninformative" where the baseline does not beat a reference (`informative`)."""
-    parts = []
+    "uninformative" where the baseline does not beat a reference (`informative`). It opens with the CPU level of
+    the dataset statistics at `stats_path` (nothing where they or their record are missing)."""
+    cpu = cpu_line(stats_path)
+    parts = [cpu] if cpu else []
     for stem, title in TABLES.items():
         path = Path(tables_dir) / f"{stem}.csv"
         if not path.is_file():

@@ -120,8 +120,8 @@ def cpu_line(stats_path: str | Path | None) -> str:
     if level == "native":
         return (f"Made without the CPU pin (runtime.cpu_isa: native; {detail}): the bits, and the models trained "
                 "on them, depend on the CPU they were made on.")
-    return (f"Made under the CPU pin at {level} ({detail}, {figures.get('threads')} thread(s)): every x86-64 CPU "
-            f"with {level} makes the same bits.")
+    return (f"Made under the CPU pin at {level} ({detail}, {figures.get('threads')} thread(s)): an x86-64 CPU "
+            f"with {level} makes the same bits (docs/reproducibility.md says what remains CPU-dependent).")
 
 
 def summary_html(rows: pd.DataFrame, cpu: str = "") -> str:

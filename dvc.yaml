@@ -17,6 +17,7 @@ stages:
       - src/diffslam/cpu_pin.py
     params:
       - data
+      - range_images.preprocess.crop
       - runtime.cpu_isa   # the level the data are made at (dvc.lock records it; threads do not change the data)
     outs:
       - ${data.root}
@@ -31,6 +32,8 @@ stages:
       - src/diffslam/data
       - ${data.root}
       - metrics/dataset.json
+    params:
+      - range_images.preprocess.crop
     outs:
       - reports/dataset.ipynb:
           cache: false
@@ -516,7 +519,9 @@ stages:
       - dslr.datasets
       - dslr.max_train_frames
       - dslr.max_eval_frames
+      - dslr.removal
       - range_images.preprocess
+      - navigation
     outs:
       - metrics/references/dslr.csv:
           cache: false
@@ -585,6 +590,7 @@ stages:
     params:
       - dslr.datasets
       - dslr.seeds
+      - dslr.removal
       - range_images.preprocess
       - navigation
       - runtime

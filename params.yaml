@@ -33,7 +33,7 @@ data:
     bank_slope: 0.33
     bank_wavelength_m: [60.0, 200.0]
   scene:
-    road_half_width: 4.0
+    road_half_width: 7.0        # two 3.5 m lanes per direction (lanes_per_side)
     sidewalk_width: 3.0
     buildings_per_100m: 9.0
     building_gap_prob: 0.5
@@ -42,7 +42,16 @@ data:
     parked_cars_per_100m: 3.0
     moving_cars_per_100m: 3.0
     pedestrians_per_100m: 6.0
-    lead_car: true
+    lead_car: true              # a vehicle ahead of and one behind the ego in its lane
+    lanes_per_side: 2           # driving lanes per direction
+    ego_lane: 0                 # the ego's lane of the right side, 0 the innermost
+    platoon_vehicles: 4         # per same-direction lane beside the ego's: drive with it, the nearest 3-15 m away
+    truck_share: 0.4            # of the moving vehicles: trucks and buses (7-12 m long, 3-3.8 m tall)
+    parked_cars_dynamic: true   # movable, so dynamic (DSLR's convention): absent from the static scans
+    open_stretch_share: 0.5     # open land: no buildings, walls or parked cars (trees, poles and bushes remain)
+    open_tree_share: 1.0        # of the trees, kept on the open stretches
+    bushes_per_100m: 30.0       # per side, on the open stretches
+    lead_gap_m: [4.0, 12.0]     # bumper-to-bumper gap to the vehicles ahead and behind (a queue)
   ego:
     speed_range: [6.0, 12.0]
     turns_per_100m: 1.0
@@ -54,6 +63,7 @@ data:
     source: synthetic
     path: ""
     split_paths: {}
+    scene: {}
     sensor:
       beams: 64
       fov_up_deg: 2.0
@@ -79,6 +89,9 @@ data:
     source: synthetic
     path: ""
     split_paths: {}
+    scene:                    # ARD-16 is an industrial site: a wider road, the ego in the middle lane with a
+                              # platoon on either side, mostly trucks
+      {lanes_per_side: 3, ego_lane: 1, road_half_width: 10.5, truck_share: 0.7}
     sensor:
       beams: 16
       fov_up_deg: 15.0
@@ -99,6 +112,7 @@ data:
     source: synthetic
     path: ""
     split_paths: {}
+    scene: {}
     sensor:
       beams: 64
       fov_up_deg: 2.0
@@ -235,6 +249,9 @@ dslr:
     mask_pos_weight: 4.0
     inpaint_weight: 1.0
     validity_head: false
+  removal:                    # the dynamic-removal references of Tables 2, A1, 3 (KISS-ICP's poses on the dynamic scans)
+    dufomap: {resolution_m: 0.1, inflate_hits_m: 0.2, inflate_unknown: 1}   # DUFOMap's KITTI settings
+    visibility: {neighbours: 3, margin_m: 0.5, margin_rel: 0.02, min_votes: 1}  # seen through by a neighbour frame
   discriminator: {hidden: 64, layers: 2}
   autoencoder:                # stage 1 (no SLAM loss, so no SLAM schedule): 3,072 Adam steps on carla64 (issue 11: 128 left a blur)
     epochs: 48                # 16 and 32 epochs: the L1 still fell 1.6 and 0.7 % an epoch at the end (curves/dslr/*/pretrain)

@@ -13,6 +13,7 @@ import numpy as np
 import torch
 
 from diffslam.data.benchmark import Sequence, save_sequence, write_meta
+from diffslam.data.frame import DYNAMIC
 from diffslam.data.projection import SphericalProjection
 
 PROJECTION = SphericalProjection.uniform(8, 4.0, -20.0, 64)
@@ -95,7 +96,8 @@ def make_sequence(name: str, frames: int, start_x: float = 0.0,
         return out
 
     dyn, sta = organised(True), organised(False)
-    labels = np.zeros(dyn.shape[:3], np.int8)
+    labels = np.zeros(dyn.shape[:3], np.int8)  # GROUND, but the occluder's pixels
+    labels[(dyn[..., 3] > 0) & ((sta[..., 3] == 0) | (dyn[..., 3] < sta[..., 3] - 0.05))] = DYNAMIC
     return Sequence(name, dyn, sta, labels, poses, np.zeros((frames, 2, 2), np.float32))
 
 

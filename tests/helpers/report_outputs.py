@@ -5,6 +5,7 @@ nothing about the science. Every table but Table 3 also holds its reference rows
 baseline beats.
 """
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -60,6 +61,9 @@ def write_fake_outputs(root: Path, seeds: int = 3) -> None:
             path = root / "metrics" / "trajectories" / dataset / run / f"{variant}.txt"
             path.parent.mkdir(parents=True, exist_ok=True)
             np.savetxt(path, poses[:, :3, :4].reshape(30, 12))
+    stats = {name: {"summary": {"dynamic_pixel_share": share, "co_moving_share": 0.6, "cpu_isa": "avx2"},
+                    "sequences": {}} for name, share in (("carla64", 0.3), ("ard16", 0.2))}
+    (root / "metrics" / "dataset.json").write_text(json.dumps(stats))
     figures = root / "reports" / "figures"
     figures.mkdir(parents=True, exist_ok=True)
     grid = rng.normal(size=(2, 20, 20))

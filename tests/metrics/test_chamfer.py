@@ -55,3 +55,19 @@ def test_bad_input():
         chamfer_distance(torch.zeros(1, 3, 3), torch.zeros(1, 3, 3), a_lengths=torch.tensor([0]))
     with pytest.raises(DataError, match="shape"):
         chamfer_distance(torch.zeros(3, 3), torch.zeros(1, 3, 3))
+
+
+def test_the_split_adds_up_and_puts_each_term_where_its_point_lies():
+    from diffslam.metrics.chamfer import chamfer_split
+
+    g = torch.Generator().manual_seed(3)
+    a = torch.randn(2, 40, 3, generator=g, dtype=torch.float64)
+    b = torch.randn(2, 30, 3, generator=g, dtype=torch.float64)
+    ra = torch.rand(2, 40, generator=g) < 0.3
+    rb = torch.rand(2, 30, generator=g) < 0.3
+    inside, outside = chamfer_split(a, b, ra, rb)
+    assert torch.allclose(inside + outside, chamfer_distance(a, b))
+    ab, ba = _dense(a, b)
+    assert torch.allclose(inside, (ab * ra).sum(1) + (ba * rb).sum(1))
+    none_in, all_out = chamfer_split(a, b, torch.zeros_like(ra), torch.zeros_like(rb))
+    assert torch.equal(none_in, torch.zeros(2, dtype=torch.float64)) and torch.allclose(all_out, chamfer_distance(a, b))

@@ -202,14 +202,17 @@ def test_checklist_judges_table3_navigation_from_the_trajectories(tmp_path):
 
 def test_checklist_reads_the_files_and_names_targets_it_cannot_measure(outputs, tmp_path):
     frame = checklist_from_files(outputs / "tables", outputs / "metrics" / "records",
-                                 outputs / "metrics" / "trajectories")
-    assert len(frame) == 12 and "not measured" not in " ".join(frame["status"])
+                                 outputs / "metrics" / "trajectories", outputs / "metrics" / "dataset.json")
+    assert len(frame) == 15 and "not measured" not in " ".join(frame["status"])
+    shares = frame.set_index("target")["measured"]
+    assert shares["carla64 test frames: dynamic_pixel_share >= 0.1 and co_moving_share >= 0.3"] == (
+        "dynamic_pixel_share 0.300, co_moving_share 0.600")
     assert frame.loc[frame["target"] == "GndNet: MSE below ransac_plane", "status"].item() == "met"
     rows = [("table2", "carla64", "avg_9_14", "chamfer", "baseline", s, 1.0) for s in range(2)]
     write_results(_records(rows), tmp_path / "tables" / "table2_dslr_chamfer.csv",
                   tmp_path / "records" / "table2_dslr_chamfer.csv")
     bare = checklist_from_files(tmp_path / "tables", tmp_path / "records")
-    assert len(bare) == 12 and set(bare["status"]) == {"not measured", "not measured (aim)"}
+    assert len(bare) == 15 and set(bare["status"]) == {"not measured", "not measured (aim)"}
 
 
 def test_table_reports_state_the_reference_comparison(outputs, tmp_path):
@@ -236,3 +239,22 @@ def test_every_fixture_table_with_references_holds_them_with_one_seed(outputs):
         for reference in REFERENCES.get(name, ()):
             rows = table[table["variant"] == reference]
             assert len(rows) and (rows["n_seeds"] == 1).all() and rows["std"].isna().all(), (name, reference)
+
+
+def test_the_dynamics_target_counts_runs_where_the_dynamic_input_drifts():
+    from diffslam.reports.targets import _harm_target
+
+    def table(dynamic: dict) -> pd.DataFrame:
+        rows = []
+        for (dataset, run), ate in dynamic.items():
+            rows += [("table3", dataset, run, "ate", "dynamic_input", ate),
+                     ("table3", dataset, run, "ate", "true_static", 0.3)]
+        return pd.DataFrame(rows, columns=["table", "dataset", "run", "metric", "variant", "mean"])
+
+    hurt = {("carla64", "0"): 1.2, ("carla64", "1"): 0.9, ("carla64", "2"): 2.0, ("carla64", "3"): 0.4,
+            ("ard16", "3"): 1.0}
+    text, met = _harm_target(table(hurt))
+    assert met and "carla64 run 3: 0.4 / 0.3 m" in text
+    text, met = _harm_target(table({**hurt, ("carla64", "1"): 0.7}))  # 2.3 x but only 0.4 m more: not hurt
+    assert not met
+    assert _harm_target(table({}))[1] is None

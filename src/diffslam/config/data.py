@@ -8,9 +8,9 @@ blocks, `gndnet`: GndNet's processed npy). Either way `diffslam prepare` writes 
 from __future__ import annotations
 
 import re
-from typing import Literal
+from typing import Any, Literal
 
-from pydantic import Field, model_validator
+from pydantic import Field, ValidationError, model_validator
 
 from diffslam.config.base import Section
 
@@ -72,7 +72,7 @@ class RoadsideParams(Section):
 class SceneParams(Section):
     """Density of the static scene along the road and of the dynamic actors (per 100 m of road)."""
 
-    road_half_width: float = Field(4.0, gt=0)
+    road_half_width: float = Field(7.0, gt=0)
     sidewalk_width: float = Field(3.0, ge=0)
     buildings_per_100m: float = Field(9.0, ge=0, description="per side of the road")
     building_gap_prob: float = Field(0.5, ge=0, le=1, description="share of building slots left open or walled")
@@ -81,7 +81,21 @@ class SceneParams(Section):
     parked_cars_per_100m: float = Field(3.0, ge=0, description="per side")
     moving_cars_per_100m: float = Field(3.0, ge=0, description="per direction")
     pedestrians_per_100m: float = Field(6.0, ge=0)
-    lead_car: bool = Field(True, description="a car driving ahead of the ego vehicle in its lane")
+    lead_car: bool = Field(True, description="a vehicle ahead of and one behind the ego vehicle in its lane")
+    lanes_per_side: int = Field(2, ge=1, description="driving lanes per direction, each road_half_width / "
+                                "lanes_per_side wide")
+    ego_lane: int = Field(0, ge=0, description="the lane of the right side the ego drives, 0 the innermost")
+    platoon_vehicles: int = Field(4, ge=0, description="vehicles driving with the ego in each same-direction lane "
+                                  "beside its own, the nearest 3-15 m away (none with one lane per side)")
+    truck_share: float = Field(0.4, ge=0, le=1, description="share of the moving vehicles that are trucks or buses")
+    parked_cars_dynamic: bool = Field(True, description="parked cars are movable objects, labelled dynamic and "
+                                      "absent from the static scans (DSLR's convention)")
+    open_stretch_share: float = Field(0.5, ge=0, lt=1, description="share of the road through open land: no "
+                                      "buildings, walls or parked cars there (trees and poles remain)")
+    bushes_per_100m: float = Field(30.0, ge=0, description="per side, on the open stretches only")
+    open_tree_share: float = Field(1.0, ge=0, le=1, description="share of the trees kept on the open stretches")
+    lead_gap_m: tuple[float, float] = Field((4.0, 12.0), description="range of the bumper-to-bumper gap (m) "
+                                            "from the ego to the vehicle ahead and to the one behind (a queue)")
 
 
 class EgoParams(Section):
@@ -110,6 +124,8 @@ class SetParams(Section):
     path: str = ""
     split_paths: dict[str, str] = {}
     sensor: SensorParams = SensorParams()
+    scene: dict[str, Any] = Field(default_factory=dict, description="keys of `data.scene` that this set's "
+                                  "worlds change (e.g. ARD-16's industrial site: more trucks, longer open yards)")
     splits: dict[str, list[str]]
     frames: dict[str, int]
 
@@ -161,6 +177,7 @@ class DataParams(Section):
     ard16: SetParams = SetParams(
         sensor=SensorParams(beams=16, fov_up_deg=15.0, fov_down_deg=-15.0, width=1024, max_range=100.0,
                             range_noise_std=0.03),
+        scene={"lanes_per_side": 3, "ego_lane": 1, "road_half_width": 10.5, "truck_share": 0.7},
         splits={"train": ["0", "1", "2"], "test": ["3"]},
         frames={"train": 60, "test": 300},
     )
@@ -188,7 +205,25 @@ class DataParams(Section):
                 values[name] = merged
         return values
 
+    @model_validator(mode="after")
+    def _set_scenes(self) -> DataParams:
+        for name in SET_NAMES:
+            self.scene_of(name)
+        return self
+
     def set_params(self, name: str) -> SetParams:
         """The parameters of set `name` (one of carla64, ard16, kitti)."""
         return getattr(self, name)
+
+    def scene_of(self, name: str) -> SceneParams:
+        """The scene of set `name`'s worlds: `data.scene` with the set's own `scene` keys over it."""
+        overrides = self.set_params(name).scene
+        unknown = sorted(set(overrides) - set(SceneParams.model_fields))
+        if unknown:
+            raise ValueError(f"{name}.scene: unknown key(s) {unknown}; known: {sorted(SceneParams.model_fields)}")
+        try:
+            return SceneParams.model_validate({**self.scene.model_dump(), **overrides})
+        except ValidationError as err:
+            problems = "; ".join(f"{'.'.join(map(str, e['loc']))}: {e['msg']}" for e in err.errors())
+            raise ValueError(f"{name}.scene: {problems}") from None
 

@@ -8,8 +8,10 @@ Layout under the root (params `data.root`, default `data/benchmark/`):
 A set is valid only when its meta.json exists and every sequence it lists is present. Each npz holds
 `range` (T, H, W) float32 metres (0 = no return) and `intensity` (T, H, W) uint8 (intensity * 255) for both
 the dynamic (`dyn_`) and the static (`sta_`) scans, `labels` (T, H, W) int8, `poses` (T, 4, 4) float64 and
-`elevation` (T, nx, ny) float32. For simulated sets x, y, z are rebuilt on loading as range times the pixel's
-ray direction (the set's beam model: the simulator casts exactly those rays). Sets imported from real data
+`elevation` (T, nx, ny) float32, and for simulated sets `dyn_rel_speed` (T, H, W) float16, the speed (m/s)
+relative to the ego of the actor each dynamic return hit (NaN elsewhere). For simulated sets x, y, z are
+rebuilt on loading as range times the pixel's ray direction (the set's beam model: the simulator casts exactly
+those rays). Sets imported from real data
 also store `dyn_xyz`, `sta_xyz` (T, H, W, 3) float32, since real points do not lie on the pixel rays.
 """
 
@@ -45,6 +47,8 @@ class Sequence:
     labels:    (T, H, W) int8 labels of `dynamic` pixels: GROUND, STATIC, DYNAMIC, UNLABELLED (no return).
     poses:     (T, 4, 4) float64 sensor-to-world (NaN where the source has none).
     elevation: (T, nx, ny) float32 true terrain height per GndNet cell, metres in the sensor frame (NaN unknown).
+    rel_speed: (T, H, W) float16 speed (m/s) relative to the ego of the actor under each DYNAMIC pixel (NaN
+               elsewhere), or None where the source does not know it (real data).
     """
 
     name: str
@@ -53,6 +57,7 @@ class Sequence:
     labels: np.ndarray
     poses: np.ndarray
     elevation: np.ndarray
+    rel_speed: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.dynamic)
@@ -97,6 +102,7 @@ def save_sequence(path: str | Path, seq: Sequence, store_xyz: bool = False) -> P
                      sta_range=seq.static[..., 3].astype(np.float32), sta_intensity=quantise(seq.static[..., 4]),
                      labels=seq.labels.astype(np.int8), poses=seq.poses.astype(np.float64),
                      elevation=seq.elevation.astype(np.float32),
+                     **({"dyn_rel_speed": seq.rel_speed.astype(np.float16)} if seq.rel_speed is not None else {}),
                      **({"dyn_xyz": seq.dynamic[..., :3], "sta_xyz": seq.static[..., :3]} if store_xyz else {}))
     return Path(path)
 
@@ -134,6 +140,7 @@ class BenchmarkSet:
         shapes = {key: (n, h, w) for key in ("dyn_range", "dyn_intensity", "sta_range", "sta_intensity", "labels")}
         shapes.update(poses=(n, 4, 4), elevation=(n, None, None))  # a GndNet import keeps its files' grid
         shapes.update({key: (n, h, w, 3) for key in ("dyn_xyz", "sta_xyz") if key in arrays})
+        shapes.update({"dyn_rel_speed": (n, h, w)} if "dyn_rel_speed" in arrays else {})
         for key, shape in shapes.items():
             got = arrays[key].shape if key in arrays else "missing"
             fits = got != "missing" and len(got) == len(shape)
@@ -172,8 +179,10 @@ class BenchmarkSet:
             if f"{prefix}_xyz" in arrays:
                 img[..., :3] = arrays[f"{prefix}_xyz"][keep]
             images.append(img)
+        speed = arrays.get("dyn_rel_speed")
         return Sequence(name=name, dynamic=images[0], static=images[1], labels=arrays["labels"][keep],
-                        poses=arrays["poses"][keep], elevation=arrays["elevation"][keep])
+                        poses=arrays["poses"][keep], elevation=arrays["elevation"][keep],
+                        rel_speed=None if speed is None else speed[keep])
 
 
 def write_meta(set_dir: str | Path, meta: dict) -> Path:

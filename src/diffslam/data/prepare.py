@@ -39,9 +39,10 @@ def sequence_rng(seed: int, set_name: str, sequence: str) -> np.random.Generator
 
 
 def _synthetic(data: DataParams, set_name: str, sp: SetParams, split: str, name: str) -> Sequence:
-    sim = simulate_sequence(data, sp.sensor, sp.frames[split], sequence_rng(data.seed, set_name, name),
+    world = data.model_copy(update={"scene": data.scene_of(set_name)})
+    sim = simulate_sequence(world, sp.sensor, sp.frames[split], sequence_rng(data.seed, set_name, name),
                             desc=f"{set_name}/{name}")
-    return Sequence(name, sim.dynamic, sim.static, sim.labels, sim.poses, sim.elevation)
+    return Sequence(name, sim.dynamic, sim.static, sim.labels, sim.poses, sim.elevation, sim.rel_speed)
 
 
 def _meta(data: DataParams, set_name: str, sp: SetParams, frames: dict[str, int]) -> dict:
@@ -54,7 +55,8 @@ def _meta(data: DataParams, set_name: str, sp: SetParams, frames: dict[str, int]
         "splits": sp.splits,
         "frames": frames,
         "rate_hz": data.ego.rate_hz,
-        "generator": {"seed": data.seed, "terrain": data.terrain.model_dump(), "scene": data.scene.model_dump(),
+        "generator": {"seed": data.seed, "terrain": data.terrain.model_dump(),
+                      "scene": data.scene_of(set_name).model_dump(),
                       "ego": data.ego.model_dump()} if sp.source == "synthetic" else {"path": sp.path},
     }
 

@@ -1,6 +1,7 @@
 """Realism figures of a prepared set: label shares of the returns, how much of the static scene the actors
-hide, how far and how much the sequences drive and turn, and how far from a plane the ground is in the
-sensor frame (what makes GndNet's task a real one)."""
+hide, how much of the range-image models' input is dynamic and how much of that moves with the ego (what
+makes the dynamic objects harm odometry), how far and how much the sequences drive and turn, and how far
+from a plane the ground is in the sensor frame (what makes GndNet's task a real one)."""
 
 from __future__ import annotations
 
@@ -14,6 +15,25 @@ from diffslam.errors import DataError
 ELEVATION_HALF_M = 20.0
 """The ground figures use the cells within this many metres (in x and in y) of the sensor: GndNet's grid here."""
 ELEVATION_KEYS = ("elevation_std_m", "elevation_plane_rms_m", "elevation_constant_rms_m")
+CO_MOVING_MPS = 2.0
+"""An actor whose speed relative to the ego is below this (m/s) moves with it: it looks static to the sensor."""
+INPUT_KEYS = ("dynamic_pixel_share", "co_moving_share")
+
+
+def input_pixel_figures(labels: np.ndarray, rel_speed: np.ndarray | None, crop) -> dict[str, float]:
+    """Over the model-input pixels (`crop`: rows `row_start:row_stop`, every `column_step`-th column) of
+    (T, H, W) labels: `dynamic_pixel_share`, the median over frames of the share of input pixels that are
+    DYNAMIC, and `co_moving_share`, the share of those dynamic pixels (all frames pooled) whose actor moves at
+    under CO_MOVING_MPS relative to the ego, from `rel_speed` (T, H, W) m/s (NaN when unknown)."""
+    keep = (slice(None), slice(crop.row_start, crop.row_stop), slice(None, None, crop.column_step))
+    dynamic = labels[keep] == DYNAMIC
+    if not dynamic.size:
+        return dict.fromkeys(INPUT_KEYS, float("nan"))
+    share = dynamic.reshape(len(dynamic), -1).mean(axis=1)
+    co_moving = float("nan")
+    if rel_speed is not None and dynamic.any():
+        co_moving = float((dynamic & (rel_speed[keep].astype(np.float32) < CO_MOVING_MPS)).sum() / dynamic.sum())
+    return {"dynamic_pixel_share": float(np.median(share)), "co_moving_share": co_moving}
 
 
 def trajectory_figures(poses: np.ndarray, rate_hz: float) -> dict[str, float]:
@@ -64,9 +84,10 @@ def elevation_figures(elevation: np.ndarray, grid: GridSpec, constant: np.ndarra
 
 
 def sequence_figures(arrays: dict[str, np.ndarray], rate_hz: float, grid: GridSpec | None = None,
-                     constant: np.ndarray | None = None) -> dict[str, float]:
+                     constant: np.ndarray | None = None, crop=None) -> dict[str, float]:
     """Figures of one sequence's stored arrays (see `BenchmarkSet.load_arrays`); the ground figures
-    (`elevation_figures`) where `grid` is given."""
+    (`elevation_figures`) where `grid` is given, the input-pixel figures (`input_pixel_figures`) where the
+    models' `crop` is."""
     labels, dyn, sta = arrays["labels"], arrays["dyn_range"] > 0, arrays["sta_range"] > 0
     returns = max(int(dyn.sum()), 1)
     hidden = (labels == DYNAMIC) & sta
@@ -82,6 +103,7 @@ def sequence_figures(arrays: dict[str, np.ndarray], rate_hz: float, grid: GridSp
         "hidden_static_share_median": float(np.median(hidden_share)),
         **trajectory_figures(arrays["poses"], rate_hz),
         **(elevation_figures(arrays["elevation"], grid, constant) if grid is not None else {}),
+        **(input_pixel_figures(labels, arrays.get("dyn_rel_speed"), crop) if crop is not None else {}),
     }
 
 
@@ -101,12 +123,23 @@ def mean_elevation(bset: BenchmarkSet) -> np.ndarray:
         return np.where(count > 0, total / np.maximum(count, 1), np.nan)
 
 
-def set_figures(bset: BenchmarkSet) -> dict[str, dict[str, float]]:
+def set_figures(bset: BenchmarkSet, crop=None) -> dict[str, dict[str, float]]:
     """{sequence name: figures} for every sequence of the set; the constant map of the ground figures is the
-    set's mean elevation (`mean_elevation`)."""
+    set's mean elevation (`mean_elevation`); the input-pixel figures where the models' `crop` is given."""
     rate = float(bset.meta.get("rate_hz", 10.0))
     constant = mean_elevation(bset)
-    return {name: sequence_figures(bset.load_arrays(name), rate, bset.grid, constant) for name in bset.frames}
+    return {name: sequence_figures(bset.load_arrays(name), rate, bset.grid, constant, crop) for name in bset.frames}
+
+
+def test_frame_figures(bset: BenchmarkSet, crop) -> dict[str, float]:
+    """`input_pixel_figures` over every frame of the set's test split pooled (empty when it has none)."""
+    names = bset.splits.get("test", [])
+    if not names:
+        return {}
+    arrays = [bset.load_arrays(name) for name in names]
+    speeds = [a.get("dyn_rel_speed") for a in arrays]
+    speed = np.concatenate(speeds) if all(v is not None for v in speeds) else None
+    return input_pixel_figures(np.concatenate([a["labels"] for a in arrays]), speed, crop)
 
 
 def summarise(per_sequence: dict[str, dict[str, float]]) -> dict[str, float]:

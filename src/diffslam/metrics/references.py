@@ -7,7 +7,9 @@ Each is a pure function of the data a model would see, evaluated with the model'
   `ransac_plane` - Open3D's RANSAC `PointCloud.segment_plane` on one scan; the plane's height at each cell
   centre is the elevation, its inliers are the ground points.
 - Tables 2 / A1 (DSLR, normalised polar images (N, 2, h, w)):
-  `copy_input` - the dynamic scan itself; `mean_scan` - the mean static training image, for every frame.
+  `copy_input` - the dynamic scan itself; `mean_scan` - the mean static training image, for every frame;
+  `oracle_fill` - the dynamic pixels replaced by the true static ones; `oracle_delete` - the dynamic pixels
+  dropped (no return).
 - Tables 4 / A2 (AE_lidar): `mean_scan` and `pooled_code` - each image average-pooled to as many values as
   the model's latent code, then upsampled back (bilinear): a trivial code of the autoencoder's own size.
 """
@@ -90,6 +92,18 @@ def ransac_plane(points: np.ndarray, grid: GridSpec, *, distance_threshold: floa
 def copy_input(dynamic: torch.Tensor) -> torch.Tensor:
     """The dynamic (N, 2, h, w) polar images themselves, as the 'translation' (a copy)."""
     return dynamic.clone()
+
+
+def oracle_fill(dynamic: torch.Tensor, static: torch.Tensor, region: torch.Tensor) -> torch.Tensor:
+    """The dynamic (N, 2, h, w) images with the pixels of `region` (N, h, w) bool (the dynamic objects) replaced
+    by the true static ones: what a perfect translator gives, the floor a learned one can reach."""
+    return torch.where(region[:, None].to(dynamic.device), static, dynamic)
+
+
+def oracle_delete(dynamic: torch.Tensor, region: torch.Tensor) -> torch.Tensor:
+    """The dynamic (N, 2, h, w) images with the pixels of `region` (N, h, w) bool set to no return (0): what a
+    perfect dynamic-point segmenter without inpainting gives."""
+    return torch.where(region[:, None].to(dynamic.device), torch.zeros_like(dynamic), dynamic)
 
 
 def mean_scan(train_static: torch.Tensor, count: int) -> torch.Tensor:

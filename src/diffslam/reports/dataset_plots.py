@@ -1,5 +1,6 @@
 """Figures of the prepared benchmark for the dataset report: label bird's-eye views, range images with and without
-the actors, the elevation grid against the ground returns, the SLAM runs' trajectories.
+the actors, the models' input with its dynamic pixels coloured, the elevation grid against the ground returns,
+the SLAM runs' trajectories.
 
 Each function takes opened sets or loaded sequences (`diffslam.data.benchmark`) and returns a matplotlib Figure;
 points and poses are metres in the sensor (or world) frame, range images (H, W, 4) with range in channel 3.
@@ -53,6 +54,31 @@ def range_images(seq: Sequence, frame: int = 0) -> plt.Figure:
         label_rgb[seq.labels[frame] == value] = plt.matplotlib.colors.to_rgb(colour)
     axes[3].imshow(label_rgb, aspect="auto")
     axes[3].set_title("labels (white: no return)")
+    fig.tight_layout()
+    return fig
+
+
+def dynamic_pixels(frames: list[tuple[str, Sequence, int]], crops: dict, co_moving_mps: float) -> plt.Figure:
+    """The range-image models' input pixels (each set's `crops[set]`: rows, every column_step-th column) of one
+    frame per set, range in grey, dynamic pixels coloured: red where the actor moves with the ego (relative
+    speed under `co_moving_mps`), orange where it does not; `frames`: (set name, sequence, frame index)."""
+    fig, axes = plt.subplots(len(frames), 1, figsize=(16, 2.6 * len(frames)), squeeze=False)
+    for ax, (name, seq, frame) in zip(axes[:, 0], frames, strict=True):
+        crop = crops[name]
+        keep = (slice(crop.row_start, crop.row_stop), slice(None, None, crop.column_step))
+        rng, lab = seq.dynamic[frame, ..., 3][keep], seq.labels[frame][keep]
+        speed = (np.full(lab.shape, np.nan) if seq.rel_speed is None
+                 else seq.rel_speed[frame][keep].astype(np.float32))
+        grey = 1.0 - np.clip(rng / max(np.percentile(rng[rng > 0], 98), 1e-6), 0, 1) * 0.8
+        rgb = np.repeat(np.where(rng > 0, grey, 1.0)[..., None], 3, axis=-1)
+        dynamic = lab == DYNAMIC
+        co = dynamic & (speed < co_moving_mps)
+        rgb[dynamic & ~co] = plt.matplotlib.colors.to_rgb("#f39c12")
+        rgb[co] = plt.matplotlib.colors.to_rgb("#e0301e")
+        ax.imshow(rgb, aspect="auto", interpolation="nearest")
+        ax.set_title(f"{name} / {seq.name} / frame {frame}: {dynamic.mean():.0%} of the input pixels dynamic, "
+                     f"{co.sum() / max(dynamic.sum(), 1):.0%} of those moving with the ego")
+        ax.set_yticks([])
     fig.tight_layout()
     return fig
 

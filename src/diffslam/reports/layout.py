@@ -12,11 +12,14 @@ import math
 import pandas as pd
 
 VARIANT_ORDER = ["baseline", "slam", "dynamic_input", "true_static", "constant_elevation", "ransac_plane",
-                 "copy_input", "mean_scan", "pooled_code"]
+                 "copy_input", "mean_scan", "pooled_code", "oracle_fill", "oracle_delete", "dufomap", "visibility"]
 
 
 def format_cell(mean: float, std: float, n_seeds: int) -> str:
-    """`mean ± std (n)`, three significant digits; the spread only when there are two seeds or more."""
+    """`mean ± std (n)`, three significant digits; the spread only when there are two seeds or more; "failed"
+    where no seed has a value (a reference that could not run: its reason is in the stage's log and JSON)."""
+    if n_seeds == 0 or math.isnan(mean):
+        return "failed"
     if n_seeds < 2 or math.isnan(std):
         return f"{mean:.4g} (n={n_seeds})"
     return f"{mean:.4g} ± {std:.2g} (n={n_seeds})"

@@ -35,9 +35,10 @@ from scipy import integrate, optimize, stats
 from diffslam.reports.paper import paper_value
 
 # Whether a smaller value of a metric is better. Metrics absent here (e.g. frame counts) get no verdict.
-LOWER_IS_BETTER = {"mse": True, "chamfer": True, "ate": True, "rpe_trans": True, "rpe_rot": True,
-                   "miou": False, "precision": False, "recall": False}
-METRIC_LABELS = {"mse": "MSE", "chamfer": "Chamfer distance", "ate": "ATE", "rpe_trans": "RPE (translation)",
+LOWER_IS_BETTER = {"mse": True, "chamfer": True, "chamfer_dynamic": True, "chamfer_static": True, "ate": True,
+                   "rpe_trans": True, "rpe_rot": True, "miou": False, "precision": False, "recall": False}
+METRIC_LABELS = {"mse": "MSE", "chamfer": "Chamfer distance", "chamfer_dynamic": "Chamfer, dynamic region",
+                 "chamfer_static": "Chamfer, static region", "ate": "ATE", "rpe_trans": "RPE (translation)",
                  "rpe_rot": "RPE (rotation)", "miou": "mIoU", "precision": "precision", "recall": "recall",
                  "frames": "frames"}
 PRACTICAL_FRACTION = 0.10

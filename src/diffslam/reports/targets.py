@@ -10,7 +10,11 @@ missing is listed as not measured rather than left out, so that the checklist al
 Must hold: AE_lidar Chamfer <= 0.5 x `mean_scan` and below `pooled_code` for every seed and test run (Table A2);
 DSLR Chamfer <= 0.5 x `mean_scan` for every seed and dataset (Table 2); GndNet MSE <= 0.5 x
 `constant_elevation` and below `ransac_plane`, IoU at least `ransac_plane`'s, for every seed (Table 1);
-`constant_elevation` MSE >= 0.25 m^2; KISS-ICP on the true static scans ATE <= 1 m on every run (Table 3).
+`constant_elevation` MSE >= 0.25 m^2; KISS-ICP on the true static scans ATE <= 1 m on every run (Table 3); the
+dynamic objects hurt odometry: KISS-ICP's ATE on the dynamic input >= 2 x and >= 0.5 m more than on the true
+static scans on at least 3 of the 4 CARLA-64 runs and on the ARD-16 run (Table 3); the models' input is dynamic
+enough and moves with the ego (`metrics/dataset.json`, test frames: `dynamic_pixel_share` >= 0.10 on CARLA-64 and
+>= 0.06 on ARD-16, `co_moving_share` >= 0.30 on both).
 Aimed for (reported, not required): AE_lidar and DSLR <= 0.2 x `mean_scan`; DSLR against `copy_input`; KISS-ICP
 on the baseline DSLR translations within 20 % of the true length with ATE <= 3 x `dynamic_input` on every run
 where it tracks the true static scans (Table 3; needs the navigation stage's trajectories).
@@ -18,6 +22,7 @@ where it tracks the true static scans (Table 3; needs the navigation stage's tra
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -84,10 +89,11 @@ def _higher_target(records: pd.DataFrame, table: pd.DataFrame, name: str, metric
 
 
 def checklist(tables: pd.DataFrame, records: pd.DataFrame,
-              trajectories_dir: str | Path | None = None) -> list[Target]:
+              trajectories_dir: str | Path | None = None, dataset_stats: dict | None = None) -> list[Target]:
     """Every target of both groups with its measured values, from all tables' long forms
-    (concatenated), all their per-seed records (concatenated) and the navigation stage's KITTI-format
-    trajectories under `trajectories_dir` (None: Table 3's navigation aim is not measured)."""
+    (concatenated), all their per-seed records (concatenated), the navigation stage's KITTI-format
+    trajectories under `trajectories_dir` (None: Table 3's navigation aim is not measured) and the benchmark's
+    statistics (`metrics/dataset.json` as a dict; None: its targets are not measured)."""
     out = []
 
     def add(section, target, result, required=True):
@@ -117,7 +123,40 @@ def checklist(tables: pd.DataFrame, records: pd.DataFrame,
     add("benchmark", "Ground: constant_elevation MSE >= 0.25 m²", _constant_target(tables))
     add("benchmark", f"SLAM runs: KISS-ICP on the true static scans ATE <= {TRACKED_ATE_M:g} m on every run",
         _static_target(tables))
+    add("benchmark", f"Dynamics hurt odometry: KISS-ICP ATE on dynamic_input >= {HARM_FACTOR:g} x and >= "
+        f"{HARM_MARGIN_M:g} m more than on true_static, on >= 3 of 4 carla64 runs and on the ard16 run",
+        _harm_target(tables))
+    for dataset, (share, co_moving) in DYNAMIC_SHARES.items():
+        add("benchmark", f"{dataset} test frames: dynamic_pixel_share >= {share:g} and co_moving_share >= "
+            f"{co_moving:g}", _share_target(dataset_stats, dataset, share, co_moving))
     return out
+
+
+HARM_FACTOR, HARM_MARGIN_M = 2.0, 0.5
+HARM_RUNS_NEEDED = {"carla64": 3, "ard16": 1}
+DYNAMIC_SHARES = {"carla64": (0.10, 0.30), "ard16": (0.06, 0.30)}
+
+
+def _harm_target(tables: pd.DataFrame) -> tuple[str, bool | None]:
+    """KISS-ICP's ATE on the dynamic input against the true static scans, per Table 3 run."""
+    dynamic = _reference(tables, "table3", "dynamic_input", "ate")
+    static = _reference(tables, "table3", "true_static", "ate")
+    runs = [key for key in dynamic if key in static]
+    if not runs:
+        return "not measured (no dynamic_input and true_static rows in table3)", None
+    hurt = {key: dynamic[key] >= HARM_FACTOR * static[key] and dynamic[key] >= static[key] + HARM_MARGIN_M
+            for key in runs}
+    text = "; ".join(f"{d} run {r}: {dynamic[d, r]:.3g} / {static[d, r]:.3g} m" for d, r in runs)
+    met = all(sum(hurt[k] for k in runs if k[0] == d) >= need for d, need in HARM_RUNS_NEEDED.items())
+    return text, met
+
+
+def _share_target(stats: dict | None, dataset: str, share: float, co_moving: float) -> tuple[str, bool | None]:
+    summary = (stats or {}).get(dataset, {}).get("summary", {})
+    if "dynamic_pixel_share" not in summary:
+        return f"not measured (no {dataset} input-pixel figures in the dataset statistics)", None
+    got, co = summary["dynamic_pixel_share"], summary.get("co_moving_share", math.nan)
+    return f"dynamic_pixel_share {got:.3f}, co_moving_share {co:.3f}", bool(got >= share and co >= co_moving)
 
 
 def _constant_target(tables: pd.DataFrame) -> tuple[str, bool | None]:
@@ -162,9 +201,12 @@ def checklist_frame(targets: list[Target]) -> pd.DataFrame:
 
 
 def checklist_from_files(tables_dir: str | Path = "tables", records_dir: str | Path = "metrics/records",
-                         trajectories_dir: str | Path | None = None) -> pd.DataFrame:
+                         trajectories_dir: str | Path | None = None,
+                         dataset_stats: str | Path | None = None) -> pd.DataFrame:
     """`checklist_frame` of every table CSV under `tables_dir`, the records beside each (`records_path`) and
-    the navigation trajectories under `trajectories_dir` (None: Table 3's aim not measured)."""
+    the navigation trajectories under `trajectories_dir` (None: Table 3's aim not measured) and the benchmark's
+    statistics JSON `dataset_stats` (None or absent: its targets not measured)."""
+    stats = json.loads(Path(dataset_stats).read_text()) if dataset_stats and Path(dataset_stats).is_file() else None
     paths = sorted(Path(tables_dir).glob("*.csv"))
     tables = [load_table(p) for p in paths]
     records = [load_records(records_path(p, records_dir)) for p in paths if records_path(p, records_dir).is_file()]
@@ -172,4 +214,4 @@ def checklist_from_files(tables_dir: str | Path = "tables", records_dir: str | P
     empty_r = pd.DataFrame(columns=["table", "dataset", "run", "metric", "variant", "seed", "value"])
     return checklist_frame(checklist(pd.concat(tables, ignore_index=True) if tables else empty_t,
                                      pd.concat(records, ignore_index=True) if records else empty_r,
-                                     trajectories_dir))
+                                     trajectories_dir, stats))

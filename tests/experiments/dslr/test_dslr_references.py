@@ -1,4 +1,5 @@
-"""DSLR's reference rows (copy_input, mean_scan): computed without a model, in Tables 2 and A1 with n_seeds 1."""
+"""DSLR's reference rows (copy_input, mean_scan, the oracles, the removal methods): computed without a model, in
+Tables 2 and A1 with n_seeds 1, each Chamfer distance split into its dynamic and static parts."""
 
 from __future__ import annotations
 
@@ -10,7 +11,7 @@ from diffslam.config import Params
 from diffslam.data.benchmark import open_set
 from diffslam.experiments.dslr.evaluation import write_dslr_chamfer_tables
 from diffslam.experiments.dslr.pipeline import load_dslr_training
-from diffslam.experiments.dslr.references import dslr_reference_records
+from diffslam.experiments.dslr.references import REFERENCES, dslr_reference_records
 from diffslam.experiments.range_images.data import build_range_sequences, load_sequences
 from diffslam.experiments.range_images.losses import chamfer_per_scan
 
@@ -20,7 +21,7 @@ def test_reference_rows_join_tables_2_and_A1_with_one_seed(tmp_path):
                                              "slam": ["0"]}, frames=8)
     params = Params.model_validate(small_params(tmp_path / "data"))
     refs = dslr_reference_records(params)
-    assert set(refs["variant"]) == {"copy_input", "mean_scan"} and (refs["seed"] == 0).all()
+    assert set(refs["variant"]) == set(REFERENCES) and (refs["seed"] == 0).all()
     # copy_input is the dynamic scan scored against its static pair, in the training data's units
     pre = params.range_images.preprocess
     bench = open_set(params.data.root, "carla64")
@@ -28,14 +29,23 @@ def test_reference_rows_join_tables_2_and_A1_with_one_seed(tmp_path):
     data = build_range_sequences(load_sequences(bench, ["09"], params.dslr.max_eval_frames), bench.projection,
                                  pre.crop["carla64"], pre, scale, params.dslr.max_eval_frames)
     dynamic, static, _ = data.sequence("09")
-    copy = refs[(refs["table"] == "tableA1") & (refs["run"] == "09") & (refs["variant"] == "copy_input")]
+    run = refs[(refs["table"] == "tableA1") & (refs["run"] == "09")]
+    copy = run[(run["variant"] == "copy_input") & (run["metric"] == "chamfer")]
     assert copy["value"].item() == pytest.approx(float(np.mean(chamfer_per_scan(dynamic, static, data.layout))))
     assert np.isfinite(refs["value"]).all() and (refs["value"] >= 0).all()
+    value = run.set_index(["variant", "metric"])["value"]
+    for variant in REFERENCES:  # the two parts add up to the paper's Chamfer distance
+        assert value[variant, "chamfer_dynamic"] + value[variant, "chamfer_static"] == pytest.approx(
+            value[variant, "chamfer"])
+    assert value["oracle_fill", "chamfer"] < value["copy_input", "chamfer"]
+    assert value["oracle_fill", "chamfer_dynamic"] < value["copy_input", "chamfer_dynamic"]
     tables = write_dslr_chamfer_tables(refs, tmp_path / "tables", tmp_path / "records")
     for table in tables.values():
-        assert set(table["variant"]) == {"copy_input", "mean_scan"} and (table["n_seeds"] == 1).all()
+        assert set(table["variant"]) == set(REFERENCES) and (table["n_seeds"] == 1).all()
     t2 = tables["table2"]
     a1 = tables["tableA1"]
     for variant in ("copy_input", "mean_scan"):
-        assert t2.loc[t2["variant"] == variant, "mean"].item() == pytest.approx(
-            a1.loc[a1["variant"] == variant, "mean"].mean())
+        for metric in ("chamfer", "chamfer_dynamic", "chamfer_static"):
+            rows = (t2["variant"] == variant) & (t2["metric"] == metric)
+            assert t2.loc[rows, "mean"].item() == pytest.approx(
+                a1.loc[(a1["variant"] == variant) & (a1["metric"] == metric), "mean"].mean())

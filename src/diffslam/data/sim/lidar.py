@@ -15,7 +15,7 @@ import numpy as np
 import torch
 
 from diffslam.config.data import SensorParams
-from diffslam.data.frame import GROUND, UNLABELLED
+from diffslam.data.frame import DYNAMIC, GROUND, UNLABELLED
 from diffslam.data.projection import SphericalProjection
 from diffslam.data.sim.ground import Ground
 from diffslam.data.sim.raycast import Hits, cast_shapes, cast_terrain
@@ -44,9 +44,11 @@ class Lidar:
     def shape(self) -> tuple[int, int]:
         return self.projection.height, self.projection.width
 
-    def sweep(self, pose: np.ndarray, ground: Ground, static: list, actors: list,
-              rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(dynamic (H, W, 5), static (H, W, 5), labels (H, W) int8) of one sweep from `pose` (4, 4)."""
+    def sweep(self, pose: np.ndarray, ground: Ground, static: list, actors: list, rng: np.random.Generator,
+              actor_speeds: list[np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(dynamic (H, W, 5), static (H, W, 5), labels (H, W) int8, rel_speed (H, W) float32) of one sweep from
+        `pose` (4, 4). `rel_speed` is the speed (m/s) relative to the sensor of the actor each dynamic return hit,
+        from `actor_speeds` (one array per actor group, see `cast_shapes`); NaN elsewhere."""
         rot, origin = pose[:3, :3], pose[:3, 3]
         dirs = self.dirs @ rot.T
         p = self.params
@@ -56,14 +58,16 @@ class Lidar:
         xy = origin[:2] + np.where(on_ground, t_ground, 0)[:, None] * dirs[:, :2]
         on_road = ground.is_road(xy)
         scene = scene.merge(Hits(np.where(on_ground, t_ground, np.inf), np.full(len(dirs), GROUND, np.int8),
-                                 np.where(on_road, ROAD_ALBEDO, TERRAIN_ALBEDO), cos_ground))
-        moving = cast_shapes(origin, rot, dirs, actors, self.elevation, p.width, p.max_range)
+                                 np.where(on_road, ROAD_ALBEDO, TERRAIN_ALBEDO), cos_ground,
+                                 np.full(len(dirs), np.nan)))
+        moving = cast_shapes(origin, rot, dirs, actors, self.elevation, p.width, p.max_range, actor_speeds)
         dynamic = scene.merge(moving)
         dyn_img, dyn_valid = self._image(dynamic, rng)
         sta_img, _ = self._image(scene, rng)
         labels = np.where(dyn_valid, dynamic.label, UNLABELLED).astype(np.int8)
+        speed = np.where(dyn_valid & (labels == DYNAMIC), dynamic.speed, np.nan).astype(np.float32)
         h, w = self.shape
-        return dyn_img.reshape(h, w, 5), sta_img.reshape(h, w, 5), labels.reshape(h, w)
+        return dyn_img.reshape(h, w, 5), sta_img.reshape(h, w, 5), labels.reshape(h, w), speed.reshape(h, w)
 
     def _image(self, hits: Hits, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
         """(R, 5) float32 x, y, z, range, intensity in the sensor frame and the (R,) mask of returns."""

@@ -21,23 +21,25 @@ OVER_RELAXATION = 1.7
 
 @dataclass
 class Hits:
-    """Per-ray nearest hit: `t` (R,) metres (inf where none), `label` (R,) int8, `albedo` and `cos` (R,)."""
+    """Per-ray nearest hit: `t` (R,) metres (inf where none), `label` (R,) int8, `albedo` and `cos` (R,), and
+    `speed` (R,) the hit primitive's speed relative to the sensor (m/s; NaN where none was given)."""
 
     t: np.ndarray
     label: np.ndarray
     albedo: np.ndarray
     cos: np.ndarray
+    speed: np.ndarray
 
     @classmethod
     def none(cls, n: int) -> Hits:
-        return cls(np.full(n, np.inf), np.full(n, -1, np.int8), np.zeros(n), np.zeros(n))
+        return cls(np.full(n, np.inf), np.full(n, -1, np.int8), np.zeros(n), np.zeros(n), np.full(n, np.nan))
 
     def merge(self, other: Hits) -> Hits:
         """The nearer of two hit sets, ray by ray."""
         near = other.t < self.t
-        return Hits(*(np.where(near, b, a) for a, b in
-                      zip((self.t, self.label, self.albedo, self.cos), (other.t, other.label, other.albedo, other.cos),
-                          strict=True)))
+        mine = (self.t, self.label, self.albedo, self.cos, self.speed)
+        theirs = (other.t, other.label, other.albedo, other.cos, other.speed)
+        return Hits(*(np.where(near, b, a) for a, b in zip(mine, theirs, strict=True)))
 
 
 def cast_terrain(origin: np.ndarray, dirs: np.ndarray, terrain: HeightField, t_limit: np.ndarray,
@@ -127,15 +129,16 @@ def _windows(centre_s: np.ndarray, radius: np.ndarray, elevation: np.ndarray, wi
 
 
 def cast_shapes(origin: np.ndarray, rot: np.ndarray, dirs: np.ndarray, groups: list[Shape], elevation: np.ndarray,
-                width: int, max_range: float) -> Hits:
+                width: int, max_range: float, speeds: list[np.ndarray] | None = None) -> Hits:
     """Nearest hit of each ray among the primitive `groups` (each Boxes, Cylinders or Ellipsoids).
 
     `rot` (3, 3) sensor-to-world rotation, `elevation` (H,) beam elevations in radians (row 0 the top beam);
-    primitives farther than `max_range` plus their radius are skipped.
+    primitives farther than `max_range` plus their radius are skipped. `speeds`, one (len(group),) array per
+    group, gives each primitive's speed relative to the sensor (m/s), carried into the hits' `speed`.
     """
     n = len(dirs)
     best = Hits.none(n)
-    for group in groups:
+    for g, group in enumerate(groups):
         if not len(group.label):
             continue
         radius = group.radius()
@@ -162,5 +165,7 @@ def cast_shapes(origin: np.ndarray, rot: np.ndarray, dirs: np.ndarray, groups: l
         found.t[idx], found.cos[idx] = t[first], cos[first]
         found.label[idx] = group.label[prim[first]]
         found.albedo[idx] = group.albedo[prim[first]]
+        if speeds is not None:
+            found.speed[idx] = speeds[g][prim[first]]
         best = best.merge(found)
     return best

@@ -41,6 +41,30 @@ def cars(xy, yaw, ground, albedo, label: int = STATIC) -> Boxes:
                  _labels(2 * n, label), np.concatenate((albedo, albedo)))
 
 
+TRUCK_WIDTH_M = 2.5
+CAB_LENGTH_M = 2.3
+CAB_HEIGHT_M = 2.9
+
+
+def trucks(xy, yaw, ground, length, height, albedo, label: int = DYNAMIC) -> Boxes:
+    """Trucks and buses as two boxes each, 2.5 m wide: a cab 2.3 m long from 0.4 m to 2.9 m above ground at the
+    front, and a body of the remaining `length` (N,) less a 0.2 m gap from 0.5 m up to `height` (N,) behind it;
+    `xy` is the centre of the whole vehicle. A bus is a body as tall as the cab or taller right behind it."""
+    length, height = np.asarray(length, float), np.asarray(height, float)
+    n = len(xy)
+    fwd = np.stack((np.cos(yaw), np.sin(yaw)), axis=1)
+    body_len = length - CAB_LENGTH_M - 0.2
+    cab_xy = xy + fwd * (length / 2 - CAB_LENGTH_M / 2)[:, None]
+    body_xy = xy - fwd * (length / 2 - body_len / 2)[:, None]
+    cab = np.stack((np.full(n, CAB_LENGTH_M / 2), np.full(n, TRUCK_WIDTH_M / 2),
+                    np.full(n, (CAB_HEIGHT_M - 0.4) / 2)), 1)
+    body = np.stack((body_len / 2, np.full(n, TRUCK_WIDTH_M / 2), (height - 0.5) / 2), 1)
+    centre = np.concatenate((np.concatenate((cab_xy, (ground + 0.4 + cab[:, 2])[:, None]), 1),
+                             np.concatenate((body_xy, (ground + 0.5 + body[:, 2])[:, None]), 1)))
+    return Boxes(centre, np.concatenate((cab, body)), np.concatenate((yaw, yaw)), _labels(2 * n, label),
+                 np.concatenate((albedo, albedo)))
+
+
 def poles(xy, ground, radius, height, albedo, label: int = STATIC) -> Cylinders:
     """Poles, trunks or pedestrians: vertical cylinders from below the ground up to `height` above it."""
     return Cylinders(np.asarray(xy, float), np.asarray(radius, float), ground - SINK_M, ground + height,
@@ -52,6 +76,15 @@ def canopies(xy, ground, trunk_height, radius, albedo) -> Ellipsoids:
     radius = np.asarray(radius, float)
     centre = np.concatenate((xy, (ground + trunk_height + 0.6 * radius)[:, None]), axis=1)
     radii = np.stack((radius, radius, 0.8 * radius), axis=1)
+    return Ellipsoids(centre, radii, _labels(len(xy), STATIC), np.asarray(albedo, float))
+
+
+def bushes(xy, ground, radius, height, albedo) -> Ellipsoids:
+    """Bushes: ellipsoids of horizontal `radius` and vertical semi-axis `height` / 2 (N,), sunk a tenth of
+    their height into the ground."""
+    radius, height = np.asarray(radius, float), np.asarray(height, float)
+    centre = np.concatenate((xy, (ground + 0.4 * height)[:, None]), axis=1)
+    radii = np.stack((radius, radius, height / 2), axis=1)
     return Ellipsoids(centre, radii, _labels(len(xy), STATIC), np.asarray(albedo, float))
 
 

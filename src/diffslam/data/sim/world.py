@@ -13,12 +13,12 @@ from tqdm import tqdm
 
 from diffslam.config.data import DataParams, SensorParams
 from diffslam.data.grid import GridSpec
-from diffslam.data.sim.actors import Actors
+from diffslam.data.sim.actors import Actors, ego_lateral
 from diffslam.data.sim.ground import Ground
 from diffslam.data.sim.lidar import Lidar
 from diffslam.data.sim.road import Road
 from diffslam.data.sim.roadside import Roadside
-from diffslam.data.sim.scene import static_scene
+from diffslam.data.sim.scene import OpenStretches, static_scene
 from diffslam.data.sim.terrain import HeightField, Terrain
 from diffslam.data.sim.trajectory import arc_lengths, curve_limited_arc, speed_profile, vehicle_poses
 
@@ -32,6 +32,7 @@ class SimulatedSequence:
     labels: np.ndarray
     poses: np.ndarray
     elevation: np.ndarray
+    rel_speed: np.ndarray
 
 
 def elevation_grid(terrain: HeightField, pose: np.ndarray, grid: GridSpec, iterations: int = 4) -> np.ndarray:
@@ -50,13 +51,14 @@ def elevation_grid(terrain: HeightField, pose: np.ndarray, grid: GridSpec, itera
 @dataclass(frozen=True)
 class World:
     """Everything one sequence's sweeps are cast against, and the ego drive: `arc` (T,) metres driven along the
-    road and `poses` (T, 4, 4) sensor-to-world at each sweep."""
+    road, `speed` (T,) m/s along it and `poses` (T, 4, 4) sensor-to-world at each sweep."""
 
     road: Road
     ground: Ground
     static: list
     actors: Actors
     arc: np.ndarray
+    speed: np.ndarray
     poses: np.ndarray
 
 
@@ -75,10 +77,12 @@ def build_world(data: DataParams, sensor: SensorParams, frames: int, rng: np.ran
     drive_xy, _ = road.pose2d(arc)
     ground = Ground.build(terrain, road, data.scene.road_half_width, sensor.max_range + 10.0, roadside=roadside,
                           around=drive_xy)
-    static = static_scene(road, ground.field, data.scene, rng)
-    actors = Actors.random(road, ground.field, data.scene, frames / data.ego.rate_hz, rng)
-    poses = vehicle_poses(road, ground.field, arc, -data.scene.road_half_width / 2, sensor.height)
-    return World(road, ground, static, actors, arc, poses)
+    open_road = OpenStretches.random(road, data.scene.open_stretch_share, rng)
+    static = static_scene(road, ground.field, data.scene, open_road, rng)
+    actors = Actors.random(road, ground.field, data.scene, frames / data.ego.rate_hz, open_road, rng)
+    poses = vehicle_poses(road, ground.field, arc, ego_lateral(data.scene), sensor.height)
+    speed = np.gradient(arc) * data.ego.rate_hz if len(arc) > 1 else np.zeros(len(arc))
+    return World(road, ground, static, actors, arc, speed, poses)
 
 
 def simulate_sequence(data: DataParams, sensor: SensorParams, frames: int, rng: np.random.Generator,
@@ -94,10 +98,11 @@ def simulate_sequence(data: DataParams, sensor: SensorParams, frames: int, rng: 
     h, w = lidar.shape
     out = SimulatedSequence(np.empty((n, h, w, 5), np.float32), np.empty((n, h, w, 5), np.float32),
                             np.empty((n, h, w), np.int8), world.poses[:n],
-                            np.empty((n, *grid.shape), np.float32))
+                            np.empty((n, *grid.shape), np.float32), np.empty((n, h, w), np.float16))
     for i in tqdm(range(n), desc=desc or "simulate", unit="sweep", leave=False):
         time_s = i / data.ego.rate_hz
-        out.dynamic[i], out.static[i], out.labels[i] = lidar.sweep(
-            world.poses[i], world.ground, world.static, world.actors.at(time_s, world.arc[i]), rng)
+        actors, speeds = world.actors.at(time_s, world.arc[i], world.speed[i])
+        out.dynamic[i], out.static[i], out.labels[i], out.rel_speed[i] = lidar.sweep(
+            world.poses[i], world.ground, world.static, actors, rng, speeds)
         out.elevation[i] = elevation_grid(world.ground.field, world.poses[i], grid)
     return out

@@ -4,6 +4,11 @@ For every dataset, variant and seed: translate the first `dslr.max_eval_frames` 
 and compare each with its paired static scan by DSLR's Chamfer distance (normalised units; see
 `diffslam.experiments.range_images.losses`). Table A1 holds the per-run means; Table 2 holds CARLA-64's mean over runs
 09-14 ("avg_9_14"), ARD-16's run 3 and KITTI's sequence 08.
+
+Beside the paper's `chamfer`, each row set has its two parts: `chamfer_dynamic`, the terms of the points in the
+pixels that a dynamic object covers in the input (the pair's labels: where the dynamic and the static scan
+differ), and `chamfer_static`, the terms of all other points. They add up to `chamfer`; the dynamic part is
+what a translator exists to remove, the static part what it must not spoil.
 """
 
 from __future__ import annotations
@@ -17,16 +22,20 @@ import pandas as pd
 import torch
 
 from diffslam.config import Params
-from diffslam.data.benchmark import open_set
+from diffslam.data.benchmark import Sequence, open_set
+from diffslam.data.frame import DYNAMIC
 from diffslam.experiments.common.paths import VARIANTS, run_dir
 from diffslam.experiments.dslr.pipeline import dslr_splits, load_translator
+from diffslam.experiments.dslr.removal import RemovalFailed
+from diffslam.experiments.range_images.config import CropParams
 from diffslam.experiments.range_images.data import RangeSequences, build_range_sequences, load_sequences
-from diffslam.experiments.range_images.losses import chamfer_per_scan
+from diffslam.experiments.range_images.losses import chamfer_split_per_scan
 from diffslam.reports.tables import RECORD_COLUMNS, write_results
 from diffslam.train import resolve_device
 
 log = logging.getLogger(__name__)
 TABLE2_RUN = {"carla64": "avg_9_14"}
+CHAMFER_METRICS = ("chamfer", "chamfer_dynamic", "chamfer_static")
 
 
 @torch.no_grad()
@@ -47,27 +56,54 @@ def evaluate_dslr_chamfer(params: Params, models_root: str | Path) -> pd.DataFra
         bench = open_set(params.data.root, dataset)
         _, test = dslr_splits(bench, dataset)
         sequences = load_sequences(bench, test, dslr.max_eval_frames)
+        regions = dynamic_regions(sequences, pre.crop[dataset], dslr.max_eval_frames)
         for variant in VARIANTS:
             for seed in dslr.seeds:
                 model, meta = load_translator(run_dir(Path(models_root) / dataset, variant, seed), device)
                 data = build_range_sequences(sequences, bench.projection, pre.crop[dataset],
                                              pre, meta["scale_m"], dslr.max_eval_frames)
-                rows += chamfer_rows(data, test, dataset, partial(translate, model), variant, seed)
+                rows += chamfer_rows(data, regions, test, dataset, partial(_translate_run, model), variant, seed)
     return pd.DataFrame(rows, columns=RECORD_COLUMNS)
 
 
-def chamfer_rows(data: RangeSequences, test: list[str], dataset: str, predict, variant: str,
-                 seed: int) -> list[tuple]:
-    """Records (KEY + seed + value) of Tables A1 (per test run) and 2 for one predictor of `dataset`:
-    `predict(dynamic) -> static` translates a run's (N, 2, h, w) dynamic images."""
+def _translate_run(model, name: str, dynamic: torch.Tensor) -> torch.Tensor:
+    return translate(model, dynamic)
+
+
+def dynamic_regions(sequences: list[tuple[str, Sequence]], crop: CropParams,
+                    max_frames: int) -> dict[str, torch.Tensor]:
+    """{name: (T, h, w) bool} the model-input pixels (`crop`) of each sequence's first `max_frames` frames that a
+    dynamic object covers (label DYNAMIC): where its dynamic and static scans differ."""
+    return {name: torch.from_numpy(np.ascontiguousarray(
+        seq.labels[:max_frames, crop.row_start:crop.row_stop, :: crop.column_step] == DYNAMIC))
+        for name, seq in sequences}
+
+
+def chamfer_rows(data: RangeSequences, regions: dict[str, torch.Tensor], test: list[str], dataset: str, predict,
+                 variant: str, seed: int) -> list[tuple]:
+    """Records (KEY + seed + value) of Tables A1 (per test run) and 2 for one predictor of `dataset`, each metric
+    of CHAMFER_METRICS: `predict(name, dynamic) -> static` translates run `name`'s (N, 2, h, w) dynamic images,
+    `regions` (`dynamic_regions`) splits each Chamfer distance into its dynamic and static parts. A predictor
+    that cannot run on a run (`RemovalFailed`) gives that run NaN values, and the reason is logged."""
     rows, per_run = [], {}
     for name in test:
         dynamic, static, _ = data.sequence(name)
-        per_run[name] = float(np.mean(chamfer_per_scan(predict(dynamic), static, data.layout)))
-        rows.append(("tableA1", dataset, name, "chamfer", variant, seed, per_run[name]))
-    summary = float(np.mean(list(per_run.values())))
-    rows.append(("table2", dataset, TABLE2_RUN.get(dataset, test[0]), "chamfer", variant, seed, summary))
-    log.info("dslr %s %s seed%d: Chamfer per run %s", dataset, variant, seed, per_run)
+        try:
+            pred = predict(name, dynamic)
+        except RemovalFailed as err:
+            log.warning("dslr %s %s run %s: failed: %s", dataset, variant, name, err)
+            per_run[name] = dict.fromkeys(CHAMFER_METRICS, float("nan"))
+            rows += [("tableA1", dataset, name, metric, variant, seed, float("nan")) for metric in CHAMFER_METRICS]
+            continue
+        inside, outside = chamfer_split_per_scan(pred, static, data.layout, regions[name])
+        per_run[name] = dict(zip(CHAMFER_METRICS, (float(np.mean(inside + outside)), float(np.mean(inside)),
+                                                   float(np.mean(outside))), strict=True))
+        rows += [("tableA1", dataset, name, metric, variant, seed, value) for metric, value in per_run[name].items()]
+    run = TABLE2_RUN.get(dataset, test[0])
+    rows += [("table2", dataset, run, metric, variant, seed, float(np.mean([v[metric] for v in per_run.values()])))
+             for metric in CHAMFER_METRICS]
+    log.info("dslr %s %s seed%d: Chamfer per run %s", dataset, variant, seed,
+             {name: round(v["chamfer"], 4) for name, v in per_run.items()})
     return rows
 
 
@@ -75,7 +111,8 @@ def chamfer_json(records: pd.DataFrame) -> dict:
     """Metrics JSON of the Chamfer evaluation: per dataset, variant, seed and run."""
     out: dict = {"chamfer": "DSLR's: sum of squared nearest-neighbour distances both ways, normalised units, "
                             "mean over the scans of a run"}
-    for (dataset, variant, seed), g in records[records["table"] == "tableA1"].groupby(["dataset", "variant", "seed"]):
+    runs = records[(records["table"] == "tableA1") & (records["metric"] == "chamfer")]
+    for (dataset, variant, seed), g in runs.groupby(["dataset", "variant", "seed"]):
         out.setdefault(dataset, {}).setdefault(variant, {})[f"seed{seed}"] = dict(zip(g["run"], g["value"],
                                                                                      strict=True))
     return out

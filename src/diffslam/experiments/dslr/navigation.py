@@ -4,7 +4,10 @@ For each dataset's SLAM runs (`navigation.runs`; CARLA-64 runs 0-3, ARD-16 run 3
 seed, the run's dynamic scans are translated, turned back into metric points, and given to KISS-ICP (an
 independent odometry, not the differentiable one of training). References: KISS-ICP on the raw dynamic
 scans (`dynamic_input`) and on the true static scans (`true_static`), both through the same crop and
-preprocessing as the models' inputs, so every row sees the same pixels. Errors with evo's definitions
+preprocessing as the models' inputs, so every row sees the same pixels; and on the scans of the oracles and the
+dynamic-removal methods of Table 2 (`oracle_fill`, `oracle_delete`, `dufomap`, `visibility`; the last two with
+the poses of KISS-ICP on `dynamic_input`, never the true ones). A removal method that cannot run on a run
+gives NaN rows, its reason logged and in the metrics JSON's `failed`. Errors with evo's definitions
 (`diffslam.metrics.trajectory`): ATE rmse (m) after `navigation.align`, RPE rmse over `rpe_delta` frames,
 translation (m) and rotation (deg). Every trajectory is saved as a KITTI pose file,
 `metrics/trajectories/<dataset>/<run>/<variant>[_seed<k>].txt` beside `ground_truth.txt`, for Figure 3.
@@ -22,18 +25,22 @@ import torch
 from diffslam.atomic import atomic_path
 from diffslam.config import Params
 from diffslam.data.benchmark import open_set
+from diffslam.data.frame import DYNAMIC
 from diffslam.errors import DataError
 from diffslam.experiments.common.paths import VARIANTS, run_dir
 from diffslam.experiments.dslr.evaluation import translate
 from diffslam.experiments.dslr.kiss_icp import kiss_icp_poses
 from diffslam.experiments.dslr.pipeline import load_translator
+from diffslam.experiments.dslr.removal import METHODS, RemovalFailed, remove_dynamic
 from diffslam.experiments.range_images.preprocess import RangeLayout, planar_maximum, to_polar
+from diffslam.metrics.references import oracle_delete, oracle_fill
 from diffslam.metrics.trajectory import trajectory_report, write_kitti_poses
 from diffslam.reports.tables import RECORD_COLUMNS, write_results
 from diffslam.train import resolve_device
 
 log = logging.getLogger(__name__)
-REFERENCES = ("dynamic_input", "true_static")
+SCAN_REFERENCES = ("dynamic_input", "true_static")
+REFERENCES = (*SCAN_REFERENCES, "oracle_fill", "oracle_delete", *METHODS)
 METRICS = {"ate": "ate_rmse_m", "rpe_trans": "rpe_trans_rmse_m", "rpe_rot": "rpe_rot_rmse_deg"}
 
 
@@ -74,7 +81,7 @@ def navigate_dslr(params: Params, models_root: str | Path,
     pre = params.range_images.preprocess
     nav, dslr = params.navigation, params.dslr
     device = resolve_device(params.runtime)
-    rows, reports = [], {}
+    rows, reports, failed = [], {}, {}
     for dataset, runs in nav.runs.items():
         if dataset not in dslr.datasets:
             raise DataError(f"navigation.runs: dataset '{dataset}' is not among dslr.datasets {dslr.datasets}")
@@ -94,14 +101,22 @@ def navigate_dslr(params: Params, models_root: str | Path,
             trajectories = {}
             scale = planar_maximum(seq.static[:n], pre)
             layout = RangeLayout.from_sensor(bench.projection, crop, scale)
-            for name, scans in (("dynamic_input", seq.dynamic[:n]), ("true_static", seq.static[:n])):
-                polar = torch.from_numpy(to_polar(scans, crop, pre, scale, f"{dataset}/{run}"))
+            polars = {name: torch.from_numpy(to_polar(scans, crop, pre, scale, f"{dataset}/{run}"))
+                      for name, scans in (("dynamic_input", seq.dynamic[:n]), ("true_static", seq.static[:n]))}
+            for name, polar in polars.items():
+                trajectories[(name, 0)] = kiss_icp_poses(_metric_points(polar, layout), nav, desc=f"{run} {name}")
+            region = torch.from_numpy(np.ascontiguousarray(
+                seq.labels[:n, crop.row_start:crop.row_stop, :: crop.column_step] == DYNAMIC))
+            for name, polar in _reference_scans(polars, region, layout, trajectories[("dynamic_input", 0)], params,
+                                                f"{dataset}/{run}", failed):
                 trajectories[(name, 0)] = kiss_icp_poses(_metric_points(polar, layout), nav, desc=f"{run} {name}")
             for (variant, seed), (model, meta) in models.items():
                 layout = RangeLayout.from_sensor(bench.projection, crop, meta["scale_m"])
                 dynamic = torch.from_numpy(to_polar(seq.dynamic[:n], crop, pre, meta["scale_m"]))
                 points = _metric_points(translate(model, dynamic), layout)
                 trajectories[(variant, seed)] = kiss_icp_poses(points, nav, desc=f"{run} {variant} seed{seed}")
+            for name in failed.get(f"{dataset}/{run}", {}):
+                rows += [("table3", dataset, run, metric, name, 0, float("nan")) for metric in METRICS]
             for (variant, seed), poses in trajectories.items():
                 label = variant if variant in REFERENCES else f"{variant}_seed{seed}"
                 save_trajectory(folder / f"{label}.txt", poses)
@@ -111,7 +126,30 @@ def navigate_dslr(params: Params, models_root: str | Path,
                          for metric, key in METRICS.items()]
             log.info("navigation %s run %s: ATE %s", dataset, run,
                      {k: round(v["ate_rmse_m"], 3) for k, v in reports[dataset][run].items()})
+    if failed:
+        reports["failed"] = failed
     return pd.DataFrame(rows, columns=RECORD_COLUMNS), reports
+
+
+def _reference_scans(polars: dict, region: torch.Tensor, layout: RangeLayout, dynamic_poses: np.ndarray,
+                     params: Params, where: str, failed: dict):
+    """(name, (T, 2, h, w) polar scans) of the oracles and removal methods on one run: `polars` holds its
+    `dynamic_input` and `true_static` images, `region` (T, h, w) its dynamic pixels, `dynamic_poses` KISS-ICP's
+    poses on `dynamic_input`. A method that fails is left out and its reason recorded in `failed[where]`."""
+    dynamic = polars["dynamic_input"]
+    yield "oracle_fill", oracle_fill(dynamic, polars["true_static"], region)
+    yield "oracle_delete", oracle_delete(dynamic, region)
+    points = layout.to_xyz(dynamic).double().numpy()
+    valid = (dynamic[:, 0] > 0).numpy()
+    for method in METHODS:
+        try:
+            labels = remove_dynamic(method, points, valid, layout.projection, params.navigation, params.dslr.removal,
+                                    poses=dynamic_poses)
+        except RemovalFailed as err:
+            log.warning("navigation %s: %s failed: %s", where, method, err)
+            failed.setdefault(where, {})[method] = str(err)
+            continue
+        yield method, oracle_delete(dynamic, torch.from_numpy(labels))
 
 
 def write_navigation_table(records: pd.DataFrame, tables_root: str | Path,

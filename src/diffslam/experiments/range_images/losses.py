@@ -19,7 +19,7 @@ from diffslam.config.slam import SlamParams
 from diffslam.data.projection import SphericalProjection, polar_to_xyz
 from diffslam.experiments.range_images.config import SlamBranchParams
 from diffslam.experiments.range_images.preprocess import RangeLayout
-from diffslam.metrics.chamfer import chamfer_distance
+from diffslam.metrics.chamfer import chamfer_distance, chamfer_split
 from diffslam.slam import odometry, slam_loss
 
 RECONSTRUCTION_LOSSES = ("l1", "l2")
@@ -94,8 +94,27 @@ def chamfer_per_scan(pred: torch.Tensor, target: torch.Tensor, layout: RangeLayo
     """(N,) DSLR Chamfer distances between (N, 2, h, w) predicted and target polar images. A predicted pixel
     is a point where its target holds a return and it is not exactly 0 (a model that drops a pixel, e.g. by a
     validity head, sets it to 0: no return, as the preprocessing writes one)."""
+    pred_xyz, target_xyz, returns, keep = _scan_clouds(pred, target, layout)
+    return chamfer_distance(pred_xyz, target_xyz, variant="dslr", a_mask=returns, b_mask=keep).cpu().numpy()
+
+
+def _scan_clouds(pred: torch.Tensor, target: torch.Tensor, layout: RangeLayout):
+    """(pred points (N, h*w, 3), target points (N, h*w, 3), pred's returns (N, h*w), target's returns (N, h*w))
+    of the Chamfer protocol of `chamfer_per_scan`."""
     pred_xyz = normalised_xyz(pred, layout).flatten(1, 2)
     target_xyz = normalised_xyz(target, layout).flatten(1, 2)
     keep = target[:, 0].flatten(1) > 0
     returns = keep & (pred[:, 0].flatten(1) != 0)
-    return chamfer_distance(pred_xyz, target_xyz, variant="dslr", a_mask=returns, b_mask=keep).cpu().numpy()
+    return pred_xyz, target_xyz, returns, keep
+
+
+@torch.no_grad()
+def chamfer_split_per_scan(pred: torch.Tensor, target: torch.Tensor, layout: RangeLayout,
+                           region: torch.Tensor) -> tuple[np.ndarray, np.ndarray]:
+    """((N,) dynamic part, (N,) static part) of `chamfer_per_scan`: the terms of the points in the pixels of
+    `region` (N, h, w) bool (where the dynamic and the static scan differ) and those of all other pixels; they
+    add up to `chamfer_per_scan`."""
+    pred_xyz, target_xyz, returns, keep = _scan_clouds(pred, target, layout)
+    flat = region.flatten(1).to(pred_xyz.device)
+    inside, outside = chamfer_split(pred_xyz, target_xyz, flat, flat, "dslr", a_mask=returns, b_mask=keep)
+    return inside.cpu().numpy(), outside.cpu().numpy()

@@ -124,7 +124,7 @@ def test_inpainting_stage_3_trains_only_the_translator_and_keeps_static_pixels(d
         update={"model": params.dslr.model.model_copy(update={"arch": "inpaint", "validity_head": True})})})
     pretrained = root / "models/dslr/carla64/pretrain/seed0"
     run = tmp_path / "models/dslr/carla64/baseline/seed0"
-    train_adversarial(params, "carla64", "baseline", 0, pretrained, run, tmp_path / "c.csv")
+    train_adversarial(params, "carla64", "slam", 0, pretrained, run, tmp_path / "c.csv")  # L_slam through the mask
     model, meta = load_translator(run, torch.device("cpu"))
     assert isinstance(model, InpaintingDSLR) and meta["translator"]["arch"] == "inpaint"
     ae_state, _ = load_model_state(pretrained / "autoencoder")
@@ -132,6 +132,7 @@ def test_inpainting_stage_3_trains_only_the_translator_and_keeps_static_pixels(d
         assert torch.equal(value, ae_state[key]), key
     curves = pd.read_csv(tmp_path / "c.csv")
     assert {"loss_mask", "loss_inpaint", "loss_adversarial", "loss_validity"} <= set(curves.columns)
+    assert curves["loss_slam"].notna().any() and np.isfinite(curves["loss_model"]).all()
     dynamic = load_dslr_training(params, "carla64").dynamic[:4]
     out = translate(model, dynamic)
     with torch.no_grad():

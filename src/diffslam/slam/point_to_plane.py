@@ -25,7 +25,7 @@ class IcpResult:
     transform: torch.Tensor
     error: torch.Tensor
     correspondences: torch.Tensor
-    iterations: int  # soft-LM iterations run: `iterations`, or fewer once converged (`tolerance`)
+    iterations: int  # torch: soft-LM iterations run (fewer once converged, `tolerance`); open3d: the cap given
 
 
 def point_validity(points: torch.Tensor, weights: torch.Tensor | None) -> torch.Tensor:

@@ -15,6 +15,7 @@ stages:
       - src/diffslam/data
       - src/diffslam/config
       - src/diffslam/cpu_pin.py
+      - src/diffslam/filelock.py
     params:
       - data
       - range_images.preprocess.crop
@@ -445,7 +446,7 @@ stages:
     outs:  # grid, metric per gamma, choice and rule: read by the training stages, not a DVC metric
       - metrics/gamma/dslr.json:
           cache: false
-  train_dslr:  # both variants of a dataset's seed at once, sharing the cores (runtime.jobs)
+  train_dslr:  # both variants of a dataset's seed at once, and the paper's translator (baseline), sharing the cores
     matrix:
       dataset: ${dslr.datasets}
       seed: ${dslr.seeds}
@@ -459,6 +460,10 @@ stages:
       --pretrained models/dslr/${item.dataset}/pretrain/seed${item.seed}
       --out models/dslr/${item.dataset}/slam/seed${item.seed}
       --curves metrics/curves/dslr/${item.dataset}/slam/seed${item.seed}.csv --gamma metrics/gamma/dslr.json"
+      "train dslr --dataset ${item.dataset} --variant baseline --paper-arch --seed ${item.seed}
+      --pretrained models/dslr/${item.dataset}/pretrain/seed${item.seed}
+      --out models/dslr/${item.dataset}/paper/seed${item.seed}
+      --curves metrics/curves/dslr/${item.dataset}/paper/seed${item.seed}.csv --gamma metrics/gamma/dslr.json"
     deps:
       - src/diffslam/cpu_pin.py
       - metrics/gamma/dslr.json
@@ -492,9 +497,12 @@ stages:
     outs:
       - models/dslr/${item.dataset}/baseline/seed${item.seed}
       - models/dslr/${item.dataset}/slam/seed${item.seed}
+      - models/dslr/${item.dataset}/paper/seed${item.seed}
       - metrics/curves/dslr/${item.dataset}/baseline/seed${item.seed}.csv:
           cache: false
       - metrics/curves/dslr/${item.dataset}/slam/seed${item.seed}.csv:
+          cache: false
+      - metrics/curves/dslr/${item.dataset}/paper/seed${item.seed}.csv:
           cache: false
   references_dslr:  # Tables 2 and A1's reference predictors (no trained model)
     cmd: diffslam evaluate dslr-references --out metrics/references/dslr.csv

@@ -64,6 +64,9 @@ def dslr_runs(tmp_path_factory):
     for variant in ("baseline", "slam"):
         train_adversarial(params, "carla64", variant, 0, runs / "pretrain/seed0", run_dir(runs, variant, 0),
                           curves_file(curves, variant, 0))
+    # the paper's translator's row (dslr_paper): the baseline trained into the `paper` folder
+    train_adversarial(params, "carla64", "baseline", 0, runs / "pretrain/seed0", run_dir(runs, "paper", 0),
+                      curves_file(curves, "paper", 0))
     return root, params
 
 
@@ -96,14 +99,20 @@ def test_chamfer_and_navigation_tables(dslr_runs):
     tables = write_dslr_chamfer_tables(evaluate_dslr_chamfer(params, root / "models/dslr"), root / "tables",
                                        root / "records")
     t2, a1 = tables["table2"], tables["tableA1"]
-    assert set(t2["run"]) == {"avg_9_14"} and t2["paper"].notna().all()
-    assert set(a1["run"]) == {"09", "10"} and (a1["mean"] > 0).all()
-    for variant in ("baseline", "slam"):
-        runs = a1.loc[a1["variant"] == variant, "mean"]
-        assert t2.loc[t2["variant"] == variant, "mean"].item() == pytest.approx(runs.mean())
+    assert set(t2["variant"]) == {"baseline", "slam", "dslr_paper"}
+    assert set(t2["metric"]) == set(a1["metric"]) == {"chamfer", "chamfer_dynamic", "chamfer_static"}
+    compared = (t2["metric"] == "chamfer") & t2["variant"].isin(["baseline", "slam"])
+    assert set(t2["run"]) == {"avg_9_14"} and t2.loc[compared, "paper"].notna().all()
+    assert set(a1["run"]) == {"09", "10"} and (a1.loc[a1["metric"] == "chamfer", "mean"] > 0).all()
+    for variant in ("baseline", "slam", "dslr_paper"):
+        for metric in ("chamfer", "chamfer_dynamic", "chamfer_static"):
+            runs = a1.loc[(a1["variant"] == variant) & (a1["metric"] == metric), "mean"]
+            cell = (t2["variant"] == variant) & (t2["metric"] == metric)
+            assert t2.loc[cell, "mean"].item() == pytest.approx(runs.mean())
     records, reports = navigate_dslr(params, root / "models/dslr", root / "traj")
     t3 = write_navigation_table(records, root / "tables", root / "records")
-    assert set(t3["variant"]) == {"baseline", "slam", "dynamic_input", "true_static"}
+    assert set(t3["variant"]) == {"baseline", "slam", "dynamic_input", "true_static", "oracle_fill",
+                                  "oracle_delete", "dufomap", "visibility"}
     assert set(t3["metric"]) == {"ate", "rpe_trans", "rpe_rot"} and np.isfinite(t3["mean"]).all()
     assert t3.loc[t3["variant"] == "slam", "paper"].notna().all()
     folder = root / "traj/carla64/0"
@@ -140,7 +149,8 @@ def test_inpainting_stage_3_trains_only_the_translator_and_keeps_static_pixels(d
     kept = ((logits <= 0) & (validity > 0)).expand_as(dynamic)
     assert torch.equal(out[kept], dynamic[kept])
     assert (out[(validity <= 0).expand_as(out)] == 0).all()
-    (tmp_path / "models/dslr/carla64/slam").symlink_to(run.parent)  # evaluation reads both variants
+    for folder in ("slam", "paper"):  # evaluation reads both variants and the paper's translator
+        (tmp_path / "models/dslr/carla64" / folder).symlink_to(run.parent)
     records = evaluate_dslr_chamfer(params.model_copy(update={"dslr": params.dslr.model_copy(
         update={"seeds": [0]})}), tmp_path / "models/dslr")
     assert np.isfinite(records["value"]).all() and (records["value"] > 0).all()

@@ -36,6 +36,9 @@ from diffslam.train import resolve_device
 log = logging.getLogger(__name__)
 TABLE2_RUN = {"carla64": "avg_9_14"}
 CHAMFER_METRICS = ("chamfer", "chamfer_dynamic", "chamfer_static")
+PAPER_VARIANT = "dslr_paper"
+"""The row of the paper's translator (`dslr.model.arch: paper`, baseline only), trained from the same stages
+1-2 into `<models>/<dataset>/paper/seed<k>`: the floor of the paper's architecture beside the default's."""
 
 
 @torch.no_grad()
@@ -47,7 +50,8 @@ def translate(model, dynamic: torch.Tensor, batch_size: int = 32) -> torch.Tenso
 
 def evaluate_dslr_chamfer(params: Params, models_root: str | Path) -> pd.DataFrame:
     """Per-seed records of Tables A1 (per test run) and 2 for every dataset, variant and seed, from the runs
-    `<models_root>/<dataset>/<variant>/seed<k>/` (`models_root`: DSLR's models folder, e.g. models/dslr)."""
+    `<models_root>/<dataset>/<variant>/seed<k>/` (`models_root`: DSLR's models folder, e.g. models/dslr), and
+    of the paper's translator (`dslr_paper`) from `<models_root>/<dataset>/paper/seed<k>/`."""
     pre = params.range_images.preprocess
     dslr = params.dslr
     device = resolve_device(params.runtime)
@@ -57,9 +61,9 @@ def evaluate_dslr_chamfer(params: Params, models_root: str | Path) -> pd.DataFra
         _, test = dslr_splits(bench, dataset)
         sequences = load_sequences(bench, test, dslr.max_eval_frames)
         regions = dynamic_regions(sequences, pre.crop[dataset], dslr.max_eval_frames)
-        for variant in VARIANTS:
+        for variant, folder in (*((v, v) for v in VARIANTS), (PAPER_VARIANT, "paper")):
             for seed in dslr.seeds:
-                model, meta = load_translator(run_dir(Path(models_root) / dataset, variant, seed), device)
+                model, meta = load_translator(run_dir(Path(models_root) / dataset, folder, seed), device)
                 data = build_range_sequences(sequences, bench.projection, pre.crop[dataset],
                                              pre, meta["scale_m"], dslr.max_eval_frames)
                 rows += chamfer_rows(data, regions, test, dataset, partial(_translate_run, model), variant, seed)

@@ -1,18 +1,22 @@
 """Benchmark of the differentiable ICP against Open3D's point-to-plane ICP, measured in the same run.
 
 On the real KITTI pairs (scan i+1 registered to scan i) voxel-downsampled to about 10,000 points:
-1. time per pair: Open3D (normals + 10 iterations), ours forward, forward+backward (unroll, implicit);
-   targets: forward <= 1.0x Open3D, forward+backward <= 2x Open3D;
+1. time per pair, every method in turns: Open3D (normals + 10 iterations); the 'open3d' backend's forward,
+   forward+backward to weights and source points, and with target points (targets: <= 1.1, 1.5, 2 x Open3D);
+   the 'torch' backend's forward, forward+backward (implicit, unroll);
 2. autograd memory of unroll and implicit at 10 and 40 iterations (CUDA: peak allocated memory; CPU: bytes
    the graph saves for backward); target: implicit flat in the number of iterations;
-3. the step gates `paper` and `accept`: distance to Open3D's converged solution after 3, 5, 10 iterations;
+3. the 'open3d' backend and the soft LM's step gates `paper` and `accept`: distance to Open3D's converged
+   solution after 3, 5, 10 iterations;
 4. the training case: one SLAM batch of the profile's (`--params`) own windows (GndNet's strided kitti scans
    with soft non-ground weights; AE/DSLR's carla64 crops), on simulated scans: `slam_loss` against a cached
    reference as training runs it, forward and forward+backward time (and the ratio to the pre-issue-13 choice:
    the profile's association with difference normals, unroll) and autograd memory, per association and
-   normals, unroll / implicit and 1, 2, 4 x `--iterations` (memory only for 2 and 4 x).
+   normals, unroll / implicit and 1, 2, 4 x `--iterations` (memory only for 2 and 4 x), and the 'open3d'
+   backend (nearest association).
 
-Usage: .venv/bin/python benchmarks/bench_icp.py [--data DIR] [--voxel 0.5] [--repeats 3] [--device cpu|cuda]
+Usage: .venv/bin/python benchmarks/bench_icp.py [--data DIR] [--voxel 0.5] [--repeats 15] [--threads 1]
+       [--device cpu|cuda]
        [--params params.yaml] [--windows-only]
 """
 
@@ -20,6 +24,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import statistics
 import time
 from pathlib import Path
@@ -64,16 +69,24 @@ def open3d_icp(src: np.ndarray, tgt: np.ndarray, iterations: int, max_distance: 
 def timed(fn, repeats: int) -> tuple[float, float]:
     """Median (wall, process CPU) time of fn() in milliseconds, after one warm-up call. CPU time is the
     robust figure on a shared machine, where other processes stretch wall time."""
-    fn()
-    wall, cpu = [], []
-    for _ in range(repeats):
-        start, start_cpu = time.perf_counter(), time.process_time()
-        fn()
-        if torch.cuda.is_available():
-            torch.cuda.synchronize()
-        wall.append((time.perf_counter() - start) * 1e3)
-        cpu.append((time.process_time() - start_cpu) * 1e3)
-    return statistics.median(wall), statistics.median(cpu)
+    return interleaved({"fn": fn}, repeats)["fn"]
+
+
+def interleaved(fns: dict, repeats: int) -> dict[str, tuple[float, float]]:
+    """Median (wall, process CPU) milliseconds of each of `fns`, timed in turns (one call of each per round,
+    `repeats` rounds, after a warm-up round), so that a change of the machine's load hits all alike."""
+    wall: dict[str, list[float]] = {name: [] for name in fns}
+    cpu: dict[str, list[float]] = {name: [] for name in fns}
+    for round_ in range(repeats + 1):
+        for name, fn in fns.items():
+            start, start_cpu = time.perf_counter(), time.process_time()
+            fn()
+            if torch.cuda.is_available():
+                torch.cuda.synchronize()
+            if round_:
+                wall[name].append((time.perf_counter() - start) * 1e3)
+                cpu[name].append((time.process_time() - start_cpu) * 1e3)
+    return {name: (statistics.median(wall[name]), statistics.median(cpu[name])) for name in fns}
 
 
 def graph_bytes(fn, device: torch.device) -> int:
@@ -99,21 +112,36 @@ def graph_bytes(fn, device: torch.device) -> int:
     return sum(seen.values())
 
 
+TARGETS = {"open3d": "", "open3d backend: forward": "<= 1.1",
+           "open3d backend: fwd+bwd, weights + source points": "<= 1.5",
+           "open3d backend: fwd+bwd, + target points": "<= 2",
+           "torch backend: forward": "", "torch backend: fwd+bwd implicit": "", "torch backend: fwd+bwd unroll": ""}
+
+
 def time_pair(src: np.ndarray, tgt: np.ndarray, s: torch.Tensor, t: torch.Tensor, base: IcpParams, repeats: int,
               device: torch.device) -> dict[str, tuple[float, float]]:
-    """Milliseconds per pair of Open3D and of our forward and forward+backward passes."""
-    out = {"open3d": timed(lambda: open3d_icp(src, tgt, base.iterations, base.max_distance), repeats)}
-    with torch.no_grad():
-        out["ours forward"] = timed(lambda: icp(s, t, config=base), repeats)
-    for mode in ("unroll", "implicit"):
-        params = base.model_copy(update={"backward": mode})
+    """Milliseconds per pair of Open3D and of both backends' forward and forward+backward passes, in turns."""
+    lib, soft = base.model_copy(update={"backend": "open3d"}), base.model_copy(update={"backend": "torch"})
 
-        def fwd_bwd(params=params):
-            w = torch.ones(s.shape[:-1], device=device, requires_grad=True)
-            icp(s, t, w, config=params).transform.sum().backward()
+    def forward(params):
+        with torch.no_grad():
+            icp(s, t, config=params)
 
-        out[f"ours fwd+bwd {mode}"] = timed(fwd_bwd, repeats)
-    return out
+    def fwd_bwd(params, target_grad=False):
+        w = torch.ones(s.shape[:-1], device=device, requires_grad=True)
+        src = s.clone().requires_grad_(True)
+        tgt = t.clone().requires_grad_(target_grad)
+        icp(src, tgt, w, config=params).transform.sum().backward()
+
+    return interleaved({
+        "open3d": lambda: open3d_icp(src, tgt, base.iterations, base.max_distance),
+        "open3d backend: forward": lambda: forward(lib),
+        "open3d backend: fwd+bwd, weights + source points": lambda: fwd_bwd(lib),
+        "open3d backend: fwd+bwd, + target points": lambda: fwd_bwd(lib, True),
+        "torch backend: forward": lambda: forward(soft),
+        "torch backend: fwd+bwd implicit": lambda: fwd_bwd(soft),
+        "torch backend: fwd+bwd unroll": lambda: fwd_bwd(soft.model_copy(update={"backward": "unroll"})),
+    }, repeats)
 
 
 def pose_error(T: np.ndarray, ref: np.ndarray) -> tuple[float, float]:
@@ -172,15 +200,17 @@ def slam_window_figures(params_path: Path, iterations: int, repeats: int, device
         default = f"window {icp_params.window}" if icp_params.window > 1 else icp_params.association
         variants = [(f"before: {before}, difference normals",
                      {"association": before, "organised_normals": "differences", "window": 1,
-                      "pairs": "sequential"}),
-                    (f"default: {default}, {icp_params.pairs} pairs", {}),
+                      "pairs": "sequential", "backend": "torch"}),
+                    (f"default: {default}, {icp_params.pairs} pairs", {"backend": "torch"}),
                     ("projective, PCA normals", {"association": "projective", "window": 1,
-                                                 "organised_normals": "window"}),
+                                                 "organised_normals": "window", "backend": "torch"}),
                     ("window 3, PCA normals", {"association": "projective", "window": 3,
-                                               "organised_normals": "window"})]
+                                               "organised_normals": "window", "backend": "torch"}),
+                    ("open3d backend: nearest, PCA normals", {"association": "nearest", "backend": "open3d",
+                                                              "organised_normals": "window"})]
         today = None  # forward+backward ms of the first variant (before issue 13), unroll
         for name, update in variants:
-            for backward in ("unroll", "implicit"):
+            for backward in ("unroll", "implicit") if update["backend"] == "torch" else ("implicit",):
                 for its in sorted({iterations, 2 * iterations, 4 * iterations}):
                     config = SlamParams(icp=icp_params.model_copy(update={**update, "backward": backward,
                                                                           "iterations": its}))
@@ -210,13 +240,16 @@ def main() -> None:
     parser.add_argument("--data", type=Path, default=DEFAULT_DATA)
     parser.add_argument("--voxel", type=float, default=0.5)
     parser.add_argument("--iterations", type=int, default=10)
-    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--repeats", type=int, default=15)
+    parser.add_argument("--threads", type=int, default=1, help="torch threads (Open3D keeps its own)")
     parser.add_argument("--device", default="cuda" if torch.cuda.is_available() else "cpu")
     parser.add_argument("--params", type=Path, default=DEFAULT_PARAMS, help="the profile of the SLAM windows")
     parser.add_argument("--windows-only", action="store_true", help="only the profile's SLAM windows (4.)")
     args = parser.parse_args()
     device = torch.device(args.device)
+    torch.set_num_threads(args.threads)
     torch.manual_seed(0)
+    load = f"{os.getloadavg()[0]:.2f}"
     if args.windows_only:
         slam_window_figures(args.params, args.iterations, args.repeats, device)
         return
@@ -225,7 +258,7 @@ def main() -> None:
     pairs = [(scans[i + 1], scans[i]) for i in range(len(scans) - 1)]
     print(f"{len(pairs)} KITTI pairs, voxel {args.voxel} m: {np.mean([len(s) for s, _ in pairs]):.0f} points a scan; "
           f"{args.iterations} iterations; device {device}; torch threads {torch.get_num_threads()}")
-    base = IcpParams(iterations=args.iterations)
+    base = IcpParams(iterations=args.iterations)  # the default backend, Open3D's
 
     def tensors(src, tgt):
         return (torch.from_numpy(src).float().to(device)[None], torch.from_numpy(tgt).float().to(device)[None])
@@ -236,31 +269,36 @@ def main() -> None:
         for name, ms in time_pair(src, tgt, *tensors(src, tgt), base, args.repeats, device).items():
             rows.setdefault(name, []).append(ms)
     o3d_wall, o3d_cpu = np.mean(rows["open3d"], axis=0)
-    print("\n| method | wall ms per pair | x Open3D (wall) | CPU ms per pair | x Open3D (CPU) | target |")
-    print("|---|---|---|---|---|---|")
-    targets = {"open3d": "", "ours forward": "<= 1", "ours fwd+bwd unroll": "<= 2", "ours fwd+bwd implicit": "<= 2"}
+    print(f"\nmedian of {args.repeats} interleaved rounds per pair, mean over pairs; load before: {load}, "
+          f"after: {os.getloadavg()[0]:.2f}")
+    print("| method | wall ms per pair | x Open3D (wall) | per-pair x Open3D (wall, min-max) | CPU ms per pair | "
+          "x Open3D (CPU) | target |")
+    print("|---|---|---|---|---|---|---|")
     for name, values in rows.items():
         wall, cpu = np.mean(values, axis=0)
-        print(f"| {name} | {wall:.1f} | {wall / o3d_wall:.2f} | {cpu:.1f} | {cpu / o3d_cpu:.2f} | {targets[name]} |")
+        each = [v[0] / o[0] for v, o in zip(values, rows["open3d"], strict=True)]
+        print(f"| {name} | {wall:.1f} | {wall / o3d_wall:.2f} | {min(each):.2f}-{max(each):.2f} | {cpu:.1f} | "
+              f"{cpu / o3d_cpu:.2f} | {TARGETS[name]} |")
 
     # 2. autograd memory
     s, t = tensors(*pairs[0])
-    print("\n| backward | iterations | graph memory MiB |")
-    print("|---|---|---|")
-    for mode in ("unroll", "implicit"):
+    print("\n| backend | backward | iterations | graph memory MiB |")
+    print("|---|---|---|---|")
+    for backend, mode in (("torch", "unroll"), ("torch", "implicit"), ("open3d", "implicit")):
         for iterations in (10, 40):
-            params = base.model_copy(update={"backward": mode, "iterations": iterations})
+            params = base.model_copy(update={"backend": backend, "backward": mode, "iterations": iterations})
             w = torch.ones(s.shape[:-1], device=device, requires_grad=True)
             mib = graph_bytes(lambda params=params, w=w: icp(s, t, w, config=params).transform, device) / 2**20
-            print(f"| {mode} | {iterations} | {mib:.1f} |")
+            print(f"| {backend} | {mode} | {iterations} | {mib:.1f} |")
 
     # 3. step gates: distance to Open3D's converged solution
     converged = [open3d_icp(src, tgt, 100, base.max_distance) for src, tgt in pairs]
-    print("\n| gate | step_sharpness | iterations | trans error cm | rot error deg | final residual cm^2 |")
+    print("\n| backend: gate | step_sharpness | iterations | trans error cm | rot error deg | final residual cm^2 |")
     print("|---|---|---|---|---|---|")
-    for gate, sharpness in (("paper", 1.0), ("accept", 1.0), ("accept", 100.0), ("accept", 1e4)):
+    for gate, sharpness in (("open3d", 1.0), ("paper", 1.0), ("accept", 1.0), ("accept", 100.0), ("accept", 1e4)):
         for iterations in (3, 5, 10):
-            params = base.model_copy(update={"gate": gate, "step_sharpness": sharpness, "iterations": iterations})
+            backend = {"backend": "open3d"} if gate == "open3d" else {"backend": "torch", "gate": gate}
+            params = base.model_copy(update={**backend, "step_sharpness": sharpness, "iterations": iterations})
             errs, resid = [], []
             for (src, tgt), ref in zip(pairs, converged, strict=True):
                 with torch.no_grad():
@@ -268,7 +306,8 @@ def main() -> None:
                 errs.append(pose_error(result.transform[0].double().cpu().numpy(), ref))
                 resid.append(float(result.error[0]) * 1e4)
             dt, dr = np.mean(errs, axis=0)
-            print(f"| {gate} | {sharpness:g} | {iterations} | {dt * 100:.2f} | {dr:.3f} | {np.mean(resid):.2f} |")
+            label = gate if gate == "open3d" else f"torch: {gate}"
+            print(f"| {label} | {sharpness:g} | {iterations} | {dt * 100:.2f} | {dr:.3f} | {np.mean(resid):.2f} |")
 
     # 4. the training case: the default profile's SLAM windows
     slam_window_figures(args.params, args.iterations, args.repeats, device)

@@ -1,13 +1,17 @@
 """Time of a baseline epoch and of a SLAM epoch of a model's training, measured in one run, and their ratio.
 
     python benchmarks/bench_train.py gndnet [--params params.yaml] [--epochs-each 3] [--cache DIR] [--init RUN]
+        [--set KEY=VALUE ...]
 
 Each model registers a builder `params, device -> (task, TrainingParams)` in `BUILDERS`; the benchmark
 builds the task's reference trajectories (odometry on the targets) as the SLAM training stage does before
 its first epoch, written to / read from `DIR/<model>_references.npz` (default: a temporary folder, so built
 afresh), and prints the seconds that took; then it trains the same task for `--epochs-each` baseline
 epochs, then as many SLAM epochs (L_model + gamma * L_slam, the first SLAM epoch included), and prints the
-mean seconds of each and the ratio SLAM / baseline (target: at most 2, with the stage-built cache free).
+mean seconds of each and the ratio SLAM / baseline (targets, with the stage-built cache free: at most 1.5 for
+AE_lidar and DSLR, 2.5 for GndNet). `--set gndnet.slam.association=nearest` (any dotted params key, YAML
+value) times a variant in the same way, e.g. a SLAM branch on the 'open3d' ICP backend (nearest-neighbour
+association) instead of its projective search.
 `--init RUN` starts from a trained run's final weights (e.g. models/ae/carla64/baseline/seed0) instead of
 fresh ones, so that the SLAM epochs register outputs like those of the training's own SLAM epochs, which
 come after the warm-up: an untrained model's outputs are unlike them (DSLR's frozen, untrained decoder gives
@@ -17,6 +21,7 @@ scans with almost no ICP correspondences, so its fresh-weight SLAM epoch times a
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import sys
 import tempfile
@@ -25,10 +30,12 @@ from collections.abc import Callable
 from pathlib import Path
 
 import torch
+import yaml
 
 from diffslam.config import DEFAULT_PARAMS, Params, load_params
 from diffslam.config.training import TrainingParams
-from diffslam.errors import DataError
+from diffslam.errors import DataError, DiffslamError
+from diffslam.experiments.ablations.runner import with_overrides
 from diffslam.train import TrainTask, build_optimiser, load_model_state, resolve_device, seed_everything, train_epoch
 
 
@@ -53,6 +60,15 @@ def _dslr(params: Params, device: torch.device) -> tuple[TrainTask, TrainingPara
 
 BUILDERS: dict[str, Callable[[Params, torch.device], tuple[TrainTask, TrainingParams]]] = {
     "gndnet": _gndnet, "ae": _ae, "dslr": _dslr}
+TARGETS = {"gndnet": 2.5, "ae": 1.5, "dslr": 1.5}  # SLAM epoch / baseline epoch at most
+
+
+def _override(item: str) -> tuple[str, object]:
+    """'KEY=VALUE' -> (KEY, the YAML value); a `DataError` naming the item when there is no '='."""
+    key, sep, value = item.partition("=")
+    if not sep or not key:
+        raise DataError(f"--set {item!r}: expected KEY=VALUE")
+    return key, yaml.safe_load(value)
 
 
 def load_weights(task: TrainTask, model: str, run: Path, device: torch.device) -> None:
@@ -92,10 +108,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--cache", type=Path, default=None, help="folder of the reference cache (default: temporary)")
     parser.add_argument("--gamma", type=float, default=1.0,
                         help="the SLAM epochs' weight where the params say `gamma: auto` (it does not change the cost)")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                        help="override a dotted params key (YAML value), e.g. gndnet.slam.association=nearest")
     parser.add_argument("--init", type=Path, default=None,
                         help="a trained run folder to start from (its model.pt; DSLR: its dslr.pt)")
     args = parser.parse_args(argv)
     params = load_params(args.params)
+    if args.set:
+        params = with_overrides(params, dict(_override(item) for item in args.set))
     device = resolve_device(params.runtime)
     seed_everything(0)
     task, training = BUILDERS[args.model](params, device)
@@ -115,12 +135,13 @@ def main(argv: list[str] | None = None) -> int:
     each = {k: " ".join(f"{t:.2f}" for t in v) for k, v in times.items()}
     print(f"baseline epoch   {base:8.2f} s   (each: {each['baseline']})")
     print(f"SLAM epoch       {slam:8.2f} s   (each: {each['slam']})")
-    print(f"ratio SLAM/base  {slam / base:8.2f}   (target <= 2)")
+    print(f"ratio SLAM/base  {slam / base:8.2f}   (target <= {TARGETS[args.model]}; overrides: "
+          f"{', '.join(args.set) or 'none'}; load average {os.getloadavg()[0]:.2f})")
     return 0
 
 
 if __name__ == "__main__":
     try:
         sys.exit(main())
-    except DataError as err:
+    except DiffslamError as err:
         sys.exit(f"bench_train: {err}")

@@ -1,5 +1,5 @@
 """benchmarks/bench_icp.py's SLAM-window figures run end to end (they once passed a SlamParams where odometry
-takes IcpParams): every task, association and backward prints a row."""
+takes IcpParams): every task, association, backend and backward prints a row."""
 
 from __future__ import annotations
 
@@ -26,5 +26,5 @@ def test_slam_window_figures_print_a_row_per_task_variant_and_backward(capsys):
     _bench().slam_window_figures(Path(DEFAULT_PARAMS), iterations=1, repeats=1, device=torch.device("cpu"))
     rows = [line for line in capsys.readouterr().out.splitlines()
             if line.startswith(("| gndnet", "| ae / dslr")) and "| 1 |" in line]
-    assert len(rows) == 2 * 4 * 2  # tasks x variants x backward modes, at the timed iteration count
+    assert len(rows) == 2 * (4 * 2 + 1)  # tasks x (torch variants x backward modes + the open3d backend)
     assert all(float(row.split("|")[6]) > 0 for row in rows)  # a forward time was measured

@@ -731,7 +731,7 @@ stages:
     outs:
       - reports/figures/ae_range_images.npz:
           cache: false
-  # --- issue 13: the SLAM branch's odometry on each baseline's outputs (shown in the Table 1, 2 and 4 reports) ---
+  # --- the SLAM-branch accuracy check: the branch's odometry on each baseline's outputs (shown in the Table 1, 2 and 4 reports) ---
   slam_branch:
     cmd: >-
       diffslam evaluate slam-branch --gndnet-run models/gndnet/baseline/seed${gndnet.seeds[0]}

@@ -191,7 +191,7 @@ gndnet:
     association: projective   # replaces slam.icp.association for GndNet's branch (on its strided range images)
     pixel_window: 3           # replaces slam.icp.window: a 3 x 3 pixel search (validation: as accurate as the KD-tree, faster)
   training:                   # the paper: 150 epochs, warm-up 15, k 5; GndNet: SGD 0.01, StepLR(15, 0.8)
-    epochs: 25                # issue 11: 8 epochs (280 steps) left GndNet worse than a constant elevation
+    epochs: 25                # 8 epochs (280 steps) left GndNet worse than a constant elevation
     warmup_epochs: 12         # 3 SLAM epochs (16, 20, 24), then one model-only epoch (no run ends on a SLAM epoch)
     slam_every: 4
     gamma: auto               # chosen on the validation block (metrics/gamma/gndnet.json); a number overrides
@@ -253,7 +253,7 @@ dslr:
     dufomap: {resolution_m: 0.1, inflate_hits_m: 0.2, inflate_unknown: 1}   # DUFOMap's KITTI settings
     visibility: {neighbours: 3, margin_m: 0.5, margin_rel: 0.02, min_votes: 1}  # seen through by a neighbour frame
   discriminator: {hidden: 64, layers: 2}
-  autoencoder:                # stage 1 (no SLAM loss, so no SLAM schedule): 3,072 Adam steps on carla64 (issue 11: 128 left a blur)
+  autoencoder:                # stage 1 (no SLAM loss, so no SLAM schedule): 3,072 Adam steps on carla64 (128 left a blur)
     epochs: 48                # 16 and 32 epochs: the L1 still fell 1.6 and 0.7 % an epoch at the end (curves/dslr/*/pretrain)
     batch_size: 8
     optimiser: {name: adam, lr: 0.002, momentum: 0.0, weight_decay: 0.0, lr_step_epochs: 16, lr_decay: 0.4,

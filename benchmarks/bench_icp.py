@@ -10,7 +10,7 @@ On the real KITTI pairs (scan i+1 registered to scan i) voxel-downsampled to abo
    solution after 3, 5, 10 iterations;
 4. the training case: one SLAM batch of the profile's (`--params`) own windows (GndNet's strided kitti scans
    with soft non-ground weights; AE/DSLR's carla64 crops), on simulated scans: `slam_loss` against a cached
-   reference as training runs it, forward and forward+backward time (and the ratio to the pre-issue-13 choice:
+   reference as training runs it, forward and forward+backward time (and the ratio to the first choice:
    the profile's association with difference normals, unroll) and autograd memory, per association and
    normals, unroll / implicit and 1, 2, 4 x `--iterations` (memory only for 2 and 4 x), and the 'open3d'
    backend (nearest association).
@@ -189,7 +189,7 @@ def profile_windows(params_path: Path) -> dict[str, tuple[torch.Tensor, torch.Te
 def slam_window_figures(params_path: Path, iterations: int, repeats: int, device: torch.device) -> None:
     """Time and autograd memory of one SLAM batch as training runs it (`slam_loss` against a cached
     reference, gradient to the predicted points and weights), per association, backward and iterations."""
-    print(f"\nSLAM batches of the profile {params_path} (simulated scans; before: issue 13's starting point, "
+    print(f"\nSLAM batches of the profile {params_path} (simulated scans; before: the SLAM branch's first choice, "
           "slam.icp's association with difference normals, sequential pairs)")
     before = load_params(params_path).slam.icp.association
     print("| task | points | association | backward | iterations | forward CPU ms | fwd+bwd CPU ms | "
@@ -208,7 +208,7 @@ def slam_window_figures(params_path: Path, iterations: int, repeats: int, device
                                                "organised_normals": "window", "backend": "torch"}),
                     ("open3d backend: nearest, PCA normals", {"association": "nearest", "backend": "open3d",
                                                               "organised_normals": "window"})]
-        today = None  # forward+backward ms of the first variant (before issue 13), unroll
+        today = None  # forward+backward ms of the first variant (the first choice), unroll
         for name, update in variants:
             for backward in ("unroll", "implicit") if update["backend"] == "torch" else ("implicit",):
                 for its in sorted({iterations, 2 * iterations, 4 * iterations}):

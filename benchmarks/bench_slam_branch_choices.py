@@ -10,7 +10,7 @@ CARLA-64's run 08), so that the choice is made off the test runs. The scans are 
 exactly as its SLAM branch sees them (`diffslam.experiments.slam_branch.outputs`, on `SEQ`); the odometry is
 the branch's (`check.branch_trajectory`: sequential, constant-velocity guess) with the model's resolved ICP
 parameters, then with each choice of `CHOICES` replacing some of them. For each choice and each side
-(outputs, targets) it prints the median step-length error (issue 13's target: <= 20 %), heading error
+(outputs, targets) it prints the median step-length error (the accuracy target: <= 20 %), heading error
 (<= 0.5 deg) and full translation error against the true relative poses, and the odometry's seconds.
 """
 

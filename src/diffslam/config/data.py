@@ -169,7 +169,7 @@ class DataParams(Section):
     roadside: RoadsideParams = RoadsideParams()
     scene: SceneParams = SceneParams()
     ego: EgoParams = EgoParams()
-    carla64: SetParams = SetParams(  # training: 16 blocks of 20 frames (issue 11: more scenes, same frames)
+    carla64: SetParams = SetParams(  # training: 16 blocks of 20 frames (more scenes, same frames)
         splits={"train": _names(0, 7) + _names(15, 22), "val": ["08"], "test": _names(9, 14),
                 "slam": ["0", "1", "2", "3"]},
         frames={"train": 20, "val": 40, "test": 40, "slam": 300},

@@ -1,4 +1,4 @@
-"""Reference predictors that every table's trained model must beat (issue 11, section 1).
+"""Reference predictors that every table's trained model must beat, so that a verdict on the SLAM loss is informative.
 
 Each is a pure function of the data a model would see, evaluated with the model's own protocol:
 
@@ -45,7 +45,7 @@ def constant_elevation(train_elevation: np.ndarray | list[np.ndarray], shape: tu
 def _open3d_single_thread() -> Iterator[None]:
     """Open3D on one thread inside the block, its thread limit restored after. Its parallel RANSAC hands the
     seeded sampler's draws to the threads in whatever order they ask, so a seeded `segment_plane` still varies
-    from run to run on some scans (Open3D issue 7270; measured here: the RANSAC plane's Table 1 precision
+    from run to run on some scans (github.com/isl-org/Open3D/issues/7270; measured: the RANSAC plane's Table 1 precision
     0.96397 and 0.96402 in two runs of the same data); on one thread the draws come in order."""
     previous = o3d.utility.get_max_threads()
     o3d.utility.set_max_threads(1)

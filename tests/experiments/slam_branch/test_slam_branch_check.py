@@ -1,4 +1,4 @@
-"""Issue 13's check on tiny synthetic sequences: the step errors, the SLAM branch's odometry on outputs equal to
+"""The accuracy check on tiny synthetic sequences: the step errors, the SLAM branch's odometry on outputs equal to
 the targets and on outputs that stand still, the JSON-ready result (strict JSON, no NaN)."""
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """Tables 4 and A2's reference rows: `mean_scan` and `pooled_code` under AE_lidar's Chamfer protocol.
 
-The autoencoder is only informative if it beats a reconstruction that needs no learning (issue 11): the mean
+The autoencoder is only informative if it beats a reconstruction that needs no learning: the mean
 training image for every frame, and each image average-pooled to as many values as the model's latent code
 (`range_images.model.latent`) and upsampled back - a trivial code of the autoencoder's own size
 (`diffslam.metrics.references`). Both are evaluated by `chamfer_rows` on the same frames, in the same
@@ -17,7 +17,7 @@ from diffslam.data.benchmark import open_set
 from diffslam.experiments.ae.pipeline import chamfer_rows, evaluation_runs, load_training_data, scans_of
 from diffslam.experiments.range_images.data import build_range_sequences, load_sequences
 from diffslam.metrics.references import mean_scan, pooled_code
-from diffslam.reports.tables import RECORD_COLUMNS
+from diffslam.results.records import RECORD_COLUMNS
 
 REFERENCES = ("mean_scan", "pooled_code")
 

@@ -1,6 +1,6 @@
 """Table 1's reference rows: `constant_elevation` and `ransac_plane` under GndNet's own protocol.
 
-A trained GndNet is only informative if it beats what needs no learning (issue 11): the training split's mean
+A trained GndNet is only informative if it beats what needs no learning: the training split's mean
 elevation in every cell, and the classical RANSAC ground plane of each scan
 (`diffslam.metrics.references`). Both are scored by `evaluate_frames` / `summarise` on every frame of the test
 split exactly as `evaluate_gndnet` scores a model, and come out as records (KEY + seed + value) with seed 0:
@@ -20,7 +20,7 @@ from diffslam.experiments.gndnet.evaluation import METRICS, evaluate_frames, sum
 from diffslam.experiments.gndnet.frames import model_grid
 from diffslam.experiments.gndnet.pipeline import TABLE_KEY, gndnet_splits, load_frames, open_gndnet_set
 from diffslam.metrics.references import constant_elevation, ransac_plane
-from diffslam.reports.tables import RECORD_COLUMNS
+from diffslam.results.records import RECORD_COLUMNS
 
 log = logging.getLogger(__name__)
 REFERENCES = ("constant_elevation", "ransac_plane")

@@ -1,4 +1,4 @@
-"""The SLAM branch on trained models' outputs (issue 13): does the differentiable odometry that a model's SLAM
+"""The SLAM branch on trained models' outputs: does the differentiable odometry that a model's SLAM
 loss runs recover the true per-step motion from the model's outputs (AE_lidar's reconstructions, DSLR's
 translations, GndNet's predicted non-ground points), as it does from their targets?
 

@@ -1,10 +1,10 @@
-"""Does the SLAM branch see the true motion on a model's outputs? Issue 13's check, per trained baseline.
+"""Does the SLAM branch see the true motion on a model's outputs? The SLAM-branch accuracy check, per trained baseline.
 
 The branch's odometry (`diffslam.slam.odometry` with the model's own ICP parameters: sequential, each scan
 registered to the previous one from the constant-velocity guess) runs over a `BranchRecord`'s output scans
 and over its target scans; each consecutive step is compared with the true relative sensor pose:
-  length error   = | |t_est| - |t_true| | / |t_true|   (a fraction; issue 13's target: median <= 0.20)
-  heading error  = |yaw_est - yaw_true|, degrees        (issue 13's target: median <= 0.5 deg)
+  length error   = | |t_est| - |t_true| | / |t_true|   (a fraction; the accuracy target: median <= 0.20)
+  heading error  = |yaw_est - yaw_true|, degrees        (the accuracy target: median <= 0.5 deg)
   translation error = |t_est - t_true| / |t_true|      (for reference)
 The result per model (`check_record`) holds the trajectories (truth, SLAM branch on the targets, on the
 outputs; (T, 3) positions in metres in the first scan's frame, all from the same start), the per-step errors
@@ -25,9 +25,9 @@ from diffslam.experiments.slam_branch.outputs import MODELS, BranchRecord, model
 from diffslam.slam import odometry, se3
 
 LENGTH_TARGET = 0.20
-"""Issue 13: the median step-length error (a fraction of the true step length) at most this."""
+"""The accuracy target: the median step-length error (a fraction of the true step length) at most this."""
 HEADING_TARGET_DEG = 0.5
-"""Issue 13: the median heading error at most this many degrees."""
+"""The accuracy target: the median heading error at most this many degrees."""
 ERRORS = ("length", "heading_deg", "translation")
 """The per-step errors of `step_errors`, in its column order."""
 
@@ -77,7 +77,7 @@ def _met(value: float | None, target: float) -> bool:
 
 
 def check_record(record: BranchRecord) -> dict:
-    """Issue 13's check of one model (see the module docstring); a JSON-ready dict."""
+    """The SLAM-branch accuracy check of one model (see the module docstring); a JSON-ready dict."""
     frames = len(record.poses)
     if frames < 2 or record.points.shape[0] != frames or record.target_points.shape[0] != frames:
         raise ParamsError(f"{record.model}: needs at least 2 scans with one pose each, got {record.points.shape[0]} "
@@ -110,7 +110,7 @@ def check_frames(frames: int) -> int:
 
 
 def slam_branch_check(params: Params, runs: dict[str, str | Path], frames: int) -> dict:
-    """Issue 13's check of every model of `runs` ({model: run folder}, models of `MODELS`) on the first
+    """The SLAM-branch accuracy check of every model of `runs` ({model: run folder}, models of `MODELS`) on the first
     `frames` scans of its first test sequence: {"targets": ..., "frames": ..., "models": {model: entry}}."""
     check_frames(frames)
     unknown = sorted(set(runs) - set(MODELS))

@@ -1,5 +1,5 @@
 """The SLAM-branch check's command-line entry, registered as the `slam_branch` experiment:
-`diffslam evaluate slam-branch` (issue 13: the branch's odometry on each baseline's outputs and targets)."""
+`diffslam evaluate slam-branch` (the accuracy check: the branch's odometry on each baseline's outputs and targets)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The SLAM branch on a model's outputs, for the table reports: the figure and the sentence of issue 13.
+"""The SLAM branch on a model's outputs, for the table reports: the figure and the sentence on the accuracy targets.
 
 Both read the JSON that `diffslam evaluate slam-branch` writes (`check.slam_branch_check`): per model the
 trajectories (truth, the SLAM branch's odometry on the targets and on the outputs, (T, 3) positions in metres
@@ -95,7 +95,7 @@ def plot_slam_branch(result: dict, model: str) -> plt.Figure:
 
 
 def slam_branch_sentence(result: dict, model: str) -> str:
-    """Issue 13's statement for `model`: the medians on its outputs against the targets (met or not met, from
+    """The accuracy-target statement for `model`: the medians on its outputs against the targets (met or not met, from
     the numbers), and on its targets for comparison."""
     entry, targets = _entry(result, model), result["targets"]
     med = entry["median"]

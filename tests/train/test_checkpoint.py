@@ -5,6 +5,8 @@ from __future__ import annotations
 import json
 import os
 import pickle
+import subprocess
+import sys
 import zipfile
 
 import pytest
@@ -101,3 +103,19 @@ def test_weights_of_another_model_version_are_a_data_error_naming_the_file(tmp_p
     with pytest.raises(DataError, match="tensor shapes differ"):
         checkpoint.load_weights(model, resized, "run/model.pt")
     checkpoint.load_weights(model, nn.Sequential(nn.Linear(3, 4), nn.ReLU(), nn.Linear(4, 2)).state_dict(), "x")
+
+
+def test_the_same_state_saved_by_two_processes_gives_the_same_bytes(tmp_path):
+    """The file does not carry the writer's temporary name (which holds its process id): a training
+    stage rerun gives a bit-identical model file."""
+    state = {"model": nn.Linear(3, 2).state_dict(), "meta": {"seed": 0}}
+    first = checkpoint.save(state, tmp_path / "a" / checkpoint.FINAL_MODEL)
+    script = ("import sys, torch; from diffslam.train import checkpoint; "
+              "checkpoint.save(torch.load(sys.argv[1], weights_only=True) | {'meta': {'seed': 0}}, sys.argv[2])")
+    raw = {k: v for k, v in state.items() if k != "meta"}
+    torch.save(raw, tmp_path / "raw.pt")
+    second = tmp_path / "b" / checkpoint.FINAL_MODEL
+    subprocess.run([sys.executable, "-c", script, str(tmp_path / "raw.pt"), str(second)], check=True)
+    assert first.read_bytes() == second.read_bytes()
+    with zipfile.ZipFile(first) as archive:
+        assert all(name.startswith("archive/") for name in archive.namelist())

@@ -12,6 +12,7 @@ JSON text inside the file, so it is plain data by construction and readable with
 
 from __future__ import annotations
 
+import io
 import json
 from pathlib import Path
 
@@ -28,11 +29,17 @@ _JSON_INDEX = "__json_keys__"
 
 
 def save(obj: dict, path: str | Path) -> Path:
-    """torch.save `obj` to `path` atomically, its `JSON_KEYS` entries as JSON text."""
+    """torch.save `obj` to `path` atomically, its `JSON_KEYS` entries as JSON text.
+
+    The archive is built in memory: torch names its zip records after the file it writes, and the atomic
+    write's temporary file carries the process id, so saving to it directly gave other bytes every run.
+    From memory the records are always named "archive", and the same state gives the same file."""
     payload = {k: json.dumps(v) if k in JSON_KEYS else v for k, v in obj.items()}
     payload[_JSON_INDEX] = [k for k in obj if k in JSON_KEYS]
+    buffer = io.BytesIO()
+    torch.save(payload, buffer)
     with atomic_path(path) as tmp:
-        torch.save(payload, tmp)
+        tmp.write_bytes(buffer.getvalue())
     return Path(path)
 
 

@@ -57,7 +57,7 @@ stages:
       - src/diffslam/config
       - src/diffslam/data
       - src/diffslam/metrics
-      - src/diffslam/reports
+      - src/diffslam/results
       - src/diffslam/slam
       - src/diffslam/train
     params:
@@ -97,7 +97,7 @@ stages:
       - src/diffslam/config
       - src/diffslam/data
       - src/diffslam/metrics
-      - src/diffslam/reports
+      - src/diffslam/results
       - src/diffslam/slam
       - src/diffslam/train
     params:  # every gndnet key but seeds, so that adding a seed trains only the new runs
@@ -139,7 +139,7 @@ stages:
       - src/diffslam/config
       - src/diffslam/data
       - src/diffslam/metrics
-      - src/diffslam/reports
+      - src/diffslam/results
       - src/diffslam/slam
       - src/diffslam/train
     params:  # the model's own gndnet and slam parameters travel in its run folder
@@ -162,7 +162,7 @@ stages:
       - src/diffslam/config
       - src/diffslam/data
       - src/diffslam/metrics
-      - src/diffslam/reports
+      - src/diffslam/results
       - src/diffslam/slam
       - src/diffslam/train
     params:
@@ -194,7 +194,7 @@ stages:
       - src/diffslam/config
       - src/diffslam/data
       - src/diffslam/metrics
-      - src/diffslam/reports
+      - src/diffslam/results
       - src/diffslam/slam
       - src/diffslam/train
     params:
@@ -223,7 +223,7 @@ stages:
       - src/diffslam/config
       - src/diffslam/data
       - src/diffslam/metrics
-      - src/diffslam/reports
+      - src/diffslam/results
       - src/diffslam/slam
       - src/diffslam/train
     params:
@@ -250,7 +250,7 @@ stages:
       - src/diffslam/config
       - src/diffslam/data
       - src/diffslam/metrics
-      - src/diffslam/reports
+      - src/diffslam/results
       - src/diffslam/slam
       - src/diffslam/train
     params:
@@ -287,7 +287,7 @@ stages:
       - src/diffslam/config
       - src/diffslam/data
       - src/diffslam/metrics
-      - src/diffslam/reports
+      - src/diffslam/results
       - src/diffslam/slam
       - src/diffslam/train
     params:
@@ -318,7 +318,7 @@ stages:
       - src/diffslam/config
       - src/diffslam/data
       - src/diffslam/metrics
-      - src/diffslam/reports
+      - src/diffslam/results
       - src/diffslam/slam
       - src/diffslam/train
     params:
@@ -348,7 +348,7 @@ stages:
       - src/diffslam/config
       - src/diffslam/data
       - src/diffslam/metrics
-      - src/diffslam/reports
+      - src/diffslam/results
       - src/diffslam/slam
       - src/diffslam/train
     params:
@@ -390,7 +390,7 @@ stages:
       - src/diffslam/config
       - src/diffslam/data
       - src/diffslam/metrics
-      - src/diffslam/reports
+      - src/diffslam/results
       - src/diffslam/slam
       - src/diffslam/train
     params:  # stages 1-2 have no SLAM loss: neither `slam` nor the SLAM branch
@@ -428,7 +428,7 @@ stages:
       - src/diffslam/config
       - src/diffslam/data
       - src/diffslam/metrics
-      - src/diffslam/reports
+      - src/diffslam/results
       - src/diffslam/slam
       - src/diffslam/train
     params:
@@ -480,7 +480,7 @@ stages:
       - src/diffslam/config
       - src/diffslam/data
       - src/diffslam/metrics
-      - src/diffslam/reports
+      - src/diffslam/results
       - src/diffslam/slam
       - src/diffslam/train
     params:  # the model sizes come with the pretrained run folder
@@ -520,7 +520,7 @@ stages:
       - src/diffslam/config
       - src/diffslam/data
       - src/diffslam/metrics
-      - src/diffslam/reports
+      - src/diffslam/results
       - src/diffslam/slam
       - src/diffslam/train
     params:
@@ -553,7 +553,7 @@ stages:
       - src/diffslam/config
       - src/diffslam/data
       - src/diffslam/metrics
-      - src/diffslam/reports
+      - src/diffslam/results
       - src/diffslam/slam
       - src/diffslam/train
     params:
@@ -592,7 +592,7 @@ stages:
       - src/diffslam/config
       - src/diffslam/data
       - src/diffslam/metrics
-      - src/diffslam/reports
+      - src/diffslam/results
       - src/diffslam/slam
       - src/diffslam/train
     params:
@@ -630,7 +630,7 @@ stages:
       - src/diffslam/config
       - src/diffslam/data
       - src/diffslam/metrics
-      - src/diffslam/reports
+      - src/diffslam/results
       - src/diffslam/slam
       - src/diffslam/train
     params:
@@ -661,7 +661,7 @@ stages:
       - src/diffslam/config
       - src/diffslam/data
       - src/diffslam/metrics
-      - src/diffslam/reports
+      - src/diffslam/results
       - src/diffslam/slam
       - src/diffslam/train
     params:
@@ -691,7 +691,7 @@ stages:
       - src/diffslam/config
       - src/diffslam/data
       - src/diffslam/metrics
-      - src/diffslam/reports
+      - src/diffslam/results
       - src/diffslam/slam
       - src/diffslam/train
     params:
@@ -720,7 +720,7 @@ stages:
       - src/diffslam/config
       - src/diffslam/data
       - src/diffslam/metrics
-      - src/diffslam/reports
+      - src/diffslam/results
       - src/diffslam/slam
       - src/diffslam/train
     params:
@@ -759,7 +759,7 @@ stages:
       - src/diffslam/config
       - src/diffslam/data
       - src/diffslam/metrics
-      - src/diffslam/reports
+      - src/diffslam/results
       - src/diffslam/slam
       - src/diffslam/train
     params:  # AE_lidar's and DSLR's branch ICP: slam, range_images.slam; GndNet's travels in its run folder
@@ -781,6 +781,7 @@ stages:
     deps:
       - src/diffslam/cpu_pin.py
       - src/diffslam/reports
+      - src/diffslam/results
       - tables/${item.table}.csv
       - metrics/records/${item.table}.csv
     metrics:
@@ -791,6 +792,7 @@ stages:
     deps:
       - src/diffslam/cpu_pin.py
       - src/diffslam/reports
+      - src/diffslam/results
       - metrics/trajectories
     outs:
       - metrics/plots/trajectories:
@@ -806,6 +808,7 @@ stages:
       - src/diffslam/cpu_pin.py
       - notebooks/table1_gndnet.ipynb
       - src/diffslam/reports
+      - src/diffslam/results
       - tables/table1_gndnet.csv
       - metrics/records/table1_gndnet.csv
       - metrics/curves/gndnet
@@ -828,6 +831,7 @@ stages:
       - src/diffslam/cpu_pin.py
       - notebooks/table2_dslr.ipynb
       - src/diffslam/reports
+      - src/diffslam/results
       - tables/table2_dslr_chamfer.csv
       - tables/tableA1_dslr_chamfer_runs.csv
       - metrics/records/table2_dslr_chamfer.csv
@@ -850,6 +854,7 @@ stages:
       - src/diffslam/cpu_pin.py
       - notebooks/table3_navigation.ipynb
       - src/diffslam/reports
+      - src/diffslam/results
       - tables/table3_dslr_slam.csv
       - metrics/records/table3_dslr_slam.csv
       - metrics/trajectories
@@ -869,6 +874,7 @@ stages:
       - src/diffslam/cpu_pin.py
       - notebooks/table4_ae.ipynb
       - src/diffslam/reports
+      - src/diffslam/results
       - tables/table4_ae_chamfer.csv
       - tables/tableA2_ae_chamfer_runs.csv
       - metrics/records/table4_ae_chamfer.csv
@@ -891,6 +897,7 @@ stages:
       - notebooks/overview.ipynb
       - metrics/dataset.json
       - src/diffslam/reports
+      - src/diffslam/results
       - metrics/trajectories
       - tables/table1_gndnet.csv
       - tables/table2_dslr_chamfer.csv
@@ -917,6 +924,7 @@ stages:
       - src/diffslam/cpu_pin.py
       - notebooks/ablations.ipynb
       - src/diffslam/reports
+      - src/diffslam/results
       - metrics/ablations.csv
       - metrics/references/${ablations.model}.csv
       - metrics/gamma/gndnet.json

@@ -1,6 +1,7 @@
-"""The package's structure: no import circles (deferred, function-level imports included), and the core (slam,
-data, train, metrics, reports) imports no experiment, so that an experiment package can be added or removed
-without touching the core."""
+"""The package's structure: no import circles (deferred, function-level imports included), the core (slam,
+data, train, metrics, results, reports) imports no experiment, so that an experiment package can be added or
+removed without touching the core, and nothing but the reports and the command line imports the reports, so
+that a report-only edit re-runs no training or evaluation stage."""
 
 from __future__ import annotations
 
@@ -9,7 +10,8 @@ import importlib.util
 from pathlib import Path
 
 PACKAGE = Path(__file__).resolve().parents[1] / "src" / "diffslam"
-CORE = ("slam", "data", "train", "metrics", "reports")
+CORE = ("slam", "data", "train", "metrics", "results", "reports")
+REPORT_USERS = ("reports", "cli")
 
 
 def _module_name(path: Path) -> str:
@@ -67,6 +69,12 @@ def test_the_core_imports_no_experiment():
                  for target in _imports(path, top_level_only=False) if target.startswith("diffslam.experiments")]
     assert not offenders, offenders
 
+
+def test_only_the_reports_and_the_command_line_import_the_reports():
+    offenders = [f"{name} imports {target}" for name, path in MODULES.items()
+                 if name.split(".")[1:2] and name.split(".")[1] not in REPORT_USERS
+                 for target in _imports(path, top_level_only=False) if target.startswith("diffslam.reports")]
+    assert not offenders, offenders
 
 
 def test_each_experiment_config_imports_first_in_a_fresh_interpreter():

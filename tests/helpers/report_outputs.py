@@ -12,8 +12,8 @@ import numpy as np
 import pandas as pd
 
 from diffslam.reports.informative import REFERENCES
-from diffslam.reports.paper import PAPER
-from diffslam.reports.tables import write_results
+from diffslam.results.paper import PAPER
+from diffslam.results.records import write_results
 
 TABLE_FILES = {"table1": "table1_gndnet", "table2": "table2_dslr_chamfer", "tableA1": "tableA1_dslr_chamfer_runs",
                "table3": "table3_dslr_slam", "table4": "table4_ae_chamfer", "tableA2": "tableA2_ae_chamfer_runs"}

@@ -1,5 +1,6 @@
-"""dvc.yaml's conventions: every module a stage's command runs lies under the stage's deps, every curve is a
-plot, every notebook runs through `diffslam report`, and stages name exact param keys that exist.
+"""dvc.yaml's conventions: every module a stage's command runs lies under the stage's deps, no training or
+evaluation stage depends on the reports, every curve is a plot, every notebook runs through `diffslam report`,
+and stages name exact param keys that exist.
 
 The modules a command runs: the imports its function's body makes and the module-level imports it uses,
 then everything those modules import (at any level), with their packages' `__init__`s. Exempt are modules
@@ -216,3 +217,47 @@ def test_declared_metrics_are_the_small_headline_files():
     assert metrics and all(m.parent == Path("metrics/headline") for m in metrics)
     tables = {Path(o.def_path).stem for s in STAGES for o in s.outs if Path(o.def_path).parent == Path("tables")}
     assert {m.stem for m in metrics} <= tables
+
+
+REPORT_COMMANDS = {"report", "headline", "trajectory-plots"}
+"""The commands that only read result files and draw or summarise them: the one kind of stage that may depend on
+`src/diffslam/reports`."""
+
+
+def _is_report_stage(stage) -> bool:
+    return all(argv[0] in REPORT_COMMANDS for argv in _diffslam_commands(stage.cmd))
+
+
+@pytest.mark.parametrize("stage", [s for s in STAGES if not _is_report_stage(s)], ids=lambda s: s.addressing)
+def test_no_training_or_evaluation_stage_depends_on_the_reports(stage):
+    reports = (SRC / "diffslam" / "reports").resolve()
+    deps = {d.def_path: Path(d.fs_path).resolve() for d in stage.deps}
+    # a dep under the reports, or one that holds them (src/diffslam)
+    under = [name for name, dep in deps.items() if _covered(dep, [reports]) or _covered(reports, [dep])]
+    assert not under, f"{stage.addressing}: deps {under} cover src/diffslam/reports"
+
+
+def _stale_after_touching(path: Path) -> set[str]:
+    """The stages `dvc status` would list after an edit of `path` alone, from the deps graph: those with a dep
+    that covers `path`, then every stage with a dep that covers an output of a listed stage."""
+    stale = {s.addressing for s in STAGES if _covered(path, [Path(d.fs_path).resolve() for d in s.deps])}
+    grown = True
+    while grown:
+        outs = [Path(o.fs_path).resolve() for s in STAGES if s.addressing in stale for o in s.outs]
+        more = {s.addressing for s in STAGES
+                if any(_covered(o, [Path(d.fs_path).resolve()]) or _covered(Path(d.fs_path).resolve(), [o])
+                       for d in s.deps for o in outs)}
+        grown = not more <= stale
+        stale |= more
+    return stale
+
+
+def test_a_report_only_edit_leaves_every_model_stage_unchanged():
+    """Editing a plot (the README generator, a summary) re-runs report stages only (the equivalent of `dvc status`
+    in a clone after touching `reports/plots.py`, computed from dvc.yaml's deps and outs: a clone holds none of
+    the pipeline's outputs, so its own `dvc status` lists every stage)."""
+    for module in ("plots.py", "readme.py", "summary.py"):
+        stale = _stale_after_touching((SRC / "diffslam" / "reports" / module).resolve())
+        assert stale, module
+        models = sorted(s.addressing for s in STAGES if s.addressing in stale and not _is_report_stage(s))
+        assert not models, f"an edit of reports/{module} re-runs {models}"

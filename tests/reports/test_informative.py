@@ -16,8 +16,8 @@ from diffslam.reports.informative import (
 from diffslam.reports.notebook import table_report
 from diffslam.reports.paired import paired_differences, verdict
 from diffslam.reports.readme import results_markdown
-from diffslam.reports.tables import aggregate_seeds, write_results
 from diffslam.reports.targets import checklist, checklist_frame, checklist_from_files
+from diffslam.results.records import aggregate_seeds, write_results
 
 COLS = ["table", "dataset", "run", "metric", "variant", "seed", "value"]
 

@@ -19,7 +19,7 @@ from diffslam.reports import (
     verdict,
 )
 from diffslam.reports.paired import BELOW_PRACTICAL, PRACTICAL_FRACTION, minimum_detectable_difference
-from diffslam.reports.tables import write_results
+from diffslam.results.records import write_results
 
 COLS = ["table", "dataset", "run", "metric", "variant", "seed", "value"]
 

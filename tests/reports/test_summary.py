@@ -9,7 +9,7 @@ import pandas as pd
 
 from diffslam.reports.paired import BELOW_PRACTICAL, METRIC_LABELS
 from diffslam.reports.summary import LEGEND, OUTCOME_COLOURS, cpu_line, outcome_of, report_summary, summary_rows
-from diffslam.reports.tables import write_records
+from diffslam.results.records import write_records
 
 COLS = ["table", "dataset", "run", "metric", "variant", "seed", "value"]
 SPREAD = (-0.01, 0.0, 0.01)

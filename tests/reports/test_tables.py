@@ -4,7 +4,7 @@ import math
 
 import pandas as pd
 
-from diffslam.reports.tables import COLUMNS, write_results
+from diffslam.results.records import COLUMNS, write_results
 
 
 def test_aggregate_and_paper_column(tmp_path):

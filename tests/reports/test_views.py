@@ -7,8 +7,8 @@ import pytest
 
 from diffslam.errors import DataError
 from diffslam.reports.headline import headline_metrics, write_headline, write_trajectory_csvs
-from diffslam.reports.load import load_records, load_table
 from diffslam.reports.summary import OUTCOME_COLOURS, outcome_of, report_summary, summary_rows
+from diffslam.results.records import load_records, load_table
 
 
 def _leaves(tree):

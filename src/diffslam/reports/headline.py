@@ -19,8 +19,9 @@ import pandas as pd
 
 from diffslam.atomic import atomic_write
 from diffslam.errors import DataError
-from diffslam.reports.load import load_kitti_poses, load_records, load_table
+from diffslam.reports.load import load_kitti_poses
 from diffslam.reports.paired import paired_differences
+from diffslam.results.records import load_records, load_table
 
 PRIMARY_METRIC = {"table1": "mse", "table2": "chamfer", "tableA1": "chamfer", "table3": "ate",
                   "table4": "chamfer", "tableA2": "chamfer"}

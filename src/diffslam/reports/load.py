@@ -1,4 +1,5 @@
-"""Reading the pipeline's result files for the report notebooks: tables, per-seed records, curves, poses.
+"""Reading the pipeline's other result files for the report notebooks: curves, poses, ablations (tables and
+per-seed records: `diffslam.results.records`).
 
 Reports read only these files (no training, no evaluation inside a notebook). Each reader checks the
 columns or shape it relies on and raises `DataError` naming the file, so a report fails with a clear
@@ -13,49 +14,12 @@ import numpy as np
 import pandas as pd
 
 from diffslam.errors import DataError
-from diffslam.reports.tables import COLUMNS, RECORD_COLUMNS
-
-RECORDS_DIR = Path("metrics/records")
-
-
-def _read_csv(path: str | Path, required: list[str]) -> pd.DataFrame:
-    path = Path(path)
-    if not path.is_file():
-        raise DataError(f"{path}: no such file (has its pipeline stage run?)")
-    try:
-        frame = pd.read_csv(path, dtype={"run": str, "dataset": str, "table": str, "metric": str, "variant": str})
-    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as err:
-        raise DataError(f"{path}: not a readable CSV file: {err}") from None
-    missing = [c for c in required if c not in frame.columns]
-    if missing:
-        raise DataError(f"{path}: missing columns {missing}")
-    if frame.empty:
-        raise DataError(f"{path}: holds no rows")
-    return frame
-
-
-def load_table(path: str | Path) -> pd.DataFrame:
-    """A long-form table (`table, dataset, run, metric, variant, mean, std, n_seeds, paper`)."""
-    return _read_csv(path, COLUMNS)[COLUMNS]
-
-
-def records_path(table_path: str | Path, records_dir: str | Path = RECORDS_DIR) -> Path:
-    """The per-seed records file that stands beside a table: `metrics/records/<table file stem>.csv`."""
-    return Path(records_dir) / f"{Path(table_path).stem}.csv"
-
-
-def load_records(path: str | Path) -> pd.DataFrame:
-    """Per-seed records (`table, dataset, run, metric, variant, seed, value`); value must be finite."""
-    frame = _read_csv(path, RECORD_COLUMNS)[RECORD_COLUMNS]
-    values = pd.to_numeric(frame["value"], errors="coerce")
-    if not np.isfinite(values).all():
-        raise DataError(f"{path}: column 'value' holds NaN, inf or non-numbers")
-    return frame.assign(value=values)
+from diffslam.results.records import read_csv
 
 
 def load_curves(path: str | Path, required: tuple[str, ...] = ("epoch",)) -> pd.DataFrame:
     """A per-epoch training curve CSV (one row per epoch; columns as the trainer writes them)."""
-    return _read_csv(path, list(required))
+    return read_csv(path, list(required))
 
 
 def load_kitti_poses(path: str | Path) -> np.ndarray:
@@ -81,13 +45,6 @@ ABLATION_COLUMNS = ["factor", "key", "setting", "is_default", "seed", "metric", 
 
 def load_ablations(path: str | Path) -> pd.DataFrame:
     """Ablation results: one row per (factor, setting, seed, metric); `key` is the params key that was set."""
-    frame = _read_csv(path, ABLATION_COLUMNS)[ABLATION_COLUMNS]
+    frame = read_csv(path, ABLATION_COLUMNS)[ABLATION_COLUMNS]
     return frame.astype({"setting": str, "is_default": bool})
 
-
-def with_references(records: pd.DataFrame, references_path: str | Path | None) -> pd.DataFrame:
-    """`records` with the reference predictors' records of `references_path` (a records CSV, e.g.
-    metrics/references/ae.csv) appended; unchanged for None."""
-    if references_path is None:
-        return records
-    return pd.concat([records, load_records(references_path)], ignore_index=True)

@@ -15,8 +15,9 @@ import pandas as pd
 
 from diffslam.reports.informative import reference_comparisons, reference_summary, uninformative_reason
 from diffslam.reports.layout import paper_layout
-from diffslam.reports.load import load_curves, load_kitti_poses, load_records, load_table
+from diffslam.reports.load import load_curves, load_kitti_poses
 from diffslam.reports.paired import paired_differences, verdict
+from diffslam.results.records import load_records, load_table
 
 SLAM_FLAGS = ("slam_on", "slam", "slam_epoch", "with_slam")
 

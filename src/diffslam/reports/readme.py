@@ -16,9 +16,9 @@ import pandas as pd
 from diffslam.atomic import atomic_write
 from diffslam.errors import DataError
 from diffslam.reports.informative import reference_summary, uninformative_reason
-from diffslam.reports.load import load_records, load_table, records_path
 from diffslam.reports.paired import paired_differences, verdict
 from diffslam.reports.summary import cpu_line
+from diffslam.results.records import load_records, load_table, records_path
 
 START, END = "<!-- results:start -->", "<!-- results:end -->"
 TABLES = {"table1_gndnet": "Table 1: GndNet (MSE m², mIoU, precision, recall)",

@@ -22,7 +22,6 @@ import pandas as pd
 
 from diffslam.reports.headline import PRIMARY_METRIC
 from diffslam.reports.informative import uninformative_reason
-from diffslam.reports.load import load_records
 from diffslam.reports.paired import (
     BELOW_PRACTICAL,
     METRIC_LABELS,
@@ -31,8 +30,8 @@ from diffslam.reports.paired import (
     short_verdict,
     verdict,
 )
-from diffslam.reports.paper import paper_value
-from diffslam.reports.tables import aggregate_seeds
+from diffslam.results.paper import paper_value
+from diffslam.results.records import aggregate_seeds, load_records
 
 SUMMARY_COLUMNS = ["table", "claim", "ours", "paper", "verdict"]
 OUTCOME_COLOURS = {"holds": "#c8e6c9", "contradicted": "#ffcdd2", "not established": "#fff3c4",

@@ -30,7 +30,7 @@ from pathlib import Path
 import pandas as pd
 
 from diffslam.reports.informative import ATE_FACTOR, LENGTH_TOLERANCE, TRACKED_ATE_M, navigation_checks
-from diffslam.reports.load import load_records, load_table, records_path
+from diffslam.results.records import load_records, load_table, records_path
 
 
 @dataclass(frozen=True)

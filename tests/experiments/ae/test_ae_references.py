@@ -9,8 +9,7 @@ from helpers.range_data import make_set, small_params
 from diffslam.config import Params
 from diffslam.experiments.ae.pipeline import write_autoencoder_tables
 from diffslam.experiments.ae.references import ae_reference_records
-from diffslam.reports.load import with_references
-from diffslam.reports.tables import write_records
+from diffslam.results.records import with_references, write_records
 
 
 def test_reference_rows_join_tables_4_and_A2_with_one_seed(tmp_path):

@@ -23,7 +23,7 @@ from diffslam.experiments.range_images.losses import (
 )
 from diffslam.experiments.range_images.preprocess import RangeLayout, fill_row_holes, planar_maximum, to_polar
 from diffslam.models.autoencoder import RangeAutoencoder
-from diffslam.reports.paper import paper_value
+from diffslam.results.paper import paper_value
 from diffslam.train import load_model_state
 
 CROP = CropParams(row_start=0, row_stop=8, column_step=2)

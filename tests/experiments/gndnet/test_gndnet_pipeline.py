@@ -36,7 +36,7 @@ from diffslam.experiments.gndnet.pipeline import (
 )
 from diffslam.experiments.gndnet.task import GndNetTask
 from diffslam.models.gndnet import GndNet
-from diffslam.reports.tables import COLUMNS
+from diffslam.results.records import COLUMNS
 from diffslam.train import load_model_state, resolve_device, seed_everything
 
 SAMPLE = Path(__file__).resolve().parents[4] / "shared" / "data" / "gndnet-sample"

@@ -31,8 +31,7 @@ from diffslam.experiments.common.options import (
 )
 from diffslam.experiments.common.paths import check_variant
 from diffslam.experiments.common.registry import Experiment, register
-from diffslam.reports.load import with_references
-from diffslam.reports.tables import write_records
+from diffslam.results.records import with_references, write_records
 
 
 def train(variant: VariantOption, seed: SeedOption, out: RunOutOption, curves: CurvesOption, gamma: GammaFileOption,

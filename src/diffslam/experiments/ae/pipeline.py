@@ -34,7 +34,7 @@ from diffslam.experiments.range_images.data import (
 from diffslam.experiments.range_images.losses import branch_slam_params, chamfer_per_scan
 from diffslam.experiments.range_images.task import REFERENCES_FILE, RangeTask
 from diffslam.models.autoencoder import RangeAutoencoder
-from diffslam.reports.tables import RECORD_COLUMNS, write_results
+from diffslam.results.records import RECORD_COLUMNS, write_results
 from diffslam.train import (
     fit,
     gamma_file,

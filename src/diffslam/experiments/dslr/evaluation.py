@@ -30,7 +30,7 @@ from diffslam.experiments.dslr.removal import RemovalFailed
 from diffslam.experiments.range_images.config import CropParams
 from diffslam.experiments.range_images.data import RangeSequences, build_range_sequences, load_sequences
 from diffslam.experiments.range_images.losses import chamfer_split_per_scan
-from diffslam.reports.tables import RECORD_COLUMNS, write_results
+from diffslam.results.records import RECORD_COLUMNS, write_results
 from diffslam.train import resolve_device
 
 log = logging.getLogger(__name__)

@@ -32,8 +32,7 @@ from diffslam.experiments.common.options import (
 )
 from diffslam.experiments.common.paths import check_variant
 from diffslam.experiments.common.registry import Experiment, register
-from diffslam.reports.load import with_references
-from diffslam.reports.tables import write_records
+from diffslam.results.records import with_references, write_records
 
 DatasetOption = Annotated[str, typer.Option(help="carla64, ard16 or kitti.")]
 ModelsOption = Annotated[Path, typer.Option(help="DSLR's models folder, <dataset>/<variant>/seed<k>/ (models/dslr).")]

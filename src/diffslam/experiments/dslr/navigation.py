@@ -35,7 +35,7 @@ from diffslam.experiments.dslr.removal import METHODS, RemovalFailed, remove_dyn
 from diffslam.experiments.range_images.preprocess import RangeLayout, planar_maximum, to_polar
 from diffslam.metrics.references import oracle_delete, oracle_fill
 from diffslam.metrics.trajectory import trajectory_report, write_kitti_poses
-from diffslam.reports.tables import RECORD_COLUMNS, write_results
+from diffslam.results.records import RECORD_COLUMNS, write_results
 from diffslam.train import resolve_device
 
 log = logging.getLogger(__name__)

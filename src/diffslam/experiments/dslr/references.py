@@ -24,7 +24,7 @@ from diffslam.experiments.dslr.pipeline import dslr_splits, load_dslr_training
 from diffslam.experiments.dslr.removal import METHODS, remove_dynamic
 from diffslam.experiments.range_images.data import RangeSequences, build_range_sequences, load_sequences
 from diffslam.metrics.references import copy_input, mean_scan, oracle_delete, oracle_fill
-from diffslam.reports.tables import RECORD_COLUMNS
+from diffslam.results.records import RECORD_COLUMNS
 
 REFERENCES = ("copy_input", "mean_scan", "oracle_fill", "oracle_delete", *METHODS)
 

@@ -28,8 +28,7 @@ from diffslam.experiments.common.options import (
 )
 from diffslam.experiments.common.paths import VARIANTS
 from diffslam.experiments.common.registry import Experiment, register
-from diffslam.reports.load import load_records
-from diffslam.reports.tables import write_records
+from diffslam.results.records import load_records, write_records
 
 
 def train(variant: VariantOption, seed: SeedOption, out: RunOutOption, curves: CurvesOption, gamma: GammaFileOption,

@@ -33,7 +33,7 @@ from diffslam.experiments.gndnet.evaluation import METRICS, evaluate_frames, sum
 from diffslam.experiments.gndnet.frames import GroundFrame, frames_from_sequence, model_grid, pillar_batch
 from diffslam.experiments.gndnet.task import REFERENCES_FILE, GndNetTask
 from diffslam.models.gndnet import GndNet
-from diffslam.reports.tables import write_results
+from diffslam.results.records import write_results
 from diffslam.train import (
     FitResult,
     fit,

@@ -1,0 +1,6 @@
+"""The pipeline's result files, below the experiments and the reports: the long-form tables, their per-seed
+records and the paper's values beside them (`records`, `paper`).
+
+The evaluation stages write these files and the report stages read them; both import from here, so that an
+edit to a report (a plot, the README generator) leaves every training and evaluation stage unchanged.
+"""

@@ -15,7 +15,7 @@ from diffslam.reports.informative import (
 )
 from diffslam.reports.notebook import table_report
 from diffslam.reports.paired import paired_differences, verdict
-from diffslam.reports.readme import results_markdown
+from diffslam.reports.readme import results_detail, results_markdown
 from diffslam.reports.targets import checklist, checklist_frame, checklist_from_files
 from diffslam.results.records import aggregate_seeds, write_results
 
@@ -130,9 +130,13 @@ def test_readme_results_say_uninformative(outputs, tmp_path):
     tables, records = tmp_path / "tables", tmp_path / "records"
     write_results(_chamfer([1.0, 1.2, 1.1], [0.9, 1.0, 1.0], {"copy_input": 0.5, "mean_scan": 3.0}),
                   tables / "table2_dslr_chamfer.csv", records / "table2_dslr_chamfer.csv")
-    text = results_markdown(tables, records, outputs / "metrics" / "trajectories")
-    block = text.split("**Table 2: DSLR, Chamfer distance**")[1].split("**Table A1")[0]
-    assert "*Verdict:* uninformative: the baseline does not beat copy_input on Chamfer distance" in block
+    line = next(line for line in results_markdown(tables, records, outputs / "metrics" / "trajectories").splitlines()
+                if line.startswith("- **Table 2: DSLR**"))
+    assert line == ("- **Table 2: DSLR**: uninformative: the baseline does not beat copy_input on "
+                    "Chamfer distance; the SLAM loss's effect is not judged.")
+    text = results_detail(tables, records, outputs / "metrics" / "trajectories")
+    block = text.split("## Table 2: DSLR, Chamfer distance")[1].split("## Table A1")[0]
+    assert "*Verdict:* uninformative: the baseline does not beat copy_input on Chamfer distance (carla64" in block
     assert "On Chamfer distance, the baseline beats copy_input in 0 of 1 cell(s), mean_scan in 1 of 1 cell(s)." in block
 
 

@@ -83,7 +83,15 @@ def test_readme_results_block_is_filled_from_the_tables(outputs, tmp_path):
 
     readme = tmp_path / "README.md"
     readme.write_text("# x\n<!-- results:start -->\nSTALE-TEXT\n<!-- results:end -->\nkept\n")
-    update_readme(readme, outputs / "tables", outputs / "metrics/records", outputs / "metrics/trajectories")
+    update_readme(readme, outputs / "tables", outputs / "metrics/records", outputs / "metrics/trajectories",
+                  tmp_path / "docs" / "results.md")
     text = readme.read_text()
-    assert "STALE-TEXT" not in text and text.endswith("kept\n") and text.count("*Verdict:*") == 6
-    assert "| carla64 | avg_9_14 | chamfer |" in text
+    assert "STALE-TEXT" not in text and text.endswith("kept\n")
+    block = text.split("<!-- results:start -->\n")[1].split("<!-- results:end -->")[0].splitlines()
+    # a guide's block: one line per table with its verdict, the numbers in full in the detail file it links
+    assert len(block) <= 30 and max(len(line) for line in block) <= 200, block
+    assert sum(line.startswith("- **Table") for line in block) == 6 and "*Verdict:*" not in text
+    assert any(line.startswith("- **Table 1: GndNet**: SLAM loss lowers MSE: semantickitti ") for line in block)
+    assert block[-1].endswith("[docs/results.md](docs/results.md).")
+    detail = (tmp_path / "docs" / "results.md").read_text()
+    assert detail.count("*Verdict:*") == 6 and "| carla64 | avg_9_14 | chamfer |" in detail

@@ -91,12 +91,15 @@ def readme_results(readme: Annotated[Path, typer.Option(help="README to update i
                    records: Annotated[Path, typer.Option(help="Folder of the per-seed records.")] = (
                        Path("metrics/records")),
                    trajectories: Annotated[Path, typer.Option(help="Folder of Table 3's trajectories.")] = (
-                       Path("metrics/trajectories"))) -> None:
-    """Fill the README's Results block from the table files (ours beside the paper's, with the verdicts)."""
+                       Path("metrics/trajectories")),
+                   detail: Annotated[Path, typer.Option(help="Markdown file for every table in full.")] = (
+                       Path("docs/results.md"))) -> None:
+    """Fill the README's results block (one line per table with its verdict) and write every table in full, ours
+    beside the paper's with the verdicts' numbers, to `--detail`, from the table files."""
     from diffslam.reports.readme import update_readme
 
-    update_readme(readme, tables, records, trajectories)
-    typer.echo(f"{readme}: results updated from {tables}")
+    update_readme(readme, tables, records, trajectories, detail)
+    typer.echo(f"{readme}, {detail}: results updated from {tables}")
 
 
 @app.command("headline")

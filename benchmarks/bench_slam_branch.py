@@ -13,7 +13,8 @@ of a condition in one batched ICP call) is compared with the true relative senso
   trans error   = |t_est - t_true| / |t_true|       (the full translation error, for reference)
 and the forward time per pair (ms, wall, this process, same run for every method).
 
-Model outputs (`--outputs DIR`): every `*.npz` file of DIR is one sequence of a model's output scans:
+Model outputs (`--outputs DIR`, written from trained runs by `bench_slam_branch_models.py`): every `*.npz` file of DIR
+is one sequence of a model's output scans:
   points         (T, H, W, 3) float, metres, each scan in its sensor frame, zeros where no return
                  (e.g. `RangeLayout.to_xyz` of a model's decoded polar images; GndNet: the scan's points)
   poses          (T, 4, 4) float, true sensor-to-world poses of the T scans

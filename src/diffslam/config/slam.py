@@ -62,7 +62,7 @@ class IcpParams(Section):
         description="'unroll': backpropagate through every iteration (the paper, gradSLAM); 'implicit': "
         "iterate without gradient, then one differentiable Gauss-Newton step at the solution (the implicit "
         "function theorem's Jacobian; memory flat in the iterations). Default 'implicit': on the trained "
-        "baselines' own SLAM batches (benchmarks/bench_slam_backward.py, 8 batches each) the two gradients "
+        "baselines' own SLAM batches (benchmarks/studies/bench_slam_backward.py, 8 batches) the two gradients "
         "agree (median cosine 0.989 GndNet, 0.989 AE_lidar, 0.999 DSLR; median norm ratio 1.00-1.04) and "
         "implicit costs 0.64-0.72 x unroll's forward + backward. The forward soft-LM iterations are the same",
     )

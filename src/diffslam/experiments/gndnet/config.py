@@ -81,7 +81,7 @@ class GndNetSlamParams(Section):
         "on the validation sequence 10 (16 SLAM scans, the trained baseline seed 0) it lands a median step-length "
         "error of 2.2 % on the model's scans and 1.6 % on the targets (KD-tree: 2.1 %, 4.2 %), heading "
         "0.10 / 0.08 deg (0.08 / 0.07), in 0.41 s against the KD-tree's 0.57 s; the single pixel (window 1): 7.1 %, "
-        "5.8 % (benchmarks/bench_slam_branch_choices.py)")
+        "5.8 % (benchmarks/studies/bench_slam_branch_choices.py)")
     pixel_window: int = Field(3, ge=1, description="k of the projective k x k pixel search (odd)")
 
     @field_validator("pixel_window")

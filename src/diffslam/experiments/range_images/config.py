@@ -78,7 +78,7 @@ class SlamBranchParams(Section):
     pairs: Literal["sequential", "batched"] = Field(
         "batched", description="replaces slam.icp.pairs for the branch: 'batched' registers all pairs of the "
         "SLAM windows in one ICP call from the identity, 'sequential' one call per step from the previous "
-        "step's motion. Default batched: on the validation block (CARLA-64 run 08, benchmarks/"
+        "step's motion. Default batched: on the validation block (CARLA-64 run 08, benchmarks/studies/"
         "bench_slam_branch_choices.py) it is as accurate on the baselines' outputs (AE 12.1 % / 0.35 deg, "
         "DSLR 10.6 % / 0.48 deg; sequential 12.3 % / 0.36, 10.5 % / 0.48) and halves the ICP calls; its SLAM-loss "
         "gradient differs from sequential's less than 10 iterations' does from 20's (GndNet's branch keeps "

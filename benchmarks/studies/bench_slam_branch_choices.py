@@ -1,7 +1,7 @@
 """Which ICP association and normals should a model's SLAM branch use? Each choice's accuracy on a trained
 baseline's outputs and targets of a validation sequence, with the branch's own odometry.
 
-    OMP_NUM_THREADS=1 PYTHONPATH=src .venv/bin/python benchmarks/bench_slam_branch_choices.py MODEL RUN
+    OMP_NUM_THREADS=1 PYTHONPATH=src .venv/bin/python benchmarks/studies/bench_slam_branch_choices.py MODEL RUN
         --sequence SEQ [--params params.yaml] [--frames 16]
 
 e.g. `gndnet models/gndnet/baseline/seed0 --sequence 10`, `ae models/ae/carla64/baseline/seed0 --sequence 08`,

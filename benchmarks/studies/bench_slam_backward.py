@@ -2,7 +2,7 @@
 iteration) and `implicit` (iterations without gradient, one differentiable Gauss-Newton step at the
 solution), on a model's actual SLAM batches: do they agree, and what does each cost?
 
-    OMP_NUM_THREADS=1 PYTHONPATH=src .venv/bin/python benchmarks/bench_slam_backward.py gndnet
+    OMP_NUM_THREADS=1 PYTHONPATH=src .venv/bin/python benchmarks/studies/bench_slam_backward.py gndnet
         [--params params.yaml] [--run RUN] [--batches 8]
 
 The model is the trained baseline of `--run` (a run folder: models/gndnet/baseline/seed0,
@@ -30,7 +30,7 @@ import torch
 from diffslam.config import DEFAULT_PARAMS, Params, load_params
 from diffslam.train import TrainTask, load_model_state, resolve_device, seed_everything
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # benchmarks/, for bench_train
 from bench_train import BUILDERS  # noqa: E402  (the same task builders as the epoch benchmark)
 
 

@@ -7,7 +7,7 @@ share of the static scene, the drive (length, turning, pitch and roll spread) an
 mean map of the simulated sequences of the set), then the set summaries (`summarise`). It also prints the CPU
 seconds the simulation took, for comparing generators on the same subset.
 
-    OMP_NUM_THREADS=1 PYTHONPATH=src .venv/bin/python benchmarks/bench_realism.py [--params params.yaml]
+    OMP_NUM_THREADS=1 PYTHONPATH=src .venv/bin/python benchmarks/studies/bench_realism.py [--params params.yaml]
         [--sets kitti carla64] [--sequences 2] [--frames 40]
 """
 

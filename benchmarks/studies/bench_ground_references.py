@@ -16,7 +16,8 @@ Also prints the RMS of the true test elevation (cells with ground points) about 
 each frame's least-squares plane through its true elevation: how far from "a constant" and from "a plane"
 the ground is.
 
-    OMP_NUM_THREADS=1 PYTHONPATH=src .venv/bin/python benchmarks/bench_ground_references.py [--params params.yaml]
+    OMP_NUM_THREADS=1 PYTHONPATH=src .venv/bin/python benchmarks/studies/bench_ground_references.py
+        [--params params.yaml]
         [--train 7] [--test 4] [--frames N]
 """
 

@@ -1,6 +1,6 @@
 """What one SLAM epoch does to Adam's state and to the model-only steps after it, per SLAM-gradient mode.
 
-    python benchmarks/bench_slam_optimiser.py [--params params.yaml] [--gamma 1] [--warmup 4] [--after 3]
+    python benchmarks/studies/bench_slam_optimiser.py [--params params.yaml] [--gamma 1] [--warmup 4] [--after 3]
 
 The AE_lidar task (`diffslam.experiments.ae.pipeline.build_task`) trains `--warmup` model-only epochs (Adam),
 then, from that same state for every mode: one window epoch (the SLAM epoch at `--gamma`, or the matched
@@ -36,7 +36,7 @@ MODES = ("control", "sum", "cap", "balance")
 
 def fixture_params(root: Path, frames: int) -> Params:
     """Params of a tiny AE on the tests' box-street set (two training sequences of `frames` scans)."""
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+    sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "tests"))
     from helpers.range_data import make_set, small_params
 
     make_set(root, "carla64", {"train": ["00", "01"], "val": ["08"], "test": ["09"], "slam": ["0"]}, frames=frames)

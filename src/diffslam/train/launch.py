@@ -11,7 +11,7 @@ and exits with its status. The torchrun children see torchrun's environment (RAN
 LOCAL_RANK) and train as ranks of one run (`diffslam.train.distributed`). A `dvc repro` stage that calls
 `diffslam train ...` therefore launches torchrun whenever `params.yaml` says `runtime.nproc: N`.
 For several machines, start torchrun (or SLURM's srun) yourself on every node: the command then runs
-as a rank and does not re-launch (README, "Training at scale").
+as a rank and does not re-launch (README, "Scaling out"; docs/training.md).
 """
 
 from __future__ import annotations

@@ -25,8 +25,9 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from diffslam.config import DEFAULT_PARAMS, Params, load_params
+from diffslam.config import DEFAULT_PARAMS
 from diffslam.experiments.slam_branch.outputs import model_record
+from diffslam.params import Params, load_params
 from diffslam.train import seed_everything
 
 

@@ -1,5 +1,5 @@
-"""The package's structure: no import circles (deferred, function-level imports included), the core (slam,
-data, train, metrics, results, reports) imports no experiment, so that an experiment package can be added or
+"""The package's structure: no import circles (deferred, function-level imports included), the core (config,
+models, slam, data, train, metrics, results, reports) imports no experiment, so that an experiment package can be added or
 removed without touching the core, and nothing but the reports and the command line imports the reports, so
 that a report-only edit re-runs no training or evaluation stage."""
 
@@ -10,7 +10,7 @@ import importlib.util
 from pathlib import Path
 
 PACKAGE = Path(__file__).resolve().parents[1] / "src" / "diffslam"
-CORE = ("slam", "data", "train", "metrics", "results", "reports")
+CORE = ("config", "models", "slam", "data", "train", "metrics", "results", "reports")
 REPORT_USERS = ("reports", "cli")
 
 

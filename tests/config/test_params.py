@@ -7,9 +7,9 @@ from pathlib import Path
 import pytest
 import yaml
 
-from diffslam.config import Params, load_params
-from diffslam.config.profiles import apply_profile, leaf_keys
 from diffslam.errors import ParamsError
+from diffslam.params import Params, load_params
+from diffslam.profiles import apply_profile, leaf_keys
 
 ROOT = Path(__file__).resolve().parents[2]
 

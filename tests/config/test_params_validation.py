@@ -8,8 +8,8 @@ import pytest
 import yaml
 
 from diffslam.cli import main
-from diffslam.config import load_params
 from diffslam.errors import ParamsError
+from diffslam.params import load_params
 
 
 def _check(tmp_path, monkeypatch, capsys, params: dict) -> tuple[int, str]:

@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 import yaml
 
-from diffslam.config import load_params
 from diffslam.data.benchmark import open_set, save_sequence
 from diffslam.data.frame import LidarFrame
 from diffslam.data.prepare import prepare
 from diffslam.errors import DataError, ParamsError
+from diffslam.params import load_params
 
 TINY = {
     "carla64": {"splits": {"train": ["00"], "val": ["08"], "slam": ["0"]}, "frames": {"train": 2, "val": 1, "slam": 3},

@@ -7,7 +7,6 @@ import numpy as np
 import pytest
 import yaml
 
-from diffslam.config import load_params
 from diffslam.data.benchmark import open_set
 from diffslam.data.dslr_format import load_dslr_block
 from diffslam.data.frame import DYNAMIC, GROUND, STATIC, UNLABELLED
@@ -18,6 +17,7 @@ from diffslam.data.prepare import prepare
 from diffslam.data.projection import SphericalProjection
 from diffslam.data.scan_io import read_scan
 from diffslam.errors import DataError
+from diffslam.params import load_params
 
 SHARED = Path(__file__).resolve().parents[3] / "shared" / "data"
 KITTI_SAMPLE = SHARED / "kitti-velodyne-sample"

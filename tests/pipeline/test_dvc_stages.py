@@ -4,9 +4,10 @@ and stages name exact param keys that exist.
 
 The modules a command runs: the imports its function's body makes and the module-level imports it uses,
 then everything those modules import (at any level), with their packages' `__init__`s. Exempt are modules
-that hold no computation (`diffslam/__init__.py`, `errors.py`, `atomic.py`) and the params schemas of
-other experiments that `diffslam.config` composes into `Params` (`experiments/<x>/config.py` and their
-package markers): their values reach a stage only through params.yaml, whose keys DVC tracks.
+that hold no computation (`diffslam/__init__.py`, `errors.py`, `atomic.py`) and the params schemas that
+`diffslam.params` composes into `Params` (`params.py` itself, `experiments/<x>/config.py` and their package
+markers, the models' sizes `models/params.py` and its package marker): their values reach a stage only through params.yaml, whose
+keys DVC tracks.
 """
 
 from __future__ import annotations
@@ -24,11 +25,12 @@ import typer
 import yaml
 
 from diffslam.cli import app
-from diffslam.config import Params, load_params
+from diffslam.params import Params, load_params
 
 ROOT = Path(__file__).resolve().parents[2]
 SRC = ROOT / "src"
-EXEMPT = {"diffslam", "diffslam.errors", "diffslam.atomic", "diffslam.experiments"}
+EXEMPT = {"diffslam", "diffslam.errors", "diffslam.atomic", "diffslam.experiments", "diffslam.params",
+          "diffslam.models", "diffslam.models.params"}
 
 
 def _stages() -> list:

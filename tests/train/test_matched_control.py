@@ -5,8 +5,8 @@ from __future__ import annotations
 import torch
 from helpers.range_data import make_set, small_params
 
-from diffslam.config import Params
 from diffslam.experiments.ae.pipeline import build_task
+from diffslam.params import Params
 from diffslam.train import fit, seed_everything
 
 

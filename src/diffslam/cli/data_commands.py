@@ -10,11 +10,12 @@ import typer
 
 from diffslam.atomic import write_json
 from diffslam.cli.application import app
-from diffslam.config import DEFAULT_PARAMS, load_params
+from diffslam.config import DEFAULT_PARAMS
 from diffslam.config.data import SET_NAMES
 from diffslam.data.benchmark import open_set
 from diffslam.data.stats import set_figures, summarise, test_frame_figures
 from diffslam.errors import ParamsError
+from diffslam.params import load_params
 
 ParamsOpt = Annotated[Path, typer.Option("--params", "-p", help="parameter file")]
 SetsOpt = Annotated[list[str] | None, typer.Option("--set", "-s", help="only this set (repeatable)")]

@@ -6,8 +6,9 @@ from typing import Annotated
 import typer
 
 from diffslam.cli.application import app
-from diffslam.config import DEFAULT_PARAMS, load_params
-from diffslam.config.profiles import (
+from diffslam.config import DEFAULT_PARAMS
+from diffslam.params import load_params
+from diffslam.profiles import (
     PROFILES_DIR,
     apply_profile,
     available_profiles,

@@ -20,7 +20,7 @@ from tqdm import tqdm
 
 from diffslam.atomic import atomic_path
 from diffslam.cli.application import app
-from diffslam.config import DEFAULT_PARAMS, load_params
+from diffslam.config import DEFAULT_PARAMS
 from diffslam.config.slam import SlamParams
 from diffslam.data.scan_io import FORMATS, read_scan
 from diffslam.errors import DataError, ParamsError
@@ -34,6 +34,7 @@ from diffslam.metrics.trajectory import (
     trajectory_report,
     write_kitti_poses,
 )
+from diffslam.params import load_params
 from diffslam.slam.icp import icp
 from diffslam.slam.odometry import odometry_sequence
 

@@ -24,7 +24,7 @@ import torch
 from torch import nn
 
 from diffslam.errors import ParamsError
-from diffslam.experiments.range_images.config import ModelParams
+from diffslam.models.params import ModelParams
 
 
 def _norm(channels: int, params: ModelParams) -> nn.Module:

@@ -19,9 +19,9 @@ import copy
 import torch
 from torch import nn
 
-from diffslam.experiments.dslr.config import DiscriminatorParams
 from diffslam.models.autoencoder import RangeAutoencoder
 from diffslam.models.inpainting import MaskedInpainter
+from diffslam.models.params import DiscriminatorParams
 
 
 class PairDiscriminator(nn.Module):

@@ -10,7 +10,7 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-from diffslam.experiments.gndnet.config import GndNetModelParams
+from diffslam.models.params import GndNetModelParams
 from diffslam.models.pillars import PillarFeatureNet, PillarInput
 
 

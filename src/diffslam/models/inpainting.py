@@ -27,8 +27,8 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-from diffslam.experiments.range_images.config import ModelParams
 from diffslam.models.autoencoder import _bottleneck_size, _norm
+from diffslam.models.params import ModelParams
 
 
 def dynamic_mask_target(dynamic: torch.Tensor, static: torch.Tensor, tolerance: float) -> torch.Tensor:

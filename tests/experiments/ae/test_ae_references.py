@@ -6,9 +6,9 @@ import pandas as pd
 import pytest
 from helpers.range_data import make_set, small_params
 
-from diffslam.config import Params
 from diffslam.experiments.ae.pipeline import write_autoencoder_tables
 from diffslam.experiments.ae.references import ae_reference_records
+from diffslam.params import Params
 from diffslam.results.records import with_references, write_records
 
 

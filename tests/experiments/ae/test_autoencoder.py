@@ -10,7 +10,6 @@ import pytest
 import torch
 from helpers.range_data import PROJECTION, make_sequence, make_set, small_params
 
-from diffslam.config import Params
 from diffslam.config.slam import SlamParams
 from diffslam.errors import DataError, ParamsError
 from diffslam.experiments.common.paths import curves_file, run_dir
@@ -23,6 +22,7 @@ from diffslam.experiments.range_images.losses import (
 )
 from diffslam.experiments.range_images.preprocess import RangeLayout, fill_row_holes, planar_maximum, to_polar
 from diffslam.models.autoencoder import RangeAutoencoder
+from diffslam.params import Params
 from diffslam.results.paper import paper_value
 from diffslam.train import load_model_state
 

@@ -15,7 +15,6 @@ from helpers.gndnet_data import GRID, PROJECTION, tiny_sequence
 from typer.testing import CliRunner
 
 from diffslam.cli import app
-from diffslam.config import Params
 from diffslam.config.slam import SlamParams
 from diffslam.config.training import TrainingParams
 from diffslam.data.benchmark import Sequence, save_sequence, write_meta
@@ -36,6 +35,7 @@ from diffslam.experiments.gndnet.pipeline import (
 )
 from diffslam.experiments.gndnet.task import GndNetTask
 from diffslam.models.gndnet import GndNet
+from diffslam.params import Params
 from diffslam.results.records import COLUMNS
 from diffslam.train import load_model_state, resolve_device, seed_everything
 

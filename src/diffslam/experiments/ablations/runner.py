@@ -18,9 +18,9 @@ import pandas as pd
 from tqdm import tqdm
 
 from diffslam.atomic import atomic_write
-from diffslam.config import Params
 from diffslam.config.base import validate
 from diffslam.errors import ParamsError
+from diffslam.params import Params
 from diffslam.train.gamma import read_chosen_gamma
 
 log = logging.getLogger(__name__)

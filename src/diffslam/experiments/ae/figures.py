@@ -9,13 +9,13 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from diffslam.config import Params
 from diffslam.data.benchmark import open_set
 from diffslam.experiments.ae.pipeline import load_autoencoder, reconstruct
 from diffslam.experiments.common.figures import save_samples
 from diffslam.experiments.common.paths import VARIANTS
 from diffslam.experiments.range_images.data import build_range_sequences, load_sequences
 from diffslam.models.inpainting import dynamic_mask_target
+from diffslam.params import Params
 from diffslam.train import resolve_device
 
 

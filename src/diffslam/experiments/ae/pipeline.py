@@ -20,7 +20,6 @@ import numpy as np
 import pandas as pd
 import torch
 
-from diffslam.config import Params
 from diffslam.data.benchmark import open_set
 from diffslam.experiments.common.paths import VARIANTS, run_dir
 from diffslam.experiments.range_images.config import ModelParams
@@ -34,6 +33,7 @@ from diffslam.experiments.range_images.data import (
 from diffslam.experiments.range_images.losses import branch_slam_params, chamfer_per_scan
 from diffslam.experiments.range_images.task import REFERENCES_FILE, RangeTask
 from diffslam.models.autoencoder import RangeAutoencoder
+from diffslam.params import Params
 from diffslam.results.records import RECORD_COLUMNS, write_results
 from diffslam.train import (
     fit,

@@ -12,11 +12,11 @@ from __future__ import annotations
 
 import pandas as pd
 
-from diffslam.config import Params
 from diffslam.data.benchmark import open_set
 from diffslam.experiments.ae.pipeline import chamfer_rows, evaluation_runs, load_training_data, scans_of
 from diffslam.experiments.range_images.data import build_range_sequences, load_sequences
 from diffslam.metrics.references import mean_scan, pooled_code
+from diffslam.params import Params
 from diffslam.results.records import RECORD_COLUMNS
 
 REFERENCES = ("mean_scan", "pooled_code")

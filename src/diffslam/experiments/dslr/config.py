@@ -16,13 +16,7 @@ from pydantic import Field, field_validator
 from diffslam.config.base import Section
 from diffslam.config.training import OptimiserParams, PretrainingParams, TrainingParams, require_slam_epoch
 from diffslam.experiments.range_images.config import adam
-
-
-class DiscriminatorParams(Section):
-    """The pair discriminator: an MLP on two concatenated latents."""
-
-    hidden: int = Field(64, ge=1)
-    layers: int = Field(2, ge=1)
+from diffslam.models.params import DiscriminatorParams
 
 
 class DSLRModelParams(Section):

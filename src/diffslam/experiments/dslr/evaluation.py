@@ -21,7 +21,6 @@ import numpy as np
 import pandas as pd
 import torch
 
-from diffslam.config import Params
 from diffslam.data.benchmark import Sequence, open_set
 from diffslam.data.frame import DYNAMIC
 from diffslam.experiments.common.paths import VARIANTS, run_dir
@@ -30,6 +29,7 @@ from diffslam.experiments.dslr.removal import RemovalFailed
 from diffslam.experiments.range_images.config import CropParams
 from diffslam.experiments.range_images.data import RangeSequences, build_range_sequences, load_sequences
 from diffslam.experiments.range_images.losses import chamfer_split_per_scan
+from diffslam.params import Params
 from diffslam.results.records import RECORD_COLUMNS, write_results
 from diffslam.train import resolve_device
 

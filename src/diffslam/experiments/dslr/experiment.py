@@ -11,7 +11,7 @@ from typing import Annotated
 import typer
 
 from diffslam.atomic import write_json
-from diffslam.config import DEFAULT_PARAMS, load_params
+from diffslam.config import DEFAULT_PARAMS
 from diffslam.experiments.common.options import (
     CurvesOption,
     FramesOption,
@@ -32,6 +32,7 @@ from diffslam.experiments.common.options import (
 )
 from diffslam.experiments.common.paths import check_variant
 from diffslam.experiments.common.registry import Experiment, register
+from diffslam.params import load_params
 from diffslam.results.records import with_references, write_records
 
 DatasetOption = Annotated[str, typer.Option(help="carla64, ard16 or kitti.")]

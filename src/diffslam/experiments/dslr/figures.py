@@ -9,7 +9,6 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from diffslam.config import Params
 from diffslam.data.benchmark import open_set
 from diffslam.experiments.common.figures import save_samples
 from diffslam.experiments.common.paths import VARIANTS
@@ -17,6 +16,7 @@ from diffslam.experiments.dslr.evaluation import translate
 from diffslam.experiments.dslr.pipeline import dslr_splits, load_translator
 from diffslam.experiments.range_images.data import build_range_sequences, load_sequences
 from diffslam.models.inpainting import dynamic_mask_target
+from diffslam.params import Params
 from diffslam.train import resolve_device
 
 

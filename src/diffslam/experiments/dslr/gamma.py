@@ -15,13 +15,13 @@ from pathlib import Path
 import numpy as np
 from torch import nn
 
-from diffslam.config import Params
 from diffslam.data.benchmark import open_set
 from diffslam.errors import DataError
 from diffslam.experiments.dslr.evaluation import translate
 from diffslam.experiments.dslr.pipeline import GAMMA_FILE, AdversarialTask, build_adversarial_task
 from diffslam.experiments.range_images.data import build_range_sequences, load_sequences
 from diffslam.experiments.range_images.losses import chamfer_per_scan
+from diffslam.params import Params
 from diffslam.train import resolve_device
 from diffslam.train.gamma import GammaChoice, sweep_gamma
 

@@ -23,7 +23,6 @@ import pandas as pd
 import torch
 
 from diffslam.atomic import atomic_path
-from diffslam.config import Params
 from diffslam.data.benchmark import open_set
 from diffslam.data.frame import DYNAMIC
 from diffslam.errors import DataError
@@ -35,6 +34,7 @@ from diffslam.experiments.dslr.removal import METHODS, RemovalFailed, remove_dyn
 from diffslam.experiments.range_images.preprocess import RangeLayout, planar_maximum, to_polar
 from diffslam.metrics.references import oracle_delete, oracle_fill
 from diffslam.metrics.trajectory import trajectory_report, write_kitti_poses
+from diffslam.params import Params
 from diffslam.results.records import RECORD_COLUMNS, write_results
 from diffslam.train import resolve_device
 

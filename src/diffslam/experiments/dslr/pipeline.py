@@ -19,7 +19,6 @@ from pathlib import Path
 import torch
 from torch import nn
 
-from diffslam.config import Params
 from diffslam.data.benchmark import open_set
 from diffslam.errors import DataError, ParamsError
 from diffslam.experiments.dslr.config import DiscriminatorParams, DSLRModelParams
@@ -36,6 +35,7 @@ from diffslam.experiments.range_images.task import REFERENCES_FILE, RangeTask
 from diffslam.models.autoencoder import RangeAutoencoder
 from diffslam.models.dslr import DSLR, InpaintingDSLR, PairDiscriminator
 from diffslam.models.inpainting import MaskedInpainter, compose, drop_invalid, dynamic_mask_target
+from diffslam.params import Params
 from diffslam.train import (
     checkpoint,
     fit,

@@ -17,13 +17,13 @@ from __future__ import annotations
 import pandas as pd
 import torch
 
-from diffslam.config import Params
 from diffslam.data.benchmark import open_set
 from diffslam.experiments.dslr.evaluation import chamfer_rows, dynamic_regions
 from diffslam.experiments.dslr.pipeline import dslr_splits, load_dslr_training
 from diffslam.experiments.dslr.removal import METHODS, remove_dynamic
 from diffslam.experiments.range_images.data import RangeSequences, build_range_sequences, load_sequences
 from diffslam.metrics.references import copy_input, mean_scan, oracle_delete, oracle_fill
+from diffslam.params import Params
 from diffslam.results.records import RECORD_COLUMNS
 
 REFERENCES = ("copy_input", "mean_scan", "oracle_fill", "oracle_delete", *METHODS)

@@ -15,6 +15,7 @@ from pydantic_core import PydanticCustomError
 from diffslam.config.base import Section
 from diffslam.config.data import SET_NAMES
 from diffslam.config.training import OptimiserParams, TrainingParams, require_slam_epoch
+from diffslam.models.params import GndNetModelParams
 
 
 class GndNetGridParams(Section):
@@ -34,13 +35,6 @@ class GndNetGridParams(Section):
             if getattr(self, lo) >= getattr(self, hi):
                 raise ValueError(f"{lo} must be smaller than {hi}")
         return self
-
-
-class GndNetModelParams(Section):
-    """Widths: pillar feature channels and the output channels of each encoder stage (the decoder mirrors them)."""
-
-    pillar_channels: int = Field(16, ge=1)
-    widths: list[int] = Field(default_factory=lambda: [16, 32], min_length=1)
 
 
 class GndNetLossParams(Section):

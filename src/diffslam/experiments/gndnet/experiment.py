@@ -9,7 +9,7 @@ from typing import Annotated
 
 import typer
 
-from diffslam.config import DEFAULT_PARAMS, load_params
+from diffslam.config import DEFAULT_PARAMS
 from diffslam.experiments.common.options import (
     CurvesOption,
     FramesOption,
@@ -28,6 +28,7 @@ from diffslam.experiments.common.options import (
 )
 from diffslam.experiments.common.paths import VARIANTS
 from diffslam.experiments.common.registry import Experiment, register
+from diffslam.params import load_params
 from diffslam.results.records import load_records, write_records
 
 

@@ -8,11 +8,11 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from diffslam.config import Params
 from diffslam.experiments.common.figures import save_samples
 from diffslam.experiments.common.paths import VARIANTS
 from diffslam.experiments.gndnet.frames import pillar_batch
 from diffslam.experiments.gndnet.pipeline import load_frames, load_gndnet, open_gndnet_set
+from diffslam.params import Params
 from diffslam.train import resolve_device
 
 

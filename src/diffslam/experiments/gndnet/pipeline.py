@@ -24,7 +24,6 @@ import torch
 from tqdm import tqdm
 
 from diffslam.atomic import write_json
-from diffslam.config import Params
 from diffslam.data.benchmark import BenchmarkSet, open_set
 from diffslam.errors import DataError
 from diffslam.experiments.common.paths import check_variant
@@ -33,6 +32,7 @@ from diffslam.experiments.gndnet.evaluation import METRICS, evaluate_frames, sum
 from diffslam.experiments.gndnet.frames import GroundFrame, frames_from_sequence, model_grid, pillar_batch
 from diffslam.experiments.gndnet.task import REFERENCES_FILE, GndNetTask
 from diffslam.models.gndnet import GndNet
+from diffslam.params import Params
 from diffslam.results.records import write_results
 from diffslam.train import (
     FitResult,

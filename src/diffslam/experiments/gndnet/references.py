@@ -15,11 +15,11 @@ import logging
 import pandas as pd
 import torch
 
-from diffslam.config import Params
 from diffslam.experiments.gndnet.evaluation import METRICS, evaluate_frames, summarise
 from diffslam.experiments.gndnet.frames import model_grid
 from diffslam.experiments.gndnet.pipeline import TABLE_KEY, gndnet_splits, load_frames, open_gndnet_set
 from diffslam.metrics.references import constant_elevation, ransac_plane
+from diffslam.params import Params
 from diffslam.results.records import RECORD_COLUMNS
 
 log = logging.getLogger(__name__)

@@ -13,6 +13,7 @@ from pydantic import Field, model_validator
 
 from diffslam.config.base import Section
 from diffslam.config.training import OptimiserParams
+from diffslam.models.params import ModelParams
 
 
 class CropParams(Section):
@@ -40,19 +41,6 @@ class PreprocessParams(Section):
     min_planar_radius_m: float = Field(2.65, ge=0, description="drop returns nearer than this (Caccia: 7 m^2)")
     max_range_m: float = Field(80.0, gt=0, description="clip planar distance and |z| to this before scaling")
     fill_holes: bool = True
-
-
-class ModelParams(Section):
-    """Strided-conv encoder / transposed-conv decoder sizes (DCGAN-like, as Caccia and DSLR)."""
-
-    base_channels: int = Field(16, ge=1, description="channels of the first conv; doubled per stride-2 stage")
-    stages: int = Field(3, ge=1, description="number of stride-2 conv stages (rows and columns must divide 2^stages)")
-    latent: int = Field(128, ge=1, description="size of the 1 x 1 latent code (Caccia: 128-512, DSLR: 160)")
-    norm: Literal["batch", "group"] = Field(
-        "batch", description="normalisation after the inner (transposed) convs: batch (Caccia's and DCGAN's "
-                             "BatchNorm) or group (GroupNorm, each scan by its own statistics)")
-    norm_groups: int = Field(8, ge=1, description="GroupNorm's groups (the largest divisor of a layer's channels "
-                                                   "up to this)")
 
 
 class SlamBranchParams(Section):

@@ -19,9 +19,9 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from diffslam.config import Params
 from diffslam.errors import ParamsError
 from diffslam.experiments.slam_branch.outputs import MODELS, BranchRecord, model_record
+from diffslam.params import Params
 from diffslam.slam import odometry, se3
 
 LENGTH_TARGET = 0.20

@@ -22,7 +22,6 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from diffslam.config import Params
 from diffslam.config.slam import IcpParams, SlamParams
 from diffslam.data.benchmark import open_set
 from diffslam.data.projection import SphericalProjection
@@ -30,6 +29,7 @@ from diffslam.errors import DataError, ParamsError
 from diffslam.experiments.range_images.data import build_range_sequences, load_sequences
 from diffslam.experiments.range_images.losses import branch_slam_params, strided_layout
 from diffslam.experiments.range_images.preprocess import RangeLayout
+from diffslam.params import Params
 
 MODELS = ("gndnet", "dslr", "ae")
 """The baselines whose SLAM branch is checked, in the order of the paper's tables (1, 2, 4)."""

@@ -1,7 +1,9 @@
-"""`Params`, all of `params.yaml`: the core's sections and each experiment's, composed into one model.
+"""`Params`, all of `params.yaml`: the core's sections (`diffslam.config`) and each experiment's
+(`diffslam.experiments.<name>.config`), composed into one model.
 
-It lives apart from the package's `__init__` so that an experiment's config module, which builds on
-`diffslam.config.base`, can be imported first without importing itself back through `Params`.
+It stands above both, so that the core sections and the models' sizes import nothing from the experiments;
+an experiment adds its section here (one line), and its key to `params.yaml`. Unknown or mistyped keys are
+errors that name the file and the key.
 """
 
 from __future__ import annotations

@@ -20,9 +20,9 @@ from ruamel.yaml import YAML
 from ruamel.yaml.comments import CommentedMap, CommentedSeq
 
 from diffslam.atomic import atomic_write
-from diffslam.config import Params
 from diffslam.config.base import Section, read_yaml, validate
 from diffslam.errors import ParamsError
+from diffslam.params import Params
 
 PROFILES_DIR = Path("profiles")
 

@@ -30,7 +30,6 @@ import numpy as np
 import open3d as o3d
 import torch
 
-from diffslam.config import load_params
 from diffslam.data.frame import GROUND
 from diffslam.data.grid import GridSpec
 from diffslam.data.prepare import sequence_rng
@@ -38,6 +37,7 @@ from diffslam.data.sim.world import simulate_sequence
 from diffslam.experiments.gndnet.evaluation import evaluate_frames, summarise
 from diffslam.experiments.gndnet.frames import GroundFrame, frames_from_sequence, model_grid
 from diffslam.metrics.ground import ground_cells
+from diffslam.params import load_params
 
 MAX_TILT_COS = np.cos(np.deg2rad(30.0))
 

@@ -37,8 +37,7 @@ from diffslam.config import DEFAULT_PARAMS
 from diffslam.config.slam import IcpParams, SlamParams
 from diffslam.data.projection import SphericalProjection
 from diffslam.data.sim.world import simulate_sequence
-from diffslam.experiments.gndnet.task import gndnet_slam_params
-from diffslam.experiments.range_images.losses import branch_slam_params
+from diffslam.experiments.common.icp import branch_slam_params
 from diffslam.params import load_params
 from diffslam.slam import icp, odometry, slam_loss
 
@@ -172,7 +171,7 @@ def profile_windows(params_path: Path) -> dict[str, tuple[torch.Tensor, torch.Te
     sel = params.gndnet.selection
     weights = torch.sigmoid((pts[..., 2] + sensor.height - sel.tau) / sel.temperature) * (pts.abs().sum(-1) > 0)
     out["gndnet"] = (pts, weights, SphericalProjection(full.elevation_deg[:: g.row_stride], width),
-                     gndnet_slam_params(params.slam, g).icp)
+                     branch_slam_params(params.slam, g).icp)
     a = params.range_images.slam
     sensor = params.data.set_params(params.ae.dataset).sensor
     full = SphericalProjection.uniform(sensor.beams, sensor.fov_up_deg, sensor.fov_down_deg, sensor.width)

@@ -1,7 +1,7 @@
 """The package's structure: no import circles (deferred, function-level imports included), the core (config,
-models, slam, data, train, metrics, results, reports) imports no experiment, so that an experiment package can be added or
-removed without touching the core, and nothing but the reports and the command line imports the reports, so
-that a report-only edit re-runs no training or evaluation stage."""
+models, slam, data, train, metrics, results, reports) imports no experiment, so that an experiment package can
+be added or removed without touching the core, and nothing but the reports and the command line imports the
+reports, so that a report-only edit re-runs no training or evaluation stage."""
 
 from __future__ import annotations
 

@@ -6,8 +6,8 @@ The modules a command runs: the imports its function's body makes and the module
 then everything those modules import (at any level), with their packages' `__init__`s. Exempt are modules
 that hold no computation (`diffslam/__init__.py`, `errors.py`, `atomic.py`) and the params schemas that
 `diffslam.params` composes into `Params` (`params.py` itself, `experiments/<x>/config.py` and their package
-markers, the models' sizes `models/params.py` and its package marker): their values reach a stage only through params.yaml, whose
-keys DVC tracks.
+markers, the models' sizes `models/params.py` and its package marker): their values reach a stage only
+through params.yaml, whose keys DVC tracks.
 """
 
 from __future__ import annotations

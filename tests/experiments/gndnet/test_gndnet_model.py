@@ -12,6 +12,7 @@ from diffslam.config.slam import IcpParams, SlamParams
 from diffslam.data.frame import GROUND, STATIC, UNLABELLED
 from diffslam.data.grid import GridSpec
 from diffslam.errors import DataError, ParamsError
+from diffslam.experiments.common.icp import branch_slam_params
 from diffslam.experiments.gndnet.config import (
     GndNetGridParams,
     GndNetModelParams,
@@ -21,7 +22,7 @@ from diffslam.experiments.gndnet.config import (
 )
 from diffslam.experiments.gndnet.evaluation import evaluate_frames, frame_metrics, summarise
 from diffslam.experiments.gndnet.frames import crop_elevation, make_frame
-from diffslam.experiments.gndnet.task import elevation_loss, gndnet_slam_params, nonground_weights
+from diffslam.experiments.gndnet.task import elevation_loss, nonground_weights
 from diffslam.models.gndnet import GndNet
 from diffslam.models.pillars import PillarFeatureNet, encode_scans, pillar_features, point_cells
 
@@ -96,9 +97,9 @@ def _frame(labels):
     return make_frame(points, labels, elevation, grid, None, "test/0")
 
 
-def test_gndnet_slam_params_take_the_branch_s_association_and_keep_the_rest():
+def test_gndnet_branch_slam_params_take_the_branch_s_association_and_keep_the_rest():
     slam = SlamParams(icp=IcpParams(association="nearest", window=1, iterations=7))
-    resolved = gndnet_slam_params(slam, GndNetSlamParams(association="projective", pixel_window=5))
+    resolved = branch_slam_params(slam, GndNetSlamParams(association="projective", pixel_window=5))
     assert (resolved.icp.association, resolved.icp.window, resolved.icp.iterations) == ("projective", 5, 7)
     assert resolved.loss == slam.loss and slam.icp.association == "nearest"  # the section itself unchanged
     with pytest.raises(ValueError, match="pixel_window must be odd"):

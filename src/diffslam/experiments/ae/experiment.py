@@ -9,8 +9,8 @@ from typing import Annotated
 
 import typer
 
-from diffslam.atomic import write_json
 from diffslam.config import DEFAULT_PARAMS
+from diffslam.experiments.common import commands
 from diffslam.experiments.common.options import (
     CurvesOption,
     FramesOption,
@@ -32,7 +32,6 @@ from diffslam.experiments.common.options import (
 from diffslam.experiments.common.paths import check_variant
 from diffslam.experiments.common.registry import Experiment, register
 from diffslam.params import load_params
-from diffslam.results.records import with_references, write_records
 
 
 def train(variant: VariantOption, seed: SeedOption, out: RunOutOption, curves: CurvesOption, gamma: GammaFileOption,
@@ -50,10 +49,7 @@ def select_gamma(out: GammaOutOption, params: ParamsOption = DEFAULT_PARAMS) -> 
     short schedule); writes the choice for `gamma: auto`."""
     from diffslam.experiments.ae.pipeline import select_ae_gamma
 
-    log_to_stderr()
-    choice = select_ae_gamma(load_params(params), out)
-    typer.echo(f"ae: validation {choice.metric_name} {dict(zip(choice.grid, choice.metric, strict=True))}; "
-               f"chosen gamma {choice.chosen:g} (in {out})")
+    commands.select_gamma("ae", select_ae_gamma, out, params)
 
 
 def evaluate(runs: Annotated[Path, typer.Option(help="Folder of the runs, <variant>/seed<k>/ (models/ae/<dataset>).")],
@@ -64,21 +60,15 @@ def evaluate(runs: Annotated[Path, typer.Option(help="Folder of the runs, <varia
     reference rows of `--references`)."""
     from diffslam.experiments.ae.pipeline import chamfer_summary, evaluate_autoencoder, write_autoencoder_tables
 
-    log_to_stderr()
-    per_seed = evaluate_autoencoder(load_params(params), runs)
-    write_json(out, chamfer_summary(per_seed))
-    rows = with_references(per_seed, references)
-    typer.echo(write_autoencoder_tables(rows, tables, records)["table4"].to_string(index=False))
+    commands.evaluate_chamfer(evaluate_autoencoder, chamfer_summary, write_autoencoder_tables, "table4", runs, out,
+                              tables, records, references, params)
 
 
 def references(out: ReferencesOutOption, params: ParamsOption = DEFAULT_PARAMS) -> None:
     """The reference predictors of Tables 4 and A2 (mean_scan, pooled_code) as per-seed records (seed 0)."""
     from diffslam.experiments.ae.references import ae_reference_records
 
-    log_to_stderr()
-    rows = ae_reference_records(load_params(params))
-    write_records(rows, out)
-    typer.echo(rows.to_string(index=False))
+    commands.references(ae_reference_records, out, params)
 
 
 def figures(baseline: RunOption, slam: RunOption, out: SamplesOutOption, frames: FramesOption = 2,
@@ -86,8 +76,7 @@ def figures(baseline: RunOption, slam: RunOption, out: SamplesOutOption, frames:
     """Range images: the autoencoder's input and its reconstructions without and with the SLAM loss."""
     from diffslam.experiments.ae.figures import ae_range_samples
 
-    log_to_stderr()
-    ae_range_samples(load_params(params), {"baseline": baseline, "slam": slam}, out, frames)
+    commands.figures(ae_range_samples, baseline, slam, out, frames, params)
 
 
 EXPERIMENT = register(Experiment("ae", {"train": {"ae": train, "ae-gamma": select_gamma},

@@ -21,6 +21,7 @@ import pandas as pd
 import torch
 
 from diffslam.data.benchmark import open_set
+from diffslam.experiments.common.icp import branch_slam_params
 from diffslam.experiments.common.paths import VARIANTS, run_dir
 from diffslam.experiments.range_images.config import ModelParams
 from diffslam.experiments.range_images.data import (
@@ -30,7 +31,7 @@ from diffslam.experiments.range_images.data import (
     load_sequences,
     normalising_scale,
 )
-from diffslam.experiments.range_images.losses import branch_slam_params, chamfer_per_scan
+from diffslam.experiments.range_images.losses import chamfer_per_scan
 from diffslam.experiments.range_images.task import REFERENCES_FILE, RangeTask
 from diffslam.models.autoencoder import RangeAutoencoder
 from diffslam.params import Params

@@ -12,6 +12,7 @@ import typer
 
 from diffslam.atomic import write_json
 from diffslam.config import DEFAULT_PARAMS
+from diffslam.experiments.common import commands
 from diffslam.experiments.common.options import (
     CurvesOption,
     FramesOption,
@@ -33,7 +34,6 @@ from diffslam.experiments.common.options import (
 from diffslam.experiments.common.paths import check_variant
 from diffslam.experiments.common.registry import Experiment, register
 from diffslam.params import load_params
-from diffslam.results.records import with_references, write_records
 
 DatasetOption = Annotated[str, typer.Option(help="carla64, ard16 or kitti.")]
 ModelsOption = Annotated[Path, typer.Option(help="DSLR's models folder, <dataset>/<variant>/seed<k>/ (models/dslr).")]
@@ -76,10 +76,7 @@ def select_gamma(pretrained: Annotated[Path, typer.Option(help="CARLA-64's seed-
     block (seed 0, short schedule); writes the choice for `gamma: auto`."""
     from diffslam.experiments.dslr.gamma import select_dslr_gamma
 
-    log_to_stderr()
-    choice = select_dslr_gamma(load_params(params), pretrained, out)
-    typer.echo(f"dslr: validation {choice.metric_name} {dict(zip(choice.grid, choice.metric, strict=True))}; "
-               f"chosen gamma {choice.chosen:g} (in {out})")
+    commands.select_gamma("dslr", lambda loaded, path: select_dslr_gamma(loaded, pretrained, path), out, params)
 
 
 def evaluate(models: ModelsOption, out: MetricsOutOption, tables: TablesOption, records: RecordsOption,
@@ -88,21 +85,15 @@ def evaluate(models: ModelsOption, out: MetricsOutOption, tables: TablesOption, 
     reference rows of `--references`)."""
     from diffslam.experiments.dslr.evaluation import chamfer_json, evaluate_dslr_chamfer, write_dslr_chamfer_tables
 
-    log_to_stderr()
-    per_seed = evaluate_dslr_chamfer(load_params(params), models)
-    write_json(out, chamfer_json(per_seed))
-    rows = with_references(per_seed, references)
-    typer.echo(write_dslr_chamfer_tables(rows, tables, records)["table2"].to_string(index=False))
+    commands.evaluate_chamfer(evaluate_dslr_chamfer, chamfer_json, write_dslr_chamfer_tables, "table2", models, out,
+                              tables, records, references, params)
 
 
 def references(out: ReferencesOutOption, params: ParamsOption = DEFAULT_PARAMS) -> None:
     """The reference predictors of Tables 2 and A1 (copy_input, mean_scan) as per-seed records (seed 0)."""
     from diffslam.experiments.dslr.references import dslr_reference_records
 
-    log_to_stderr()
-    rows = dslr_reference_records(load_params(params))
-    write_records(rows, out)
-    typer.echo(rows.to_string(index=False))
+    commands.references(dslr_reference_records, out, params)
 
 
 def navigation(models: ModelsOption, out: MetricsOutOption,
@@ -123,8 +114,8 @@ def figures(baseline: RunOption, slam: RunOption, out: SamplesOutOption, dataset
     """Range images: dynamic input, DSLR's translations without and with the SLAM loss, true static."""
     from diffslam.experiments.dslr.figures import dslr_range_samples
 
-    log_to_stderr()
-    dslr_range_samples(load_params(params), dataset, {"baseline": baseline, "slam": slam}, out, frames)
+    commands.figures(lambda loaded, runs, path, n: dslr_range_samples(loaded, dataset, runs, path, n), baseline, slam,
+                     out, frames, params)
 
 
 EXPERIMENT = register(Experiment("dslr", {

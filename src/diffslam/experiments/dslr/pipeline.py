@@ -21,6 +21,7 @@ from torch import nn
 
 from diffslam.data.benchmark import open_set
 from diffslam.errors import DataError, ParamsError
+from diffslam.experiments.common.icp import branch_slam_params
 from diffslam.experiments.dslr.config import DiscriminatorParams, DSLRModelParams
 from diffslam.experiments.range_images.config import ModelParams
 from diffslam.experiments.range_images.data import (
@@ -30,7 +31,7 @@ from diffslam.experiments.range_images.data import (
     load_sequences,
     normalising_scale,
 )
-from diffslam.experiments.range_images.losses import branch_slam_params, reconstruction_loss
+from diffslam.experiments.range_images.losses import reconstruction_loss
 from diffslam.experiments.range_images.task import REFERENCES_FILE, RangeTask
 from diffslam.models.autoencoder import RangeAutoencoder
 from diffslam.models.dslr import DSLR, InpaintingDSLR, PairDiscriminator

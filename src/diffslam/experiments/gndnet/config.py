@@ -62,7 +62,7 @@ class GndNetSlamParams(Section):
 
     The SLAM branch's range images keep every `row_stride`-th beam and `col_stride`-th column (1, 1: the
     full scan), which bounds the odometry's cost per window. `association` and `pixel_window` replace
-    `slam.icp.association` and `slam.icp.window` when the task is built (`gndnet_slam_params`).
+    `slam.icp.association` and `slam.icp.window` when the task is built (`icp_overrides`).
     """
 
     window: int = Field(4, ge=2)
@@ -84,6 +84,10 @@ class GndNetSlamParams(Section):
         if value % 2 == 0:
             raise PydanticCustomError("even_window", "pixel_window must be odd (a window centred on a pixel)")
         return value
+
+    def icp_overrides(self) -> dict[str, object]:
+        """The `slam.icp` keys GndNet's branch sets (`diffslam.experiments.common.icp.branch_slam_params`)."""
+        return {"association": self.association, "window": self.pixel_window}
 
 
 def _default_training() -> TrainingParams:

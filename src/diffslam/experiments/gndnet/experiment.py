@@ -10,6 +10,7 @@ from typing import Annotated
 import typer
 
 from diffslam.config import DEFAULT_PARAMS
+from diffslam.experiments.common import commands
 from diffslam.experiments.common.options import (
     CurvesOption,
     FramesOption,
@@ -29,7 +30,7 @@ from diffslam.experiments.common.options import (
 from diffslam.experiments.common.paths import VARIANTS
 from diffslam.experiments.common.registry import Experiment, register
 from diffslam.params import load_params
-from diffslam.results.records import load_records, write_records
+from diffslam.results.records import load_records
 
 
 def train(variant: VariantOption, seed: SeedOption, out: RunOutOption, curves: CurvesOption, gamma: GammaFileOption,
@@ -50,10 +51,7 @@ def select_gamma(out: GammaOutOption, params: ParamsOption = DEFAULT_PARAMS) -> 
     schedule); writes the choice for `gamma: auto`."""
     from diffslam.experiments.gndnet.pipeline import select_gndnet_gamma
 
-    log_to_stderr()
-    choice = select_gndnet_gamma(load_params(params), out)
-    typer.echo(f"gndnet: validation {choice.metric_name} {dict(zip(choice.grid, choice.metric, strict=True))}; "
-               f"chosen gamma {choice.chosen:g} (in {out})")
+    commands.select_gamma("gndnet", select_gndnet_gamma, out, params)
 
 
 def evaluate(run: RunOption, out: Annotated[Path, typer.Option(help="Metrics JSON to write.")],
@@ -96,10 +94,7 @@ def references(out: ReferencesOutOption, params: ParamsOption = DEFAULT_PARAMS) 
     """The reference predictors of Table 1 (constant_elevation, ransac_plane) as per-seed records (seed 0)."""
     from diffslam.experiments.gndnet.references import gndnet_reference_records
 
-    log_to_stderr()
-    rows = gndnet_reference_records(load_params(params))
-    write_records(rows, out)
-    typer.echo(rows.to_string(index=False))
+    commands.references(gndnet_reference_records, out, params)
 
 
 def figures(baseline: RunOption, slam: RunOption, out: SamplesOutOption, frames: FramesOption = 2,
@@ -107,8 +102,7 @@ def figures(baseline: RunOption, slam: RunOption, out: SamplesOutOption, frames:
     """True against predicted elevation grids (without and with the SLAM loss) of the first test frames."""
     from diffslam.experiments.gndnet.figures import gndnet_elevation_samples
 
-    log_to_stderr()
-    gndnet_elevation_samples(load_params(params), {"baseline": baseline, "slam": slam}, out, frames)
+    commands.figures(gndnet_elevation_samples, baseline, slam, out, frames, params)
 
 
 EXPERIMENT = register(Experiment("gndnet", {

@@ -19,7 +19,8 @@ import torch.nn.functional as F
 
 from diffslam.config.slam import SlamParams
 from diffslam.data.projection import SphericalProjection
-from diffslam.experiments.gndnet.config import GndNetParams, GndNetSelectionParams, GndNetSlamParams
+from diffslam.experiments.common.icp import branch_slam_params
+from diffslam.experiments.gndnet.config import GndNetParams, GndNetSelectionParams
 from diffslam.experiments.gndnet.frames import GroundFrame, pillar_batch
 from diffslam.models.gndnet import GndNet
 from diffslam.slam import odometry, slam_loss
@@ -78,27 +79,20 @@ def target_scans(frames: list[GroundFrame], selection: GndNetSelectionParams
     return points, w_true.detach(), index, on_grid
 
 
-def gndnet_slam_params(slam: SlamParams, branch: GndNetSlamParams) -> SlamParams:
-    """`slam` with GndNet's SLAM-branch association (`branch.association`, `branch.pixel_window` replace
-    `slam.icp.association`, `slam.icp.window`): resolved once, when the task is built."""
-    icp = slam.icp.model_copy(update={"association": branch.association, "window": branch.pixel_window})
-    return slam.model_copy(update={"icp": icp})
-
-
 class GndNetTask:
     """GndNet on a list of training frames in time order, cut into sequences for the SLAM windows.
 
     frames:    training frames (every `frame_step`-th scan), grouped by sequence in time order.
     sequences: (first, stop) index spans of `frames`, one per sequence, so windows never cross sequences.
     projection: the sensor's `SphericalProjection` for projective association on range images (None: clouds).
-    slam: the `slam` section; the task keeps it with GndNet's own association (`gndnet_slam_params`).
+    slam: the `slam` section; the task keeps it with GndNet's own association (`branch_slam_params`).
     The model is built on the frames' device.
     """
 
     def __init__(self, params: GndNetParams, slam: SlamParams, frames: list[GroundFrame],
                  sequences: list[tuple[int, int]], projection: SphericalProjection | None):
         self.params, self.projection = params, projection
-        self.slam_params = gndnet_slam_params(slam, params.slam)
+        self.slam_params = branch_slam_params(slam, params.slam)
         self.frames, self.sequences = frames, sequences
         self.model = GndNet(params.model).to(frames[0].points.device)
         self._reference: dict[int, torch.Tensor] = {}

@@ -72,6 +72,10 @@ class SlamBranchParams(Section):
         "gradient differs from sequential's less than 10 iterations' does from 20's (GndNet's branch keeps "
         "sequential: from the identity its 2-frame steps are missed)")
 
+    def icp_overrides(self) -> dict[str, object]:
+        """The `slam.icp` keys the range images' branch sets (`diffslam.experiments.common.icp.branch_slam_params`)."""
+        return {"association": self.association, "pairs": self.pairs}
+
 
 class AugmentParams(Section):
     """Training-time augmentation of baseline batches (`diffslam.experiments.range_images.augment`), both variants

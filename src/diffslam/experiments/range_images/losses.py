@@ -17,7 +17,7 @@ import torch
 
 from diffslam.config.slam import SlamParams
 from diffslam.data.projection import SphericalProjection, polar_to_xyz
-from diffslam.experiments.range_images.config import SlamBranchParams
+from diffslam.experiments.common.icp import branch_slam_params as branch_slam_params  # re-exported for slam_branch
 from diffslam.experiments.range_images.preprocess import RangeLayout
 from diffslam.metrics.chamfer import chamfer_distance, chamfer_split
 from diffslam.slam import odometry, slam_loss
@@ -49,13 +49,6 @@ def _slam_scans(images: torch.Tensor, layout: RangeLayout, stride: int) -> tuple
     """(B, T, 2, h, w) polar windows -> strided metric points (B, T, h', w', 3) and their beam model."""
     small = strided_layout(layout, stride)
     return small.to_xyz(images[..., ::stride, ::stride]), small.projection
-
-
-def branch_slam_params(slam: SlamParams, branch: SlamBranchParams) -> SlamParams:
-    """`slam` with the SLAM branch's own ICP association and pairing (`branch.association`, `branch.pairs`
-    replace `slam.icp.association`, `slam.icp.pairs`): resolved once, when a range-image task is built."""
-    icp = slam.icp.model_copy(update={"association": branch.association, "pairs": branch.pairs})
-    return slam.model_copy(update={"icp": icp})
 
 
 def reference_trajectories(target: torch.Tensor, layout: RangeLayout, slam: SlamParams,

@@ -1,7 +1,7 @@
 """Figures in the paper's style, drawn from result files: training curves, trajectories, elevation maps, range images.
 
-Every function takes arrays or data frames already read by `diffslam.reports.load` and returns a matplotlib
-Figure; nothing here trains or evaluates.
+Every function takes arrays or data frames already read (`diffslam.reports.load`, `diffslam.results.records`)
+and returns a matplotlib Figure; nothing here trains or evaluates.
 """
 
 from __future__ import annotations

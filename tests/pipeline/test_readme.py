@@ -38,6 +38,18 @@ def test_every_block_runs_or_says_why_not():
     assert any("dvc plots diff" in code for code in runnable)
 
 
+def test_the_readme_is_a_guide_of_bounded_size():
+    """A user's guide, not a lab notebook: measurements and design history live in docs/, linked from it."""
+    text = (ROOT / "README.md").read_text()
+    lines = text.splitlines()
+    assert len(lines) <= 300 and max(len(line) for line in lines) <= 200
+    block = text.split("<!-- results:start -->")[1].split("<!-- results:end -->")[0].strip("\n").splitlines()
+    assert len(block) <= 30
+    links = re.findall(r"\]\((docs/[^)#]+)", text)
+    assert "docs/results.md" in links and "docs/design.md" in links
+    assert [link for link in links if not (ROOT / link).is_file()] == []
+
+
 @pytest.mark.slow
 def test_readme_blocks_run_in_a_smoke_clone(smoke_repo):
     repo, env = smoke_repo.path, smoke_repo.env

@@ -246,7 +246,8 @@ dslr:
     base_channels: 8          # the U-Net's; 16: 1.7 x the time a step
     mask_tolerance_m: 0.5
     mask_weight: 1.0          # 0.1: mask recall 0.18 on the old benchmark (1.0: 0.71; new benchmark 0.98, precision 0.92)
-    mask_pos_weight: 4.0
+    mask_pos_weight: 2.0      # x the training pairs' static/dynamic pixel ratio (mask_balance): carla64 3.6, ard16 0.70;
+    mask_balance: true        # validation run 08, seed 0: Chamfer 5.90 (a flat 4.0: 6.50, and ARD-16's mask all dynamic)
     inpaint_weight: 1.0
     validity_head: false
   removal:                    # the dynamic-removal references of Tables 2, A1, 3 (KISS-ICP's poses on the dynamic scans)

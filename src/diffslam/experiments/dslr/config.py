@@ -31,8 +31,12 @@ class DSLRModelParams(Section):
     mask_tolerance_m: float = Field(0.5, gt=0, description="a pixel is dynamic (the mask head's target) where "
                                     "the dynamic and static scans differ by more than this, metres, in d or z")
     mask_weight: float = Field(1.0, ge=0, description="weight of the mask head's BCE")
-    mask_pos_weight: float = Field(4.0, gt=0, description="BCE weight of a dynamic pixel against a static one "
-                                   "(a missed dynamic pixel keeps an actor; a false one is only inpainted)")
+    mask_pos_weight: float = Field(2.0, gt=0, description="BCE weight of a dynamic pixel against a static one "
+                                   "(a missed dynamic pixel keeps an actor; a false one is only inpainted); "
+                                   "with mask_balance, times the training pairs' static-to-dynamic pixel ratio")
+    mask_balance: bool = Field(True, description="scale mask_pos_weight by the training pairs' static/dynamic "
+                               "pixel ratio, so the bias toward recall is the same on a set whose pixels are "
+                               "mostly dynamic as on one where few are")
     inpaint_weight: float = Field(1.0, ge=0, description="weight of the inpainting head's reconstruction loss "
                                   "over the whole image (so it learns the static scene wherever the mask may fall)")
     base_channels: int | None = Field(8, ge=1, description="the U-Net's full-resolution channels (doubled per "

@@ -121,7 +121,8 @@ class AdversarialTask(RangeTask):
         self._code: torch.Tensor | None = None
         self._heads: tuple[torch.Tensor, torch.Tensor, torch.Tensor | None] | None = None
         device = next(dslr.parameters()).device
-        self.mask_bce = nn.BCEWithLogitsLoss(pos_weight=torch.tensor(self.arch.mask_pos_weight, device=device))
+        self.mask_pos_weight = mask_pos_weight(self.arch, data, self.mask_tolerance)
+        self.mask_bce = nn.BCEWithLogitsLoss(pos_weight=torch.tensor(self.mask_pos_weight, device=device))
         super().__init__(dslr.trainable, self._translate, data.dynamic.to(device), data.static.to(device),
                          data, params.dslr.training.batch_size, params.range_images.slam,
                          branch_slam_params(params.slam, params.range_images.slam), params.range_images.augment,
@@ -153,6 +154,19 @@ class AdversarialTask(RangeTask):
             returns = (targets[:, :1] > 0).to(validity.dtype)
             terms["validity"] = self.arch.mask_weight * self.bce(validity, returns)
         return terms
+
+
+def mask_pos_weight(arch: DSLRModelParams, data: RangeSequences, tolerance: float) -> float:
+    """The mask head's BCE weight of a dynamic pixel: `arch.mask_pos_weight`, with `arch.mask_balance` times
+    the static-to-dynamic ratio of the mask targets over all training pairs of `data` (tolerance in the
+    images' normalised units). A set whose pixels are 74 % dynamic (ARD-16) then gets 0.35 x the weight of
+    a balanced one and a set with 36 % (CARLA-64) 1.78 x: without it a weight chosen for CARLA-64 drove the
+    ARD-16 mask head to call every pixel dynamic."""
+    if not arch.mask_balance:
+        return arch.mask_pos_weight
+    share = float(dynamic_mask_target(data.dynamic, data.static, tolerance).mean())
+    share = min(max(share, 1e-3), 1 - 1e-3)  # a set without (or of only) dynamic pixels: a finite weight
+    return arch.mask_pos_weight * (1 - share) / share
 
 
 def _freeze(module: nn.Module) -> None:

@@ -239,18 +239,27 @@ def test_no_training_or_evaluation_stage_depends_on_the_reports(stage):
     assert not under, f"{stage.addressing}: deps {under} cover src/diffslam/reports"
 
 
+def _lineage(path: str | Path) -> set[str]:
+    """The resolved path and every folder above it."""
+    resolved = Path(path).resolve()
+    return {str(p) for p in (resolved, *resolved.parents)}
+
+
 def _stale_after_touching(path: Path) -> set[str]:
     """The stages `dvc status` would list after an edit of `path` alone, from the deps graph: those with a dep
-    that covers `path`, then every stage with a dep that covers an output of a listed stage."""
-    stale = {s.addressing for s in STAGES if _covered(path, [Path(d.fs_path).resolve() for d in s.deps])}
-    grown = True
-    while grown:
-        outs = [Path(o.fs_path).resolve() for s in STAGES if s.addressing in stale for o in s.outs]
-        more = {s.addressing for s in STAGES
-                if any(_covered(o, [Path(d.fs_path).resolve()]) or _covered(Path(d.fs_path).resolve(), [o])
-                       for d in s.deps for o in outs)}
-        grown = not more <= stale
-        stale |= more
+    that covers `path`, then every stage with a dep that covers an output of a listed stage, or lies in one."""
+    deps = {s.addressing: {str(Path(d.fs_path).resolve()) for d in s.deps} for s in STAGES}
+    dep_lineage = {s.addressing: set().union(*(_lineage(d.fs_path) for d in s.deps)) for s in STAGES}
+    outs = {s.addressing: {str(Path(o.fs_path).resolve()) for o in s.outs} for s in STAGES}
+    stale = {name for name, paths in deps.items() if paths & _lineage(path)}
+    todo = list(stale)
+    while todo:
+        produced = outs[todo.pop()]
+        produced_lineage = set().union(*(_lineage(o) for o in produced))
+        for name in deps:
+            if name not in stale and (deps[name] & produced_lineage or produced & dep_lineage[name]):
+                stale.add(name)
+                todo.append(name)
     return stale
 
 

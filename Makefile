@@ -40,7 +40,7 @@ repro: $(STAMP)
 
 # Everything, the end-to-end smoke pipeline and the multi-process tests included.
 test: $(STAMP)
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q --durations=15
 
 # The fast loop: all but the tests marked `slow` (end to end, multi-process, model training runs).
 test-fast: $(STAMP)

@@ -12,8 +12,8 @@ from helpers.range_data import PROJECTION, make_sequence
 
 from diffslam.config.slam import IcpParams, SlamParams
 from diffslam.errors import ParamsError
+from diffslam.experiments.common.icp import branch_slam_params
 from diffslam.experiments.range_images.config import SlamBranchParams
-from diffslam.experiments.range_images.losses import branch_slam_params
 from diffslam.experiments.slam_branch.check import (
     HEADING_TARGET_DEG,
     LENGTH_TARGET,

@@ -8,7 +8,7 @@ import pytest
 import torch
 
 from diffslam.errors import ParamsError
-from diffslam.experiments.range_images.losses import branch_slam_params
+from diffslam.experiments.common.icp import branch_slam_params
 from diffslam.experiments.slam_branch.outputs import ae_record, dslr_record, gndnet_record, model_record
 from diffslam.train import load_model_state
 

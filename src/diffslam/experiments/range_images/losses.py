@@ -17,7 +17,6 @@ import torch
 
 from diffslam.config.slam import SlamParams
 from diffslam.data.projection import SphericalProjection, polar_to_xyz
-from diffslam.experiments.common.icp import branch_slam_params as branch_slam_params  # re-exported for slam_branch
 from diffslam.experiments.range_images.preprocess import RangeLayout
 from diffslam.metrics.chamfer import chamfer_distance, chamfer_split
 from diffslam.slam import odometry, slam_loss

@@ -10,7 +10,7 @@ For each model, the first frames of the first test sequence of its data set (or 
 Each comes with the ICP parameters its SLAM branch trains with (`branch_icp`): AE_lidar and DSLR
 `slam.icp` with `range_images.slam.association` and `.pairs` (`branch_slam_params`, as their tasks), GndNet the `slam`
 section stored in its run folder (which, like its `gndnet` parameters, travels with the model) with its
-`gndnet.slam` association (`gndnet_slam_params`, as its task).
+`gndnet.slam` association (`branch_slam_params`, as its task).
 Models run on the CPU (a few frames; no training).
 """
 
@@ -26,8 +26,9 @@ from diffslam.config.slam import IcpParams, SlamParams
 from diffslam.data.benchmark import open_set
 from diffslam.data.projection import SphericalProjection
 from diffslam.errors import DataError, ParamsError
+from diffslam.experiments.common.icp import branch_slam_params
 from diffslam.experiments.range_images.data import build_range_sequences, load_sequences
-from diffslam.experiments.range_images.losses import branch_slam_params, strided_layout
+from diffslam.experiments.range_images.losses import strided_layout
 from diffslam.experiments.range_images.preprocess import RangeLayout
 from diffslam.params import Params
 

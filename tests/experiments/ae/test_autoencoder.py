@@ -12,10 +12,10 @@ from helpers.range_data import PROJECTION, make_sequence, make_set, small_params
 
 from diffslam.config.slam import SlamParams
 from diffslam.errors import DataError, ParamsError
+from diffslam.experiments.common.icp import branch_slam_params
 from diffslam.experiments.common.paths import curves_file, run_dir
 from diffslam.experiments.range_images.config import CropParams, ModelParams, PreprocessParams, SlamBranchParams
 from diffslam.experiments.range_images.losses import (
-    branch_slam_params,
     chamfer_per_scan,
     range_slam_loss,
     reference_trajectories,

@@ -892,10 +892,12 @@ stages:
     cmd: >-
       diffslam report overview -p tables_dir=tables -p records_dir=metrics/records
       -p trajectories_dir=metrics/trajectories -p stats_path=metrics/dataset.json
+      -p slam_branch_path=metrics/slam_branch.json
     deps:
       - src/diffslam/cpu_pin.py
       - notebooks/overview.ipynb
       - metrics/dataset.json
+      - metrics/slam_branch.json
       - src/diffslam/reports
       - src/diffslam/results
       - metrics/trajectories

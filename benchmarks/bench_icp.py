@@ -186,9 +186,11 @@ def profile_windows(params_path: Path) -> dict[str, tuple[torch.Tensor, torch.Te
     return out
 
 
-def slam_window_figures(params_path: Path, iterations: int, repeats: int, device: torch.device) -> None:
+def slam_window_figures(params_path: Path, iterations: int, repeats: int, device: torch.device,
+                        memory_scales: tuple[int, ...] = (2, 4)) -> None:
     """Time and autograd memory of one SLAM batch as training runs it (`slam_loss` against a cached
-    reference, gradient to the predicted points and weights), per association, backward and iterations."""
+    reference, gradient to the predicted points and weights), per association, backward and iterations
+    (timed at `iterations`; the graph's memory also at each of `memory_scales` x `iterations`)."""
     print(f"\nSLAM batches of the profile {params_path} (simulated scans; before: the SLAM branch's first choice, "
           "slam.icp's association with difference normals, sequential pairs)")
     before = load_params(params_path).slam.icp.association
@@ -211,7 +213,7 @@ def slam_window_figures(params_path: Path, iterations: int, repeats: int, device
         today = None  # forward+backward ms of the first variant (the first choice), unroll
         for name, update in variants:
             for backward in ("unroll", "implicit") if update["backend"] == "torch" else ("implicit",):
-                for its in sorted({iterations, 2 * iterations, 4 * iterations}):
+                for its in sorted({iterations, *(k * iterations for k in memory_scales)}):
                     config = SlamParams(icp=icp_params.model_copy(update={**update, "backward": backward,
                                                                           "iterations": its}))
                     with torch.no_grad():

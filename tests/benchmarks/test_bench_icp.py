@@ -23,7 +23,8 @@ def _bench():
 
 @pytest.mark.slow
 def test_slam_window_figures_print_a_row_per_task_variant_and_backward(capsys):
-    _bench().slam_window_figures(Path(DEFAULT_PARAMS), iterations=1, repeats=1, device=torch.device("cpu"))
+    _bench().slam_window_figures(Path(DEFAULT_PARAMS), iterations=1, repeats=1, device=torch.device("cpu"),
+                                 memory_scales=())
     rows = [line for line in capsys.readouterr().out.splitlines()
             if line.startswith(("| gndnet", "| ae / dslr")) and "| 1 |" in line]
     assert len(rows) == 2 * (4 * 2 + 1)  # tasks x (torch variants x backward modes + the open3d backend)

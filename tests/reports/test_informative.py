@@ -177,7 +177,8 @@ def test_checklist_measures_every_target_on_fake_tables():
     assert status["GndNet: IoU at least ransac_plane's"] == "NOT MET"  # seed 0: 0.90 < 0.91
     assert status["Ground: constant_elevation MSE >= 0.25 m²"] == "met"
     assert status["SLAM runs: KISS-ICP on the true static scans ATE <= 1 m on every run"] == "NOT MET"
-    assert status["aim: DSLR Chamfer below copy_input (translation beats the copy)"] == "NOT MET (aim)"
+    assert status["DSLR: Chamfer below copy_input on every dataset"] == "NOT MET"  # 3.0 and 4.0 against 1.0
+    assert status["DSLR: dynamic-region Chamfer <= 0.5 x copy_input's on every dataset"] == "not measured"
     assert status["aim: AE_lidar Chamfer <= 0.2 x mean_scan"] == "NOT MET (aim)"
     navigation = ("aim: KISS-ICP on the baseline DSLR translations within 20% of the true length and ATE <= 3 x "
                   "dynamic_input, on every tracked run")
@@ -207,7 +208,10 @@ def test_checklist_judges_table3_navigation_from_the_trajectories(tmp_path):
 def test_checklist_reads_the_files_and_names_targets_it_cannot_measure(outputs, tmp_path):
     frame = checklist_from_files(outputs / "tables", outputs / "metrics" / "records",
                                  outputs / "metrics" / "trajectories", outputs / "metrics" / "dataset.json")
-    assert len(frame) == 15 and "not measured" not in " ".join(frame["status"])
+    assert len(frame) == 25
+    unmeasured = frame.loc[frame["status"].str.startswith("not measured"), "target"]
+    # the fake outputs hold no region-split Chamfer rows and no SLAM-branch check: only those are not measured
+    assert len(unmeasured) == 6 and all("region" in t or "SLAM branch" in t for t in unmeasured)
     shares = frame.set_index("target")["measured"]
     assert shares["carla64 test frames: dynamic_pixel_share >= 0.1 and co_moving_share >= 0.3"] == (
         "dynamic_pixel_share 0.300, co_moving_share 0.600")
@@ -216,7 +220,7 @@ def test_checklist_reads_the_files_and_names_targets_it_cannot_measure(outputs, 
     write_results(_records(rows), tmp_path / "tables" / "table2_dslr_chamfer.csv",
                   tmp_path / "records" / "table2_dslr_chamfer.csv")
     bare = checklist_from_files(tmp_path / "tables", tmp_path / "records")
-    assert len(bare) == 15 and set(bare["status"]) == {"not measured", "not measured (aim)"}
+    assert len(bare) == 25 and set(bare["status"]) == {"not measured", "not measured (aim)"}
 
 
 def test_table_reports_state_the_reference_comparison(outputs, tmp_path):
@@ -262,3 +266,41 @@ def test_the_dynamics_target_counts_runs_where_the_dynamic_input_drifts():
     text, met = _harm_target(table({**hurt, ("carla64", "1"): 0.7}))  # 2.3 x but only 0.4 m more: not hurt
     assert not met
     assert _harm_target(table({}))[1] is None
+
+
+def test_the_translator_targets_judge_every_seed_against_copy_input_and_the_dynamic_input():
+    rows = []
+    for seed, (dyn, sta, ate) in enumerate([(2.0, 1.5, 0.5), (2.4, 1.9, 0.8)]):
+        rows += [("table2", "ard16", "3", "chamfer_dynamic", "baseline", seed, dyn),
+                 ("table2", "ard16", "3", "chamfer_static", "baseline", seed, sta),
+                 ("table3", "ard16", "3", "ate", "baseline", seed, ate)]
+    rows += [("table2", "ard16", "3", "chamfer_dynamic", "copy_input", 0, 5.0),
+             ("table2", "ard16", "3", "chamfer_static", "copy_input", 0, 1.0),
+             ("table3", "ard16", "3", "ate", "dynamic_input", 0, 0.7)]
+    records = _records(rows)
+    frame = checklist_frame(checklist(aggregate_seeds(records), records)).set_index("target")
+    status = frame["status"]
+    assert status["DSLR: dynamic-region Chamfer <= 0.5 x copy_input's on every dataset"] == "met"  # 0.40, 0.48
+    assert status["DSLR: static-region Chamfer <= 2 x copy_input's on every dataset"] == "met"  # 1.5, 1.9
+    beat = [t for t in frame.index if t.startswith("KISS-ICP on the baseline DSLR translations: ATE below")][0]
+    assert status[beat] == "NOT MET"  # seed 1: 0.8 m against the dynamic input's 0.7 m (and no carla64 runs)
+    assert "ard16 run 3: 0.5, 0.8 / 0.7 m" in frame.loc[beat, "measured"]
+
+
+def test_the_slam_branch_target_reads_each_model_s_output_medians():
+    def branch(length):
+        return {"models": {"dslr": {"median": {"output": {"length": 0.05, "heading_deg": 0.1},
+                                               "target": {"length": 0.03, "heading_deg": 0.02}}},
+                           "ae": {"median": {"output": {"length": length, "heading_deg": 0.2},
+                                             "target": {"length": 0.9, "heading_deg": 0.2}}}}}
+
+    tables, records = _fake_tables()
+    target = "SLAM branch on every model's outputs: median step-length error <= 20%, heading <= 0.5 deg"
+
+    def line(slam_branch):
+        return checklist_frame(checklist(tables, records, slam_branch=slam_branch)).set_index("target").loc[target]
+
+    assert line(branch(0.15))["status"] == "met"
+    missed = line(branch(0.87))
+    assert missed["status"] == "NOT MET" and "ae: outputs 87.0 %, 0.200 deg (targets 90.0 %" in missed["measured"]
+    assert line(None)["status"] == "not measured"

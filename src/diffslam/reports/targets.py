@@ -15,7 +15,14 @@ dynamic objects hurt odometry: KISS-ICP's ATE on the dynamic input >= 2 x and >=
 static scans on at least 3 of the 4 CARLA-64 runs and on the ARD-16 run (Table 3); the models' input is dynamic
 enough and moves with the ego (`metrics/dataset.json`, test frames: `dynamic_pixel_share` >= 0.10 on CARLA-64 and
 >= 0.06 on ARD-16, `co_moving_share` >= 0.30 on both).
-Aimed for (reported, not required): AE_lidar and DSLR <= 0.2 x `mean_scan`; DSLR against `copy_input`; KISS-ICP
+Translators and the SLAM branch (must hold, every seed): DSLR's Chamfer below `copy_input`'s on every dataset
+(Table 2) and every run (Table A1), its dynamic-region part <= 0.5 x and its static-region part <= 2 x
+`copy_input`'s; KISS-ICP on the baseline translations with ATE below `dynamic_input`'s on at least 3 of the 4
+CARLA-64 runs and on the ARD-16 run, travelling within 10 % of the true length on every run (Table 3); the SLAM
+branch's odometry on every model's outputs with a median step-length error <= 20 % and heading error <= 0.5 deg
+(`metrics/slam_branch.json`). Aimed for: AE_lidar <= 0.25 x `mean_scan`; DSLR's dynamic-region Chamfer <= 2 x
+`oracle_fill`'s Chamfer (its own dynamic part is 0 by construction).
+Aimed for (reported, not required): AE_lidar and DSLR <= 0.2 x `mean_scan`; KISS-ICP
 on the baseline DSLR translations within 20 % of the true length with ATE <= 3 x `dynamic_input` on every run
 where it tracks the true static scans (Table 3; needs the navigation stage's trajectories).
 """
@@ -89,11 +96,13 @@ def _higher_target(records: pd.DataFrame, table: pd.DataFrame, name: str, metric
 
 
 def checklist(tables: pd.DataFrame, records: pd.DataFrame,
-              trajectories_dir: str | Path | None = None, dataset_stats: dict | None = None) -> list[Target]:
-    """Every target of both groups with its measured values, from all tables' long forms
+              trajectories_dir: str | Path | None = None, dataset_stats: dict | None = None,
+              slam_branch: dict | None = None) -> list[Target]:
+    """Every target of the three groups with its measured values, from all tables' long forms
     (concatenated), all their per-seed records (concatenated), the navigation stage's KITTI-format
-    trajectories under `trajectories_dir` (None: Table 3's navigation aim is not measured) and the benchmark's
-    statistics (`metrics/dataset.json` as a dict; None: its targets are not measured)."""
+    trajectories under `trajectories_dir` (None: Table 3's travel targets are not measured), the benchmark's
+    statistics (`metrics/dataset.json` as a dict; None: its targets are not measured) and the SLAM-branch
+    check (`metrics/slam_branch.json` as a dict; None: not measured)."""
     out = []
 
     def add(section, target, result, required=True):
@@ -115,11 +124,29 @@ def checklist(tables: pd.DataFrame, records: pd.DataFrame,
         _ratio_target(records, tables, "tableA2", "chamfer", "mean_scan", 0.2, "run"), required=False)
     add("models learn", "aim: DSLR Chamfer <= 0.2 x mean_scan",
         _ratio_target(records, tables, "table2", "chamfer", "mean_scan", 0.2, "dataset"), required=False)
-    add("models learn", "aim: DSLR Chamfer below copy_input (translation beats the copy)",
-        _ratio_target(records, tables, "table2", "chamfer", "copy_input", None, "dataset"), required=False)
     add("models learn", f"aim: KISS-ICP on the baseline DSLR translations within {LENGTH_TOLERANCE:.0%} of the true "
         f"length and ATE <= {ATE_FACTOR:g} x dynamic_input, on every tracked run",
         _navigation_target(tables, records, trajectories_dir), required=False)
+    section = "translators, SLAM branch"
+    for name, where in (("table2", "dataset"), ("tableA1", "run")):
+        label = "every dataset" if where == "dataset" else "every run of Table A1"
+        add(section, f"DSLR: Chamfer below copy_input on {label}",
+            _ratio_target(records, tables, name, "chamfer", "copy_input", None, where))
+        add(section, f"DSLR: dynamic-region Chamfer <= 0.5 x copy_input's on {label}",
+            _ratio_target(records, tables, name, "chamfer_dynamic", "copy_input", 0.5, where))
+        add(section, f"DSLR: static-region Chamfer <= 2 x copy_input's on {label}",
+            _ratio_target(records, tables, name, "chamfer_static", "copy_input", 2.0, where))
+    add(section, f"KISS-ICP on the baseline DSLR translations: ATE below dynamic_input's on >= "
+        f"{BEAT_RUNS_NEEDED['carla64']} of 4 carla64 runs and on the ard16 run, every seed",
+        _beat_dynamic_target(records, tables))
+    add(section, f"KISS-ICP on the baseline DSLR translations travels within {TRAVEL_TOLERANCE:.0%} of the true "
+        "length on every run, every seed", _travel_target(tables, records, trajectories_dir))
+    add(section, f"SLAM branch on every model's outputs: median step-length error <= {BRANCH_LENGTH:.0%}, "
+        f"heading <= {BRANCH_HEADING_DEG:g} deg", _branch_target(slam_branch))
+    add(section, "aim: AE_lidar Chamfer <= 0.25 x mean_scan on every test run",
+        _ratio_target(records, tables, "tableA2", "chamfer", "mean_scan", 0.25, "run"), required=False)
+    add(section, "aim: DSLR dynamic-region Chamfer <= 2 x oracle_fill's Chamfer on every dataset",
+        _oracle_target(records, tables), required=False)
     add("benchmark", "Ground: constant_elevation MSE >= 0.25 m²", _constant_target(tables))
     add("benchmark", f"SLAM runs: KISS-ICP on the true static scans ATE <= {TRACKED_ATE_M:g} m on every run",
         _static_target(tables))
@@ -133,6 +160,87 @@ def checklist(tables: pd.DataFrame, records: pd.DataFrame,
 
 
 HARM_FACTOR, HARM_MARGIN_M = 2.0, 0.5
+BEAT_RUNS_NEEDED = {"carla64": 3, "ard16": 1}
+"""Table 3 runs per set on which KISS-ICP on the translations must beat the dynamic input (every seed)."""
+TRAVEL_TOLERANCE = 0.10
+"""KISS-ICP's travelled distance on the translations within this fraction of the true one."""
+BRANCH_LENGTH, BRANCH_HEADING_DEG = 0.20, 0.5
+"""The SLAM branch's accuracy target on a model's outputs: median step-length error and heading error."""
+
+
+def _beat_dynamic_target(records: pd.DataFrame, tables: pd.DataFrame) -> tuple[str, bool | None]:
+    """Per Table 3 run: every baseline seed's ATE below the dynamic input's."""
+    refs = _reference(tables, "table3", "dynamic_input", "ate")
+    base = records[(records["table"] == "table3") & (records["variant"] == "baseline") & (records["metric"] == "ate")]
+    beaten: dict[str, int] = {}
+    parts = []
+    for (dataset, run), group in base.groupby(["dataset", "run"], sort=False):
+        ref = refs.get((str(dataset), str(run)))
+        if ref is None:
+            continue
+        values = group.sort_values("seed")["value"].astype(float).tolist()
+        beaten[str(dataset)] = beaten.get(str(dataset), 0) + all(v < ref for v in values)
+        parts.append(f"{dataset} run {run}: " + ", ".join(f"{v:.3g}" for v in values) + f" / {ref:.3g} m")
+    if not parts:
+        return "not measured (no baseline and dynamic_input rows in table3)", None
+    met = all(beaten.get(d, 0) >= need for d, need in BEAT_RUNS_NEEDED.items())
+    return "baseline ATE per seed / dynamic_input's: " + "; ".join(parts), met
+
+
+def _travel_target(tables: pd.DataFrame, records: pd.DataFrame,
+                   trajectories_dir: str | Path | None) -> tuple[str, bool | None]:
+    """KISS-ICP's length on the baseline translations over the true length, per run and seed (every run)."""
+    if trajectories_dir is None or records[records["table"] == "table3"].empty:
+        return "not measured (no table3 records or no trajectories folder)", None
+    checks = navigation_checks(tables, records, trajectories_dir)  # a run KISS-ICP cannot track: NaN, not met
+    if checks.empty or checks["length_ratio"].isna().all():
+        return "not measured (no baseline trajectories)", None
+    parts = [f"{d} run {r}: " + ", ".join(f"{c.length_ratio:.2f}" for c in group.sort_values("seed").itertuples())
+             for (d, r), group in checks.groupby(["dataset", "run"], sort=False)]
+    ok = ((checks["length_ratio"] - 1).abs() <= TRAVEL_TOLERANCE).all()
+    return "length / true length per seed: " + "; ".join(parts), bool(ok)
+
+
+def _branch_target(slam_branch: dict | None) -> tuple[str, bool | None]:
+    models = (slam_branch or {}).get("models", {})
+    if not models:
+        return "not measured (no SLAM-branch check)", None
+    parts, met = [], []
+    for model, entry in models.items():
+        m = entry["median"]["output"]
+        length, heading = m.get("length"), m.get("heading_deg")
+        ok = length is not None and heading is not None and length <= BRANCH_LENGTH and heading <= BRANCH_HEADING_DEG
+        met.append(ok)
+        target = entry["median"]["target"]
+        parts.append(f"{model}: outputs {_pct(length)}, {_deg(heading)} (targets {_pct(target.get('length'))}, "
+                     f"{_deg(target.get('heading_deg'))})")
+    return "; ".join(parts), all(met)
+
+
+def _pct(x: float | None) -> str:
+    return "n/a" if x is None else f"{100 * x:.1f} %"
+
+
+def _deg(x: float | None) -> str:
+    return "n/a" if x is None else f"{x:.3f} deg"
+
+
+def _oracle_target(records: pd.DataFrame, tables: pd.DataFrame) -> tuple[str, bool | None]:
+    """Every baseline seed's dynamic-region Chamfer <= 2 x `oracle_fill`'s whole Chamfer (Table 2)."""
+    refs = _reference(tables, "table2", "oracle_fill", "chamfer")
+    base = records[(records["table"] == "table2") & (records["variant"] == "baseline")
+                   & (records["metric"] == "chamfer_dynamic")]
+    parts, met = [], []
+    for (dataset, run), group in base.groupby(["dataset", "run"], sort=False):
+        ref = refs.get((str(dataset), str(run)))
+        if not ref:
+            continue
+        ratios = [float(v) / ref for v in group.sort_values("seed")["value"]]
+        met.append(all(r <= 2 for r in ratios))
+        parts.append(f"{dataset}: " + ", ".join(f"{r:.1f}" for r in ratios))
+    if not met:
+        return "not measured (no baseline chamfer_dynamic and oracle_fill rows in table2)", None
+    return "baseline dynamic part / oracle_fill per seed: " + "; ".join(parts), all(met)
 HARM_RUNS_NEEDED = {"carla64": 3, "ard16": 1}
 DYNAMIC_SHARES = {"carla64": (0.10, 0.30), "ard16": (0.06, 0.30)}
 
@@ -202,11 +310,14 @@ def checklist_frame(targets: list[Target]) -> pd.DataFrame:
 
 def checklist_from_files(tables_dir: str | Path = "tables", records_dir: str | Path = "metrics/records",
                          trajectories_dir: str | Path | None = None,
-                         dataset_stats: str | Path | None = None) -> pd.DataFrame:
-    """`checklist_frame` of every table CSV under `tables_dir`, the records beside each (`records_path`) and
-    the navigation trajectories under `trajectories_dir` (None: Table 3's aim not measured) and the benchmark's
-    statistics JSON `dataset_stats` (None or absent: its targets not measured)."""
+                         dataset_stats: str | Path | None = None,
+                         slam_branch: str | Path | None = None) -> pd.DataFrame:
+    """`checklist_frame` of every table CSV under `tables_dir`, the records beside each (`records_path`), the
+    navigation trajectories under `trajectories_dir` (None: Table 3's travel targets not measured), the
+    benchmark's statistics JSON `dataset_stats` and the SLAM-branch check's JSON `slam_branch` (None or absent:
+    their targets not measured)."""
     stats = json.loads(Path(dataset_stats).read_text()) if dataset_stats and Path(dataset_stats).is_file() else None
+    branch = json.loads(Path(slam_branch).read_text()) if slam_branch and Path(slam_branch).is_file() else None
     paths = sorted(Path(tables_dir).glob("*.csv"))
     tables = [load_table(p) for p in paths]
     records = [load_records(records_path(p, records_dir)) for p in paths if records_path(p, records_dir).is_file()]
@@ -214,4 +325,4 @@ def checklist_from_files(tables_dir: str | Path = "tables", records_dir: str | P
     empty_r = pd.DataFrame(columns=["table", "dataset", "run", "metric", "variant", "seed", "value"])
     return checklist_frame(checklist(pd.concat(tables, ignore_index=True) if tables else empty_t,
                                      pd.concat(records, ignore_index=True) if records else empty_r,
-                                     trajectories_dir, stats))
+                                     trajectories_dir, stats, branch))

@@ -57,10 +57,11 @@ def _reference(table: pd.DataFrame, name: str, variant: str, metric: str) -> dic
 
 
 def _ratio_target(records: pd.DataFrame, table: pd.DataFrame, name: str, metric: str, reference: str,
-                  factor: float | None, where: str) -> tuple[str, bool | None]:
+                  factor: float | None, where: str, reference_metric: str | None = None) -> tuple[str, bool | None]:
     """Every baseline seed of every (dataset, run) of table `name`: value <= factor x reference (or, with
-    `factor` None, value strictly below it). -> (measured text, met)."""
-    refs = _reference(table, name, reference, metric)
+    `factor` None, value strictly below it); the reference's `reference_metric` (None: `metric` too).
+    -> (measured text, met)."""
+    refs = _reference(table, name, reference, reference_metric or metric)
     base = records[(records["table"] == name) & (records["variant"] == "baseline") & (records["metric"] == metric)]
     parts, met = [], []
     for (dataset, run), group in base.groupby(["dataset", "run"], sort=False):
@@ -146,7 +147,8 @@ def checklist(tables: pd.DataFrame, records: pd.DataFrame,
     add(section, "aim: AE_lidar Chamfer <= 0.25 x mean_scan on every test run",
         _ratio_target(records, tables, "tableA2", "chamfer", "mean_scan", 0.25, "run"), required=False)
     add(section, "aim: DSLR dynamic-region Chamfer <= 2 x oracle_fill's Chamfer on every dataset",
-        _oracle_target(records, tables), required=False)
+        _ratio_target(records, tables, "table2", "chamfer_dynamic", "oracle_fill", 2.0, "dataset", "chamfer"),
+        required=False)
     add("benchmark", "Ground: constant_elevation MSE >= 0.25 m²", _constant_target(tables))
     add("benchmark", f"SLAM runs: KISS-ICP on the true static scans ATE <= {TRACKED_ATE_M:g} m on every run",
         _static_target(tables))
@@ -223,24 +225,6 @@ def _pct(x: float | None) -> str:
 
 def _deg(x: float | None) -> str:
     return "n/a" if x is None else f"{x:.3f} deg"
-
-
-def _oracle_target(records: pd.DataFrame, tables: pd.DataFrame) -> tuple[str, bool | None]:
-    """Every baseline seed's dynamic-region Chamfer <= 2 x `oracle_fill`'s whole Chamfer (Table 2)."""
-    refs = _reference(tables, "table2", "oracle_fill", "chamfer")
-    base = records[(records["table"] == "table2") & (records["variant"] == "baseline")
-                   & (records["metric"] == "chamfer_dynamic")]
-    parts, met = [], []
-    for (dataset, run), group in base.groupby(["dataset", "run"], sort=False):
-        ref = refs.get((str(dataset), str(run)))
-        if not ref:
-            continue
-        ratios = [float(v) / ref for v in group.sort_values("seed")["value"]]
-        met.append(all(r <= 2 for r in ratios))
-        parts.append(f"{dataset}: " + ", ".join(f"{r:.1f}" for r in ratios))
-    if not met:
-        return "not measured (no baseline chamfer_dynamic and oracle_fill rows in table2)", None
-    return "baseline dynamic part / oracle_fill per seed: " + "; ".join(parts), all(met)
 HARM_RUNS_NEEDED = {"carla64": 3, "ard16": 1}
 DYNAMIC_SHARES = {"carla64": (0.10, 0.30), "ard16": (0.06, 0.30)}
 

@@ -7,16 +7,20 @@ pydantic configuration built here from `params.yaml` (no configuration file, no 
 
 from __future__ import annotations
 
+import multiprocessing
 from collections.abc import Iterable
+from concurrent.futures import Future, ProcessPoolExecutor
 
 import numpy as np
 from kiss_icp.config import KISSConfig
 from kiss_icp.kiss_icp import KissICP
 from tqdm import tqdm
 
+from diffslam.config.runtime import RuntimeParams
 from diffslam.cpu_pin import pinned_threads
 from diffslam.errors import DataError
 from diffslam.experiments.dslr.config import NavigationParams
+from diffslam.train.jobs import usable_cores
 
 
 def kiss_config(params: NavigationParams) -> KISSConfig:
@@ -49,16 +53,68 @@ def _valid_points(cloud: np.ndarray, index: int) -> np.ndarray:
     return pts
 
 
-def kiss_icp_poses(scans: Iterable[np.ndarray], params: NavigationParams, desc: str = "KISS-ICP") -> np.ndarray:
+def kiss_icp_poses(scans: Iterable[np.ndarray], params: NavigationParams, desc: str = "KISS-ICP",
+                   progress: bool = True) -> np.ndarray:
     """Run KISS-ICP over consecutive scans (each (..., 3) xyz metres in the sensor frame).
 
-    Returns (T, 4, 4) float64 sensor-to-world poses, the first one identity.
+    Returns (T, 4, 4) float64 sensor-to-world poses, the first one identity. `progress`: a bar over the scans.
     """
     odometry = KissICP(kiss_config(params))
     poses = []
-    for i, scan in enumerate(tqdm(scans, desc=desc, unit="scan", leave=False)):
+    for i, scan in enumerate(tqdm(scans, desc=desc, unit="scan", leave=False, disable=not progress)):
         odometry.register_frame(_valid_points(scan, i), np.empty(0))
         poses.append(odometry.last_pose.copy())
     if not poses:
         raise DataError("navigation: no scans given")
     return np.stack(poses)
+
+
+def navigation_workers(runtime: RuntimeParams, cores: int | None = None) -> int:
+    """How many KISS-ICP sequences `KissPool` runs at once: under the CPU pin, one process per pinned thread
+    count of the usable cores (`runtime.jobs`, when a number, caps it); unpinned, KISS-ICP's own reduction
+    already takes every core, so one."""
+    threads = pinned_threads()
+    if threads is None:
+        return 1
+    workers = max(1, (usable_cores() if cores is None else cores) // threads)
+    return workers if runtime.jobs == "auto" else max(1, min(workers, runtime.jobs))
+
+
+class KissPool:
+    """KISS-ICP on many sequences at once, each in one of `workers` processes (`navigation_workers`).
+
+    Why: one KISS-ICP sequence runs on the pin's one thread (the same poses on every machine), so a stage that
+    registers some sixty sequences one after the other leaves the other cores idle. A worker runs exactly what
+    `kiss_icp_poses` runs in the caller (a fresh odometry per sequence, the same threads), so the poses do not
+    depend on the number of workers. With one worker the sequences run in the caller, no process started.
+    Use as a context manager; `submit` returns a future of the (T, 4, 4) poses, a bar counts finished sequences.
+    """
+
+    def __init__(self, params: NavigationParams, workers: int, desc: str = "KISS-ICP sequences") -> None:
+        self.params = params
+        self.bar = tqdm(desc=desc, unit="sequence", total=0)
+        self.executor = (ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))
+                         if workers > 1 else None)
+
+    def submit(self, scans: np.ndarray, desc: str) -> Future:
+        """Start KISS-ICP on `scans` ((T, ..., 3) xyz metres); its error, if any, is raised by `result()`."""
+        self.bar.total += 1
+        self.bar.refresh()
+        if self.executor is None:
+            future: Future = Future()
+            try:
+                future.set_result(kiss_icp_poses(scans, self.params, desc))
+            except DataError as err:
+                future.set_exception(err)
+        else:
+            future = self.executor.submit(kiss_icp_poses, scans, self.params, desc, False)
+        future.add_done_callback(lambda _: self.bar.update())
+        return future
+
+    def __enter__(self) -> KissPool:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self.executor is not None:
+            self.executor.shutdown(wait=exc[0] is None, cancel_futures=exc[0] is not None)
+        self.bar.close()

@@ -28,7 +28,7 @@ from diffslam.data.frame import DYNAMIC
 from diffslam.errors import DataError
 from diffslam.experiments.common.paths import VARIANTS, run_dir
 from diffslam.experiments.dslr.evaluation import translate
-from diffslam.experiments.dslr.kiss_icp import kiss_icp_poses
+from diffslam.experiments.dslr.kiss_icp import KissPool, navigation_workers
 from diffslam.experiments.dslr.pipeline import load_translator
 from diffslam.experiments.dslr.removal import METHODS, RemovalFailed, remove_dynamic
 from diffslam.experiments.range_images.preprocess import RangeLayout, planar_maximum, to_polar
@@ -77,58 +77,76 @@ def navigate_dslr(params: Params, models_root: str | Path,
                   trajectories_root: str | Path) -> tuple[pd.DataFrame, dict]:
     """Per-seed records of Table 3 and the full trajectory reports (metrics JSON) of every run and variant,
     from the runs `<models_root>/<dataset>/<variant>/seed<k>/` (e.g. models/dslr); KITTI-format trajectories
-    under `trajectories_root`."""
-    pre = params.range_images.preprocess
+    under `trajectories_root`. The KISS-ICP sequences of all runs share the cores (`KissPool`); the records
+    come out in the same order, and with the same values, as one after the other."""
     nav, dslr = params.navigation, params.dslr
     device = resolve_device(params.runtime)
-    rows, reports, failed = [], {}, {}
-    for dataset, runs in nav.runs.items():
-        if dataset not in dslr.datasets:
-            raise DataError(f"navigation.runs: dataset '{dataset}' is not among dslr.datasets {dslr.datasets}")
-        bench = open_set(params.data.root, dataset)
-        crop = pre.crop[dataset]
-        models = {(v, s): load_translator(run_dir(Path(models_root) / dataset, v, s), device)
-                  for v in VARIANTS for s in dslr.seeds}
-        for run in runs:
-            seq = bench.load(run)
-            n = min(nav.max_frames, len(seq))
-            truth = seq.poses[:n]
-            if not np.isfinite(truth).all():
-                raise DataError(f"{dataset} run {run}: ground-truth poses hold NaN (no poses in the source)")
-            truth = relative_to_first(truth)
-            folder = Path(trajectories_root) / dataset / run
-            save_trajectory(folder / "ground_truth.txt", truth)
-            trajectories = {}
-            scale = planar_maximum(seq.static[:n], pre)
-            layout = RangeLayout.from_sensor(bench.projection, crop, scale)
-            polars = {name: torch.from_numpy(to_polar(scans, crop, pre, scale, f"{dataset}/{run}"))
-                      for name, scans in (("dynamic_input", seq.dynamic[:n]), ("true_static", seq.static[:n]))}
-            for name, polar in polars.items():
-                trajectories[(name, 0)] = kiss_icp_poses(_metric_points(polar, layout), nav, desc=f"{run} {name}")
-            region = torch.from_numpy(np.ascontiguousarray(
-                seq.labels[:n, crop.row_start:crop.row_stop, :: crop.column_step] == DYNAMIC))
-            for name, polar in _reference_scans(polars, region, layout, trajectories[("dynamic_input", 0)], params,
-                                                f"{dataset}/{run}", failed):
-                trajectories[(name, 0)] = kiss_icp_poses(_metric_points(polar, layout), nav, desc=f"{run} {name}")
-            for (variant, seed), (model, meta) in models.items():
-                layout = RangeLayout.from_sensor(bench.projection, crop, meta["scale_m"])
-                dynamic = torch.from_numpy(to_polar(seq.dynamic[:n], crop, pre, meta["scale_m"]))
-                points = _metric_points(translate(model, dynamic), layout)
-                trajectories[(variant, seed)] = kiss_icp_poses(points, nav, desc=f"{run} {variant} seed{seed}")
-            for name in failed.get(f"{dataset}/{run}", {}):
-                rows += [("table3", dataset, run, metric, name, 0, float("nan")) for metric in METRICS]
-            for (variant, seed), poses in trajectories.items():
-                label = variant if variant in REFERENCES else f"{variant}_seed{seed}"
-                save_trajectory(folder / f"{label}.txt", poses)
-                report = trajectory_errors(poses, truth, nav)
-                reports.setdefault(dataset, {}).setdefault(run, {})[label] = report
-                rows += [("table3", dataset, run, metric, variant, seed, float(report[key]))
-                         for metric, key in METRICS.items()]
-            log.info("navigation %s run %s: ATE %s", dataset, run,
-                     {k: round(v["ate_rmse_m"], 3) for k, v in reports[dataset][run].items()})
+    failed: dict = {}
+    runs = []
+    with KissPool(nav, navigation_workers(params.runtime)) as pool:
+        for dataset, names in nav.runs.items():
+            if dataset not in dslr.datasets:
+                raise DataError(f"navigation.runs: dataset '{dataset}' is not among dslr.datasets {dslr.datasets}")
+            bench = open_set(params.data.root, dataset)
+            models = {(v, s): load_translator(run_dir(Path(models_root) / dataset, v, s), device)
+                      for v in VARIANTS for s in dslr.seeds}
+            for run in names:
+                runs.append(_submit_run(pool, bench, dataset, run, models, params, failed))
+        rows, reports = [], {}
+        for dataset, run, truth, pending in runs:
+            rows += _finish_run(dataset, run, truth, {k: f.result() for k, f in pending.items()},
+                                Path(trajectories_root) / dataset / run, nav, failed, reports)
     if failed:
         reports["failed"] = failed
     return pd.DataFrame(rows, columns=RECORD_COLUMNS), reports
+
+
+def _submit_run(pool: KissPool, bench, dataset: str, run: str, models: dict, params: Params, failed: dict):
+    """Start KISS-ICP on every scan set of one run: the references, then each (variant, seed) translation.
+    Returns (dataset, run, (n, 4, 4) ground truth relative to its first pose, {(name, seed): future poses})."""
+    pre, nav = params.range_images.preprocess, params.navigation
+    crop = pre.crop[dataset]
+    seq = bench.load(run)
+    n = min(nav.max_frames, len(seq))
+    truth = seq.poses[:n]
+    if not np.isfinite(truth).all():
+        raise DataError(f"{dataset} run {run}: ground-truth poses hold NaN (no poses in the source)")
+    scale = planar_maximum(seq.static[:n], pre)
+    layout = RangeLayout.from_sensor(bench.projection, crop, scale)
+    polars = {name: torch.from_numpy(to_polar(scans, crop, pre, scale, f"{dataset}/{run}"))
+              for name, scans in (("dynamic_input", seq.dynamic[:n]), ("true_static", seq.static[:n]))}
+    pending = {(name, 0): pool.submit(_metric_points(polar, layout), f"{run} {name}")
+               for name, polar in polars.items()}
+    region = torch.from_numpy(np.ascontiguousarray(
+        seq.labels[:n, crop.row_start:crop.row_stop, :: crop.column_step] == DYNAMIC))
+    for name, polar in _reference_scans(polars, region, layout, pending[("dynamic_input", 0)].result(), params,
+                                        f"{dataset}/{run}", failed):
+        pending[(name, 0)] = pool.submit(_metric_points(polar, layout), f"{run} {name}")
+    for (variant, seed), (model, meta) in models.items():
+        layout = RangeLayout.from_sensor(bench.projection, crop, meta["scale_m"])
+        dynamic = torch.from_numpy(to_polar(seq.dynamic[:n], crop, pre, meta["scale_m"]))
+        pending[(variant, seed)] = pool.submit(_metric_points(translate(model, dynamic), layout),
+                                               f"{run} {variant} seed{seed}")
+    return dataset, run, relative_to_first(truth), pending
+
+
+def _finish_run(dataset: str, run: str, truth: np.ndarray, trajectories: dict, folder: Path, nav,
+                failed: dict, reports: dict) -> list[tuple]:
+    """Save one run's trajectories (KITTI files under `folder`), put their reports in `reports[dataset][run]`
+    and return its records (NaN rows for the removal methods that failed on it)."""
+    save_trajectory(folder / "ground_truth.txt", truth)
+    rows = [("table3", dataset, run, metric, name, 0, float("nan"))
+            for name in failed.get(f"{dataset}/{run}", {}) for metric in METRICS]
+    for (variant, seed), poses in trajectories.items():
+        label = variant if variant in REFERENCES else f"{variant}_seed{seed}"
+        save_trajectory(folder / f"{label}.txt", poses)
+        report = trajectory_errors(poses, truth, nav)
+        reports.setdefault(dataset, {}).setdefault(run, {})[label] = report
+        rows += [("table3", dataset, run, metric, variant, seed, float(report[key]))
+                 for metric, key in METRICS.items()]
+    log.info("navigation %s run %s: ATE %s", dataset, run,
+             {k: round(v["ate_rmse_m"], 3) for k, v in reports[dataset][run].items()})
+    return rows
 
 
 def _reference_scans(polars: dict, region: torch.Tensor, layout: RangeLayout, dynamic_poses: np.ndarray,

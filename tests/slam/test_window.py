@@ -54,6 +54,18 @@ def test_window_index_is_the_nearest_valid_pixel_of_the_window():
             assert int(idx[0, n]) == arg
 
 
+def test_window_index_of_a_batch_is_each_pair_alone():
+    pairs = [(_scan_with_holes(seed), raycast(_pose(0.06, 0.3, seed + 10), PROJ).reshape(1, -1, 3))
+             for seed in (5, 6)]
+    alone = [WindowIndex(t.reshape(1, -1, 3), v.reshape(1, -1), PROJ, 3, 0.6).associate(q) for (t, v), q in pairs]
+    target = torch.cat([t.reshape(1, -1, 3) for (t, _), _ in pairs])
+    valid = torch.cat([v.reshape(1, -1) for (_, v), _ in pairs])
+    idx, found = WindowIndex(target, valid, PROJ, 3, 0.6).associate(torch.cat([q for _, q in pairs]))
+    assert found.any()
+    for b, (i, f) in enumerate(alone):
+        assert torch.equal(found[b:b + 1], f) and torch.equal(idx[b:b + 1], i)
+
+
 def test_window_one_is_the_projective_pixel():
     target, valid = _scan_with_holes(2)
     query = raycast(_pose(0.02, 0.1, 3), PROJ).reshape(1, -1, 3)
@@ -79,6 +91,18 @@ def test_window_normals_equal_the_pca_of_the_window():
         expected = smallest_eigenvector(centred.T @ centred / len(p))
         assert ok[r, c]
         assert abs(abs(float(n[r, c].double() @ expected)) - 1) < 1e-4, (r, c)
+
+
+def test_window_normals_without_a_gradient_are_the_differentiable_ones():
+    """Fixed points (no gradient to take) skip the eigenvector's Jacobian: same normals, same validity."""
+    scan, valid = _scan_with_holes(7)
+    fixed, fixed_ok = window_normals(scan.float(), valid, 5)
+    moving = scan.float().requires_grad_(True)
+    n, ok = window_normals(moving, valid, 5)
+    assert fixed.grad_fn is None and n.grad_fn is not None
+    assert torch.equal(fixed_ok, ok) and torch.equal(fixed, n.detach())
+    with torch.no_grad():
+        assert torch.equal(window_normals(moving, valid, 5)[0], fixed)
 
 
 def test_window_normals_are_perpendicular_to_the_floor_far_away():

@@ -142,12 +142,18 @@ def _normal_of_covariance(cov: torch.Tensor, valid: torch.Tensor) -> tuple[torch
     eigenvector's first-order perturbation dn = -(C - l0 I)^+ dC n0, written as n0 - J (C - C.detached) n0
     with the constant J = (I - n0 n0^T) (C - l0 I + tr(C) n0 n0^T)^-1 (the added n0 n0^T term makes the
     matrix invertible and is projected out again). Where the two smallest eigenvalues nearly coincide the
-    true derivative is unbounded; a floor of 1e-9 tr(C) on the gap keeps it finite there.
+    true derivative is unbounded; a floor of 1e-9 tr(C) on the gap keeps it finite there. Without a gradient
+    to take (no grad mode, or `cov` not requiring one: e.g. the normals of fixed target scans) J is not
+    formed and a normal counts where it is finite, the same value at a third of the cost.
     """
+    differentiable = torch.is_grad_enabled() and cov.requires_grad
     with torch.no_grad():
         c = cov.detach().double()
         n0 = smallest_eigenvector(c)
         trace = torch.diagonal(c, dim1=-2, dim2=-1).sum(-1)
+        if not differentiable:  # nothing to differentiate: the value alone
+            ok = valid & (trace.to(cov.dtype) > 1e-12) & torch.isfinite(n0).all(-1)
+            return torch.where(ok[..., None], n0.to(cov.dtype), torch.zeros_like(cov[..., 0])), ok
         lam0 = (n0 * (c @ n0[..., None])[..., 0]).sum(-1)
         eye = torch.eye(3, dtype=c.dtype, device=c.device)
         outer = n0[..., :, None] * n0[..., None, :]

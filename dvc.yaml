@@ -782,6 +782,10 @@ stages:
       - src/diffslam/cpu_pin.py
       - src/diffslam/reports
       - src/diffslam/results
+      - src/diffslam/experiments/catalogue.py
+      - src/diffslam/experiments/gndnet/tables.py
+      - src/diffslam/experiments/dslr/tables.py
+      - src/diffslam/experiments/ae/tables.py
       - tables/${item.table}.csv
       - metrics/records/${item.table}.csv
     metrics:
@@ -809,6 +813,10 @@ stages:
       - notebooks/table1_gndnet.ipynb
       - src/diffslam/reports
       - src/diffslam/results
+      - src/diffslam/experiments/catalogue.py
+      - src/diffslam/experiments/gndnet/tables.py
+      - src/diffslam/experiments/dslr/tables.py
+      - src/diffslam/experiments/ae/tables.py
       - tables/table1_gndnet.csv
       - metrics/records/table1_gndnet.csv
       - metrics/curves/gndnet
@@ -832,6 +840,10 @@ stages:
       - notebooks/table2_dslr.ipynb
       - src/diffslam/reports
       - src/diffslam/results
+      - src/diffslam/experiments/catalogue.py
+      - src/diffslam/experiments/gndnet/tables.py
+      - src/diffslam/experiments/dslr/tables.py
+      - src/diffslam/experiments/ae/tables.py
       - tables/table2_dslr_chamfer.csv
       - tables/tableA1_dslr_chamfer_runs.csv
       - metrics/records/table2_dslr_chamfer.csv
@@ -855,6 +867,10 @@ stages:
       - notebooks/table3_navigation.ipynb
       - src/diffslam/reports
       - src/diffslam/results
+      - src/diffslam/experiments/catalogue.py
+      - src/diffslam/experiments/gndnet/tables.py
+      - src/diffslam/experiments/dslr/tables.py
+      - src/diffslam/experiments/ae/tables.py
       - tables/table3_dslr_slam.csv
       - metrics/records/table3_dslr_slam.csv
       - metrics/trajectories
@@ -875,6 +891,10 @@ stages:
       - notebooks/table4_ae.ipynb
       - src/diffslam/reports
       - src/diffslam/results
+      - src/diffslam/experiments/catalogue.py
+      - src/diffslam/experiments/gndnet/tables.py
+      - src/diffslam/experiments/dslr/tables.py
+      - src/diffslam/experiments/ae/tables.py
       - tables/table4_ae_chamfer.csv
       - tables/tableA2_ae_chamfer_runs.csv
       - metrics/records/table4_ae_chamfer.csv
@@ -900,6 +920,10 @@ stages:
       - metrics/slam_branch.json
       - src/diffslam/reports
       - src/diffslam/results
+      - src/diffslam/experiments/catalogue.py
+      - src/diffslam/experiments/gndnet/tables.py
+      - src/diffslam/experiments/dslr/tables.py
+      - src/diffslam/experiments/ae/tables.py
       - metrics/trajectories
       - tables/table1_gndnet.csv
       - tables/table2_dslr_chamfer.csv
@@ -927,6 +951,10 @@ stages:
       - notebooks/ablations.ipynb
       - src/diffslam/reports
       - src/diffslam/results
+      - src/diffslam/experiments/catalogue.py
+      - src/diffslam/experiments/gndnet/tables.py
+      - src/diffslam/experiments/dslr/tables.py
+      - src/diffslam/experiments/ae/tables.py
       - metrics/ablations.csv
       - metrics/references/${ablations.model}.csv
       - metrics/gamma/gndnet.json

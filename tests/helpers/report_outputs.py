@@ -11,12 +11,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from diffslam.reports.informative import REFERENCES
-from diffslam.results.paper import PAPER
+from diffslam.experiments.catalogue import TABLES
 from diffslam.results.records import write_results
 
-TABLE_FILES = {"table1": "table1_gndnet", "table2": "table2_dslr_chamfer", "tableA1": "tableA1_dslr_chamfer_runs",
-               "table3": "table3_dslr_slam", "table4": "table4_ae_chamfer", "tableA2": "tableA2_ae_chamfer_runs"}
+TABLE_FILES = {spec.name: spec.stem for spec in TABLES}
+PAPER = {(spec.name, *cell): value for spec in TABLES for cell, value in spec.paper.items()}
+REFERENCES = {spec.name: spec.references for spec in TABLES if spec.references}
 
 
 def write_fake_outputs(root: Path, seeds: int = 3) -> None:

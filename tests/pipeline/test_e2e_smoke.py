@@ -8,12 +8,12 @@ mean nothing).
 import nbformat
 import pytest
 
+from diffslam.experiments import catalogue
 from diffslam.reports import load_records, load_table, records_path
-from diffslam.reports.informative import REFERENCES
 from diffslam.reports.load import load_ablations
 
-TABLES = ["table1_gndnet", "table2_dslr_chamfer", "tableA1_dslr_chamfer_runs", "table3_dslr_slam",
-          "table4_ae_chamfer", "tableA2_ae_chamfer_runs"]
+TABLES = [spec.stem for spec in catalogue.TABLES]
+REFERENCES = {spec.name: spec.references for spec in catalogue.TABLES}
 
 
 @pytest.mark.slow

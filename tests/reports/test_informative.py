@@ -6,7 +6,6 @@ import pandas as pd
 import pytest
 
 from diffslam.reports.informative import (
-    REFERENCES,
     navigation_checks,
     reference_comparisons,
     reference_summary,
@@ -18,6 +17,7 @@ from diffslam.reports.paired import paired_differences, verdict
 from diffslam.reports.readme import results_detail, results_markdown
 from diffslam.reports.targets import checklist, checklist_frame, checklist_from_files
 from diffslam.results.records import aggregate_seeds, write_results
+from diffslam.results.tables import find_table
 
 COLS = ["table", "dataset", "run", "metric", "variant", "seed", "value"]
 
@@ -244,7 +244,7 @@ def test_every_fixture_table_with_references_holds_them_with_one_seed(outputs):
     for path in sorted((outputs / "tables").glob("*.csv")):
         table = pd.read_csv(path, dtype={"run": str})
         name = table["table"].iloc[0]
-        for reference in REFERENCES.get(name, ()):
+        for reference in find_table(name).references:
             rows = table[table["variant"] == reference]
             assert len(rows) and (rows["n_seeds"] == 1).all() and rows["std"].isna().all(), (name, reference)
 

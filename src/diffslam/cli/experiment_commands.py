@@ -1,5 +1,6 @@
 """The experiments' command groups: `diffslam train|evaluate|table|figures <command>`, one sub-command per
-command an experiment registers (`diffslam.experiments.common.registry`).
+command an experiment registers (`diffslam.experiments.common.registry`): each experiment of the catalogue
+(`diffslam.experiments.catalogue.BUILT_IN`) registers its commands when its `experiment` module is imported.
 
 `train` runs `prepare_training` first, which re-executes the command under torchrun when
 `runtime.nproc > 1`.
@@ -7,10 +8,12 @@ command an experiment registers (`diffslam.experiments.common.registry`).
 
 from __future__ import annotations
 
+import importlib
+
 import typer
 
 from diffslam.cli.application import app
-from diffslam.experiments import catalogue  # noqa: F401  (registers the built-in experiments)
+from diffslam.experiments import catalogue
 from diffslam.experiments.common.registry import Experiment, registered
 from diffslam.train.launch import prepare_training
 
@@ -36,5 +39,13 @@ def attach(experiment: Experiment) -> None:
                 _attached.add((group, command))
 
 
-for _experiment in registered():
+def load_experiments() -> list[Experiment]:
+    """Import the `experiment` module of every experiment of the catalogue (registering its commands); the
+    registered experiments."""
+    for name in catalogue.BUILT_IN:
+        importlib.import_module(f"diffslam.experiments.{name}.experiment")
+    return registered()
+
+
+for _experiment in load_experiments():
     attach(_experiment)

@@ -96,7 +96,8 @@ def readme_results(readme: Annotated[Path, typer.Option(help="README to update i
                    detail: Annotated[Path, typer.Option(help="Markdown file for every table in full.")] = (
                        Path("docs/results.md"))) -> None:
     """Fill the README's results block (one line per table with its verdict) and write every table in full, ours
-    beside the paper's with the verdicts' numbers, to `--detail`, from the table files."""
+    beside the paper's with the verdicts' numbers, to `--detail`, from the table files (the declared ones)."""
+    from diffslam.experiments import catalogue  # noqa: F401  (declares the tables)
     from diffslam.reports.readme import update_readme
 
     update_readme(readme, tables, records, trajectories, detail)
@@ -109,6 +110,7 @@ def headline(table: Annotated[Path, typer.Option(help="Table CSV (tables/<name>.
              out: Annotated[Path, typer.Option(help="Headline metrics JSON to write.")]) -> None:
     """Write a table's small numbers-only headline (per dataset: each variant's primary metric, slam - baseline)
     for `dvc metrics show` and `dvc exp show`."""
+    from diffslam.experiments import catalogue  # noqa: F401  (declares the tables: their primary metrics)
     from diffslam.reports.headline import write_headline
 
     values = write_headline(table, records, out)

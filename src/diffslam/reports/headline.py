@@ -22,9 +22,7 @@ from diffslam.errors import DataError
 from diffslam.reports.load import load_kitti_poses
 from diffslam.reports.paired import paired_differences
 from diffslam.results.records import load_records, load_table
-
-PRIMARY_METRIC = {"table1": "mse", "table2": "chamfer", "tableA1": "chamfer", "table3": "ate",
-                  "table4": "chamfer", "tableA2": "chamfer"}
+from diffslam.results.tables import primary_metrics
 
 
 def _number(value: float) -> float | None:
@@ -36,13 +34,14 @@ def headline_metrics(table: pd.DataFrame, records: pd.DataFrame) -> dict[str, di
     """{dataset: {variant: mean over runs of the primary metric, ..., "diff": paired slam - baseline}}.
 
     The variants are those the table holds (baseline and slam first, then the references in table order);
-    a `DataError` when the table is empty or of a table without a primary metric.
+    a `DataError` when the table is empty or not a declared table (`diffslam.results.tables`: its primary metric).
     """
+    primary = primary_metrics()
     names = table["table"].unique()
-    if len(names) != 1 or names[0] not in PRIMARY_METRIC:
-        raise DataError(f"expected rows of one table among {sorted(PRIMARY_METRIC)}, got {list(names)}")
+    if len(names) != 1 or names[0] not in primary:
+        raise DataError(f"expected rows of one table among {sorted(primary)}, got {list(names)}")
     name = names[0]
-    metric = PRIMARY_METRIC[name]
+    metric = primary[name]
     rows = table[table["metric"] == metric]
     diffs = paired_differences(records[records["metric"] == metric])
     out: dict[str, dict[str, float | None]] = {}

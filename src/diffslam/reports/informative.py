@@ -1,20 +1,21 @@
 """Is a table's comparison informative? Whether the trained baseline beats each reference predictor.
 
 A paired slam - baseline difference says something about the SLAM loss only when the baseline model has learned
-its task. Each table carries reference rows (`diffslam.metrics.references`, one deterministic seed): Table 1
-`constant_elevation` and `ransac_plane`, Tables 2 / A1 `copy_input` and `mean_scan`, Tables 4 / A2 `mean_scan`
-and `pooled_code`. The baseline *beats* a reference in a (dataset, run, metric) cell when its mean over seeds is
+its task. Each table carries reference rows (`diffslam.metrics.references`, one deterministic seed), those its
+declaration names (`diffslam.results.tables.TableSpec.references`: e.g. Table 1 `constant_elevation` and
+`ransac_plane`). The baseline *beats* a reference in a (dataset, run, metric) cell when its mean over seeds is
 better (lower; higher for mIoU, precision and recall). Only the table's primary metric decides
-(`headline.PRIMARY_METRIC`: Table 1 MSE, Tables 2 / A1 / 4 / A2 Chamfer, Table 3 ATE): where the baseline does
+(its declaration's `primary`: e.g. Table 1 MSE, Tables 2 / A1 / 4 / A2 Chamfer): where the baseline does
 not beat a reference there, the table's verdict is "uninformative: the baseline does not beat <reference> ...".
 A secondary metric where it trails a reference is reported beside the verdict, not decisive, and says whether
 the gap is within the baseline's seed standard deviation (then it is seed noise, as Table 1's precision 0.0009
 below RANSAC's inside a seed spread of 0.007 was).
 
-Table 3 has no learned-free predictor of DSLR's output; its rule, on ATE: on every run where KISS-ICP tracks
-the true static scans (their ATE <= 1 m), KISS-ICP on each baseline DSLR translation travels within 20% of the
-true trajectory's length and has ATE <= 3 x the `dynamic_input` reference's. The lengths come from the
-KITTI-format trajectories the navigation stage writes.
+A table declared with the "navigation" rule (Table 3: KISS-ICP on a translator's outputs, which no learning-free
+predictor stands in for) is judged on ATE instead: on every run where KISS-ICP tracks the true static scans (their
+ATE <= 1 m), KISS-ICP on each baseline translation travels within 20% of the true trajectory's length and has
+ATE <= 3 x the `dynamic_input` reference's. The lengths come from the KITTI-format trajectories the navigation
+stage writes.
 
 Verdict sentences stay short: up to LISTED_CASES failing cells are named in them, more are counted, and every
 cell is in the comparison tables (`reference_comparisons`, `navigation_checks`) that the reports show.
@@ -28,13 +29,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from diffslam.reports.headline import PRIMARY_METRIC
 from diffslam.reports.load import load_kitti_poses
 from diffslam.reports.paired import LOWER_IS_BETTER, METRIC_LABELS
+from diffslam.results.tables import declared, find_table, primary_metrics
 
-REFERENCES = {"table1": ("constant_elevation", "ransac_plane"),
-              "table2": ("copy_input", "mean_scan"), "tableA1": ("copy_input", "mean_scan"),
-              "table4": ("mean_scan", "pooled_code"), "tableA2": ("mean_scan", "pooled_code")}
 TRACKED_ATE_M = 1.0
 LENGTH_TOLERANCE = 0.2
 ATE_FACTOR = 3.0
@@ -55,19 +53,21 @@ def reference_comparisons(table: pd.DataFrame) -> pd.DataFrame:
     columns = ["table", "dataset", "run", "metric", "primary", "reference", "baseline", "baseline_std", "value",
                "beats", "trail", "within_spread"]
     rows = []
+    primary = primary_metrics()
     for (name, dataset, run, metric), cell in table.groupby(["table", "dataset", "run", "metric"], sort=False):
-        if metric not in LOWER_IS_BETTER:
+        spec = find_table(name)
+        if metric not in LOWER_IS_BETTER or spec is None:
             continue
         means = dict(zip(cell["variant"], cell["mean"].astype(float), strict=True))
         spreads = dict(zip(cell["variant"], cell["std"].astype(float), strict=True)) if "std" in cell else {}
         if "baseline" not in means or not math.isfinite(means["baseline"]):
             continue
         base, std = means["baseline"], spreads.get("baseline", math.nan)
-        for reference in REFERENCES.get(name, ()):
+        for reference in spec.references:
             if reference in means and math.isfinite(means[reference]):
                 value = means[reference]
                 trail = base - value if LOWER_IS_BETTER[metric] else value - base
-                rows.append((name, dataset, run, metric, PRIMARY_METRIC.get(name) == metric, reference, base, std,
+                rows.append((name, dataset, run, metric, primary.get(name) == metric, reference, base, std,
                              value, better(base, value, metric), trail, bool(0 < trail < std)))
     return pd.DataFrame(rows, columns=columns)
 
@@ -86,13 +86,15 @@ def path_length(poses: np.ndarray) -> float:
 
 
 def navigation_checks(table: pd.DataFrame, records: pd.DataFrame, trajectories_dir: str | Path) -> pd.DataFrame:
-    """Table 3's rule per (dataset, run, baseline seed): columns dataset, run, seed, static_ate, tracked,
+    """The navigation rule per (dataset, run, baseline seed): columns dataset, run, seed, static_ate, tracked,
     length_ratio (KISS-ICP's distance on the translations / the true one; NaN on an untracked run), ate,
     ate_limit (3 x dynamic_input's), ok (length within 20% and ATE within the limit).
-    `table` / `records`: Table 3's long form and its per-seed records."""
-    ate = table[(table["table"] == "table3") & (table["metric"] == "ate")]
+    `table` / `records`: long forms and per-seed records; their rows of the tables declared with the
+    "navigation" rule (Table 3) are judged."""
+    names = [spec.name for spec in declared() if spec.rule == "navigation"]
+    ate = table[table["table"].isin(names) & (table["metric"] == "ate")]
     refs = ate.set_index(["dataset", "run", "variant"])["mean"]
-    base = records[(records["table"] == "table3") & (records["metric"] == "ate") & (records["variant"] == "baseline")]
+    base = records[records["table"].isin(names) & (records["metric"] == "ate") & (records["variant"] == "baseline")]
     rows = []
     for _, r in base.iterrows():
         dataset, run, seed = str(r["dataset"]), str(r["run"]), int(r["seed"])
@@ -114,12 +116,13 @@ def navigation_checks(table: pd.DataFrame, records: pd.DataFrame, trajectories_d
 def uninformative_reason(table: pd.DataFrame, records: pd.DataFrame | None = None,
                          trajectories_dir: str | Path | None = None) -> str | None:
     """Why the table's slam/baseline comparison says nothing, computed from its numbers on its primary metric;
-    None when it is informative (the baseline beats every reference in every primary cell; for Table 3, the
-    navigation rule holds). Table 3 without records or trajectories cannot be checked, and says so."""
+    None when it is informative (the baseline beats every reference in every primary cell; for a navigation-rule
+    table, the rule holds). A navigation-rule table without records or trajectories cannot be checked, and says so."""
     name = str(table["table"].iloc[0])
-    if name == "table3":
+    spec = find_table(name)
+    if spec is not None and spec.rule == "navigation":
         if records is None or trajectories_dir is None:
-            return "uninformative: the navigation rule needs Table 3's records and trajectories, which were not given"
+            return "uninformative: the navigation rule needs the table's records and trajectories, which were not given"
         checks = navigation_checks(table, records, trajectories_dir)
         failed = checks[checks["tracked"] & ~checks["ok"]]
         if checks.empty or not checks["tracked"].any():
@@ -138,7 +141,8 @@ def uninformative_reason(table: pd.DataFrame, records: pd.DataFrame | None = Non
     if lost.empty:
         return None
     references = list(dict.fromkeys(lost["reference"]))
-    label = METRIC_LABELS.get(PRIMARY_METRIC.get(name, ""), PRIMARY_METRIC.get(name, ""))
+    metric = spec.primary if spec is not None else ""
+    label = METRIC_LABELS.get(metric, metric)
     return f"uninformative: the baseline does not beat {', '.join(references)} on {label} ({_cells(lost)})"
 
 
@@ -165,9 +169,10 @@ def secondary_note(table: pd.DataFrame) -> str:
 def reference_summary(table: pd.DataFrame, records: pd.DataFrame | None = None,
                       trajectories_dir: str | Path | None = None) -> str:
     """One sentence: in how many primary-metric cells the baseline beats each reference (then the secondary
-    metrics where it trails, `secondary_note`); for Table 3 (given its records and trajectories), on how many
-    tracked runs and seeds the navigation rule holds."""
-    if str(table["table"].iloc[0]) == "table3":
+    metrics where it trails, `secondary_note`); for a navigation-rule table (given its records and trajectories),
+    on how many tracked runs and seeds the rule holds."""
+    spec = find_table(str(table["table"].iloc[0]))
+    if spec is not None and spec.rule == "navigation":
         if records is None or trajectories_dir is None:
             return "The navigation rule was not checked (no records or trajectories given)."
         checks = navigation_checks(table, records, trajectories_dir)

@@ -32,7 +32,7 @@ import math
 import pandas as pd
 from scipy import integrate, optimize, stats
 
-from diffslam.results.paper import paper_value
+from diffslam.results.tables import paper_value
 
 # Whether a smaller value of a metric is better. Metrics absent here (e.g. frame counts) get no verdict.
 LOWER_IS_BETTER = {"mse": True, "chamfer": True, "chamfer_dynamic": True, "chamfer_static": True, "ate": True,

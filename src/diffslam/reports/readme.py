@@ -1,6 +1,7 @@
 """The README's results block and docs/results.md, written from the table files so that they show what the run measured.
 
-`results_markdown` gives the README's block: a line saying at which CPU level the benchmark was made
+The tables are the declared ones (`diffslam.results.tables`: each experiment's, in the catalogue's order), each
+under its caption. `results_markdown` gives the README's block: a line saying at which CPU level the benchmark was made
 (`summary.cpu_line`: under the CPU pin, what a reader on another CPU gets), then one line per table with its
 computed verdict on the table's primary metric (`LEGEND`), or why it is uninformative; at most 30
 lines, so the README stays a guide. `results_detail` renders each table whole (ours mean ± std over seeds beside
@@ -19,19 +20,13 @@ import pandas as pd
 
 from diffslam.atomic import atomic_write
 from diffslam.errors import DataError
-from diffslam.reports.headline import PRIMARY_METRIC
 from diffslam.reports.informative import reference_summary, uninformative_reason
 from diffslam.reports.paired import BELOW_PRACTICAL, METRIC_LABELS, paired_differences, verdict
 from diffslam.reports.summary import cpu_line
 from diffslam.results.records import load_records, load_table, records_path
+from diffslam.results.tables import declared, primary_metrics
 
 START, END = "<!-- results:start -->", "<!-- results:end -->"
-TABLES = {"table1_gndnet": "Table 1: GndNet (MSE m², mIoU, precision, recall)",
-          "table2_dslr_chamfer": "Table 2: DSLR, Chamfer distance",
-          "tableA1_dslr_chamfer_runs": "Table A1: DSLR, Chamfer distance per run",
-          "table3_dslr_slam": "Table 3: KISS-ICP on DSLR's output (ATE m, RPE m / deg)",
-          "table4_ae_chamfer": "Table 4: AE_lidar, Chamfer distance",
-          "tableA2_ae_chamfer_runs": "Table A2: AE_lidar, Chamfer distance per run"}
 
 
 def _num(value: float, spread: float | None = None) -> str:
@@ -88,7 +83,7 @@ def table_line(title: str, path: Path, records: pd.DataFrame, trajectories_dir: 
     if reason is not None:
         return f"- **{title}**: {_short_reason(reason)}; the SLAM loss's effect is not judged."
     differences = paired_differences(records)
-    rows = differences[(differences["metric"] == differences["table"].map(PRIMARY_METRIC))
+    rows = differences[(differences["metric"] == differences["table"].map(primary_metrics()))
                        & differences["lower_is_better"].notna()]
     if rows.empty:
         return f"- **{title}**: untestable: no paired slam/baseline results."
@@ -105,8 +100,8 @@ def results_markdown(tables_dir: str | Path = "tables", records_dir: str | Path 
     their record are missing), one line per table file (missing ones are named) and a link to `detail`."""
     cpu = cpu_line(stats_path)
     lines = ([cpu, ""] if cpu else []) + [LEGEND, ""]
-    for stem, title in TABLES.items():
-        path = Path(tables_dir) / f"{stem}.csv"
+    for spec in declared():
+        title, path = spec.title, Path(tables_dir) / f"{spec.stem}.csv"
         if not path.is_file():
             lines.append(f"- **{title}**: not produced (`{path}` is missing).")
             continue
@@ -126,8 +121,8 @@ def results_detail(tables_dir: str | Path = "tables", records_dir: str | Path = 
              "Mean ± sample standard deviation over seeds, beside the paper's numbers; the benchmark is a synthetic "
              "stand-in for the paper's datasets, so only the direction of an effect is comparable."]
     parts += [cpu] if cpu else []
-    for stem, title in TABLES.items():
-        path = Path(tables_dir) / f"{stem}.csv"
+    for spec in declared():
+        title, path = spec.title, Path(tables_dir) / f"{spec.stem}.csv"
         if not path.is_file():
             parts.append(f"**{title}**: not produced (`{path}` is missing).")
             continue

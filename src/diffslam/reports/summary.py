@@ -20,7 +20,6 @@ from pathlib import Path
 
 import pandas as pd
 
-from diffslam.reports.headline import PRIMARY_METRIC
 from diffslam.reports.informative import uninformative_reason
 from diffslam.reports.paired import (
     BELOW_PRACTICAL,
@@ -30,8 +29,8 @@ from diffslam.reports.paired import (
     short_verdict,
     verdict,
 )
-from diffslam.results.paper import paper_value
 from diffslam.results.records import aggregate_seeds, load_records
+from diffslam.results.tables import paper_value, primary_metrics
 
 SUMMARY_COLUMNS = ["table", "claim", "ours", "paper", "verdict"]
 OUTCOME_COLOURS = {"holds": "#c8e6c9", "contradicted": "#ffcdd2", "not established": "#fff3c4",
@@ -74,13 +73,13 @@ def summary_rows(records: pd.DataFrame, primary_only: bool = False,
     """One row per paired comparison with a better direction: table, claim, ours, paper, verdict (the full
     verdict's first words: "uninformative" for a table that is, else `paired.short_verdict`).
 
-    `primary_only` keeps each table's primary metric (`headline.PRIMARY_METRIC`): the overview's summary of
+    `primary_only` keeps each table's primary metric (its declaration's, `results.tables`): the overview's summary of
     every table then still fits one screen. `trajectories_dir`: Table 3's navigation trajectories (its rule).
     """
     differences = paired_differences(records)
     differences = differences[differences["lower_is_better"].notna()]
     if primary_only:
-        differences = differences[differences["metric"] == differences["table"].map(PRIMARY_METRIC)]
+        differences = differences[differences["metric"] == differences["table"].map(primary_metrics())]
     reasons = judgements(records, trajectories_dir)
     rows = []
     for _, d in differences.iterrows():

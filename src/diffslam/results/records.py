@@ -4,12 +4,14 @@ A table has one row per (table, dataset, run, metric, variant), over seeds. Colu
 metric, variant, mean, std, n_seeds, paper. `std` is the sample standard deviation over seeds (ddof=1; NaN for
 one seed); `paper` is the paper's value for the cell or empty. Beside each table, its per-seed records (columns
 KEY + seed + value) go to `metrics/records/<table>.csv` so that reports can compute paired differences over
-seeds and runs. Each reader checks the columns it relies on and raises `DataError` naming the file, so a stage
-or report fails with a clear message when a stage wrote something unexpected.
+seeds and runs. The paper's values come from the tables' declarations (`diffslam.results.tables`). Each reader
+checks the columns it relies on and raises `DataError` naming the file, so a stage or report fails with a clear
+message when a stage wrote something unexpected.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -17,7 +19,7 @@ import pandas as pd
 
 from diffslam.atomic import atomic_write
 from diffslam.errors import DataError
-from diffslam.results.paper import paper_value
+from diffslam.results.tables import TableSpec, paper_value
 
 KEY = ["table", "dataset", "run", "metric", "variant"]
 COLUMNS = [*KEY, "mean", "std", "n_seeds", "paper"]
@@ -25,16 +27,24 @@ RECORD_COLUMNS = [*KEY, "seed", "value"]
 RECORDS_DIR = Path("metrics/records")
 
 
-def aggregate_seeds(records: pd.DataFrame) -> pd.DataFrame:
-    """Per-seed records (columns KEY + seed + value) -> the long-form table with the paper's values."""
+def aggregate_seeds(records: pd.DataFrame, tables: Sequence[TableSpec] | None = None) -> pd.DataFrame:
+    """Per-seed records (columns KEY + seed + value) -> the long-form table with the paper's values, those of
+    `tables` (an experiment's own declarations; None: the declared tables, `tables.paper_value`)."""
     missing = {*KEY, "seed", "value"} - set(records.columns)
     if missing:
         raise ValueError(f"records lack columns {sorted(missing)}")
     records = records.astype({"run": str})
     grouped = records.groupby(KEY, sort=False)["value"]
     table = grouped.agg(mean="mean", std="std", n_seeds="count").reset_index()
-    table["paper"] = [paper_value(*(str(r[k]) for k in KEY)) for _, r in table.iterrows()]
+    lookup = paper_value if tables is None else _paper_of(tables)
+    table["paper"] = [lookup(*(str(r[k]) for k in KEY)) for _, r in table.iterrows()]
     return table[COLUMNS]
+
+
+def _paper_of(tables: Sequence[TableSpec]):
+    """`paper_value` over `tables` only: (table, dataset, run, metric, variant) -> the paper's value or None."""
+    specs = {spec.name: spec for spec in tables}
+    return lambda name, *cell: specs[name].paper.get(cell) if name in specs else None
 
 
 def write_table(table: pd.DataFrame, path: str | Path) -> Path:
@@ -47,9 +57,11 @@ def write_records(records: pd.DataFrame, path: str | Path) -> Path:
     return atomic_write(path, lambda tmp: records[RECORD_COLUMNS].to_csv(tmp, index=False, float_format="%.8g"))
 
 
-def write_results(records: pd.DataFrame, table_path: str | Path, records_path: str | Path) -> pd.DataFrame:
-    """Aggregate per-seed `records` and write both the long-form table and the records (atomically)."""
-    table = aggregate_seeds(records)
+def write_results(records: pd.DataFrame, table_path: str | Path, records_path: str | Path,
+                  tables: Sequence[TableSpec] | None = None) -> pd.DataFrame:
+    """Aggregate per-seed `records` (the paper's values from `tables`, as `aggregate_seeds`) and write both the
+    long-form table and the records (atomically)."""
+    table = aggregate_seeds(records, tables)
     write_records(records, records_path)
     write_table(table, table_path)
     return table

@@ -12,6 +12,7 @@ from helpers.range_data import PROJECTION, make_sequence, make_set, small_params
 
 from diffslam.config.slam import SlamParams
 from diffslam.errors import DataError, ParamsError
+from diffslam.experiments.ae.tables import TABLE4
 from diffslam.experiments.common.icp import branch_slam_params
 from diffslam.experiments.common.paths import curves_file, run_dir
 from diffslam.experiments.range_images.config import CropParams, ModelParams, PreprocessParams, SlamBranchParams
@@ -23,7 +24,6 @@ from diffslam.experiments.range_images.losses import (
 from diffslam.experiments.range_images.preprocess import RangeLayout, fill_row_holes, planar_maximum, to_polar
 from diffslam.models.autoencoder import RangeAutoencoder
 from diffslam.params import Params
-from diffslam.results.paper import paper_value
 from diffslam.train import load_model_state
 
 CROP = CropParams(row_start=0, row_stop=8, column_step=2)
@@ -183,7 +183,7 @@ def test_evaluation_writes_tables_with_the_papers_keys(ae_runs):
         runs = summary[variant]["seed0"]
         assert runs["avg_9_14"] == pytest.approx(np.mean([runs["per_run"]["09"], runs["per_run"]["10"]]))
         assert runs["avg_8_14"] == pytest.approx(by_seed.get_group(variant).mean())
-    assert paper_value("table4", "carla64", "avg_9_14", "chamfer", "slam") == 2.83
+    assert TABLE4.paper[("carla64", "avg_9_14", "chamfer", "slam")] == 2.83
     assert (root / "records/table4_ae_chamfer.csv").is_file()
 
 

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from diffslam.cli import main
-from diffslam.experiments import catalogue  # noqa: F401  (registers the built-in experiments)
+from diffslam.cli.experiment_commands import load_experiments
 from diffslam.experiments.common.registry import get_experiment
 from diffslam.experiments.slam_branch.check import HEADING_TARGET_DEG, LENGTH_TARGET
 
@@ -23,6 +23,7 @@ def _run(monkeypatch, capsys, *args) -> tuple[int, str, str]:
 
 
 def test_the_command_is_registered_in_the_evaluate_group():
+    load_experiments()
     assert "slam-branch" in get_experiment("slam_branch").commands["evaluate"]
 
 

@@ -21,6 +21,7 @@ import pandas as pd
 import torch
 
 from diffslam.data.benchmark import open_set
+from diffslam.experiments.ae.tables import TABLES
 from diffslam.experiments.common.icp import branch_slam_params
 from diffslam.experiments.common.paths import VARIANTS, run_dir
 from diffslam.experiments.range_images.config import ModelParams
@@ -225,7 +226,8 @@ def write_autoencoder_tables(records: pd.DataFrame, tables_root: str | Path,
                              records_root: str | Path) -> dict[str, pd.DataFrame]:
     """tables/table4_ae_chamfer.csv and tables/tableA2_ae_chamfer_runs.csv with their per-seed records."""
     out = {}
-    for table, stem in (("table4", "table4_ae_chamfer"), ("tableA2", "tableA2_ae_chamfer_runs")):
-        out[table] = write_results(records[records["table"] == table].reset_index(drop=True),
-                                   Path(tables_root) / f"{stem}.csv", Path(records_root) / f"{stem}.csv")
+    for spec in TABLES:
+        out[spec.name] = write_results(records[records["table"] == spec.name].reset_index(drop=True),
+                                       Path(tables_root) / f"{spec.stem}.csv", Path(records_root) / f"{spec.stem}.csv",
+                                       (spec,))
     return out

@@ -19,8 +19,6 @@ from diffslam.metrics.references import mean_scan, pooled_code
 from diffslam.params import Params
 from diffslam.results.records import RECORD_COLUMNS
 
-REFERENCES = ("mean_scan", "pooled_code")
-
 
 def ae_reference_records(params: Params) -> pd.DataFrame:
     """Records of Tables A2 (runs 08..14) and 4 (avg_9_14) for `mean_scan` and `pooled_code`, seed 0."""

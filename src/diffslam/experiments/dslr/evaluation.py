@@ -26,6 +26,7 @@ from diffslam.data.frame import DYNAMIC
 from diffslam.experiments.common.paths import VARIANTS, run_dir
 from diffslam.experiments.dslr.pipeline import dslr_splits, load_translator
 from diffslam.experiments.dslr.removal import RemovalFailed
+from diffslam.experiments.dslr.tables import TABLE2, TABLEA1
 from diffslam.experiments.range_images.config import CropParams
 from diffslam.experiments.range_images.data import RangeSequences, build_range_sequences, load_sequences
 from diffslam.experiments.range_images.losses import chamfer_split_per_scan
@@ -126,7 +127,8 @@ def write_dslr_chamfer_tables(records: pd.DataFrame, tables_root: str | Path,
                               records_root: str | Path) -> dict[str, pd.DataFrame]:
     """tables/table2_dslr_chamfer.csv and tables/tableA1_dslr_chamfer_runs.csv with their per-seed records."""
     out = {}
-    for table, stem in (("table2", "table2_dslr_chamfer"), ("tableA1", "tableA1_dslr_chamfer_runs")):
-        out[table] = write_results(records[records["table"] == table].reset_index(drop=True),
-                                   Path(tables_root) / f"{stem}.csv", Path(records_root) / f"{stem}.csv")
+    for spec in (TABLE2, TABLEA1):
+        out[spec.name] = write_results(records[records["table"] == spec.name].reset_index(drop=True),
+                                       Path(tables_root) / f"{spec.stem}.csv", Path(records_root) / f"{spec.stem}.csv",
+                                       (spec,))
     return out

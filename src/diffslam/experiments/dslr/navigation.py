@@ -31,6 +31,7 @@ from diffslam.experiments.dslr.evaluation import translate
 from diffslam.experiments.dslr.kiss_icp import KissPool, navigation_workers
 from diffslam.experiments.dslr.pipeline import load_translator
 from diffslam.experiments.dslr.removal import METHODS, RemovalFailed, remove_dynamic
+from diffslam.experiments.dslr.tables import TABLE3
 from diffslam.experiments.range_images.preprocess import RangeLayout, planar_maximum, to_polar
 from diffslam.metrics.references import oracle_delete, oracle_fill
 from diffslam.metrics.trajectory import trajectory_report, write_kitti_poses
@@ -173,5 +174,5 @@ def _reference_scans(polars: dict, region: torch.Tensor, layout: RangeLayout, dy
 def write_navigation_table(records: pd.DataFrame, tables_root: str | Path,
                            records_root: str | Path) -> pd.DataFrame:
     """tables/table3_dslr_slam.csv and its per-seed records."""
-    stem = "table3_dslr_slam"
-    return write_results(records, Path(tables_root) / f"{stem}.csv", Path(records_root) / f"{stem}.csv")
+    stem = TABLE3.stem
+    return write_results(records, Path(tables_root) / f"{stem}.csv", Path(records_root) / f"{stem}.csv", (TABLE3,))

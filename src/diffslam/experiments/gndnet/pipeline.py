@@ -30,6 +30,7 @@ from diffslam.experiments.common.paths import check_variant
 from diffslam.experiments.gndnet.config import GndNetParams
 from diffslam.experiments.gndnet.evaluation import METRICS, evaluate_frames, summarise
 from diffslam.experiments.gndnet.frames import GroundFrame, frames_from_sequence, model_grid, pillar_batch
+from diffslam.experiments.gndnet.tables import TABLES
 from diffslam.experiments.gndnet.task import REFERENCES_FILE, GndNetTask
 from diffslam.models.gndnet import GndNet
 from diffslam.params import Params
@@ -247,4 +248,4 @@ def write_table1(metric_files: list[str | Path], table_path: str | Path, records
     records = table1_records(results)
     if references is not None:
         records = pd.concat([records, references], ignore_index=True)
-    return write_results(records, table_path, records_path)
+    return write_results(records, table_path, records_path, TABLES)

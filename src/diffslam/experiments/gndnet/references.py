@@ -18,12 +18,13 @@ import torch
 from diffslam.experiments.gndnet.evaluation import METRICS, evaluate_frames, summarise
 from diffslam.experiments.gndnet.frames import model_grid
 from diffslam.experiments.gndnet.pipeline import TABLE_KEY, gndnet_splits, load_frames, open_gndnet_set
+from diffslam.experiments.gndnet.tables import TABLE1
 from diffslam.metrics.references import constant_elevation, ransac_plane
 from diffslam.params import Params
 from diffslam.results.records import RECORD_COLUMNS
 
 log = logging.getLogger(__name__)
-REFERENCES = ("constant_elevation", "ransac_plane")
+REFERENCES = TABLE1.references
 
 
 def gndnet_reference_records(params: Params) -> pd.DataFrame:

@@ -1,0 +1,33 @@
+"""AE_lidar's tables, declared for the reports, the README's results block and the headline step (the
+experiments' catalogue declares them in `diffslam.results.tables`): Table 4 (the Chamfer distance averaged over
+CARLA-64's test runs) and Table A2 (per run).
+
+The paper's Table 4 is labelled "avg 9-14" but its values (2.83 with the SLAM loss, 3.03 without) are the means
+of runs 08-14; they are kept as printed, and the reports say so.
+"""
+
+from __future__ import annotations
+
+from diffslam.results.tables import TableSpec, paper_pairs
+
+REFERENCES = ("mean_scan", "pooled_code")
+"""The training images' mean and each image pooled to the size of the model's latent code."""
+
+
+def _tableA2_paper() -> dict:
+    runs = {"08": (2.1, 2.28), "09": (1.58, 1.91), "10": (3.69, 4.57), "11": (3.01, 3.35), "12": (1.78, 1.31),
+            "13": (3.11, 3.9), "14": (4.55, 3.92)}
+    out: dict = {}
+    for run, (slam, baseline) in runs.items():
+        out |= paper_pairs("carla64", run, "chamfer", slam, baseline)
+    return out
+
+
+TABLE4 = TableSpec(name="table4", stem="table4_ae_chamfer", title="Table 4: AE_lidar, Chamfer distance",
+                   primary="chamfer", references=REFERENCES,
+                   paper=paper_pairs("carla64", "avg_9_14", "chamfer", 2.83, 3.03), headline=True)
+TABLEA2 = TableSpec(name="tableA2", stem="tableA2_ae_chamfer_runs",
+                    title="Table A2: AE_lidar, Chamfer distance per run", primary="chamfer", references=REFERENCES,
+                    paper=_tableA2_paper())
+
+TABLES = (TABLE4, TABLEA2)

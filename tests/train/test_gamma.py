@@ -124,3 +124,16 @@ def test_sweep_gamma_trains_the_warm_up_once_and_branches_every_gamma_from_it(tm
     assert len(starts) == 3 and len(set(starts)) == 1  # every gamma starts from the same warmed-up weights
     assert choice.chosen == choice.grid[choice.metric.index(min(choice.metric))] and choice.chosen > 0
     assert json.loads((tmp_path / "toy.json").read_text())["grid"] == [0.0, 0.1, 1.0]
+
+
+def test_a_sweep_over_two_workers_gives_the_metrics_of_one_after_the_other(tmp_path):
+    """Each gamma runs in a fork taken from the warm state: the validation metrics are the same bits whichever
+    gammas run beside it."""
+    training = TrainingParams(epochs=5, warmup_epochs=2, slam_every=1, batch_size=8, slam_gradient="sum",
+                              gamma_grid=[0.0, 0.1, 1.0, 3.0],
+                              optimiser=OptimiserParams(name="adam", lr=0.05, weight_decay=0.0))
+    choices = [sweep_gamma(BiasedLabelsTask, training, validation_mse, model="toy", metric_name="mse", out_path=None,
+                           work_dir=tmp_path / f"workers{n}", workers=n) for n in (1, 2)]
+    assert choices[0].metric == choices[1].metric and choices[0].chosen == choices[1].chosen
+    assert len(set(choices[0].metric)) > 1  # the gammas train differently: equal lists are not trivially equal
+    assert all((tmp_path / "workers2" / f"gamma_{g:g}" / "model.pt").is_file() for g in training.gamma_grid)

@@ -31,6 +31,7 @@ from diffslam.config.training import TrainingParams
 from diffslam.errors import DataError, ParamsError
 from diffslam.train.seeding import seed_everything
 from diffslam.train.trainer import TrainTask, fit
+from diffslam.train.workers import forked_map
 
 log = logging.getLogger(__name__)
 
@@ -55,8 +56,9 @@ class GammaChoice:
 
 def select_gamma(grid: Sequence[float], train_and_validate: Callable[[float], float], *, model: str,
                  higher_is_better: bool = False, metric_name: str = "metric",
-                 out_path: str | Path | None = None) -> GammaChoice:
-    """Run `train_and_validate(gamma)` for every gamma of `grid` (its validation metric) and pick the best.
+                 out_path: str | Path | None = None, workers: int = 1) -> GammaChoice:
+    """Run `train_and_validate(gamma)` for every gamma of `grid` (its validation metric) and pick the best,
+    `workers` gammas at once (`diffslam.train.workers.forked_map`: each from the caller's state).
 
     The rule: the best finite metric (lowest, or highest with `higher_is_better`); among equal metrics the
     smallest gamma. Writes the choice as JSON to `out_path` when given ({model, grid, metric, metric_name,
@@ -65,11 +67,9 @@ def select_gamma(grid: Sequence[float], train_and_validate: Callable[[float], fl
     values = [float(g) for g in grid]
     if not values or len(set(values)) != len(values) or any(g < 0 for g in values):
         raise ParamsError(f"gamma grid {values}: need distinct non-negative values")
-    metrics = []
-    for gamma in values:
-        metric = float(train_and_validate(gamma))
+    metrics = [float(m) for m in forked_map(train_and_validate, values, workers)]
+    for gamma, metric in zip(values, metrics, strict=True):
         log.info("gamma selection for %s: gamma %g -> validation %s %.6g", model, gamma, metric_name, metric)
-        metrics.append(metric)
     finite = [(m, g) for g, m in zip(values, metrics, strict=True) if math.isfinite(m)]
     if not finite:
         raise DataError(f"gamma selection for {model}: no gamma of {values} gave a finite validation metric")
@@ -118,13 +118,15 @@ def selection_schedule(training: TrainingParams, gamma: float) -> TrainingParams
 
 def sweep_gamma(build_task: Callable[[], TrainTask], training: TrainingParams, validate: Callable[[nn.Module], float],
                 *, model: str, out_path: str | Path, higher_is_better: bool = False, metric_name: str = "metric",
-                seed: int = 0, work_dir: str | Path | None = None) -> GammaChoice:
+                seed: int = 0, work_dir: str | Path | None = None, workers: int = 1) -> GammaChoice:
     """Choose `model`'s gamma over `training.gamma_grid` on a short schedule (module docstring) and write it
     to `out_path` (`select_gamma`).
 
     build_task: the training task on the training split, its model built after `seed_everything(seed)`.
     validate:   the validation block's metric of a model (it must leave the weights alone).
-    work_dir:   where the temporary runs go (default: a temporary folder, removed afterwards)."""
+    work_dir:   where the temporary runs go (default: a temporary folder, removed afterwards).
+    workers:    gammas trained at once, each from the warm state in a process of its own (the task's
+                reference trajectories are computed before, once, when it has them to compute)."""
     with tempfile.TemporaryDirectory(prefix=f"gamma_{model}_") as tmp:
         root = Path(work_dir) if work_dir is not None else Path(tmp)
         seed_everything(seed)
@@ -133,6 +135,8 @@ def sweep_gamma(build_task: Callable[[], TrainTask], training: TrainingParams, v
             warmup = training.model_copy(update={"epochs": training.warmup_epochs, "gamma": 0.0})
             fit(task, warmup, root / "warmup", seed=seed, use_slam=False, desc=f"{model} gamma warm-up")
         warm = {k: v.detach().clone() for k, v in task.model.state_dict().items()}
+        if workers > 1 and hasattr(task, "prepare_references"):
+            task.prepare_references()
 
         def train_and_validate(gamma: float) -> float:
             task.model.load_state_dict(warm)
@@ -141,4 +145,5 @@ def sweep_gamma(build_task: Callable[[], TrainTask], training: TrainingParams, v
             return float(validate(task.model))
 
         return select_gamma(training.gamma_grid, train_and_validate, model=model,
-                            higher_is_better=higher_is_better, metric_name=metric_name, out_path=out_path)
+                            higher_is_better=higher_is_better, metric_name=metric_name, out_path=out_path,
+                            workers=workers)

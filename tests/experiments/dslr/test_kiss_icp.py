@@ -9,12 +9,11 @@ import numpy as np
 import pytest
 from helpers.range_data import make_sequence
 
-from diffslam.config.runtime import RuntimeParams
 from diffslam.cpu_pin import THREADS_MARKER
 from diffslam.data.projection import SphericalProjection
 from diffslam.errors import DataError
 from diffslam.experiments.dslr.config import NavigationParams
-from diffslam.experiments.dslr.kiss_icp import KissPool, kiss_icp_poses, navigation_workers
+from diffslam.experiments.dslr.kiss_icp import KissPool, kiss_icp_poses
 
 KITTI = Path(__file__).resolve().parents[4] / "shared" / "data" / "kitti-velodyne-sample"
 
@@ -67,13 +66,3 @@ def test_the_pool_gives_each_sequence_its_own_poses_whatever_runs_beside_it_and_
         assert np.array_equal(pose, again)
         assert np.allclose(pose, kiss_icp_poses(scan, params), atol=1e-6)
     assert not np.allclose(runs[0][0], runs[0][2], atol=1e-3)  # the sequences differ: each got its own
-
-
-def test_workers_follow_the_pinned_threads_and_jobs(monkeypatch):
-    monkeypatch.delenv(THREADS_MARKER, raising=False)
-    assert navigation_workers(RuntimeParams(), cores=8) == 1  # unpinned: KISS-ICP takes every core itself
-    monkeypatch.setenv(THREADS_MARKER, "1")
-    assert navigation_workers(RuntimeParams(), cores=2) == 2
-    assert navigation_workers(RuntimeParams(jobs=1), cores=2) == 1
-    monkeypatch.setenv(THREADS_MARKER, "2")
-    assert navigation_workers(RuntimeParams(), cores=8) == 4

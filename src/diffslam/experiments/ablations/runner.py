@@ -15,13 +15,13 @@ from pathlib import Path
 from typing import Any
 
 import pandas as pd
-from tqdm import tqdm
 
 from diffslam.atomic import atomic_write
 from diffslam.config.base import validate
 from diffslam.errors import ParamsError
 from diffslam.params import Params
 from diffslam.train.gamma import read_chosen_gamma
+from diffslam.train.workers import forked_map, pinned_workers
 
 log = logging.getLogger(__name__)
 
@@ -81,23 +81,33 @@ def plan(params: Params, gamma_path: str | Path | None = None
 
 def run_ablations(params: Params, out_csv: str | Path, models_dir: str | Path,
                   runner: Runner | None = None, gamma_path: str | Path | None = None) -> pd.DataFrame:
-    """Train and evaluate every planned setting for every seed; write and return the long results table.
+    """Train and evaluate every planned setting for every seed (the distinct runs side by side, each in a
+    process of its own under the CPU pin: `diffslam.train.workers`); write and return the long results table.
     `gamma_path`: the model's gamma-selection file, for a reference with `gamma: auto` (see `plan`)."""
     runner = runner or RUNNERS[params.ablations.model]
     reference, runs = plan(params, gamma_path)
-    cache: dict[tuple, dict[str, float]] = {}
-    rows = []
     jobs = [(run, seed) for run in runs for seed in params.ablations.seeds]
-    for (factor, key, setting, is_default, overrides), seed in tqdm(jobs, desc="ablations", unit="run"):
+    distinct: dict[tuple, tuple[Params, int, Path]] = {}
+    for (factor, _key, setting, _, overrides), seed in jobs:
         ident = (tuple(sorted(overrides.items())), seed)
-        if ident not in cache:
+        if ident not in distinct:
             name = "reference" if not overrides else f"{factor}_{setting}"
-            out_dir = Path(models_dir) / name / f"seed{seed}"
-            log.info("ablation %s=%s seed %d -> %s", key, setting, seed, out_dir)
-            cache[ident] = runner(with_overrides(reference, overrides), seed, out_dir)
+            distinct[ident] = (with_overrides(reference, overrides), seed, Path(models_dir) / name / f"seed{seed}")
+
+    def train_and_evaluate(ident: tuple) -> dict[str, float]:
+        run_params, seed, out_dir = distinct[ident]
+        log.info("ablation %s seed %d -> %s", dict(ident[0]) or "reference", seed, out_dir)
+        return runner(run_params, seed, out_dir)
+
+    idents = list(distinct)
+    workers = pinned_workers(params.runtime, len(idents))
+    results_of = dict(zip(idents, forked_map(train_and_evaluate, idents, workers, desc="ablations"), strict=True))
+    rows = []
+    for (factor, key, setting, is_default, overrides), seed in jobs:
+        metrics = results_of[(tuple(sorted(overrides.items())), seed)]
         rows += [(factor, key, str(setting), is_default, seed, metric, float(value))
-                 for metric, value in cache[ident].items()]
+                 for metric, value in metrics.items()]
     results = pd.DataFrame(rows, columns=COLUMNS)
     atomic_write(out_csv, lambda tmp: results.to_csv(tmp, index=False, float_format="%.8g"))
-    log.info("ablations: %d runs, results in %s", len(cache), out_csv)
+    log.info("ablations: %d runs, results in %s", len(idents), out_csv)
     return results

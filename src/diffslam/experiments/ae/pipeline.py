@@ -48,6 +48,7 @@ from diffslam.train import (
 )
 from diffslam.train.checkpoint import FINAL_MODEL, require_meta
 from diffslam.train.gamma import GammaChoice, sweep_gamma
+from diffslam.train.workers import pinned_workers
 
 log = logging.getLogger(__name__)
 TABLE4_RUNS = ("09", "10", "11", "12", "13", "14")
@@ -143,7 +144,8 @@ def select_ae_gamma(params: Params, out_json: str | Path) -> GammaChoice:
             built["metric"] = validation_chamfer(params, built["meta"]["scale_m"])
         return built["metric"](model)
 
-    return sweep_gamma(build, params.ae.training, validate, model="ae", out_path=out_json, metric_name="chamfer")
+    return sweep_gamma(build, params.ae.training, validate, model="ae", out_path=out_json, metric_name="chamfer",
+                       workers=pinned_workers(params.runtime, len(params.ae.training.gamma_grid)))
 
 
 def load_autoencoder(folder: str | Path, device: torch.device) -> tuple[RangeAutoencoder, dict]:

@@ -24,6 +24,7 @@ from diffslam.experiments.range_images.losses import chamfer_per_scan
 from diffslam.params import Params
 from diffslam.train import resolve_device
 from diffslam.train.gamma import GammaChoice, sweep_gamma
+from diffslam.train.workers import pinned_workers
 
 GAMMA_DATASET = "carla64"
 """The set whose validation block chooses DSLR's gamma (the one DSLR set with a `val` split)."""
@@ -67,5 +68,6 @@ def select_dslr_gamma(params: Params, pretrained: str | Path, out_json: str | Pa
             built["metric"] = validation_chamfer(params, built["meta"]["scale_m"])
         return built["metric"](built["model"])
 
+    grid = params.dslr.training.gamma_grid
     return sweep_gamma(build, params.dslr.training, validate, model="dslr", out_path=out_json,
-                       metric_name="chamfer")
+                       metric_name="chamfer", workers=pinned_workers(params.runtime, len(grid)))

@@ -16,11 +16,9 @@ from kiss_icp.config import KISSConfig
 from kiss_icp.kiss_icp import KissICP
 from tqdm import tqdm
 
-from diffslam.config.runtime import RuntimeParams
 from diffslam.cpu_pin import pinned_threads
 from diffslam.errors import DataError
 from diffslam.experiments.dslr.config import NavigationParams
-from diffslam.train.jobs import usable_cores
 
 
 def kiss_config(params: NavigationParams) -> KISSConfig:
@@ -69,19 +67,9 @@ def kiss_icp_poses(scans: Iterable[np.ndarray], params: NavigationParams, desc: 
     return np.stack(poses)
 
 
-def navigation_workers(runtime: RuntimeParams, cores: int | None = None) -> int:
-    """How many KISS-ICP sequences `KissPool` runs at once: under the CPU pin, one process per pinned thread
-    count of the usable cores (`runtime.jobs`, when a number, caps it); unpinned, KISS-ICP's own reduction
-    already takes every core, so one."""
-    threads = pinned_threads()
-    if threads is None:
-        return 1
-    workers = max(1, (usable_cores() if cores is None else cores) // threads)
-    return workers if runtime.jobs == "auto" else max(1, min(workers, runtime.jobs))
-
-
 class KissPool:
-    """KISS-ICP on many sequences at once, each in one of `workers` processes (`navigation_workers`).
+    """KISS-ICP on many sequences at once, each in one of `workers` processes
+(`diffslam.train.workers.pinned_workers`).
 
     Why: one KISS-ICP sequence runs on the pin's one thread (the same poses on every machine), so a stage that
     registers some sixty sequences one after the other leaves the other cores idle. A worker runs exactly what

@@ -28,7 +28,7 @@ from diffslam.data.frame import DYNAMIC
 from diffslam.errors import DataError
 from diffslam.experiments.common.paths import VARIANTS, run_dir
 from diffslam.experiments.dslr.evaluation import translate
-from diffslam.experiments.dslr.kiss_icp import KissPool, navigation_workers
+from diffslam.experiments.dslr.kiss_icp import KissPool
 from diffslam.experiments.dslr.pipeline import load_translator
 from diffslam.experiments.dslr.removal import METHODS, RemovalFailed, remove_dynamic
 from diffslam.experiments.dslr.tables import TABLE3
@@ -38,6 +38,7 @@ from diffslam.metrics.trajectory import trajectory_report, write_kitti_poses
 from diffslam.params import Params
 from diffslam.results.records import RECORD_COLUMNS, write_results
 from diffslam.train import resolve_device
+from diffslam.train.workers import pinned_workers
 
 log = logging.getLogger(__name__)
 SCAN_REFERENCES = ("dynamic_input", "true_static")
@@ -84,7 +85,8 @@ def navigate_dslr(params: Params, models_root: str | Path,
     device = resolve_device(params.runtime)
     failed: dict = {}
     runs = []
-    with KissPool(nav, navigation_workers(params.runtime)) as pool:
+    sequences = sum(map(len, nav.runs.values())) * (len(REFERENCES) + len(VARIANTS) * len(dslr.seeds))
+    with KissPool(nav, pinned_workers(params.runtime, sequences)) as pool:
         for dataset, names in nav.runs.items():
             if dataset not in dslr.datasets:
                 raise DataError(f"navigation.runs: dataset '{dataset}' is not among dslr.datasets {dslr.datasets}")

@@ -47,6 +47,7 @@ from diffslam.train import (
 )
 from diffslam.train.checkpoint import FINAL_MODEL
 from diffslam.train.gamma import GammaChoice, sweep_gamma
+from diffslam.train.workers import pinned_workers
 
 log = logging.getLogger(__name__)
 
@@ -150,7 +151,8 @@ def select_gndnet_gamma(params: Params, out_json: str | Path) -> GammaChoice:
     `diffslam.train.gamma.sweep_gamma` (seed 0), scored by the validation MSE; writes `out_json`."""
     device = resolve_device(params.runtime)
     return sweep_gamma(lambda: build_task(params, device)[0], params.gndnet.training, validation_mse(params, device),
-                       model="gndnet", out_path=out_json, metric_name="mse")
+                       model="gndnet", out_path=out_json, metric_name="mse",
+                       workers=pinned_workers(params.runtime, len(params.gndnet.training.gamma_grid)))
 
 
 def slam_gradient_check(params: Params, windows: int = 4, out_json: str | Path | None = None) -> dict:

@@ -9,9 +9,9 @@ its first epoch, written to / read from `DIR/<model>_references.npz` (default: a
 afresh), and prints the seconds that took; then it trains the same task for `--epochs-each` baseline
 epochs, then as many SLAM epochs (L_model + gamma * L_slam, the first SLAM epoch included), and prints the
 mean seconds of each and the ratio SLAM / baseline (targets, with the stage-built cache free: at most 1.5 for
-AE_lidar and DSLR, 2.5 for GndNet). `--set gndnet.slam.association=nearest` (any dotted params key, YAML
-value) times a variant in the same way, e.g. a SLAM branch on the 'open3d' ICP backend (nearest-neighbour
-association) instead of its projective search.
+AE_lidar and DSLR, 2.5 for GndNet), in wall time and in this process's CPU time.
+`--set gndnet.slam.association=nearest` (any dotted params key, YAML value) times a variant in the same way,
+e.g. a SLAM branch on the 'open3d' ICP backend (nearest-neighbour association) instead of its projective search.
 `--init RUN` starts from a trained run's final weights (e.g. models/ae/carla64/baseline/seed0) instead of
 fresh ones, so that the SLAM epochs register outputs like those of the training's own SLAM epochs, which
 come after the warm-up: an untrained model's outputs are unlike them (DSLR's frozen, untrained decoder gives
@@ -89,15 +89,18 @@ def load_weights(task: TrainTask, model: str, run: Path, device: torch.device) -
 
 
 def time_epochs(task: TrainTask, training: TrainingParams, epochs_each: int) -> dict[str, list[float]]:
-    """Seconds of each of `epochs_each` baseline epochs, then of as many SLAM epochs, on one optimiser."""
+    """Seconds of each of `epochs_each` baseline epochs, then of as many SLAM epochs, on one optimiser: wall
+    time ("baseline", "slam") and this process's CPU time ("baseline_cpu", "slam_cpu"), which other jobs on a
+    shared machine disturb far less than the wall time (at one torch thread on an idle machine they agree)."""
     optimiser, _ = build_optimiser(task.model.parameters(), training.optimiser)
-    times: dict[str, list[float]] = {"baseline": [], "slam": []}
+    times: dict[str, list[float]] = {"baseline": [], "slam": [], "baseline_cpu": [], "slam_cpu": []}
     for kind in ("baseline", "slam"):
         for epoch in range(epochs_each):
             generator = seed_everything(epoch)
-            tic = time.perf_counter()
+            tic, cpu = time.perf_counter(), time.process_time()
             train_epoch(task, optimiser, training, kind == "slam", generator)
             times[kind].append(time.perf_counter() - tic)
+            times[f"{kind}_cpu"].append(time.process_time() - cpu)
     return times
 
 
@@ -134,10 +137,12 @@ def main(argv: list[str] | None = None) -> int:
           f"epochs each {args.epochs_each}  weights {args.init or 'fresh'}")
     print(f"reference cache  {built:8.2f} s   (the SLAM stage's, before its first epoch: not timed below)")
     each = {k: " ".join(f"{t:.2f}" for t in v) for k, v in times.items()}
-    print(f"baseline epoch   {base:8.2f} s   (each: {each['baseline']})")
-    print(f"SLAM epoch       {slam:8.2f} s   (each: {each['slam']})")
+    base_cpu, slam_cpu = statistics.mean(times["baseline_cpu"]), statistics.mean(times["slam_cpu"])
+    print(f"baseline epoch   {base:8.2f} s   (each: {each['baseline']}; CPU {base_cpu:.2f} s)")
+    print(f"SLAM epoch       {slam:8.2f} s   (each: {each['slam']}; CPU {slam_cpu:.2f} s)")
     print(f"ratio SLAM/base  {slam / base:8.2f}   (target <= {TARGETS[args.model]}; overrides: "
           f"{', '.join(args.set) or 'none'}; load average {os.getloadavg()[0]:.2f})")
+    print(f"ratio, CPU time  {slam_cpu / base_cpu:8.2f}   (this process's CPU seconds: less disturbed by other jobs)")
     return 0
 
 

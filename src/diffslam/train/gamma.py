@@ -126,7 +126,8 @@ def sweep_gamma(build_task: Callable[[], TrainTask], training: TrainingParams, v
     validate:   the validation block's metric of a model (it must leave the weights alone).
     work_dir:   where the temporary runs go (default: a temporary folder, removed afterwards).
     workers:    gammas trained at once, each from the warm state in a process of its own (the task's
-                reference trajectories are computed before, once, when it has them to compute)."""
+                reference trajectories are computed before, once, where it has them to compute, so the
+                metrics do not depend on `workers`)."""
     with tempfile.TemporaryDirectory(prefix=f"gamma_{model}_") as tmp:
         root = Path(work_dir) if work_dir is not None else Path(tmp)
         seed_everything(seed)
@@ -135,7 +136,7 @@ def sweep_gamma(build_task: Callable[[], TrainTask], training: TrainingParams, v
             warmup = training.model_copy(update={"epochs": training.warmup_epochs, "gamma": 0.0})
             fit(task, warmup, root / "warmup", seed=seed, use_slam=False, desc=f"{model} gamma warm-up")
         warm = {k: v.detach().clone() for k, v in task.model.state_dict().items()}
-        if workers > 1 and hasattr(task, "prepare_references"):
+        if hasattr(task, "prepare_references"):  # once, for every gamma (and every worker) alike
             task.prepare_references()
 
         def train_and_validate(gamma: float) -> float:

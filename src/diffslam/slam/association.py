@@ -137,12 +137,9 @@ class WindowIndex:
             # candidates offset-major, (K, B * N): each gather and the minimum over the K candidates run
             # along contiguous rows (about 1.3 x faster on CPU than (B * N, K) and a minimum over its last axis)
             cand = (self.offsets[:, None] + base).reshape(-1)
-            q = query.detach()
-            d2 = None
-            for axis in range(3):  # q[..., axis] of the ICP's (3, B, N) coordinate planes is a contiguous view
-                diff = self.planes[axis].index_select(0, cand).view(len(self.offsets), -1) - q[..., axis].reshape(-1)
-                d2 = diff * diff if d2 is None else d2.addcmul_(diff, diff)
-            best, arg = d2.min(0)
+            q = query.detach().movedim(-1, 0).reshape(3, 1, -1)  # a view of the ICP's (3, B, N) coordinate planes
+            diff = self.planes.index_select(1, cand).view(3, len(self.offsets), -1) - q
+            best, arg = (diff * diff).sum(0).min(0)
             best = best.view(B, N)
             idx = self.ids[(base + self.offsets[arg]).view(B, N) % self.size]
             found = inside & (best < self.max_distance**2)

@@ -38,13 +38,18 @@ lock:
 repro: $(STAMP)
 	$(BIN)/dvc repro
 
-# Everything, the end-to-end smoke pipeline and the multi-process tests included.
+# Pytest plugins that other packages install (Dash's, Hydra's, AnyIO's) and no test uses: not loading them saves
+# about a seventh of the collection's time.
+NO_PLUGINS := -p no:dash -p no:hydra_pytest -p no:anyio
+
+# Everything, the end-to-end smoke pipeline and the multi-process tests included (the smoke pipeline is built in
+# the background while the other tests run: tests/pipeline/conftest.py; its own time is in the summary).
 test: $(STAMP)
-	$(BIN)/python -m pytest -q --durations=15
+	$(BIN)/python -m pytest -q --durations=15 $(NO_PLUGINS)
 
 # The fast loop: all but the tests marked `slow` (end to end, multi-process, model training runs).
 test-fast: $(STAMP)
-	$(BIN)/python -m pytest -q -m "not slow"
+	$(BIN)/python -m pytest -q -m "not slow" $(NO_PLUGINS)
 
 lint: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks

@@ -183,6 +183,7 @@ print(nbformat.read(sys.argv[-1] + "/out.ipynb", as_version=4).cells[0].outputs[
 """Apply the pin as `diffslam report` does (at its entry), then run a notebook with papermill: its kernel's view."""
 
 
+@pytest.mark.slow  # a process that starts a notebook kernel
 def test_a_report_notebook_s_kernel_runs_under_the_pin(tmp_path):
     result = _python(KERNEL, "--params", _params(tmp_path, cpu_isa="avx2"), str(tmp_path))
     assert result.returncode == 0, result.stderr[-3000:]

@@ -59,6 +59,7 @@ def _diffslam(*args, **kwargs) -> subprocess.Popen:
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kwargs)
 
 
+@pytest.mark.slow  # two prepare processes at once
 def test_concurrent_prepares_take_turns_and_keep_the_set_whole(prepared, tmp_path):
     """Two prepares of one root, started while the root is locked and released together: one builds while the
     other waits, saying who holds the root; the set is whole afterwards, no build folder or lock file left."""

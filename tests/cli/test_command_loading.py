@@ -6,6 +6,8 @@ import json
 import subprocess
 import sys
 
+import pytest
+
 from diffslam.cli import COMMANDS
 
 
@@ -50,6 +52,7 @@ print(json.dumps(found))
 """Import the command modules one at a time; print, per module, the top-level names that it registered."""
 
 
+@pytest.mark.slow  # a process that imports every command module
 def test_each_command_is_listed_under_the_module_that_registers_it():
     found = json.loads(_python("-c", REGISTERED).stdout)
     assert found == {module: sorted(names) for module, names in COMMANDS.items()}

@@ -105,6 +105,7 @@ def test_weights_of_another_model_version_are_a_data_error_naming_the_file(tmp_p
     checkpoint.load_weights(model, nn.Sequential(nn.Linear(3, 4), nn.ReLU(), nn.Linear(4, 2)).state_dict(), "x")
 
 
+@pytest.mark.slow  # a second process that imports torch
 def test_the_same_state_saved_by_two_processes_gives_the_same_bytes(tmp_path):
     """The file does not carry the writer's temporary name (which holds its process id): a training
     stage rerun gives a bit-identical model file."""

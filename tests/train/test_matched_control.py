@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import pytest
 import torch
 from helpers.range_data import make_set, small_params
 
@@ -10,6 +11,7 @@ from diffslam.params import Params
 from diffslam.train import fit, seed_everything
 
 
+@pytest.mark.slow  # two 14-epoch training runs
 def test_autoencoder_baseline_is_the_slam_runs_matched_control(tmp_path):
     """Warm-up 12 epochs (the SLAM term of a decoder this little trained has no gradient: its ICP stands still.
     Measured with the dense bottleneck and fused Adam: none after 4, 6, 8 and 10 warm-up epochs, a gradient

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 import torch
 
 from diffslam.data.projection import SphericalProjection
@@ -41,6 +42,7 @@ def test_mask_target_marks_exactly_where_the_pair_differs():
     assert torch.equal(dynamic_mask_target(dynamic, dynamic, 0.01), torch.zeros_like(car))
 
 
+@pytest.mark.slow  # 150 training steps of the inpainter
 def test_the_mask_head_learns_the_pair_supervision():
     torch.manual_seed(0)
     dynamic, static, car = synthetic_pair()

@@ -159,6 +159,7 @@ def _tilted_ground_scans(rng: np.random.Generator, count: int, grid: GridSpec
     return scans, torch.stack(elevation)
 
 
+@pytest.mark.slow  # 250 training steps of a GndNet
 def test_gndnet_learns_the_elevation_of_tilted_planes_better_than_a_constant():
     torch.manual_seed(0)
     rng = np.random.default_rng(0)

@@ -4,10 +4,10 @@
 data:
   carla64:
     splits: {train: ['00', '01'], val: ['08'], test: ['09', '10'], slam: ['0']}
-    frames: {train: 8, val: 4, test: 4, slam: 24}
+    frames: {train: 8, val: 4, test: 4, slam: 12}  # slam: the slam_branch stage's 12 scans
   ard16:
     splits: {train: ['0'], test: ['3']}
-    frames: {train: 8, test: 24}
+    frames: {train: 8, test: 12}
   kitti:
     splits: {train: ['00', '08'], test: ['01']}
     frames: {train: 12, test: 6}
@@ -31,7 +31,7 @@ ae:
   training: {epochs: 3, warmup_epochs: 1, slam_every: 1, gamma_grid: [0.01, 1.0]}
 navigation:
   runs: {carla64: ['0'], ard16: ['3']}
-  max_frames: 24
+  max_frames: 12  # KISS-ICP on every translation and reference: most of the stage's time
 ablations:
   base: {gndnet.training.epochs: 3, gndnet.training.warmup_epochs: 1, gndnet.training.slam_every: 1}
   factors:

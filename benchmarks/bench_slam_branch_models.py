@@ -52,7 +52,8 @@ def train_tiny(params: Params, model: str, work: Path) -> Path:
     if model == "ae":
         from diffslam.experiments.ae.pipeline import train_autoencoder
 
-        train_autoencoder(params, "baseline", 0, out, work / "ae.csv")
+        train_autoencoder(params.ae, params.range_images, params.slam, params.runtime, params.data.root, "baseline", 0,
+                          out, work / "ae.csv")
     elif model == "dslr":
         from diffslam.experiments.dslr.pipeline import pretrain, train_adversarial
 

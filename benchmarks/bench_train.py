@@ -49,7 +49,7 @@ def _gndnet(params: Params, device: torch.device) -> tuple[TrainTask, TrainingPa
 def _ae(params: Params, device: torch.device) -> tuple[TrainTask, TrainingParams]:
     from diffslam.experiments.ae.pipeline import build_task
 
-    return build_task(params, device)[0], params.ae.training
+    return build_task(params.ae, params.range_images, params.slam, params.data.root, device)[0], params.ae.training
 
 
 def _dslr(params: Params, device: torch.device) -> tuple[TrainTask, TrainingParams]:

@@ -61,7 +61,7 @@ def second_moments(optimiser: torch.optim.Optimizer) -> torch.Tensor:
 
 def run(params: Params, gamma: float, warmup: int, after: int, ratio: float) -> list[dict]:
     seed_everything(0)
-    task, _ = build_task(params, torch.device("cpu"))
+    task, _ = build_task(params.ae, params.range_images, params.slam, params.data.root, torch.device("cpu"))
     training: TrainingParams = params.ae.training
     optimiser, _ = build_optimiser(task.model.parameters(), training.optimiser)
     for epoch in range(warmup):

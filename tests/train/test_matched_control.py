@@ -24,7 +24,7 @@ def test_autoencoder_baseline_is_the_slam_runs_matched_control(tmp_path):
     def run(variant: str, gamma: float):
         training = params.ae.training.model_copy(update={"gamma": gamma})
         seed_everything(0)
-        task, _ = build_task(params, torch.device("cpu"))
+        task, _ = build_task(params.ae, params.range_images, params.slam, params.data.root, torch.device("cpu"))
         result = fit(task, training, tmp_path / f"{variant}{gamma}", seed=0, use_slam=variant == "slam")
         return task.model.state_dict(), result.curves
 

@@ -16,7 +16,7 @@ def test_reference_rows_join_tables_4_and_A2_with_one_seed(tmp_path):
     make_set(tmp_path / "data", "carla64", {"train": ["00", "01"], "val": ["08"], "test": ["09", "10"],
                                              "slam": ["0"]})
     params = Params.model_validate(small_params(tmp_path / "data"))
-    refs = ae_reference_records(params)
+    refs = ae_reference_records(params.ae, params.range_images, params.data.root)
     assert set(refs["variant"]) == {"mean_scan", "pooled_code"} and (refs["seed"] == 0).all()
     assert (refs["value"] > 0).all()
     per_run = refs[refs["table"] == "tableA2"]

@@ -139,6 +139,11 @@ def test_chamfer_per_scan_is_zero_for_identical_scans_and_grows_with_error():
     assert (small > 0).all() and (large > small).all()
 
 
+def ae_sections(params: Params) -> tuple:
+    """What the `ae` commands unpack from `params` for training and gamma selection."""
+    return params.ae, params.range_images, params.slam, params.runtime, params.data.root
+
+
 @pytest.fixture(scope="module")
 def ae_runs(tmp_path_factory):
     from diffslam.experiments.ae.pipeline import train_autoencoder
@@ -147,7 +152,7 @@ def ae_runs(tmp_path_factory):
     make_set(root / "data", "carla64", {"train": ["00", "01"], "val": ["08"], "test": ["09", "10"], "slam": ["0"]})
     params = Params.model_validate(small_params(root / "data"))
     for variant in ("baseline", "slam"):
-        train_autoencoder(params, variant, 0, run_dir(root / "models/ae/carla64", variant, 0),
+        train_autoencoder(*ae_sections(params), variant, 0, run_dir(root / "models/ae/carla64", variant, 0),
                           curves_file(root / "metrics/curves/ae/carla64", variant, 0))
     return root, params
 
@@ -170,7 +175,8 @@ def test_evaluation_writes_tables_with_the_papers_keys(ae_runs):
     from diffslam.experiments.ae.pipeline import chamfer_summary, evaluate_autoencoder, write_autoencoder_tables
 
     root, params = ae_runs
-    records = evaluate_autoencoder(params, root / "models/ae/carla64")
+    records = evaluate_autoencoder(params.ae, params.range_images.preprocess, params.runtime, params.data.root,
+                                   root / "models/ae/carla64")
     tables = write_autoencoder_tables(records, root / "tables", root / "records")
     t4 = pd.read_csv(root / "tables/table4_ae_chamfer.csv", dtype={"run": str})
     assert set(t4["run"]) == {"avg_9_14"} and t4["paper"].notna().all()
@@ -194,13 +200,15 @@ def test_gamma_selection_scores_the_validation_block_and_the_slam_run_reads_it(a
     root, params = ae_runs
     training = params.ae.training.model_copy(update={"gamma": "auto", "gamma_grid": [0.01, 1.0]})
     params = params.model_copy(update={"ae": params.ae.model_copy(update={"training": training})})
-    choice = select_ae_gamma(params, tmp_path / "gamma" / "ae.json")
+    choice = select_ae_gamma(*ae_sections(params), tmp_path / "gamma" / "ae.json")
     written = json.loads((tmp_path / "gamma" / "ae.json").read_text())
     assert written["grid"] == [0.01, 1.0] and written["metric_name"] == "chamfer" and written["chosen"] == choice.chosen
     assert all(np.isfinite(written["metric"]))
     assert written["chosen"] == written["grid"][int(np.argmin(written["metric"]))]
     run = tmp_path / "slam"
-    train_autoencoder(params, "slam", 0, run, tmp_path / "slam.csv", gamma_path=tmp_path / "gamma" / "ae.json")
+    train_autoencoder(*ae_sections(params), "slam", 0, run, tmp_path / "slam.csv",
+                      gamma_path=tmp_path / "gamma" / "ae.json")
     assert load_model_state(run)[1]["gamma"] == choice.chosen
     with pytest.raises(DataError, match="no gamma-selection file"):
-        train_autoencoder(params, "slam", 0, tmp_path / "x", tmp_path / "x.csv", gamma_path=tmp_path / "none.json")
+        train_autoencoder(*ae_sections(params), "slam", 0, tmp_path / "x", tmp_path / "x.csv",
+                          gamma_path=tmp_path / "none.json")

@@ -60,7 +60,8 @@ def tiny_runs(tmp_path_factory) -> TinyRuns:
     path = root / "params.yaml"
     path.write_text(yaml.safe_dump(raw))
     models = root / "models"
-    train_autoencoder(params, "baseline", 0, models / "ae", root / "ae.csv")
+    train_autoencoder(params.ae, params.range_images, params.slam, params.runtime, params.data.root, "baseline", 0,
+                      models / "ae", root / "ae.csv")
     pretrain(params, "carla64", 0, models / "dslr_pretrain", root / "pretrain.csv")
     train_adversarial(params, "carla64", "baseline", 0, models / "dslr_pretrain", models / "dslr", root / "dslr.csv")
     train_gndnet(params, "baseline", 0, models / "gndnet", curves_path=root / "gndnet.csv")

@@ -1,11 +1,14 @@
 """AE_lidar's command-line entry points, registered as the `ae` experiment: `diffslam train ae`,
 `diffslam train ae-gamma` (gamma on the validation block), `diffslam evaluate ae` (the Chamfer distance of
-every run, Tables 4 and A2) and `diffslam figures ae`."""
+every run, Tables 4 and A2) and `diffslam figures ae`.
+
+Each command loads `Params` and unpacks it here: the pipeline functions receive the `ae` section and the shared
+sections they read (`range_images`, `slam`, `runtime`) or plain values (`data.root`), never the whole `Params`."""
 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
@@ -31,7 +34,12 @@ from diffslam.experiments.common.options import (
 )
 from diffslam.experiments.common.paths import check_variant
 from diffslam.experiments.common.registry import Experiment, register
-from diffslam.params import load_params
+from diffslam.params import Params, load_params
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+    from diffslam.train.gamma import GammaChoice
 
 
 def train(variant: VariantOption, seed: SeedOption, out: RunOutOption, curves: CurvesOption, gamma: GammaFileOption,
@@ -40,7 +48,9 @@ def train(variant: VariantOption, seed: SeedOption, out: RunOutOption, curves: C
     from diffslam.experiments.ae.pipeline import train_autoencoder
 
     log_to_stderr()
-    train_autoencoder(load_params(params), check_variant(variant), seed, out, curves, resume, gamma_path=gamma)
+    p = load_params(params)
+    train_autoencoder(p.ae, p.range_images, p.slam, p.runtime, p.data.root, check_variant(variant), seed, out, curves,
+                      resume, gamma_path=gamma)
     typer.echo(f"ae {variant} seed {seed}: model in {out}")
 
 
@@ -49,7 +59,10 @@ def select_gamma(out: GammaOutOption, params: ParamsOption = DEFAULT_PARAMS) -> 
     short schedule); writes the choice for `gamma: auto`."""
     from diffslam.experiments.ae.pipeline import select_ae_gamma
 
-    commands.select_gamma("ae", select_ae_gamma, out, params)
+    def select(p: Params, path: Path) -> GammaChoice:
+        return select_ae_gamma(p.ae, p.range_images, p.slam, p.runtime, p.data.root, path)
+
+    commands.select_gamma("ae", select, out, params)
 
 
 def evaluate(runs: Annotated[Path, typer.Option(help="Folder of the runs, <variant>/seed<k>/ (models/ae/<dataset>).")],
@@ -60,15 +73,21 @@ def evaluate(runs: Annotated[Path, typer.Option(help="Folder of the runs, <varia
     reference rows of `--references`)."""
     from diffslam.experiments.ae.pipeline import chamfer_summary, evaluate_autoencoder, write_autoencoder_tables
 
-    commands.evaluate_chamfer(evaluate_autoencoder, chamfer_summary, write_autoencoder_tables, "table4", runs, out,
-                              tables, records, references, params)
+    def records_of(p: Params, folder: Path) -> pd.DataFrame:
+        return evaluate_autoencoder(p.ae, p.range_images.preprocess, p.runtime, p.data.root, folder)
+
+    commands.evaluate_chamfer(records_of, chamfer_summary, write_autoencoder_tables, "table4", runs, out, tables,
+                              records, references, params)
 
 
 def references(out: ReferencesOutOption, params: ParamsOption = DEFAULT_PARAMS) -> None:
     """The reference predictors of Tables 4 and A2 (mean_scan, pooled_code) as per-seed records (seed 0)."""
     from diffslam.experiments.ae.references import ae_reference_records
 
-    commands.references(ae_reference_records, out, params)
+    def records_of(p: Params) -> pd.DataFrame:
+        return ae_reference_records(p.ae, p.range_images, p.data.root)
+
+    commands.references(records_of, out, params)
 
 
 def figures(baseline: RunOption, slam: RunOption, out: SamplesOutOption, frames: FramesOption = 2,
@@ -76,7 +95,11 @@ def figures(baseline: RunOption, slam: RunOption, out: SamplesOutOption, frames:
     """Range images: the autoencoder's input and its reconstructions without and with the SLAM loss."""
     from diffslam.experiments.ae.figures import ae_range_samples
 
-    commands.figures(ae_range_samples, baseline, slam, out, frames, params)
+    def samples(p: Params, run_dirs: dict[str, Path], path: Path, n: int) -> Path:
+        return ae_range_samples(p.ae, p.range_images.preprocess, p.dslr.model.mask_tolerance_m, p.runtime,
+                                p.data.root, run_dirs, path, n)
+
+    commands.figures(samples, baseline, slam, out, frames, params)
 
 
 EXPERIMENT = register(Experiment("ae", {"train": {"ae": train, "ae-gamma": select_gamma},

@@ -20,11 +20,14 @@ import numpy as np
 import pandas as pd
 import torch
 
+from diffslam.config.runtime import RuntimeParams
+from diffslam.config.slam import SlamParams
 from diffslam.data.benchmark import open_set
+from diffslam.experiments.ae.config import AEParams
 from diffslam.experiments.ae.tables import TABLES
 from diffslam.experiments.common.icp import branch_slam_params
 from diffslam.experiments.common.paths import VARIANTS, run_dir
-from diffslam.experiments.range_images.config import ModelParams
+from diffslam.experiments.range_images.config import ModelParams, PreprocessParams, RangeImageParams
 from diffslam.experiments.range_images.data import (
     RangeSequences,
     build_range_sequences,
@@ -35,7 +38,6 @@ from diffslam.experiments.range_images.data import (
 from diffslam.experiments.range_images.losses import chamfer_per_scan
 from diffslam.experiments.range_images.task import REFERENCES_FILE, RangeTask
 from diffslam.models.autoencoder import RangeAutoencoder
-from diffslam.params import Params
 from diffslam.results.records import RECORD_COLUMNS, write_results
 from diffslam.train import (
     fit,
@@ -61,11 +63,10 @@ def scans_of(data: RangeSequences, which: str) -> torch.Tensor:
     return data.dynamic if which == "dynamic" else data.static
 
 
-def load_training_data(params: Params) -> RangeSequences:
-    """The AE's training frames: the first frames of each training block, preprocessed with a fresh scale."""
-    pre = params.range_images.preprocess
-    ae = params.ae
-    bench = open_set(params.data.root, ae.dataset)
+def load_training_data(ae: AEParams, pre: PreprocessParams, root: str | Path) -> RangeSequences:
+    """The AE's training frames: the first frames of each training block of `ae.dataset` under the data
+    root `root` (`data.root`), preprocessed by `pre` (`range_images.preprocess`) with a fresh scale."""
+    bench = open_set(root, ae.dataset)
     names = list(bench.split("train"))
     each = frames_per_sequence(ae.max_train_frames, len(names))
     sequences = load_sequences(bench, names, each)
@@ -74,32 +75,33 @@ def load_training_data(params: Params) -> RangeSequences:
                                  scale, each)
 
 
-def build_task(params: Params, device: torch.device) -> tuple[RangeTask, dict]:
+def build_task(ae: AEParams, ranges: RangeImageParams, slam: SlamParams, root: str | Path,
+               device: torch.device) -> tuple[RangeTask, dict]:
     """The AE_lidar training task on its device (model freshly initialised from the current torch seed)
-    and the metadata that rebuilds the model for evaluation."""
-    ae = params.ae
-    data = load_training_data(params)
+    and the metadata that rebuilds the model for evaluation. `ranges` is the `range_images` section
+    (preprocessing, model, SLAM branch, augmentation), `slam` the shared `slam` section, `root` `data.root`."""
+    data = load_training_data(ae, ranges.preprocess, root)
     height, width = data.dynamic.shape[-2:]
-    model = RangeAutoencoder(height, width, params.range_images.model).to(device)
+    model = RangeAutoencoder(height, width, ranges.model).to(device)
     images = scans_of(data, ae.scans).to(device)
     meta = {"height": int(height), "width": int(width), "scale_m": data.layout.scale_m, "dataset": ae.dataset,
-            "model": params.range_images.model.model_dump()}
-    task = RangeTask(model, model, images, images, data, ae.training.batch_size, params.range_images.slam,
-                     branch_slam_params(params.slam, params.range_images.slam), params.range_images.augment,
-                     params.range_images.reconstruction_loss)
+            "model": ranges.model.model_dump()}
+    task = RangeTask(model, model, images, images, data, ae.training.batch_size, ranges.slam,
+                     branch_slam_params(slam, ranges.slam), ranges.augment, ranges.reconstruction_loss)
     return task, meta
 
 
-def train_autoencoder(params: Params, variant: str, seed: int, out: str | Path, curves_path: str | Path,
+def train_autoencoder(ae: AEParams, ranges: RangeImageParams, slam: SlamParams, runtime: RuntimeParams,
+                      root: str | Path, variant: str, seed: int, out: str | Path, curves_path: str | Path,
                       resume: bool = False, gamma_path: str | Path = GAMMA_FILE) -> Path:
     """Train AE_lidar (`variant` baseline or slam) with `seed` into the run folder `out` (model.pt at the
-    end), its per-epoch curves to `curves_path`; returns `out`. The SLAM variant reads `gamma: auto` from
-    `gamma_path` (the gamma-selection stage's file)."""
-    training = params.ae.training
+    end), its per-epoch curves to `curves_path`; returns `out`. The sections are `build_task`'s and `runtime`
+    (the device). The SLAM variant reads `gamma: auto` from `gamma_path` (the gamma-selection stage's file)."""
+    training = ae.training
     if variant == "slam":
         training = resolve_gamma(training, gamma_path)
     seed_everything(seed)
-    task, meta = build_task(params, resolve_device(params.runtime))
+    task, meta = build_task(ae, ranges, slam, root, resolve_device(runtime))
     if variant == "slam":
         task.prepare_references(Path(out) / REFERENCES_FILE)
     fit(task, training, Path(out), seed=seed, use_slam=variant == "slam", resume=resume,
@@ -108,12 +110,12 @@ def train_autoencoder(params: Params, variant: str, seed: int, out: str | Path, 
     return Path(out)
 
 
-def validation_chamfer(params: Params, scale_m: float) -> Callable[[torch.nn.Module], float]:
+def validation_chamfer(ae: AEParams, pre: PreprocessParams, root: str | Path,
+                       scale_m: float) -> Callable[[torch.nn.Module], float]:
     """The validation block's metric: the mean Chamfer distance of the reconstructions of the first
-    `ae.max_eval_frames` frames of each run of the set's `val` split, preprocessed with the training scale."""
-    pre = params.range_images.preprocess
-    ae = params.ae
-    bench = open_set(params.data.root, ae.dataset)
+    `ae.max_eval_frames` frames of each run of the set's `val` split, preprocessed by `pre` with the training
+    scale `scale_m` (metres per unit)."""
+    bench = open_set(root, ae.dataset)
     names = list(bench.split("val"))
     data = build_range_sequences(load_sequences(bench, names, ae.max_eval_frames), bench.projection,
                                  pre.crop[ae.dataset], pre, scale_m, ae.max_eval_frames)
@@ -129,23 +131,25 @@ def validation_chamfer(params: Params, scale_m: float) -> Callable[[torch.nn.Mod
     return chamfer
 
 
-def select_ae_gamma(params: Params, out_json: str | Path) -> GammaChoice:
+def select_ae_gamma(ae: AEParams, ranges: RangeImageParams, slam: SlamParams, runtime: RuntimeParams,
+                    root: str | Path, out_json: str | Path) -> GammaChoice:
     """The gamma-selection stage: `ae.training.gamma_grid` on the short schedule of
-    `diffslam.train.gamma.sweep_gamma` (seed 0), scored by the validation Chamfer distance; writes `out_json`."""
-    device = resolve_device(params.runtime)
+    `diffslam.train.gamma.sweep_gamma` (seed 0), scored by the validation Chamfer distance; writes `out_json`.
+    The sections are `train_autoencoder`'s."""
+    device = resolve_device(runtime)
     built: dict = {}
 
     def build() -> RangeTask:
-        built["task"], built["meta"] = build_task(params, device)
+        built["task"], built["meta"] = build_task(ae, ranges, slam, root, device)
         return built["task"]
 
     def validate(model: torch.nn.Module) -> float:
         if "metric" not in built:
-            built["metric"] = validation_chamfer(params, built["meta"]["scale_m"])
+            built["metric"] = validation_chamfer(ae, ranges.preprocess, root, built["meta"]["scale_m"])
         return built["metric"](model)
 
-    return sweep_gamma(build, params.ae.training, validate, model="ae", out_path=out_json, metric_name="chamfer",
-                       workers=pinned_workers(params.runtime, len(params.ae.training.gamma_grid)))
+    return sweep_gamma(build, ae.training, validate, model="ae", out_path=out_json, metric_name="chamfer",
+                       workers=pinned_workers(runtime, len(ae.training.gamma_grid)))
 
 
 def load_autoencoder(folder: str | Path, device: torch.device) -> tuple[RangeAutoencoder, dict]:
@@ -169,13 +173,13 @@ def evaluation_runs(bench) -> list[str]:
     return [*bench.split("val"), *bench.split("test")]
 
 
-def evaluate_autoencoder(params: Params, runs_root: str | Path) -> pd.DataFrame:
+def evaluate_autoencoder(ae: AEParams, pre: PreprocessParams, runtime: RuntimeParams, root: str | Path,
+                         runs_root: str | Path) -> pd.DataFrame:
     """Per-seed Chamfer records (table tableA2, runs 08..14, and table4 avg_9_14) of every trained run under
-    `runs_root` (`<runs_root>/<variant>/seed<k>/`, e.g. models/ae/carla64)."""
-    pre = params.range_images.preprocess
-    ae = params.ae
-    device = resolve_device(params.runtime)
-    bench = open_set(params.data.root, ae.dataset)
+    `runs_root` (`<runs_root>/<variant>/seed<k>/`, e.g. models/ae/carla64), on `ae.dataset` under `root`
+    (`data.root`) preprocessed by `pre` (`range_images.preprocess`)."""
+    device = resolve_device(runtime)
+    bench = open_set(root, ae.dataset)
     runs = evaluation_runs(bench)
     sequences = load_sequences(bench, runs, ae.max_eval_frames)
     rows = []

@@ -10,24 +10,27 @@ normalised units (the training data's scale, as a trained model's), and come out
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pandas as pd
 
 from diffslam.data.benchmark import open_set
+from diffslam.experiments.ae.config import AEParams
 from diffslam.experiments.ae.pipeline import chamfer_rows, evaluation_runs, load_training_data, scans_of
+from diffslam.experiments.range_images.config import RangeImageParams
 from diffslam.experiments.range_images.data import build_range_sequences, load_sequences
 from diffslam.metrics.references import mean_scan, pooled_code
-from diffslam.params import Params
 from diffslam.results.records import RECORD_COLUMNS
 
 
-def ae_reference_records(params: Params) -> pd.DataFrame:
-    """Records of Tables A2 (runs 08..14) and 4 (avg_9_14) for `mean_scan` and `pooled_code`, seed 0."""
-    pre = params.range_images.preprocess
-    ae = params.ae
-    train = load_training_data(params)
+def ae_reference_records(ae: AEParams, ranges: RangeImageParams, root: str | Path) -> pd.DataFrame:
+    """Records of Tables A2 (runs 08..14) and 4 (avg_9_14) for `mean_scan` and `pooled_code`, seed 0, on
+    `ae.dataset` under `root` (`data.root`) with `ranges`' (`range_images`) preprocessing and latent size."""
+    pre = ranges.preprocess
+    train = load_training_data(ae, pre, root)
     mean_image = mean_scan(scans_of(train, ae.scans), 1)
-    latent = params.range_images.model.latent
-    bench = open_set(params.data.root, ae.dataset)
+    latent = ranges.model.latent
+    bench = open_set(root, ae.dataset)
     runs = evaluation_runs(bench)
     data = build_range_sequences(load_sequences(bench, runs, ae.max_eval_frames), bench.projection,
                                  pre.crop[ae.dataset], pre, train.layout.scale_m, ae.max_eval_frames)

@@ -6,6 +6,7 @@ runtime:                      # where training runs; nproc > 1: `diffslam train`
   mixed_precision: false      # bfloat16 autocast on CUDA (SLAM loss stays float32)
   threads: null               # torch/OpenMP/MKL threads per process (null: 1 under cpu_isa avx2; the default if native)
   jobs: auto                  # training commands a stage runs at once: auto (all on CPU, cores shared; 1 on CUDA) | N
+                              # (also caps a command's pieces side by side: gamma candidates, ablations, KISS-ICP)
   cpu_isa: avx2               # every library at AVX2 in every process: the same bits on every x86-64 CPU (README:
                               # "Same bits on every CPU"); native: the pin off, this CPU's own kernels (other bits)
 data:

@@ -62,13 +62,14 @@ def prepare_command(
 ) -> None:
     """Build the benchmark of params `data` (simulated, or imported from real data) under `data.root`."""
     from diffslam.data.prepare import prepare, root_lock
+    from diffslam.workers import pinned_workers
 
     logging.basicConfig(level=logging.INFO, format="%(message)s")
     loaded = load_params(params)
     data, crops = loaded.data, loaded.range_images.preprocess.crop
     chosen = _check_sets(sets)
     with root_lock(data):  # a second prepare of this root waits, the figures included
-        prepare(data, chosen)
+        prepare(data, chosen, pinned_workers(loaded.runtime))
         # the figures cover every complete set under the root, so rebuilding one set keeps the others' figures
         present = tuple(n for n in SET_NAMES if n in chosen or (Path(data.root) / n / "meta.json").is_file())
         figures = _figures(data.root, present, crops)

@@ -29,7 +29,7 @@ class RuntimeParams(Section):
                      all of them on CPU, sharing the cores, and one after the other on CUDA or with nproc > 1
                      (`diffslam.train.jobs`); an integer caps the number at once. It caps, too, the
                      independent pieces one command runs side by side under the pin (gamma candidates, ablation
-                     runs, Table 3's KISS-ICP sequences: `diffslam.train.workers`).
+                     runs, Table 3's KISS-ICP sequences: `diffslam.workers`).
     cpu_isa:         the instruction-set level numpy, torch, oneDNN, MKL and OpenBLAS run at in every `diffslam`
                      process, set by the command line's entry before they load (`diffslam.cpu_pin`): avx2 (the
                      same bits on every x86-64 CPU that has AVX2; a CPU without it gets an error naming it) or

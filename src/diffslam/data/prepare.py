@@ -29,6 +29,7 @@ from diffslam.data.sim.world import simulate_sequence
 from diffslam.data.validate import require_dir
 from diffslam.errors import ParamsError
 from diffslam.filelock import output_lock
+from diffslam.workers import forked_map
 
 log = logging.getLogger(__name__)
 
@@ -92,15 +93,17 @@ def root_lock(data: DataParams) -> AbstractContextManager[Path]:
     return output_lock(data.root)
 
 
-def prepare_set(data: DataParams, set_name: str) -> Path:
-    """Build one set under `data.root`, beside the existing one, and swap it in when complete; returns its folder."""
+def prepare_set(data: DataParams, set_name: str, workers: int = 1) -> Path:
+    """Build one set under `data.root`, beside the existing one, and swap it in when complete; returns its folder.
+    `workers`: sequences built at once (`diffslam.workers.forked_map`; each sequence has its own seeded
+    generator, so the bytes do not depend on it)."""
     sp = data.set_params(set_name)
     check_source(set_name, sp)
     with root_lock(data):
-        return _build_set(data, set_name, sp)
+        return _build_set(data, set_name, sp, workers)
 
 
-def _build_set(data: DataParams, set_name: str, sp: SetParams) -> Path:
+def _build_set(data: DataParams, set_name: str, sp: SetParams, workers: int) -> Path:
     set_dir = Path(data.root) / set_name
     if _aside(set_dir).is_dir() and not set_dir.exists():  # a swap killed between its two renames
         os.replace(_aside(set_dir), set_dir)
@@ -111,18 +114,23 @@ def _build_set(data: DataParams, set_name: str, sp: SetParams) -> Path:
     except OSError as err:
         raise output_error(set_dir, err) from None
     try:
-        frames: dict[str, int] = {}
+        first_split = {}
         for split, names in sp.splits.items():
             for name in names:
-                if name in frames:
-                    continue
-                if sp.source == "synthetic":
-                    seq = _synthetic(data, set_name, sp, split, name)
-                else:
-                    seq = import_sequence(sp, split, name, GridSpec(**data.grid.model_dump()))
-                save_sequence(build_dir / f"{name}.npz", seq, store_xyz=sp.source != "synthetic")
-                frames[name] = len(seq)
-                log.info("built %s (%d frames)", set_dir / f"{name}.npz", len(seq))
+                first_split.setdefault(name, split)
+
+        def build(name: str) -> int:
+            split = first_split[name]
+            if sp.source == "synthetic":
+                seq = _synthetic(data, set_name, sp, split, name)
+            else:
+                seq = import_sequence(sp, split, name, GridSpec(**data.grid.model_dump()))
+            save_sequence(build_dir / f"{name}.npz", seq, store_xyz=sp.source != "synthetic")
+            log.info("built %s (%d frames)", set_dir / f"{name}.npz", len(seq))
+            return len(seq)
+
+        names = list(first_split)
+        frames = dict(zip(names, forked_map(build, names, workers), strict=True))
         write_meta(build_dir, _meta(data, set_name, sp, frames))
     except BaseException:
         shutil.rmtree(build_dir, ignore_errors=True)
@@ -132,9 +140,10 @@ def _build_set(data: DataParams, set_name: str, sp: SetParams) -> Path:
     return set_dir
 
 
-def prepare(data: DataParams, sets: tuple[str, ...] = SET_NAMES) -> list[Path]:
-    """Build every set of `sets` (all three by default); every imported set's source is checked first."""
+def prepare(data: DataParams, sets: tuple[str, ...] = SET_NAMES, workers: int = 1) -> list[Path]:
+    """Build every set of `sets` (all three by default), `workers` sequences at once; every imported set's
+    source is checked first."""
     for name in sets:
         check_source(name, data.set_params(name))
     with root_lock(data):
-        return [prepare_set(data, name) for name in sets]
+        return [prepare_set(data, name, workers) for name in sets]

@@ -31,7 +31,7 @@ from diffslam.config.training import TrainingParams
 from diffslam.errors import DataError, ParamsError
 from diffslam.train.seeding import seed_everything
 from diffslam.train.trainer import TrainTask, fit
-from diffslam.train.workers import forked_map
+from diffslam.workers import forked_map
 
 log = logging.getLogger(__name__)
 
@@ -58,7 +58,7 @@ def select_gamma(grid: Sequence[float], train_and_validate: Callable[[float], fl
                  higher_is_better: bool = False, metric_name: str = "metric",
                  out_path: str | Path | None = None, workers: int = 1) -> GammaChoice:
     """Run `train_and_validate(gamma)` for every gamma of `grid` (its validation metric) and pick the best,
-    `workers` gammas at once (`diffslam.train.workers.forked_map`: each from the caller's state).
+    `workers` gammas at once (`diffslam.workers.forked_map`: each from the caller's state).
 
     The rule: the best finite metric (lowest, or highest with `higher_is_better`); among equal metrics the
     smallest gamma. Writes the choice as JSON to `out_path` when given ({model, grid, metric, metric_name,

@@ -35,6 +35,7 @@ from pathlib import Path
 
 from diffslam.config.runtime import RuntimeParams
 from diffslam.errors import DiffslamError
+from diffslam.workers import usable_cores
 
 PROGRESS_EVERY_S = 30.0
 """How often a running command's progress bar is echoed (its log holds every update)."""
@@ -51,14 +52,6 @@ class JobPlan:
 
     concurrent: int
     threads: int | None
-
-
-def usable_cores() -> int:
-    """CPU cores this process may run on (its affinity mask where the OS has one)."""
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:  # macOS, Windows
-        return os.cpu_count() or 1
 
 
 def plan_jobs(runtime: RuntimeParams, commands: int, cores: int | None = None,

@@ -21,7 +21,7 @@ from diffslam.config.base import validate
 from diffslam.errors import ParamsError
 from diffslam.params import Params
 from diffslam.train.gamma import read_chosen_gamma
-from diffslam.train.workers import forked_map, pinned_workers
+from diffslam.workers import forked_map, pinned_workers
 
 log = logging.getLogger(__name__)
 
@@ -55,8 +55,9 @@ def with_overrides(params: Params, overrides: dict[str, Any]) -> Params:
 def _gndnet_runner(params: Params, seed: int, out_dir: Path) -> dict[str, float]:
     from diffslam.experiments.gndnet.pipeline import evaluate_gndnet, train_gndnet
 
-    train_gndnet(params, "slam", seed, out_dir, curves_path=out_dir / "curves.csv")
-    return evaluate_gndnet(params, out_dir)["metrics"]
+    train_gndnet(params.gndnet, params.slam, params.runtime, params.data.root, "slam", seed, out_dir,
+                 curves_path=out_dir / "curves.csv")
+    return evaluate_gndnet(params.gndnet, params.runtime, params.data.root, out_dir)["metrics"]
 
 
 RUNNERS: dict[str, Runner] = {"gndnet": _gndnet_runner}
@@ -82,7 +83,7 @@ def plan(params: Params, gamma_path: str | Path | None = None
 def run_ablations(params: Params, out_csv: str | Path, models_dir: str | Path,
                   runner: Runner | None = None, gamma_path: str | Path | None = None) -> pd.DataFrame:
     """Train and evaluate every planned setting for every seed (the distinct runs side by side, each in a
-    process of its own under the CPU pin: `diffslam.train.workers`); write and return the long results table.
+    process of its own under the CPU pin: `diffslam.workers`); write and return the long results table.
     `gamma_path`: the model's gamma-selection file, for a reference with `gamma: auto` (see `plan`)."""
     runner = runner or RUNNERS[params.ablations.model]
     reference, runs = plan(params, gamma_path)

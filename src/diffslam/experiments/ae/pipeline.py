@@ -50,7 +50,7 @@ from diffslam.train import (
 )
 from diffslam.train.checkpoint import FINAL_MODEL, require_meta
 from diffslam.train.gamma import GammaChoice, sweep_gamma
-from diffslam.train.workers import pinned_workers
+from diffslam.workers import pinned_workers
 
 log = logging.getLogger(__name__)
 TABLE4_RUNS = ("09", "10", "11", "12", "13", "14")

@@ -24,7 +24,7 @@ from diffslam.experiments.range_images.losses import chamfer_per_scan
 from diffslam.params import Params
 from diffslam.train import resolve_device
 from diffslam.train.gamma import GammaChoice, sweep_gamma
-from diffslam.train.workers import pinned_workers
+from diffslam.workers import pinned_workers
 
 GAMMA_DATASET = "carla64"
 """The set whose validation block chooses DSLR's gamma (the one DSLR set with a `val` split)."""

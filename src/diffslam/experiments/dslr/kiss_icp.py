@@ -69,7 +69,7 @@ def kiss_icp_poses(scans: Iterable[np.ndarray], params: NavigationParams, desc: 
 
 class KissPool:
     """KISS-ICP on many sequences at once, each in one of `workers` processes
-(`diffslam.train.workers.pinned_workers`).
+(`diffslam.workers.pinned_workers`).
 
     Why: one KISS-ICP sequence runs on the pin's one thread (the same poses on every machine), so a stage that
     registers some sixty sequences one after the other leaves the other cores idle. A worker runs exactly what

@@ -38,7 +38,7 @@ from diffslam.metrics.trajectory import trajectory_report, write_kitti_poses
 from diffslam.params import Params
 from diffslam.results.records import RECORD_COLUMNS, write_results
 from diffslam.train import resolve_device
-from diffslam.train.workers import pinned_workers
+from diffslam.workers import pinned_workers
 
 log = logging.getLogger(__name__)
 SCAN_REFERENCES = ("dynamic_input", "true_static")
@@ -85,8 +85,7 @@ def navigate_dslr(params: Params, models_root: str | Path,
     device = resolve_device(params.runtime)
     failed: dict = {}
     runs = []
-    sequences = sum(map(len, nav.runs.values())) * (len(REFERENCES) + len(VARIANTS) * len(dslr.seeds))
-    with KissPool(nav, pinned_workers(params.runtime, sequences)) as pool:
+    with KissPool(nav, pinned_workers(params.runtime)) as pool:
         for dataset, names in nav.runs.items():
             if dataset not in dslr.datasets:
                 raise DataError(f"navigation.runs: dataset '{dataset}' is not among dslr.datasets {dslr.datasets}")

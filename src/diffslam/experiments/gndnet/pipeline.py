@@ -2,14 +2,17 @@
 
 Python entry points for the DVC stages and for ablations with modified params:
 
-    train_gndnet(params, "slam", seed=0, out_dir="models/gndnet/slam/seed0", curves_path=...)  -> FitResult
-    evaluate_gndnet(params, "models/gndnet/slam/seed0", out_json="metrics/gndnet/slam_seed0.json")  -> dict
+    train_gndnet(params.gndnet, params.slam, params.runtime, params.data.root, "slam", seed=0,
+                 out_dir="models/gndnet/slam/seed0", curves_path=...)  -> FitResult
+    evaluate_gndnet(params.gndnet, params.runtime, params.data.root, "models/gndnet/slam/seed0",
+                    out_json="metrics/gndnet/slam_seed0.json")  -> dict
     write_table1(["metrics/gndnet/slam_seed0.json", ...], "tables/table1_gndnet.csv",
                  "metrics/records/table1_gndnet.csv")  -> long-form DataFrame
 
-The data set is `params.gndnet.dataset` under `params.data.root` (default: the synthetic SemanticKITTI
-stand-in `kitti`); the table keys stay those of the paper (dataset "semantickitti", run "test") so the
-`paper` column fills, and every metrics JSON records which data really ran.
+The functions receive the `gndnet` section and the shared sections they read (`slam`, `runtime`) or plain values
+(`data.root`), as the commands unpack them. The data set is `gndnet.dataset` under `data.root` (default: the
+synthetic SemanticKITTI stand-in `kitti`); the table keys stay those of the paper (dataset "semantickitti", run
+"test") so the `paper` column fills, and every metrics JSON records which data really ran.
 """
 
 from __future__ import annotations
@@ -24,6 +27,8 @@ import torch
 from tqdm import tqdm
 
 from diffslam.atomic import write_json
+from diffslam.config.runtime import RuntimeParams
+from diffslam.config.slam import SlamParams
 from diffslam.data.benchmark import BenchmarkSet, open_set
 from diffslam.errors import DataError
 from diffslam.experiments.common.paths import check_variant
@@ -33,7 +38,6 @@ from diffslam.experiments.gndnet.frames import GroundFrame, frames_from_sequence
 from diffslam.experiments.gndnet.tables import TABLES
 from diffslam.experiments.gndnet.task import REFERENCES_FILE, GndNetTask
 from diffslam.models.gndnet import GndNet
-from diffslam.params import Params
 from diffslam.results.records import write_results
 from diffslam.train import (
     FitResult,
@@ -47,7 +51,7 @@ from diffslam.train import (
 )
 from diffslam.train.checkpoint import FINAL_MODEL
 from diffslam.train.gamma import GammaChoice, sweep_gamma
-from diffslam.train.workers import pinned_workers
+from diffslam.workers import pinned_workers
 
 log = logging.getLogger(__name__)
 
@@ -56,9 +60,9 @@ GAMMA_FILE = gamma_file("gndnet")
 TABLE_KEY = {"table": "table1", "dataset": "semantickitti", "run": "test"}
 
 
-def open_gndnet_set(params: Params) -> BenchmarkSet:
-    """The prepared set GndNet trains and tests on."""
-    return open_set(params.data.root, params.gndnet.dataset)
+def open_gndnet_set(gndnet: GndNetParams, root: str | Path) -> BenchmarkSet:
+    """The prepared set GndNet trains and tests on: `gndnet.dataset` under the data root `root` (`data.root`)."""
+    return open_set(root, gndnet.dataset)
 
 
 def load_frames(bset: BenchmarkSet, names: list[str], gndnet: GndNetParams, step: int,
@@ -96,31 +100,34 @@ def data_record(bset: BenchmarkSet, split: str, sequences: list[str]) -> dict:
             "split": split, "sequences": sequences}
 
 
-def build_task(params: Params, device: torch.device) -> tuple[GndNetTask, BenchmarkSet]:
-    """The training task on the training sequences (`gndnet_splits`, every `frame_step`-th scan), model
-    built from the current torch seed (call `seed_everything` first)."""
-    bset = open_gndnet_set(params)
-    names = gndnet_splits(bset, params.gndnet)["train"]
-    frames, spans = load_frames(bset, names, params.gndnet, params.gndnet.frame_step, device)
+def build_task(gndnet: GndNetParams, slam: SlamParams, root: str | Path,
+               device: torch.device) -> tuple[GndNetTask, BenchmarkSet]:
+    """The training task on the training sequences (`gndnet_splits`, every `frame_step`-th scan) of the set
+    under `root`, its SLAM branch from the shared `slam` section, model built from the current torch seed
+    (call `seed_everything` first)."""
+    bset = open_gndnet_set(gndnet, root)
+    names = gndnet_splits(bset, gndnet)["train"]
+    frames, spans = load_frames(bset, names, gndnet, gndnet.frame_step, device)
     log.info("gndnet: %d training frames (every %d-th scan) of %d sequences on %s", len(frames),
-             params.gndnet.frame_step, len(spans), device)
-    return GndNetTask(params.gndnet, params.slam, frames, spans, bset.projection), bset
+             gndnet.frame_step, len(spans), device)
+    return GndNetTask(gndnet, slam, frames, spans, bset.projection), bset
 
 
-def train_gndnet(params: Params, variant: str, seed: int, out_dir: str | Path, *,
-                 curves_path: str | Path | None = None, resume: bool = False,
+def train_gndnet(gndnet: GndNetParams, slam: SlamParams, runtime: RuntimeParams, root: str | Path, variant: str,
+                 seed: int, out_dir: str | Path, *, curves_path: str | Path | None = None, resume: bool = False,
                  gamma_path: str | Path = GAMMA_FILE) -> FitResult:
-    """Train GndNet `variant` ("baseline" or "slam") with `seed` on the training sequences into `out_dir`;
-    `gamma: auto` is read from `gamma_path` (the gamma-selection stage's file) for the SLAM variant."""
+    """Train GndNet `variant` ("baseline" or "slam") with `seed` on the training sequences into `out_dir`
+    (sections as `build_task`'s, `runtime` the device); `gamma: auto` is read from `gamma_path` (the
+    gamma-selection stage's file) for the SLAM variant."""
     check_variant(variant)
-    training = params.gndnet.training
+    training = gndnet.training
     if variant == "slam":
         training = resolve_gamma(training, gamma_path)
     seed_everything(seed)
-    task, bset = build_task(params, resolve_device(params.runtime))
-    meta = {"model": "gndnet", "variant": variant, "gndnet": params.gndnet.model_dump(),
+    task, bset = build_task(gndnet, slam, root, resolve_device(runtime))
+    meta = {"model": "gndnet", "variant": variant, "gndnet": gndnet.model_dump(),
             "slam": task.slam_params.model_dump(),  # as the branch resolved it (GndNet's own association)
-            "data": data_record(bset, "train", gndnet_splits(bset, params.gndnet)["train"]),
+            "data": data_record(bset, "train", gndnet_splits(bset, gndnet)["train"]),
             "train_frames": len(task.frames), "gamma": training.gamma}
     if variant == "slam":
         task.prepare_references(Path(out_dir) / REFERENCES_FILE)
@@ -128,10 +135,9 @@ def train_gndnet(params: Params, variant: str, seed: int, out_dir: str | Path, *
                curves_path=curves_path, meta=meta, desc=f"gndnet {variant} seed {seed}")
 
 
-def validation_mse(params: Params, device: torch.device) -> Callable[[torch.nn.Module], float]:
-    """The validation block's metric: GndNet's MSE over every frame of `gndnet.val_sequences`."""
-    gndnet = params.gndnet
-    bset = open_gndnet_set(params)
+def validation_mse(gndnet: GndNetParams, root: str | Path, device: torch.device) -> Callable[[torch.nn.Module], float]:
+    """The validation block's metric: GndNet's MSE over every frame of `gndnet.val_sequences` (set under `root`)."""
+    bset = open_gndnet_set(gndnet, root)
     frames, _ = load_frames(bset, gndnet_splits(bset, gndnet)["val"], gndnet, 1, device)
 
     @torch.no_grad()
@@ -146,26 +152,29 @@ def validation_mse(params: Params, device: torch.device) -> Callable[[torch.nn.M
     return mse
 
 
-def select_gndnet_gamma(params: Params, out_json: str | Path) -> GammaChoice:
+def select_gndnet_gamma(gndnet: GndNetParams, slam: SlamParams, runtime: RuntimeParams, root: str | Path,
+                        out_json: str | Path) -> GammaChoice:
     """The gamma-selection stage: `gndnet.training.gamma_grid` on the short schedule of
-    `diffslam.train.gamma.sweep_gamma` (seed 0), scored by the validation MSE; writes `out_json`."""
-    device = resolve_device(params.runtime)
-    return sweep_gamma(lambda: build_task(params, device)[0], params.gndnet.training, validation_mse(params, device),
-                       model="gndnet", out_path=out_json, metric_name="mse",
-                       workers=pinned_workers(params.runtime, len(params.gndnet.training.gamma_grid)))
+    `diffslam.train.gamma.sweep_gamma` (seed 0), scored by the validation MSE; writes `out_json`. The sections
+    are `train_gndnet`'s."""
+    device = resolve_device(runtime)
+    return sweep_gamma(lambda: build_task(gndnet, slam, root, device)[0], gndnet.training,
+                       validation_mse(gndnet, root, device), model="gndnet", out_path=out_json, metric_name="mse",
+                       workers=pinned_workers(runtime, len(gndnet.training.gamma_grid)))
 
 
-def slam_gradient_check(params: Params, windows: int = 4, out_json: str | Path | None = None) -> dict:
+def slam_gradient_check(gndnet: GndNetParams, slam: SlamParams, runtime: RuntimeParams, root: str | Path,
+                        windows: int = 4, out_json: str | Path | None = None) -> dict:
     """|dL_slam / d elevation| of the seeded, untrained model on the first `windows` training windows, with soft
-    and with hard non-ground selection: the hard (paper's) threshold gives exactly zero, the soft one does not."""
-    device = resolve_device(params.runtime)
+    and with hard non-ground selection: the hard (paper's) threshold gives exactly zero, the soft one does not.
+    The sections are `train_gndnet`'s."""
+    device = resolve_device(runtime)
     result: dict = {"windows": windows, "data": None, "selection": {}}
     for mode in ("soft", "hard"):
-        gndnet = params.gndnet.model_copy(update={"selection": params.gndnet.selection.model_copy(
-            update={"mode": mode})})
+        selected = gndnet.model_copy(update={"selection": gndnet.selection.model_copy(update={"mode": mode})})
         seed_everything(0)
-        task, bset = build_task(params.model_copy(update={"gndnet": gndnet}), device)
-        result["data"] = data_record(bset, "train", gndnet_splits(bset, params.gndnet)["train"])
+        task, bset = build_task(selected, slam, root, device)
+        result["data"] = data_record(bset, "train", gndnet_splits(bset, gndnet)["train"])
         norms = []
         for window in task.windows()[:windows]:
             pred = task.predict([task.frames[i] for i in window])
@@ -200,12 +209,14 @@ def _finite_prediction(model: GndNet, frames: list, gndnet: GndNetParams, run_di
     return pred
 
 
-def evaluate_gndnet(params: Params, run_dir: str | Path, out_json: str | Path | None = None) -> dict:
-    """GndNet's protocol on every frame of the test split; the summary (and per-sequence means) as a dict,
-    written to `out_json` when given."""
-    device = resolve_device(params.runtime)
+def evaluate_gndnet(section: GndNetParams, runtime: RuntimeParams, root: str | Path, run_dir: str | Path,
+                    out_json: str | Path | None = None) -> dict:
+    """GndNet's protocol on every frame of the test split of `section.dataset` under `root` (the run's own
+    gndnet params for the model and the frames); the summary (and per-sequence means) as a dict, written to
+    `out_json` when given."""
+    device = resolve_device(runtime)
     model, gndnet, meta = load_gndnet(run_dir, device)
-    bset = open_gndnet_set(params)
+    bset = open_gndnet_set(section, root)
     per_frame = []
     for name in bset.split("test"):
         frames, _ = load_frames(bset, [name], gndnet, 1, device)

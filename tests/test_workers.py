@@ -8,7 +8,7 @@ import pytest
 from diffslam.config.runtime import RuntimeParams
 from diffslam.cpu_pin import THREADS_MARKER
 from diffslam.errors import DataError
-from diffslam.train.workers import forked_map, pinned_workers
+from diffslam.workers import forked_map, pinned_workers
 
 
 def test_workers_follow_the_pinned_threads_the_jobs_cap_and_the_pieces(monkeypatch):

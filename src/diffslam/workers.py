@@ -12,6 +12,7 @@ after the other in the caller.
 from __future__ import annotations
 
 import multiprocessing
+import os
 from collections.abc import Callable, Sequence
 from typing import TypeVar
 
@@ -19,7 +20,6 @@ from tqdm import tqdm
 
 from diffslam.config.runtime import RuntimeParams
 from diffslam.cpu_pin import pinned_threads
-from diffslam.train.jobs import usable_cores
 
 T = TypeVar("T")
 R = TypeVar("R")
@@ -28,17 +28,25 @@ _PIECE: Callable[[int], object] | None = None
 """The piece a forked worker runs (set by `forked_map` just before it forks; a closure need not pickle)."""
 
 
-def pinned_workers(runtime: RuntimeParams, pieces: int, cores: int | None = None) -> int:
-    """How many of `pieces` independent pieces run at once: under the pin, the usable cores divided by the
-    pin's threads (`runtime.jobs`, when a number, caps it), at most `pieces`; unpinned (or not started by the
-    command line, which sets the pin), 1."""
+def usable_cores() -> int:
+    """CPU cores this process may run on (its affinity mask where the OS has one)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # macOS, Windows
+        return os.cpu_count() or 1
+
+
+def pinned_workers(runtime: RuntimeParams, pieces: int | None = None, cores: int | None = None) -> int:
+    """How many of `pieces` (None: any number of) independent pieces run at once: under the pin, the usable
+    cores divided by the pin's threads (`runtime.jobs`, when a number, caps it), at most `pieces`; unpinned (or
+    not started by the command line, which sets the pin), 1."""
     threads = pinned_threads()
     if threads is None:
         return 1
     workers = max(1, (usable_cores() if cores is None else cores) // threads)
     if runtime.jobs != "auto":
         workers = min(workers, runtime.jobs)
-    return max(1, min(workers, pieces))
+    return max(1, workers if pieces is None else min(workers, pieces))
 
 
 def _run_piece(index: int) -> object:
@@ -57,7 +65,7 @@ def forked_map(fn: Callable[[T], R], items: Sequence[T], workers: int, desc: str
         return [fn(item) for item in tqdm(items, desc=desc, disable=desc is None)]
     _PIECE = lambda index: fn(items[index])  # noqa: E731
     try:
-        with multiprocessing.get_context("fork").Pool(workers, maxtasksperchild=1) as pool:
+        with multiprocessing.get_context("fork").Pool(min(workers, len(items)), maxtasksperchild=1) as pool:
             done = pool.imap(_run_piece, range(len(items)), chunksize=1)
             return list(tqdm(done, total=len(items), desc=desc, disable=desc is None))
     finally:

@@ -63,7 +63,8 @@ def train_tiny(params: Params, model: str, work: Path) -> Path:
     else:
         from diffslam.experiments.gndnet.pipeline import train_gndnet
 
-        train_gndnet(params, "baseline", 0, out, curves_path=work / "gndnet.csv")
+        train_gndnet(params.gndnet, params.slam, params.runtime, params.data.root, "baseline", 0, out,
+                     curves_path=work / "gndnet.csv")
     return out
 
 

@@ -43,7 +43,7 @@ from diffslam.train import TrainTask, build_optimiser, load_model_state, resolve
 def _gndnet(params: Params, device: torch.device) -> tuple[TrainTask, TrainingParams]:
     from diffslam.experiments.gndnet.pipeline import build_task
 
-    return build_task(params, device)[0], params.gndnet.training
+    return build_task(params.gndnet, params.slam, params.data.root, device)[0], params.gndnet.training
 
 
 def _ae(params: Params, device: torch.device) -> tuple[TrainTask, TrainingParams]:

@@ -117,6 +117,11 @@ def _write_set(root: Path) -> None:
                          "splits": names, "frames": {n: 6 for n in names["train"] + names["test"]}})
 
 
+def sections(params: Params) -> tuple:
+    """What the `gndnet` commands unpack from `params` for training, gamma selection and the gradient check."""
+    return params.gndnet, params.slam, params.runtime, params.data.root
+
+
 @pytest.fixture(scope="module")
 def tiny_params(tmp_path_factory) -> Params:
     root = tmp_path_factory.mktemp("bench")
@@ -132,9 +137,11 @@ def test_train_evaluate_and_table1(tiny_params, tmp_path):
     for variant in ("baseline", "slam"):
         for seed in (0, 1):
             run = tmp_path / variant / f"seed{seed}"
-            result = train_gndnet(tiny_params, variant, seed, run, curves_path=tmp_path / f"{variant}{seed}.csv")
+            result = train_gndnet(*sections(tiny_params), variant, seed, run,
+                                  curves_path=tmp_path / f"{variant}{seed}.csv")
             assert result.curves["slam"].tolist() == ([0, 1, 0] if variant == "slam" else [0, 0, 0])  # last: model only
-            out = evaluate_gndnet(tiny_params, run, tmp_path / f"{variant}_seed{seed}.json")
+            out = evaluate_gndnet(tiny_params.gndnet, tiny_params.runtime, tiny_params.data.root, run,
+                                  tmp_path / f"{variant}_seed{seed}.json")
             assert out["metrics"]["frames"] == 6 and out["data"]["source"] == "synthetic"
             assert 0 <= out["metrics"]["miou"] <= 1 and out["metrics"]["mse"] >= 0
             files.append(tmp_path / f"{variant}_seed{seed}.json")
@@ -148,7 +155,7 @@ def test_train_evaluate_and_table1(tiny_params, tmp_path):
 
 
 def test_slam_gradient_check_reports_zero_only_for_hard_selection(tiny_params, tmp_path):
-    result = slam_gradient_check(tiny_params, windows=1, out_json=tmp_path / "grad.json")
+    result = slam_gradient_check(*sections(tiny_params), windows=1, out_json=tmp_path / "grad.json")
     assert result["selection"]["soft"]["grad_norm_mean"] > 0
     assert result["selection"]["hard"]["grad_norm_mean"] == 0
     assert json.loads((tmp_path / "grad.json").read_text())["data"]["set"] == "kitti"
@@ -156,7 +163,7 @@ def test_slam_gradient_check_reports_zero_only_for_hard_selection(tiny_params, t
 
 @pytest.mark.slow
 def test_gndnet_resume_is_identical_to_an_uninterrupted_run(tiny_params, tmp_path, monkeypatch):
-    straight = train_gndnet(tiny_params, "slam", 0, tmp_path / "a").curves
+    straight = train_gndnet(*sections(tiny_params), "slam", 0, tmp_path / "a").curves
     original = GndNetTask.batches
     calls = {"n": 0}
 
@@ -168,9 +175,9 @@ def test_gndnet_resume_is_identical_to_an_uninterrupted_run(tiny_params, tmp_pat
 
     monkeypatch.setattr(GndNetTask, "batches", killed_in_epoch_3)
     with pytest.raises(KeyboardInterrupt):
-        train_gndnet(tiny_params, "slam", 0, tmp_path / "b")
+        train_gndnet(*sections(tiny_params), "slam", 0, tmp_path / "b")
     monkeypatch.setattr(GndNetTask, "batches", original)
-    resumed = train_gndnet(tiny_params, "slam", 0, tmp_path / "b", resume=True).curves
+    resumed = train_gndnet(*sections(tiny_params), "slam", 0, tmp_path / "b", resume=True).curves
     a = torch.load(tmp_path / "a" / "model.pt", weights_only=False)["state_dict"]
     b = torch.load(tmp_path / "b" / "model.pt", weights_only=False)["state_dict"]
     assert all(torch.equal(a[k], b[k]) for k in a)
@@ -251,10 +258,11 @@ def test_reference_rows_score_under_the_gndnet_protocol_with_one_seed(tiny_param
 
 
 def test_validation_sequences_are_held_out_of_training_for_every_variant(tiny_params):
-    bset = open_gndnet_set(tiny_params)
+    bset = open_gndnet_set(tiny_params.gndnet, tiny_params.data.root)
     splits = gndnet_splits(bset, tiny_params.gndnet)
     assert splits == {"train": ["00", "02"], "val": ["03"], "test": ["01"]}
-    task, _ = build_task(tiny_params, resolve_device(tiny_params.runtime))
+    task, _ = build_task(tiny_params.gndnet, tiny_params.slam, tiny_params.data.root,
+                         resolve_device(tiny_params.runtime))
     trained_on = {f.source.split("/")[0] for f in task.frames}
     assert trained_on == {"00", "02"} and not trained_on & set(splits["val"])
     for bad in (["09"], ["00", "02", "03"]):  # not in the train split; nothing left to train on
@@ -311,9 +319,9 @@ def test_evaluation_refuses_a_diverged_model_and_writes_no_metrics(tiny_params, 
 
     run = _untrained_run(tiny_params, tmp_path / "nan", nan_weight)
     with pytest.raises(DataError, match="model.pt: tensor '.*' holds 1 NaN or inf value"):
-        evaluate_gndnet(tiny_params, run, tmp_path / "m.json")
+        evaluate_gndnet(tiny_params.gndnet, tiny_params.runtime, tiny_params.data.root, run, tmp_path / "m.json")
     run = _untrained_run(tiny_params, tmp_path / "finite", lambda state: None)
     monkeypatch.setattr(GndNet, "forward", lambda self, batch: torch.full((1, 4, 4), float("inf")))
     with pytest.raises(DataError, match="finite: the model predicts NaN or inf elevation"):
-        evaluate_gndnet(tiny_params, run, tmp_path / "m.json")
+        evaluate_gndnet(tiny_params.gndnet, tiny_params.runtime, tiny_params.data.root, run, tmp_path / "m.json")
     assert not (tmp_path / "m.json").exists()

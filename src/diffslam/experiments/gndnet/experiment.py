@@ -5,7 +5,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
@@ -29,8 +29,11 @@ from diffslam.experiments.common.options import (
 )
 from diffslam.experiments.common.paths import VARIANTS
 from diffslam.experiments.common.registry import Experiment, register
-from diffslam.params import load_params
+from diffslam.params import Params, load_params
 from diffslam.results.records import load_records
+
+if TYPE_CHECKING:
+    from diffslam.train.gamma import GammaChoice
 
 
 def train(variant: VariantOption, seed: SeedOption, out: RunOutOption, curves: CurvesOption, gamma: GammaFileOption,
@@ -39,8 +42,9 @@ def train(variant: VariantOption, seed: SeedOption, out: RunOutOption, curves: C
     from diffslam.experiments.gndnet.pipeline import train_gndnet
 
     log_to_stderr()
-    result = train_gndnet(load_params(params), variant, seed, out, curves_path=curves, resume=resume,
-                          gamma_path=gamma)
+    p = load_params(params)
+    result = train_gndnet(p.gndnet, p.slam, p.runtime, p.data.root, variant, seed, out, curves_path=curves,
+                          resume=resume, gamma_path=gamma)
     last = result.curves.iloc[-1]
     typer.echo(f"gndnet {variant} seed {seed}: {len(result.curves)} epochs, last loss_total "
                f"{last['loss_total']:.4g}; model in {out}")
@@ -51,7 +55,10 @@ def select_gamma(out: GammaOutOption, params: ParamsOption = DEFAULT_PARAMS) -> 
     schedule); writes the choice for `gamma: auto`."""
     from diffslam.experiments.gndnet.pipeline import select_gndnet_gamma
 
-    commands.select_gamma("gndnet", select_gndnet_gamma, out, params)
+    def select(p: Params, path: Path) -> GammaChoice:
+        return select_gndnet_gamma(p.gndnet, p.slam, p.runtime, p.data.root, path)
+
+    commands.select_gamma("gndnet", select, out, params)
 
 
 def evaluate(run: RunOption, out: Annotated[Path, typer.Option(help="Metrics JSON to write.")],
@@ -60,7 +67,8 @@ def evaluate(run: RunOption, out: Annotated[Path, typer.Option(help="Metrics JSO
     from diffslam.experiments.gndnet.pipeline import evaluate_gndnet
 
     log_to_stderr()
-    metrics = evaluate_gndnet(load_params(params), run, out)["metrics"]
+    p = load_params(params)
+    metrics = evaluate_gndnet(p.gndnet, p.runtime, p.data.root, run, out)["metrics"]
     typer.echo(" ".join(f"{k}={v:.4g}" for k, v in metrics.items()))
 
 
@@ -71,7 +79,8 @@ def gradient(out: Annotated[Path, typer.Option(help="JSON to write.")],
     from diffslam.experiments.gndnet.pipeline import slam_gradient_check
 
     log_to_stderr()
-    result = slam_gradient_check(load_params(params), windows, out)
+    p = load_params(params)
+    result = slam_gradient_check(p.gndnet, p.slam, p.runtime, p.data.root, windows, out)
     for mode, value in result["selection"].items():
         typer.echo(f"{mode}: mean |dL_slam/dh| = {value['grad_norm_mean']:.4g}")
 

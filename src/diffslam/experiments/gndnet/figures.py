@@ -20,7 +20,7 @@ from diffslam.train import resolve_device
 def gndnet_elevation_samples(params: Params, run_dirs: dict[str, Path], out: str | Path, frames: int = 2) -> Path:
     """True and predicted elevation grids of the first test frames; `run_dirs`: variant -> run folder."""
     device = resolve_device(params.runtime)
-    bset = open_gndnet_set(params)
+    bset = open_gndnet_set(params.gndnet, params.data.root)
     arrays: dict[str, np.ndarray] = {}
     for variant in VARIANTS:
         model, gndnet, _ = load_gndnet(run_dirs[variant], device)

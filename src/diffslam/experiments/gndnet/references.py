@@ -35,7 +35,7 @@ def gndnet_reference_records(params: Params) -> pd.DataFrame:
     runs on the CPU (no network is evaluated)."""
     gndnet = params.gndnet
     device = torch.device("cpu")
-    bset = open_gndnet_set(params)
+    bset = open_gndnet_set(params.gndnet, params.data.root)
     train, _ = load_frames(bset, gndnet_splits(bset, gndnet)["train"], gndnet, gndnet.frame_step, device)
     spec = model_grid(gndnet.grid)
     shape = tuple(train[0].elevation.shape)

@@ -133,7 +133,7 @@ def gndnet_record(params: Params, run: str | Path, frames: int, sequence: str | 
     device = torch.device("cpu")
     model, gndnet, meta = load_gndnet(run, device)
     slam = SlamParams.model_validate(meta["slam"]) if "slam" in meta else params.slam
-    bset = open_gndnet_set(params)
+    bset = open_gndnet_set(params.gndnet, params.data.root)
     name = sequence or bset.split("test")[0]
     step = gndnet.frame_step
     loaded, _ = load_frames(bset, [name], gndnet, step, device)

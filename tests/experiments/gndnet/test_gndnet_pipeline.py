@@ -241,7 +241,7 @@ def test_forward_and_metrics_on_the_gndnet_sample():
 def test_reference_rows_score_under_the_gndnet_protocol_with_one_seed(tiny_params, tmp_path):
     from diffslam.experiments.gndnet.references import gndnet_reference_records
 
-    refs = gndnet_reference_records(tiny_params)
+    refs = gndnet_reference_records(tiny_params.gndnet, tiny_params.data.root)
     assert set(refs["variant"]) == {"constant_elevation", "ransac_plane"} and (refs["seed"] == 0).all()
     by = refs.set_index(["variant", "metric"])["value"]
     for variant in ("constant_elevation", "ransac_plane"):

@@ -33,6 +33,8 @@ from diffslam.params import Params, load_params
 from diffslam.results.records import load_records
 
 if TYPE_CHECKING:
+    import pandas as pd
+
     from diffslam.train.gamma import GammaChoice
 
 
@@ -103,7 +105,10 @@ def references(out: ReferencesOutOption, params: ParamsOption = DEFAULT_PARAMS) 
     """The reference predictors of Table 1 (constant_elevation, ransac_plane) as per-seed records (seed 0)."""
     from diffslam.experiments.gndnet.references import gndnet_reference_records
 
-    commands.references(gndnet_reference_records, out, params)
+    def records_of(p: Params) -> pd.DataFrame:
+        return gndnet_reference_records(p.gndnet, p.data.root)
+
+    commands.references(records_of, out, params)
 
 
 def figures(baseline: RunOption, slam: RunOption, out: SamplesOutOption, frames: FramesOption = 2,
@@ -111,7 +116,10 @@ def figures(baseline: RunOption, slam: RunOption, out: SamplesOutOption, frames:
     """True against predicted elevation grids (without and with the SLAM loss) of the first test frames."""
     from diffslam.experiments.gndnet.figures import gndnet_elevation_samples
 
-    commands.figures(gndnet_elevation_samples, baseline, slam, out, frames, params)
+    def samples(p: Params, run_dirs: dict[str, Path], path: Path, n: int) -> Path:
+        return gndnet_elevation_samples(p.gndnet, p.runtime, p.data.root, run_dirs, path, n)
+
+    commands.figures(samples, baseline, slam, out, frames, params)
 
 
 EXPERIMENT = register(Experiment("gndnet", {

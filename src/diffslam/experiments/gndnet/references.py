@@ -11,31 +11,32 @@ only, not on any trained model, so their stage re-runs only when those change.
 from __future__ import annotations
 
 import logging
+from pathlib import Path
 
 import pandas as pd
 import torch
 
+from diffslam.experiments.gndnet.config import GndNetParams
 from diffslam.experiments.gndnet.evaluation import METRICS, evaluate_frames, summarise
 from diffslam.experiments.gndnet.frames import model_grid
 from diffslam.experiments.gndnet.pipeline import TABLE_KEY, gndnet_splits, load_frames, open_gndnet_set
 from diffslam.experiments.gndnet.tables import TABLE1
 from diffslam.metrics.references import constant_elevation, ransac_plane
-from diffslam.params import Params
 from diffslam.results.records import RECORD_COLUMNS
 
 log = logging.getLogger(__name__)
 REFERENCES = TABLE1.references
 
 
-def gndnet_reference_records(params: Params) -> pd.DataFrame:
-    """Records of Table 1 (MSE, mIoU, precision, recall, frames) for each reference predictor, seed 0.
+def gndnet_reference_records(gndnet: GndNetParams, root: str | Path) -> pd.DataFrame:
+    """Records of Table 1 (MSE, mIoU, precision, recall, frames) for each reference predictor, seed 0, on
+    `gndnet.dataset` under the data root `root` (`data.root`).
 
     The constant is the mean over the training frames GndNet itself trains on (every `gndnet.frame_step`-th
     scan of its training sequences, `gndnet_splits`: the held-out validation sequences excluded); everything
     runs on the CPU (no network is evaluated)."""
-    gndnet = params.gndnet
     device = torch.device("cpu")
-    bset = open_gndnet_set(params.gndnet, params.data.root)
+    bset = open_gndnet_set(gndnet, root)
     train, _ = load_frames(bset, gndnet_splits(bset, gndnet)["train"], gndnet, gndnet.frame_step, device)
     spec = model_grid(gndnet.grid)
     shape = tuple(train[0].elevation.shape)

@@ -15,6 +15,7 @@ stages:
       - src/diffslam/data
       - src/diffslam/config
       - src/diffslam/cpu_pin.py
+      - src/diffslam/workers.py
       - src/diffslam/filelock.py
     params:
       - data
@@ -47,6 +48,7 @@ stages:
     cmd: diffslam train gndnet-gamma --out metrics/gamma/gndnet.json
     deps:
       - src/diffslam/cpu_pin.py
+      - src/diffslam/workers.py
       - ${data.root}/${gndnet.dataset}
       - src/diffslam/experiments/__init__.py
       - src/diffslam/experiments/common
@@ -86,6 +88,7 @@ stages:
       --curves metrics/curves/gndnet/slam_seed${item.seed}.csv --gamma metrics/gamma/gndnet.json"
     deps:
       - src/diffslam/cpu_pin.py
+      - src/diffslam/workers.py
       - metrics/gamma/gndnet.json
       - ${data.root}/${gndnet.dataset}
       - src/diffslam/experiments/__init__.py
@@ -128,6 +131,7 @@ stages:
       --out metrics/gndnet/${item.variant}_seed${item.seed}.json
     deps:
       - src/diffslam/cpu_pin.py
+      - src/diffslam/workers.py
       - models/gndnet/${item.variant}/seed${item.seed}
       - ${data.root}/${gndnet.dataset}
       - src/diffslam/experiments/__init__.py
@@ -152,6 +156,7 @@ stages:
     cmd: diffslam evaluate gndnet-gradient --out metrics/gndnet_slam_gradient.json
     deps:
       - src/diffslam/cpu_pin.py
+      - src/diffslam/workers.py
       - ${data.root}/${gndnet.dataset}
       - src/diffslam/experiments/__init__.py
       - src/diffslam/experiments/common
@@ -184,6 +189,7 @@ stages:
     cmd: diffslam evaluate gndnet-references --out metrics/references/gndnet.csv
     deps:
       - src/diffslam/cpu_pin.py
+      - src/diffslam/workers.py
       - ${data.root}/${gndnet.dataset}
       - src/diffslam/experiments/__init__.py
       - src/diffslam/experiments/common
@@ -211,6 +217,7 @@ stages:
       --records metrics/records/table1_gndnet.csv --references metrics/references/gndnet.csv
     deps:
       - src/diffslam/cpu_pin.py
+      - src/diffslam/workers.py
       - metrics/gndnet
       - metrics/references/gndnet.csv
       - ${data.root}/${gndnet.dataset}
@@ -240,6 +247,7 @@ stages:
     cmd: diffslam train ae-gamma --out metrics/gamma/ae.json
     deps:
       - src/diffslam/cpu_pin.py
+      - src/diffslam/workers.py
       - ${data.root}/${ae.dataset}
       - src/diffslam/experiments/__init__.py
       - src/diffslam/experiments/common
@@ -276,6 +284,7 @@ stages:
       --curves metrics/curves/ae/${ae.dataset}/slam/seed${item.seed}.csv --gamma metrics/gamma/ae.json"
     deps:
       - src/diffslam/cpu_pin.py
+      - src/diffslam/workers.py
       - metrics/gamma/ae.json
       - ${data.root}/${ae.dataset}
       - src/diffslam/experiments/__init__.py
@@ -308,6 +317,7 @@ stages:
     cmd: diffslam evaluate ae-references --out metrics/references/ae.csv
     deps:
       - src/diffslam/cpu_pin.py
+      - src/diffslam/workers.py
       - ${data.root}/${ae.dataset}
       - src/diffslam/experiments/__init__.py
       - src/diffslam/experiments/common
@@ -336,6 +346,7 @@ stages:
       --tables tables --records metrics/records --references metrics/references/ae.csv
     deps:
       - src/diffslam/cpu_pin.py
+      - src/diffslam/workers.py
       - models/ae/${ae.dataset}
       - metrics/references/ae.csv
       - ${data.root}/${ae.dataset}
@@ -378,6 +389,7 @@ stages:
       --curves metrics/curves/dslr/${item.dataset}/pretrain/seed{seed}.csv"
     deps:
       - src/diffslam/cpu_pin.py
+      - src/diffslam/workers.py
       - ${data.root}
       - src/diffslam/experiments/__init__.py
       - src/diffslam/experiments/common
@@ -415,6 +427,7 @@ stages:
       diffslam train dslr-gamma --pretrained models/dslr/carla64/pretrain/seed0 --out metrics/gamma/dslr.json
     deps:
       - src/diffslam/cpu_pin.py
+      - src/diffslam/workers.py
       - models/dslr/carla64/pretrain/seed0
       - ${data.root}/carla64
       - src/diffslam/experiments/__init__.py
@@ -466,6 +479,7 @@ stages:
       --curves metrics/curves/dslr/${item.dataset}/paper/seed${item.seed}.csv --gamma metrics/gamma/dslr.json"
     deps:
       - src/diffslam/cpu_pin.py
+      - src/diffslam/workers.py
       - metrics/gamma/dslr.json
       - models/dslr/${item.dataset}/pretrain/seed${item.seed}
       - ${data.root}
@@ -508,6 +522,7 @@ stages:
     cmd: diffslam evaluate dslr-references --out metrics/references/dslr.csv
     deps:
       - src/diffslam/cpu_pin.py
+      - src/diffslam/workers.py
       - ${data.root}
       - src/diffslam/experiments/__init__.py
       - src/diffslam/experiments/common
@@ -539,6 +554,7 @@ stages:
       --tables tables --records metrics/records --references metrics/references/dslr.csv
     deps:
       - src/diffslam/cpu_pin.py
+      - src/diffslam/workers.py
       - models/dslr
       - metrics/references/dslr.csv
       - ${data.root}
@@ -579,6 +595,7 @@ stages:
       --trajectories metrics/trajectories --tables tables --records metrics/records
     deps:
       - src/diffslam/cpu_pin.py
+      - src/diffslam/workers.py
       - models/dslr
       - ${data.root}
       - src/diffslam/experiments/__init__.py
@@ -618,6 +635,7 @@ stages:
       --gamma metrics/gamma/gndnet.json
     deps:
       - src/diffslam/cpu_pin.py
+      - src/diffslam/workers.py
       - metrics/gamma/gndnet.json
       - src/diffslam/experiments/ablations
       - ${data.root}/${gndnet.dataset}
@@ -649,6 +667,7 @@ stages:
       --slam models/gndnet/slam/seed${gndnet.seeds[0]} --out reports/figures/gndnet_elevation.npz
     deps:
       - src/diffslam/cpu_pin.py
+      - src/diffslam/workers.py
       - models/gndnet/baseline/seed${gndnet.seeds[0]}
       - models/gndnet/slam/seed${gndnet.seeds[0]}
       - ${data.root}/${gndnet.dataset}
@@ -677,6 +696,7 @@ stages:
       --slam models/dslr/${dslr.datasets[0]}/slam/seed${dslr.seeds[0]} --out reports/figures/dslr_range_images.npz
     deps:
       - src/diffslam/cpu_pin.py
+      - src/diffslam/workers.py
       - models/dslr/${dslr.datasets[0]}/baseline/seed${dslr.seeds[0]}
       - models/dslr/${dslr.datasets[0]}/slam/seed${dslr.seeds[0]}
       - ${data.root}
@@ -707,6 +727,7 @@ stages:
       --slam models/ae/${ae.dataset}/slam/seed${ae.seeds[0]} --out reports/figures/ae_range_images.npz
     deps:
       - src/diffslam/cpu_pin.py
+      - src/diffslam/workers.py
       - models/ae/${ae.dataset}/baseline/seed${ae.seeds[0]}
       - models/ae/${ae.dataset}/slam/seed${ae.seeds[0]}
       - ${data.root}/${ae.dataset}
@@ -739,6 +760,7 @@ stages:
       --ae-run models/ae/${ae.dataset}/baseline/seed${ae.seeds[0]} --frames 12 --out metrics/slam_branch.json
     deps:
       - src/diffslam/cpu_pin.py
+      - src/diffslam/workers.py
       - models/gndnet/baseline/seed${gndnet.seeds[0]}
       - models/dslr/${dslr.datasets[0]}/baseline/seed${dslr.seeds[0]}
       - models/ae/${ae.dataset}/baseline/seed${ae.seeds[0]}

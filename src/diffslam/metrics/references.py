@@ -21,7 +21,6 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 
 import numpy as np
-import open3d as o3d
 import torch
 import torch.nn.functional as F
 
@@ -47,6 +46,8 @@ def _open3d_single_thread() -> Iterator[None]:
     seeded sampler's draws to the threads in whatever order they ask, so a seeded `segment_plane` still varies
     from run to run on some scans (github.com/isl-org/Open3D/issues/7270; measured: the RANSAC plane's Table 1 precision
     0.96397 and 0.96402 in two runs of the same data); on one thread the draws come in order."""
+    import open3d as o3d  # on first use: it takes about a second to load
+
     previous = o3d.utility.get_max_threads()
     o3d.utility.set_max_threads(1)
     try:
@@ -70,6 +71,8 @@ def ransac_plane(points: np.ndarray, grid: GridSpec, *, distance_threshold: floa
     xyz = np.asarray(points, dtype=np.float64)[:, :3]
     _, _, inside = grid.cell_index(xyz)
     candidates = np.flatnonzero(inside & (np.abs(xyz).sum(1) > 0))
+    import open3d as o3d  # on first use: it takes about a second to load
+
     o3d.utility.random.seed(seed)
     cos_max = math.cos(math.radians(max_tilt_deg))
     for _ in range(attempts):

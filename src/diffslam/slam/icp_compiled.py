@@ -20,8 +20,9 @@ get no gradient (as in the torch backend, which drops them from its association 
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
-import open3d as o3d
 import torch
 from scipy.spatial import cKDTree
 
@@ -38,10 +39,20 @@ from diffslam.slam.point_to_plane import (
     warn_if_degenerate,
 )
 
-REG = o3d.pipelines.registration
+if TYPE_CHECKING:
+    import open3d as o3d
+
+
+def _open3d():
+    """Open3D, imported on first use: with the plotting stack it pulls in it takes about a second to load,
+    which every command that imports the ICP without registering through the library would pay."""
+    import open3d
+
+    return open3d
 
 
 def _cloud(points: np.ndarray) -> o3d.geometry.PointCloud:
+    o3d = _open3d()
     return o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
 
 
@@ -61,7 +72,9 @@ def library_solve(src: np.ndarray, src_ok: np.ndarray, tgt: np.ndarray, tgt_ok: 
     transforms = init.copy()
     src_idx, tgt_idx = [], []
     estimated = None if tgt_normals is not None else np.zeros_like(tgt)
-    criteria = REG.ICPConvergenceCriteria(1e-12, 1e-12, params.iterations)
+    o3d = _open3d()
+    reg = o3d.pipelines.registration
+    criteria = reg.ICPConvergenceCriteria(1e-12, 1e-12, params.iterations)
     with o3d.utility.VerbosityContextManager(o3d.utility.VerbosityLevel.Error):
         for b in range(B):
             s_ids, t_ids = np.flatnonzero(src_ok[b]), np.flatnonzero(tgt_ok[b])
@@ -73,10 +86,10 @@ def library_solve(src: np.ndarray, src_ok: np.ndarray, tgt: np.ndarray, tgt_ok: 
                     estimated[b, t_ids] = np.asarray(c.normals)
                 else:
                     c.normals = o3d.utility.Vector3dVector(tgt_normals[b][t_ids])
-                result = REG.registration_icp(a, c, params.max_distance, init[b],
-                                              REG.TransformationEstimationPointToPlane(), criteria)
+                result = reg.registration_icp(a, c, params.max_distance, init[b],
+                                              reg.TransformationEstimationPointToPlane(), criteria)
                 if not np.isfinite(result.transformation).all():  # a singular system the library did not catch
-                    result = REG.evaluate_registration(a, c, params.max_distance, init[b])
+                    result = reg.evaluate_registration(a, c, params.max_distance, init[b])
                 transforms[b] = result.transformation
                 pairs = np.asarray(result.correspondence_set, dtype=np.int64).reshape(-1, 2)
             src_idx.append(s_ids[pairs[:, 0]])

@@ -68,6 +68,7 @@ def _report(tmp_path, **runtime) -> dict:
     return json.loads(result.stdout.splitlines()[-1])
 
 
+@pytest.mark.slow  # a second Python process, started under the pin
 def test_pinned_process_runs_every_library_at_the_declared_level(tmp_path):
     report = _report(tmp_path, cpu_isa="avx2")
     assert report["cpu_isa"] == "avx2" and report["threads"] == 1
@@ -77,11 +78,13 @@ def test_pinned_process_runs_every_library_at_the_declared_level(tmp_path):
     assert report["torch_threads"] == 1
 
 
+@pytest.mark.slow  # a second Python process, started under the pin
 def test_declared_threads_reach_torch(tmp_path):
     report = _report(tmp_path, cpu_isa="avx2", threads=2)
     assert report["threads"] == 2 and report["torch_threads"] == 2
 
 
+@pytest.mark.slow  # a second Python process, started under the pin
 def test_without_the_pin_a_cpu_with_more_runs_at_more(tmp_path):
     flags = cpu_pin.cpu_flags() or set()
     if not {"avx512f", "avx512bw", "avx512vl", "avx512dq"} <= flags:
@@ -93,6 +96,7 @@ def test_without_the_pin_a_cpu_with_more_runs_at_more(tmp_path):
     assert report["openblas_core"] != "Haswell"
 
 
+@pytest.mark.slow  # a second Python process, started under the pin
 def test_the_command_line_sets_the_pin_before_any_library_loads(tmp_path):
     params = _params(tmp_path, cpu_isa="avx2")
     result = _python(ENTRY, "register", "--help", "--params", params)  # slam_commands imports torch
@@ -101,6 +105,7 @@ def test_the_command_line_sets_the_pin_before_any_library_loads(tmp_path):
     assert out == {"loaded_before_pin": [], "torch": "AVX2", "threads": 1}
 
 
+@pytest.mark.slow  # a second Python process, started under the pin
 def test_a_bad_level_is_a_one_line_error_naming_the_key(tmp_path):
     params = _params(tmp_path, cpu_isa="avx9")
     result = _python(ENTRY, "prepare", "--params", params)

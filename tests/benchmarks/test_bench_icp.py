@@ -3,22 +3,17 @@ takes IcpParams): every task, association, backend and backward prints a row."""
 
 from __future__ import annotations
 
-import importlib.util
 from pathlib import Path
 
 import pytest
 import torch
+from helpers.scripts import load_script
 
 from diffslam.config import DEFAULT_PARAMS
 
-BENCH = Path(__file__).resolve().parents[2] / "benchmarks" / "bench_icp.py"
-
 
 def _bench():
-    spec = importlib.util.spec_from_file_location("bench_icp", BENCH)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script("benchmarks/bench_icp.py")
 
 
 @pytest.mark.slow

@@ -3,22 +3,15 @@ epochs are the ones that compute the SLAM term."""
 
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
-
 import torch
+from helpers.scripts import load_script
 from torch import nn
 
 from diffslam.config.training import OptimiserParams, TrainingParams
 
-BENCH = Path(__file__).resolve().parents[2] / "benchmarks" / "bench_train.py"
-
 
 def _bench():
-    spec = importlib.util.spec_from_file_location("bench_train", BENCH)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script("benchmarks/bench_train.py")
 
 
 class _Task:

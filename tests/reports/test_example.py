@@ -1,22 +1,16 @@
 """examples/own_model.py (the README's "SLAM loss in your own model"): it runs, and L_slam alone reaches the model."""
 
-import importlib.util
 import math
-from pathlib import Path
 
 import torch
+from helpers.scripts import load_script
 
 from diffslam.config.slam import IcpParams, SlamParams
 from diffslam.slam import slam_loss
 
-EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "own_model.py"
-
 
 def _example():
-    spec = importlib.util.spec_from_file_location("own_model", EXAMPLE)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script("examples/own_model.py")
 
 
 def test_example_trains_with_finite_losses():

@@ -3,6 +3,7 @@ failures reported after every command has ended) and the command line's one-line
 
 from __future__ import annotations
 
+import subprocess
 import sys
 from pathlib import Path
 
@@ -128,3 +129,20 @@ def test_for_repeats_a_command_for_every_value_of_a_params_list(tmp_path):
                           ("seed", "expected NAME=KEY")]:
         bad = runner.invoke(app, ["jobs", "--params", str(params), "--for", loop, "check-params {seed}"])
         assert bad.exit_code != 0 and problem in str(bad.exception), (loop, bad.exception)
+
+
+def test_the_jobs_command_starts_without_torch():
+    """The parent of a stage's jobs only starts and watches them: it must not pay torch's import (2-4 s of CPU a
+    stage), so the shared trainer's contract loads on first use."""
+    code = "import sys, diffslam.cli.job_commands, diffslam.train.launch; print('torch' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
+
+
+def test_every_name_of_the_trainer_contract_resolves():
+    import diffslam.train
+
+    for name in diffslam.train.__all__:
+        assert getattr(diffslam.train, name) is not None
+    with pytest.raises(AttributeError, match="no attribute 'nothing'"):
+        diffslam.train.nothing  # noqa: B018

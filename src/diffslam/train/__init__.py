@@ -31,13 +31,25 @@ Contract (stable; other models code against it):
   by DDP, rank 0 writes; see `diffslam.train.distributed`.
 """
 
-from diffslam.train.checkpoint import load_model_state, load_weights
-from diffslam.train.device import resolve_device
-from diffslam.train.gamma import GammaChoice, gamma_file, read_chosen_gamma, resolve_gamma, select_gamma
-from diffslam.train.schedule import build_optimiser, is_slam_epoch, is_window_epoch, slam_epochs
-from diffslam.train.seeding import derive_seed, seed_everything
-from diffslam.train.trainer import FitResult, TrainTask, Validation, fit, train_epoch
+import importlib
 
-__all__ = ["FitResult", "GammaChoice", "TrainTask", "Validation", "build_optimiser", "derive_seed", "fit",
-           "gamma_file", "is_slam_epoch", "is_window_epoch", "load_model_state", "load_weights", "read_chosen_gamma",
-           "resolve_device", "resolve_gamma", "seed_everything", "select_gamma", "slam_epochs", "train_epoch"]
+_HOMES = {
+    "load_model_state": "checkpoint", "load_weights": "checkpoint", "resolve_device": "device",
+    "GammaChoice": "gamma", "gamma_file": "gamma", "read_chosen_gamma": "gamma", "resolve_gamma": "gamma",
+    "select_gamma": "gamma", "build_optimiser": "schedule", "is_slam_epoch": "schedule",
+    "is_window_epoch": "schedule", "slam_epochs": "schedule", "derive_seed": "seeding",
+    "seed_everything": "seeding", "FitResult": "trainer", "TrainTask": "trainer", "Validation": "trainer",
+    "fit": "trainer", "train_epoch": "trainer",
+}
+"""Each name of the contract and the module that defines it. They load on first use (PEP 562): the processes
+that only start others (`diffslam jobs`, the torchrun launcher: `diffslam.train.jobs`, `.launch`) then never
+import torch, which costs 2-4 s of CPU a process (a training stage starts one such parent besides its jobs)."""
+
+__all__ = sorted(_HOMES)
+
+
+def __getattr__(name: str):
+    """The contract's name `name`, imported from its module on first use."""
+    if name not in _HOMES:
+        raise AttributeError(f"module 'diffslam.train' has no attribute {name!r}")
+    return getattr(importlib.import_module(f"diffslam.train.{_HOMES[name]}"), name)

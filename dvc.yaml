@@ -808,6 +808,7 @@ stages:
       - src/diffslam/experiments/gndnet/tables.py
       - src/diffslam/experiments/dslr/tables.py
       - src/diffslam/experiments/ae/tables.py
+      - src/diffslam/experiments/slam_branch/tables.py
       - tables/${item.table}.csv
       - metrics/records/${item.table}.csv
     metrics:
@@ -839,6 +840,7 @@ stages:
       - src/diffslam/experiments/gndnet/tables.py
       - src/diffslam/experiments/dslr/tables.py
       - src/diffslam/experiments/ae/tables.py
+      - src/diffslam/experiments/slam_branch/tables.py
       - tables/table1_gndnet.csv
       - metrics/records/table1_gndnet.csv
       - metrics/curves/gndnet
@@ -866,6 +868,7 @@ stages:
       - src/diffslam/experiments/gndnet/tables.py
       - src/diffslam/experiments/dslr/tables.py
       - src/diffslam/experiments/ae/tables.py
+      - src/diffslam/experiments/slam_branch/tables.py
       - tables/table2_dslr_chamfer.csv
       - tables/tableA1_dslr_chamfer_runs.csv
       - metrics/records/table2_dslr_chamfer.csv
@@ -893,6 +896,7 @@ stages:
       - src/diffslam/experiments/gndnet/tables.py
       - src/diffslam/experiments/dslr/tables.py
       - src/diffslam/experiments/ae/tables.py
+      - src/diffslam/experiments/slam_branch/tables.py
       - tables/table3_dslr_slam.csv
       - metrics/records/table3_dslr_slam.csv
       - metrics/trajectories
@@ -917,6 +921,7 @@ stages:
       - src/diffslam/experiments/gndnet/tables.py
       - src/diffslam/experiments/dslr/tables.py
       - src/diffslam/experiments/ae/tables.py
+      - src/diffslam/experiments/slam_branch/tables.py
       - tables/table4_ae_chamfer.csv
       - tables/tableA2_ae_chamfer_runs.csv
       - metrics/records/table4_ae_chamfer.csv
@@ -946,6 +951,7 @@ stages:
       - src/diffslam/experiments/gndnet/tables.py
       - src/diffslam/experiments/dslr/tables.py
       - src/diffslam/experiments/ae/tables.py
+      - src/diffslam/experiments/slam_branch/tables.py
       - metrics/trajectories
       - tables/table1_gndnet.csv
       - tables/table2_dslr_chamfer.csv
@@ -977,6 +983,7 @@ stages:
       - src/diffslam/experiments/gndnet/tables.py
       - src/diffslam/experiments/dslr/tables.py
       - src/diffslam/experiments/ae/tables.py
+      - src/diffslam/experiments/slam_branch/tables.py
       - metrics/ablations.csv
       - metrics/references/${ablations.model}.csv
       - metrics/gamma/gndnet.json

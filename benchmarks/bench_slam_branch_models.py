@@ -58,8 +58,9 @@ def train_tiny(params: Params, model: str, work: Path) -> Path:
         from diffslam.experiments.dslr.pipeline import pretrain, train_adversarial
 
         dataset = params.dslr.datasets[0]
-        pretrain(params, dataset, 0, work / "dslr_pretrain", work / "dslr_pretrain.csv")
-        train_adversarial(params, dataset, "baseline", 0, work / "dslr_pretrain", out, work / "dslr.csv")
+        sections = (params.dslr, params.range_images, params.slam, params.runtime, params.data.root)
+        pretrain(*sections, dataset, 0, work / "dslr_pretrain", work / "dslr_pretrain.csv")
+        train_adversarial(*sections, dataset, "baseline", 0, work / "dslr_pretrain", out, work / "dslr.csv")
     else:
         from diffslam.experiments.gndnet.pipeline import train_gndnet
 
@@ -97,7 +98,8 @@ def main(argv: list[str] | None = None) -> int:
         if run is None:
             print(f"{model}: no run folder, skipped")
             continue
-        record = model_record(params, model, run, args.frames).npz()
+        record = model_record(params.ae, params.gndnet, params.range_images, params.slam, params.data.root, model,
+                              run, args.frames).npz()
         np.savez(args.out / f"{model}.npz", **record)
         print(f"{model}: {run} -> {args.out / f'{model}.npz'} points {record['points'].shape}")
     return 0

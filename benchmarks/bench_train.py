@@ -56,7 +56,9 @@ def _dslr(params: Params, device: torch.device) -> tuple[TrainTask, TrainingPara
     """DSLR's adversarial stage (where the SLAM loss enters) on the first of `dslr.datasets`, from fresh weights."""
     from diffslam.experiments.dslr.pipeline import build_adversarial_task
 
-    return build_adversarial_task(params, params.dslr.datasets[0], device)[0], params.dslr.training
+    task = build_adversarial_task(params.dslr, params.range_images, params.slam, params.data.root,
+                                  params.dslr.datasets[0], device)[0]
+    return task, params.dslr.training
 
 
 BUILDERS: dict[str, Callable[[Params, torch.device], tuple[TrainTask, TrainingParams]]] = {

@@ -47,7 +47,8 @@ def build(model: str, params: Params, device: torch.device, run: Path | None) ->
     if model == "dslr" and run is not None:
         from diffslam.experiments.dslr.pipeline import build_adversarial_task
 
-        return build_adversarial_task(params, params.dslr.datasets[0], device, run)[0]
+        return build_adversarial_task(params.dslr, params.range_images, params.slam, params.data.root,
+                                      params.dslr.datasets[0], device, run)[0]
     task, _ = BUILDERS[model](params, device)
     if run is not None:
         state, _ = load_model_state(run, device)

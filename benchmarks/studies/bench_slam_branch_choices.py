@@ -65,7 +65,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--params", default=str(DEFAULT_PARAMS))
     parser.add_argument("--frames", type=int, default=16)
     args = parser.parse_args(argv)
-    record = model_record(load_params(args.params), args.model, args.run, args.frames, args.sequence)
+    p = load_params(args.params)
+    record = model_record(p.ae, p.gndnet, p.range_images, p.slam, p.data.root, args.model, args.run, args.frames,
+                          args.sequence)
     print(f"{args.model} {record.dataset}/{record.sequence}, {len(record.poses)} scans, run {args.run}; the model's "
           f"own ICP: association {record.icp.association}, window {record.icp.window}, normals "
           f"{record.icp.organised_normals} {record.icp.normal_window}, {record.icp.iterations} iterations")

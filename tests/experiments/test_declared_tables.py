@@ -109,7 +109,7 @@ def test_the_built_in_declarations_match_the_pipeline():
     for spec in catalogue.TABLES:
         assert spec.primary in {metric for (_, _, metric, _) in spec.paper}, spec.name
         assert any(f"tables/{spec.stem}.csv" in stage.get("cmd", "") for stage in stages.values()), spec.stem
-    modules = {f"src/diffslam/experiments/{name}/tables.py" for name, specs in catalogue.BUILT_IN.items() if specs}
+    modules = {f"src/diffslam/experiments/{name}/tables.py" for name in catalogue.BUILT_IN}
     readers = {name: set(stage["deps"]) for name, stage in stages.items()
                if "src/diffslam/experiments/catalogue.py" in stage.get("deps", [])}
     assert {"headline", "report_table1", "report_overview"} <= set(readers)  # notebooks read the declarations too

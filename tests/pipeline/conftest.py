@@ -1,12 +1,15 @@
-"""One smoke-scale pipeline for the end-to-end tests: a fresh clone of the committed tree, the smoke profile,
-`dvc repro`, run once per session and shared (the pipeline is most of the suite's time).
+"""One smoke-scale pipeline for the end-to-end tests: a fresh clone of the committed tree, a toy experiment added
+by the README's "Adding a model" recipe (`helpers.toy_experiment`), the smoke profile, `dvc repro`, run once per
+session and shared (the pipeline is most of the suite's time).
 
 The clone runs with this checkout's virtual environment (its `src/` first on the path). It is built in a
 background thread from the end of collection, whenever a selected test uses `smoke_repo`: DVC runs one stage
 at a time, mostly on one core, so the rest of the suite runs on the other core meanwhile, and the tests that
 use the clone are moved to the end of the run (in their own order). Tests that only read its outputs come
-first (`test_e2e_smoke.py`); the README test then commits them and runs its blocks there. The build's own
-time is printed in the terminal summary (a test's setup time shows only the wait that was left).
+first (`test_e2e_smoke.py`, `test_e2e_toy_experiment.py`); the README test then commits them and runs its blocks
+there. The toy's files come from this checkout (`tests/pipeline/toy_experiment/`, by this checkout's README), its
+stages run in the same `dvc repro` (seconds). The build's own time is printed in the terminal summary (a test's
+setup time shows only the wait that was left).
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
+from helpers.toy_experiment import add_toy
 
 ROOT = Path(__file__).resolve().parents[2]
 FIXTURE = "smoke_repo"
@@ -38,7 +42,7 @@ class SmokeRepo:
 
 
 class SmokeBuild:
-    """Clone, apply the smoke profile, `dvc repro`, one command after another in a background thread.
+    """Clone, add the toy experiment, apply the smoke profile, `dvc repro`, one after another in a background thread.
 
     `wait()` gives the `SmokeRepo` once the build is done, or raises the failing command's error (its output
     tail) in the test that waits; `cancel()` kills the command in flight (its whole process group) and removes
@@ -89,6 +93,7 @@ class SmokeBuild:
         try:
             self._run(["git", "clone", "--quiet", str(ROOT), str(self.repo)], self.root, 60)
             (self.repo / ".venv").symlink_to(Path(sys.prefix), target_is_directory=True)  # the README's `.venv/bin/`
+            add_toy(self.repo)
             self._run([str(self._bin / "diffslam"), "profile", "apply", "smoke"], self.repo, 60)
             # The committed lock holds the default run's stages (~5,700 lines); DVC re-reads and rewrites the
             # whole lock after every stage (~2 s each at that size), and the smoke profile re-runs every stage

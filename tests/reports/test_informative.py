@@ -250,22 +250,27 @@ def test_every_fixture_table_with_references_holds_them_with_one_seed(outputs):
 
 
 def test_the_dynamics_target_counts_runs_where_the_dynamic_input_drifts():
-    from diffslam.reports.targets import _harm_target
+    from diffslam.experiments.dslr.tables import TARGETS
+    from diffslam.reports.targets import Inputs, measure
 
-    def table(dynamic: dict) -> pd.DataFrame:
+    spec = next(t for t in TARGETS if t.target.startswith("Dynamics hurt odometry"))
+
+    def judge(dynamic: dict) -> tuple[str, bool | None]:
         rows = []
         for (dataset, run), ate in dynamic.items():
             rows += [("table3", dataset, run, "ate", "dynamic_input", ate),
                      ("table3", dataset, run, "ate", "true_static", 0.3)]
-        return pd.DataFrame(rows, columns=["table", "dataset", "run", "metric", "variant", "mean"])
+        line = measure(spec, Inputs(pd.DataFrame(rows, columns=["table", "dataset", "run", "metric", "variant",
+                                                                "mean"]), _records([])))
+        return line.measured, line.met
 
     hurt = {("carla64", "0"): 1.2, ("carla64", "1"): 0.9, ("carla64", "2"): 2.0, ("carla64", "3"): 0.4,
             ("ard16", "3"): 1.0}
-    text, met = _harm_target(table(hurt))
+    text, met = judge(hurt)
     assert met and "carla64 run 3: 0.4 / 0.3 m" in text
-    text, met = _harm_target(table({**hurt, ("carla64", "1"): 0.7}))  # 2.3 x but only 0.4 m more: not hurt
+    text, met = judge({**hurt, ("carla64", "1"): 0.7})  # 2.3 x but only 0.4 m more: not hurt
     assert not met
-    assert _harm_target(table({}))[1] is None
+    assert judge({})[1] is None
 
 
 def test_the_translator_targets_judge_every_seed_against_copy_input_and_the_dynamic_input():

@@ -60,12 +60,13 @@ def dslr_runs(tmp_path_factory):
     raw["dslr"]["model"] = {"arch": "paper"}  # the paper's translator here; the inpainting one in its own test
     params = Params.model_validate(raw)
     runs, curves = root / "models/dslr/carla64", root / "metrics/curves/dslr/carla64"
-    pretrain(params, "carla64", 0, runs / "pretrain/seed0", curves / "pretrain/seed0.csv")
+    sections = (params.dslr, params.range_images, params.slam, params.runtime, params.data.root)
+    pretrain(*sections, "carla64", 0, runs / "pretrain/seed0", curves / "pretrain/seed0.csv")
     for variant in ("baseline", "slam"):
-        train_adversarial(params, "carla64", variant, 0, runs / "pretrain/seed0", run_dir(runs, variant, 0),
+        train_adversarial(*sections, "carla64", variant, 0, runs / "pretrain/seed0", run_dir(runs, variant, 0),
                           curves_file(curves, variant, 0))
     # the paper's translator's row (dslr_paper): the baseline trained into the `paper` folder
-    train_adversarial(params, "carla64", "baseline", 0, runs / "pretrain/seed0", run_dir(runs, "paper", 0),
+    train_adversarial(*sections, "carla64", "baseline", 0, runs / "pretrain/seed0", run_dir(runs, "paper", 0),
                       curves_file(curves, "paper", 0))
     return root, params
 
@@ -96,8 +97,9 @@ def test_chamfer_and_navigation_tables(dslr_runs):
     from diffslam.experiments.dslr.navigation import navigate_dslr, write_navigation_table
 
     root, params = dslr_runs
-    tables = write_dslr_chamfer_tables(evaluate_dslr_chamfer(params, root / "models/dslr"), root / "tables",
-                                       root / "records")
+    pre, root_data = params.range_images.preprocess, params.data.root
+    tables = write_dslr_chamfer_tables(evaluate_dslr_chamfer(params.dslr, pre, params.runtime, root_data,
+                                                             root / "models/dslr"), root / "tables", root / "records")
     t2, a1 = tables["table2"], tables["tableA1"]
     assert set(t2["variant"]) == {"baseline", "slam", "dslr_paper"}
     assert set(t2["metric"]) == set(a1["metric"]) == {"chamfer", "chamfer_dynamic", "chamfer_static"}
@@ -109,7 +111,8 @@ def test_chamfer_and_navigation_tables(dslr_runs):
             runs = a1.loc[(a1["variant"] == variant) & (a1["metric"] == metric), "mean"]
             cell = (t2["variant"] == variant) & (t2["metric"] == metric)
             assert t2.loc[cell, "mean"].item() == pytest.approx(runs.mean())
-    records, reports = navigate_dslr(params, root / "models/dslr", root / "traj")
+    records, reports = navigate_dslr(params.navigation, params.dslr, pre, params.runtime, root_data,
+                                     root / "models/dslr", root / "traj")
     t3 = write_navigation_table(records, root / "tables", root / "records")
     assert set(t3["variant"]) == {"baseline", "slam", "dynamic_input", "true_static", "oracle_fill",
                                   "oracle_delete", "dufomap", "visibility"}
@@ -133,7 +136,8 @@ def test_inpainting_stage_3_trains_only_the_translator_and_keeps_static_pixels(d
         update={"model": params.dslr.model.model_copy(update={"arch": "inpaint", "validity_head": True})})})
     pretrained = root / "models/dslr/carla64/pretrain/seed0"
     run = tmp_path / "models/dslr/carla64/baseline/seed0"
-    train_adversarial(params, "carla64", "slam", 0, pretrained, run, tmp_path / "c.csv")  # L_slam through the mask
+    train_adversarial(params.dslr, params.range_images, params.slam, params.runtime, params.data.root, "carla64",
+                      "slam", 0, pretrained, run, tmp_path / "c.csv")  # L_slam through the mask
     model, meta = load_translator(run, torch.device("cpu"))
     assert isinstance(model, InpaintingDSLR) and meta["translator"]["arch"] == "inpaint"
     ae_state, _ = load_model_state(pretrained / "autoencoder")
@@ -142,7 +146,8 @@ def test_inpainting_stage_3_trains_only_the_translator_and_keeps_static_pixels(d
     curves = pd.read_csv(tmp_path / "c.csv")
     assert {"loss_mask", "loss_inpaint", "loss_adversarial", "loss_validity"} <= set(curves.columns)
     assert curves["loss_slam"].notna().any() and np.isfinite(curves["loss_model"]).all()
-    dynamic = load_dslr_training(params, "carla64").dynamic[:4]
+    dynamic = load_dslr_training(params.dslr, params.range_images.preprocess, params.data.root,
+                                 "carla64").dynamic[:4]
     out = translate(model, dynamic)
     with torch.no_grad():
         _, logits, validity = model.translator(dynamic)
@@ -151,8 +156,8 @@ def test_inpainting_stage_3_trains_only_the_translator_and_keeps_static_pixels(d
     assert (out[(validity <= 0).expand_as(out)] == 0).all()
     for folder in ("slam", "paper"):  # evaluation reads both variants and the paper's translator
         (tmp_path / "models/dslr/carla64" / folder).symlink_to(run.parent)
-    records = evaluate_dslr_chamfer(params.model_copy(update={"dslr": params.dslr.model_copy(
-        update={"seeds": [0]})}), tmp_path / "models/dslr")
+    records = evaluate_dslr_chamfer(params.dslr.model_copy(update={"seeds": [0]}), params.range_images.preprocess,
+                                    params.runtime, params.data.root, tmp_path / "models/dslr")
     assert np.isfinite(records["value"]).all() and (records["value"] > 0).all()
 
 
@@ -197,5 +202,6 @@ def test_gamma_command_scores_carla64_validation_and_stage_3_reads_it(dslr_runs,
     from diffslam.experiments.dslr.pipeline import train_adversarial
 
     run = tmp_path / "slam"
-    train_adversarial(params, "carla64", "slam", 0, pretrained, run, tmp_path / "c.csv", gamma_path=out)
+    train_adversarial(params.dslr, params.range_images, params.slam, params.runtime, params.data.root, "carla64",
+                      "slam", 0, pretrained, run, tmp_path / "c.csv", gamma_path=out)
     assert load_model_state(run)[1]["gamma"] == choice["chosen"]

@@ -20,12 +20,13 @@ def test_reference_rows_join_tables_2_and_A1_with_one_seed(tmp_path):
     make_set(tmp_path / "data", "carla64", {"train": ["00", "01"], "val": ["08"], "test": ["09", "10"],
                                              "slam": ["0"]}, frames=8)
     params = Params.model_validate(small_params(tmp_path / "data"))
-    refs = dslr_reference_records(params)
+    refs = dslr_reference_records(params.dslr, params.range_images.preprocess, params.navigation,
+                                  params.data.root)
     assert set(refs["variant"]) == set(REFERENCES) and (refs["seed"] == 0).all()
     # copy_input is the dynamic scan scored against its static pair, in the training data's units
     pre = params.range_images.preprocess
     bench = open_set(params.data.root, "carla64")
-    scale = load_dslr_training(params, "carla64").layout.scale_m
+    scale = load_dslr_training(params.dslr, pre, params.data.root, "carla64").layout.scale_m
     data = build_range_sequences(load_sequences(bench, ["09"], params.dslr.max_eval_frames), bench.projection,
                                  pre.crop["carla64"], pre, scale, params.dslr.max_eval_frames)
     dynamic, static, _ = data.sequence("09")

@@ -62,8 +62,10 @@ def tiny_runs(tmp_path_factory) -> TinyRuns:
     models = root / "models"
     train_autoencoder(params.ae, params.range_images, params.slam, params.runtime, params.data.root, "baseline", 0,
                       models / "ae", root / "ae.csv")
-    pretrain(params, "carla64", 0, models / "dslr_pretrain", root / "pretrain.csv")
-    train_adversarial(params, "carla64", "baseline", 0, models / "dslr_pretrain", models / "dslr", root / "dslr.csv")
+    sections = (params.dslr, params.range_images, params.slam, params.runtime, params.data.root)
+    pretrain(*sections, "carla64", 0, models / "dslr_pretrain", root / "pretrain.csv")
+    train_adversarial(*sections, "carla64", "baseline", 0, models / "dslr_pretrain", models / "dslr",
+                      root / "dslr.csv")
     train_gndnet(params.gndnet, params.slam, params.runtime, params.data.root, "baseline", 0, models / "gndnet",
                  curves_path=root / "gndnet.csv")
     return TinyRuns(path, params, {"ae": models / "ae", "dslr": models / "dslr", "gndnet": models / "gndnet"})

@@ -21,16 +21,17 @@ import numpy as np
 import pandas as pd
 import torch
 
+from diffslam.config.runtime import RuntimeParams
 from diffslam.data.benchmark import Sequence, open_set
 from diffslam.data.frame import DYNAMIC
 from diffslam.experiments.common.paths import VARIANTS, run_dir
+from diffslam.experiments.dslr.config import DSLRParams
 from diffslam.experiments.dslr.pipeline import dslr_splits, load_translator
 from diffslam.experiments.dslr.removal import RemovalFailed
 from diffslam.experiments.dslr.tables import TABLE2, TABLEA1
-from diffslam.experiments.range_images.config import CropParams
+from diffslam.experiments.range_images.config import CropParams, PreprocessParams
 from diffslam.experiments.range_images.data import RangeSequences, build_range_sequences, load_sequences
 from diffslam.experiments.range_images.losses import chamfer_split_per_scan
-from diffslam.params import Params
 from diffslam.results.records import RECORD_COLUMNS, write_results
 from diffslam.train import resolve_device
 
@@ -49,16 +50,16 @@ def translate(model, dynamic: torch.Tensor, batch_size: int = 32) -> torch.Tenso
     return torch.cat([model.translate(chunk.to(device)).to(dynamic.device) for chunk in dynamic.split(batch_size)])
 
 
-def evaluate_dslr_chamfer(params: Params, models_root: str | Path) -> pd.DataFrame:
-    """Per-seed records of Tables A1 (per test run) and 2 for every dataset, variant and seed, from the runs
-    `<models_root>/<dataset>/<variant>/seed<k>/` (`models_root`: DSLR's models folder, e.g. models/dslr), and
-    of the paper's translator (`dslr_paper`) from `<models_root>/<dataset>/paper/seed<k>/`."""
-    pre = params.range_images.preprocess
-    dslr = params.dslr
-    device = resolve_device(params.runtime)
+def evaluate_dslr_chamfer(dslr: DSLRParams, pre: PreprocessParams, runtime: RuntimeParams, root: str | Path,
+                          models_root: str | Path) -> pd.DataFrame:
+    """Per-seed records of Tables A1 (per test run) and 2 for every dataset of `dslr.datasets`, variant and seed,
+    from the runs `<models_root>/<dataset>/<variant>/seed<k>/` (`models_root`: DSLR's models folder, e.g.
+    models/dslr), and of the paper's translator (`dslr_paper`) from `<models_root>/<dataset>/paper/seed<k>/`; the
+    data under `root` (`data.root`) preprocessed by `pre` (`range_images.preprocess`), on `runtime`'s device."""
+    device = resolve_device(runtime)
     rows = []
     for dataset in dslr.datasets:
-        bench = open_set(params.data.root, dataset)
+        bench = open_set(root, dataset)
         _, test = dslr_splits(bench, dataset)
         sequences = load_sequences(bench, test, dslr.max_eval_frames)
         regions = dynamic_regions(sequences, pre.crop[dataset], dslr.max_eval_frames)

@@ -1,12 +1,16 @@
 """DSLR's command-line entry points, registered as the `dslr` experiment: `diffslam train dslr-pretrain`
 (stages 1-2), `train dslr` (stage 3, per variant), `train dslr-gamma` (stage 3's gamma on the validation
 block), `evaluate dslr` (Tables 2, A1), `evaluate navigation`
-(KISS-ICP on the translations, Table 3) and `figures dslr`."""
+(KISS-ICP on the translations, Table 3) and `figures dslr`.
+
+Each command loads `Params` and unpacks it here: the pipeline functions receive the `dslr` section and the shared
+sections they read (`range_images`, `slam`, `navigation`, `runtime`) or plain values (`data.root`), never the
+whole `Params`."""
 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
@@ -33,7 +37,12 @@ from diffslam.experiments.common.options import (
 )
 from diffslam.experiments.common.paths import check_variant
 from diffslam.experiments.common.registry import Experiment, register
-from diffslam.params import load_params
+from diffslam.params import Params, load_params
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+    from diffslam.train.gamma import GammaChoice
 
 DatasetOption = Annotated[str, typer.Option(help="carla64, ard16 or kitti.")]
 ModelsOption = Annotated[Path, typer.Option(help="DSLR's models folder, <dataset>/<variant>/seed<k>/ (models/dslr).")]
@@ -48,7 +57,8 @@ def pretrain(dataset: DatasetOption, seed: SeedOption, out: RunOutOption,
     from diffslam.experiments.dslr.pipeline import pretrain as pretrain_stages
 
     log_to_stderr()
-    pretrain_stages(load_params(params), dataset, seed, out, curves, resume)
+    p = load_params(params)
+    pretrain_stages(p.dslr, p.range_images, p.slam, p.runtime, p.data.root, dataset, seed, out, curves, resume)
     typer.echo(f"dslr {dataset} pretrain seed {seed}: models in {out}")
 
 
@@ -64,9 +74,9 @@ def train(dataset: DatasetOption, variant: VariantOption, seed: SeedOption,
     from diffslam.experiments.dslr.pipeline import paper_params, train_adversarial
 
     log_to_stderr()
-    loaded = load_params(params)
-    train_adversarial(paper_params(loaded) if paper_arch else loaded, dataset, check_variant(variant), seed,
-                      pretrained, out, curves, resume, gamma_path=gamma)
+    p = load_params(params)
+    train_adversarial(paper_params(p.dslr) if paper_arch else p.dslr, p.range_images, p.slam, p.runtime, p.data.root,
+                      dataset, check_variant(variant), seed, pretrained, out, curves, resume, gamma_path=gamma)
     typer.echo(f"dslr {dataset} {variant} seed {seed}: model in {out}")
 
 
@@ -76,7 +86,10 @@ def select_gamma(pretrained: Annotated[Path, typer.Option(help="CARLA-64's seed-
     block (seed 0, short schedule); writes the choice for `gamma: auto`."""
     from diffslam.experiments.dslr.gamma import select_dslr_gamma
 
-    commands.select_gamma("dslr", lambda loaded, path: select_dslr_gamma(loaded, pretrained, path), out, params)
+    def select(p: Params, path: Path) -> GammaChoice:
+        return select_dslr_gamma(p.dslr, p.range_images, p.slam, p.runtime, p.data.root, pretrained, path)
+
+    commands.select_gamma("dslr", select, out, params)
 
 
 def evaluate(models: ModelsOption, out: MetricsOutOption, tables: TablesOption, records: RecordsOption,
@@ -85,15 +98,21 @@ def evaluate(models: ModelsOption, out: MetricsOutOption, tables: TablesOption, 
     reference rows of `--references`)."""
     from diffslam.experiments.dslr.evaluation import chamfer_json, evaluate_dslr_chamfer, write_dslr_chamfer_tables
 
-    commands.evaluate_chamfer(evaluate_dslr_chamfer, chamfer_json, write_dslr_chamfer_tables, "table2", models, out,
-                              tables, records, references, params)
+    def records_of(p: Params, folder: Path) -> pd.DataFrame:
+        return evaluate_dslr_chamfer(p.dslr, p.range_images.preprocess, p.runtime, p.data.root, folder)
+
+    commands.evaluate_chamfer(records_of, chamfer_json, write_dslr_chamfer_tables, "table2", models, out, tables,
+                              records, references, params)
 
 
 def references(out: ReferencesOutOption, params: ParamsOption = DEFAULT_PARAMS) -> None:
     """The reference predictors of Tables 2 and A1 (copy_input, mean_scan) as per-seed records (seed 0)."""
     from diffslam.experiments.dslr.references import dslr_reference_records
 
-    commands.references(dslr_reference_records, out, params)
+    def records_of(p: Params) -> pd.DataFrame:
+        return dslr_reference_records(p.dslr, p.range_images.preprocess, p.navigation, p.data.root)
+
+    commands.references(records_of, out, params)
 
 
 def navigation(models: ModelsOption, out: MetricsOutOption,
@@ -104,7 +123,9 @@ def navigation(models: ModelsOption, out: MetricsOutOption,
     from diffslam.experiments.dslr.navigation import navigate_dslr, write_navigation_table
 
     log_to_stderr()
-    per_seed, reports = navigate_dslr(load_params(params), models, trajectories)
+    p = load_params(params)
+    per_seed, reports = navigate_dslr(p.navigation, p.dslr, p.range_images.preprocess, p.runtime, p.data.root, models,
+                                      trajectories)
     write_json(out, reports)
     typer.echo(write_navigation_table(per_seed, tables, records).to_string(index=False))
 
@@ -114,8 +135,11 @@ def figures(baseline: RunOption, slam: RunOption, out: SamplesOutOption, dataset
     """Range images: dynamic input, DSLR's translations without and with the SLAM loss, true static."""
     from diffslam.experiments.dslr.figures import dslr_range_samples
 
-    commands.figures(lambda loaded, runs, path, n: dslr_range_samples(loaded, dataset, runs, path, n), baseline, slam,
-                     out, frames, params)
+    def samples(p: Params, run_dirs: dict[str, Path], path: Path, n: int) -> Path:
+        return dslr_range_samples(p.dslr, p.range_images.preprocess, p.runtime, p.data.root, dataset, run_dirs,
+                                  path, n)
+
+    commands.figures(samples, baseline, slam, out, frames, params)
 
 
 EXPERIMENT = register(Experiment("dslr", {

@@ -9,24 +9,27 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from diffslam.config.runtime import RuntimeParams
 from diffslam.data.benchmark import open_set
 from diffslam.experiments.common.figures import save_samples
 from diffslam.experiments.common.paths import VARIANTS
+from diffslam.experiments.dslr.config import DSLRParams
 from diffslam.experiments.dslr.evaluation import translate
 from diffslam.experiments.dslr.pipeline import dslr_splits, load_translator
+from diffslam.experiments.range_images.config import PreprocessParams
 from diffslam.experiments.range_images.data import build_range_sequences, load_sequences
 from diffslam.models.inpainting import dynamic_mask_target
-from diffslam.params import Params
 from diffslam.train import resolve_device
 
 
 @torch.no_grad()
-def dslr_range_samples(params: Params, dataset: str, run_dirs: dict[str, Path], out: str | Path,
-                       frames: int = 2) -> Path:
-    """Dynamic input, DSLR's translations by both variants and the true static scan of the first test frames."""
-    pre = params.range_images.preprocess
-    device = resolve_device(params.runtime)
-    bench = open_set(params.data.root, dataset)
+def dslr_range_samples(dslr: DSLRParams, pre: PreprocessParams, runtime: RuntimeParams, root: str | Path,
+                       dataset: str, run_dirs: dict[str, Path], out: str | Path, frames: int = 2) -> Path:
+    """Dynamic input, DSLR's translations by both variants and the true static scan of the first test frames of
+    `dataset` under `root` (`data.root`), preprocessed by `pre` (`range_images.preprocess`); the mask's tolerance
+    is `dslr.model.mask_tolerance_m`, the device `runtime`'s."""
+    device = resolve_device(runtime)
+    bench = open_set(root, dataset)
     _, test = dslr_splits(bench, dataset)
     sequences = load_sequences(bench, test[:1])
     arrays: dict[str, np.ndarray] = {}
@@ -38,6 +41,6 @@ def dslr_range_samples(params: Params, dataset: str, run_dirs: dict[str, Path], 
         scale = data.layout.scale_m
         arrays["dynamic"], arrays["static"] = scale * dynamic[:, 0].numpy(), scale * static[:, 0].numpy()
         arrays[variant] = scale * translate(model, dynamic)[:, 0].numpy()
-        mask = dynamic_mask_target(dynamic, static, params.dslr.model.mask_tolerance_m / scale)
+        mask = dynamic_mask_target(dynamic, static, dslr.model.mask_tolerance_m / scale)
         arrays["dynamic_mask"] = mask[:, 0].numpy()
     return save_samples(out, {k: arrays[k] for k in ("dynamic", "baseline", "slam", "static", "dynamic_mask")})

@@ -15,13 +15,16 @@ from pathlib import Path
 import numpy as np
 from torch import nn
 
+from diffslam.config.runtime import RuntimeParams
+from diffslam.config.slam import SlamParams
 from diffslam.data.benchmark import open_set
 from diffslam.errors import DataError
+from diffslam.experiments.dslr.config import DSLRParams
 from diffslam.experiments.dslr.evaluation import translate
 from diffslam.experiments.dslr.pipeline import GAMMA_FILE, AdversarialTask, build_adversarial_task
+from diffslam.experiments.range_images.config import PreprocessParams, RangeImageParams
 from diffslam.experiments.range_images.data import build_range_sequences, load_sequences
 from diffslam.experiments.range_images.losses import chamfer_per_scan
-from diffslam.params import Params
 from diffslam.train import resolve_device
 from diffslam.train.gamma import GammaChoice, sweep_gamma
 from diffslam.workers import pinned_workers
@@ -30,11 +33,12 @@ GAMMA_DATASET = "carla64"
 """The set whose validation block chooses DSLR's gamma (the one DSLR set with a `val` split)."""
 
 
-def validation_chamfer(params: Params, scale_m: float, dataset: str = GAMMA_DATASET) -> Callable[[nn.Module], float]:
-    """The metric of a DSLR model on `dataset`'s `val` runs (module docstring), with the training scale."""
-    pre = params.range_images.preprocess
-    frames = params.dslr.max_eval_frames
-    bench = open_set(params.data.root, dataset)
+def validation_chamfer(dslr: DSLRParams, pre: PreprocessParams, root: str | Path, scale_m: float,
+                       dataset: str = GAMMA_DATASET) -> Callable[[nn.Module], float]:
+    """The metric of a DSLR model on `dataset`'s `val` runs (module docstring) under `root` (`data.root`),
+    preprocessed by `pre` (`range_images.preprocess`) with the training scale `scale_m`."""
+    frames = dslr.max_eval_frames
+    bench = open_set(root, dataset)
     names = list(bench.split("val"))
     if not names:
         raise DataError(f"{bench.path}: no `val` split for DSLR's gamma selection")
@@ -52,22 +56,24 @@ def validation_chamfer(params: Params, scale_m: float, dataset: str = GAMMA_DATA
     return chamfer
 
 
-def select_dslr_gamma(params: Params, pretrained: str | Path, out_json: str | Path = GAMMA_FILE) -> GammaChoice:
+def select_dslr_gamma(dslr: DSLRParams, ranges: RangeImageParams, slam: SlamParams, runtime: RuntimeParams,
+                      root: str | Path, pretrained: str | Path, out_json: str | Path = GAMMA_FILE) -> GammaChoice:
     """The gamma-selection stage: `dslr.training.gamma_grid` on stage 3's short schedule from the CARLA-64
-    stages 1-2 run `pretrained` (seed 0), scored on the validation block; writes `out_json`."""
-    device = resolve_device(params.runtime)
+    stages 1-2 run `pretrained` (seed 0), scored on the validation block; writes `out_json`. The sections are
+    `diffslam.experiments.dslr.pipeline.train_adversarial`'s."""
+    device = resolve_device(runtime)
     built: dict = {}
 
     def build() -> AdversarialTask:
-        task, model, meta = build_adversarial_task(params, GAMMA_DATASET, device, Path(pretrained))
+        task, model, meta = build_adversarial_task(dslr, ranges, slam, root, GAMMA_DATASET, device, Path(pretrained))
         built.update(model=model, meta=meta)
         return task
 
     def validate(_: nn.Module) -> float:
         if "metric" not in built:
-            built["metric"] = validation_chamfer(params, built["meta"]["scale_m"])
+            built["metric"] = validation_chamfer(dslr, ranges.preprocess, root, built["meta"]["scale_m"])
         return built["metric"](built["model"])
 
-    grid = params.dslr.training.gamma_grid
-    return sweep_gamma(build, params.dslr.training, validate, model="dslr", out_path=out_json,
-                       metric_name="chamfer", workers=pinned_workers(params.runtime, len(grid)))
+    grid = dslr.training.gamma_grid
+    return sweep_gamma(build, dslr.training, validate, model="dslr", out_path=out_json,
+                       metric_name="chamfer", workers=pinned_workers(runtime, len(grid)))

@@ -23,19 +23,21 @@ import pandas as pd
 import torch
 
 from diffslam.atomic import atomic_path
+from diffslam.config.runtime import RuntimeParams
 from diffslam.data.benchmark import open_set
 from diffslam.data.frame import DYNAMIC
 from diffslam.errors import DataError
 from diffslam.experiments.common.paths import VARIANTS, run_dir
+from diffslam.experiments.dslr.config import DSLRParams, NavigationParams, RemovalParams
 from diffslam.experiments.dslr.evaluation import translate
 from diffslam.experiments.dslr.kiss_icp import KissPool
 from diffslam.experiments.dslr.pipeline import load_translator
 from diffslam.experiments.dslr.removal import METHODS, RemovalFailed, remove_dynamic
 from diffslam.experiments.dslr.tables import TABLE3
+from diffslam.experiments.range_images.config import PreprocessParams
 from diffslam.experiments.range_images.preprocess import RangeLayout, planar_maximum, to_polar
 from diffslam.metrics.references import oracle_delete, oracle_fill
 from diffslam.metrics.trajectory import trajectory_report, write_kitti_poses
-from diffslam.params import Params
 from diffslam.results.records import RECORD_COLUMNS, write_results
 from diffslam.train import resolve_device
 from diffslam.workers import pinned_workers
@@ -75,25 +77,27 @@ def _metric_points(polar: torch.Tensor, layout: RangeLayout) -> np.ndarray:
     return xyz
 
 
-def navigate_dslr(params: Params, models_root: str | Path,
+def navigate_dslr(nav: NavigationParams, dslr: DSLRParams, pre: PreprocessParams, runtime: RuntimeParams,
+                  root: str | Path, models_root: str | Path,
                   trajectories_root: str | Path) -> tuple[pd.DataFrame, dict]:
-    """Per-seed records of Table 3 and the full trajectory reports (metrics JSON) of every run and variant,
-    from the runs `<models_root>/<dataset>/<variant>/seed<k>/` (e.g. models/dslr); KITTI-format trajectories
-    under `trajectories_root`. The KISS-ICP sequences of all runs share the cores (`KissPool`); the records
-    come out in the same order, and with the same values, as one after the other."""
-    nav, dslr = params.navigation, params.dslr
-    device = resolve_device(params.runtime)
+    """Per-seed records of Table 3 and the full trajectory reports (metrics JSON) of every run of `nav.runs` and
+    variant, from the runs `<models_root>/<dataset>/<variant>/seed<k>/` (e.g. models/dslr); KITTI-format
+    trajectories under `trajectories_root`. The data lie under `root` (`data.root`), preprocessed by `pre`
+    (`range_images.preprocess`); `dslr` gives the datasets, seeds and removal methods, `runtime` the device and
+    workers. The KISS-ICP sequences of all runs share the cores (`KissPool`); the records come out in the same
+    order, and with the same values, as one after the other."""
+    device = resolve_device(runtime)
     failed: dict = {}
     runs = []
-    with KissPool(nav, pinned_workers(params.runtime)) as pool:
+    with KissPool(nav, pinned_workers(runtime)) as pool:
         for dataset, names in nav.runs.items():
             if dataset not in dslr.datasets:
                 raise DataError(f"navigation.runs: dataset '{dataset}' is not among dslr.datasets {dslr.datasets}")
-            bench = open_set(params.data.root, dataset)
+            bench = open_set(root, dataset)
             models = {(v, s): load_translator(run_dir(Path(models_root) / dataset, v, s), device)
                       for v in VARIANTS for s in dslr.seeds}
             for run in names:
-                runs.append(_submit_run(pool, bench, dataset, run, models, params, failed))
+                runs.append(_submit_run(pool, bench, dataset, run, models, nav, pre, dslr.removal, failed))
         rows, reports = [], {}
         for dataset, run, truth, pending in runs:
             rows += _finish_run(dataset, run, truth, {k: f.result() for k, f in pending.items()},
@@ -103,10 +107,10 @@ def navigate_dslr(params: Params, models_root: str | Path,
     return pd.DataFrame(rows, columns=RECORD_COLUMNS), reports
 
 
-def _submit_run(pool: KissPool, bench, dataset: str, run: str, models: dict, params: Params, failed: dict):
+def _submit_run(pool: KissPool, bench, dataset: str, run: str, models: dict, nav: NavigationParams,
+                pre: PreprocessParams, removal: RemovalParams, failed: dict):
     """Start KISS-ICP on every scan set of one run: the references, then each (variant, seed) translation.
     Returns (dataset, run, (n, 4, 4) ground truth relative to its first pose, {(name, seed): future poses})."""
-    pre, nav = params.range_images.preprocess, params.navigation
     crop = pre.crop[dataset]
     seq = bench.load(run)
     n = min(nav.max_frames, len(seq))
@@ -121,8 +125,8 @@ def _submit_run(pool: KissPool, bench, dataset: str, run: str, models: dict, par
                for name, polar in polars.items()}
     region = torch.from_numpy(np.ascontiguousarray(
         seq.labels[:n, crop.row_start:crop.row_stop, :: crop.column_step] == DYNAMIC))
-    for name, polar in _reference_scans(polars, region, layout, pending[("dynamic_input", 0)].result(), params,
-                                        f"{dataset}/{run}", failed):
+    for name, polar in _reference_scans(polars, region, layout, pending[("dynamic_input", 0)].result(), nav,
+                                        removal, f"{dataset}/{run}", failed):
         pending[(name, 0)] = pool.submit(_metric_points(polar, layout), f"{run} {name}")
     for (variant, seed), (model, meta) in models.items():
         layout = RangeLayout.from_sensor(bench.projection, crop, meta["scale_m"])
@@ -152,10 +156,11 @@ def _finish_run(dataset: str, run: str, truth: np.ndarray, trajectories: dict, f
 
 
 def _reference_scans(polars: dict, region: torch.Tensor, layout: RangeLayout, dynamic_poses: np.ndarray,
-                     params: Params, where: str, failed: dict):
+                     nav: NavigationParams, removal: RemovalParams, where: str, failed: dict):
     """(name, (T, 2, h, w) polar scans) of the oracles and removal methods on one run: `polars` holds its
     `dynamic_input` and `true_static` images, `region` (T, h, w) its dynamic pixels, `dynamic_poses` KISS-ICP's
-    poses on `dynamic_input`. A method that fails is left out and its reason recorded in `failed[where]`."""
+    poses on `dynamic_input`; `nav` and `removal` (`dslr.removal`) configure the removal methods. A method that
+    fails is left out and its reason recorded in `failed[where]`."""
     dynamic = polars["dynamic_input"]
     yield "oracle_fill", oracle_fill(dynamic, polars["true_static"], region)
     yield "oracle_delete", oracle_delete(dynamic, region)
@@ -163,8 +168,7 @@ def _reference_scans(polars: dict, region: torch.Tensor, layout: RangeLayout, dy
     valid = (dynamic[:, 0] > 0).numpy()
     for method in METHODS:
         try:
-            labels = remove_dynamic(method, points, valid, layout.projection, params.navigation, params.dslr.removal,
-                                    poses=dynamic_poses)
+            labels = remove_dynamic(method, points, valid, layout.projection, nav, removal, poses=dynamic_poses)
         except RemovalFailed as err:
             log.warning("navigation %s: %s failed: %s", where, method, err)
             failed.setdefault(where, {})[method] = str(err)

@@ -10,6 +10,9 @@ gamma * L_slam between odometry on the translated windows and on the paired stat
 epochs (warm-up, every k-th).
 Splits: CARLA-64 / ARD-16 train on `train` and test on `test`; KITTI trains on every sequence but 08 and tests
 on 08, as the paper.
+
+The functions take the `dslr` section and the shared sections they read (`range_images`, `slam`, `runtime`) or
+plain values (`data.root`), never the whole `Params`: the commands (`experiment.py`) unpack it.
 """
 
 from __future__ import annotations
@@ -19,11 +22,13 @@ from pathlib import Path
 import torch
 from torch import nn
 
+from diffslam.config.runtime import RuntimeParams
+from diffslam.config.slam import SlamParams
 from diffslam.data.benchmark import open_set
 from diffslam.errors import DataError, ParamsError
 from diffslam.experiments.common.icp import branch_slam_params
-from diffslam.experiments.dslr.config import DiscriminatorParams, DSLRModelParams
-from diffslam.experiments.range_images.config import ModelParams
+from diffslam.experiments.dslr.config import DiscriminatorParams, DSLRModelParams, DSLRParams
+from diffslam.experiments.range_images.config import ModelParams, PreprocessParams, RangeImageParams
 from diffslam.experiments.range_images.data import (
     RangeSequences,
     build_range_sequences,
@@ -36,7 +41,6 @@ from diffslam.experiments.range_images.task import REFERENCES_FILE, RangeTask
 from diffslam.models.autoencoder import RangeAutoencoder
 from diffslam.models.dslr import DSLR, InpaintingDSLR, PairDiscriminator
 from diffslam.models.inpainting import MaskedInpainter, compose, drop_invalid, dynamic_mask_target
-from diffslam.params import Params
 from diffslam.train import (
     checkpoint,
     fit,
@@ -64,13 +68,13 @@ def dslr_splits(bench, dataset: str) -> tuple[list[str], list[str]]:
     return list(bench.split("train")), list(bench.split("test"))
 
 
-def load_dslr_training(params: Params, dataset: str) -> RangeSequences:
-    """The training frames of `dataset`: the first frames of each training sequence, with a fresh scale."""
-    pre = params.range_images.preprocess
-    dslr = params.dslr
+def load_dslr_training(dslr: DSLRParams, pre: PreprocessParams, root: str | Path, dataset: str) -> RangeSequences:
+    """The training frames of `dataset` under the data root `root` (`data.root`): the first of
+    `dslr.max_train_frames` frames of each training sequence, preprocessed by `pre` (`range_images.preprocess`)
+    with a fresh scale."""
     if dataset not in pre.crop:
         raise ParamsError(f"range_images.preprocess.crop: no crop for dataset '{dataset}'")
-    bench = open_set(params.data.root, dataset)
+    bench = open_set(root, dataset)
     names, _ = dslr_splits(bench, dataset)
     each = frames_per_sequence(dslr.max_train_frames, len(names))
     sequences = load_sequences(bench, names, each)
@@ -110,13 +114,15 @@ class DiscriminatorTask:
 
 class AdversarialTask(RangeTask):
     """Stage 3: trains `dslr.trainable` (the dynamic encoder, or the inpainting translator of the `inpaint`
-    architecture); the autoencoder and discriminator stay frozen."""
+    architecture); the autoencoder and discriminator stay frozen. `params` is the `dslr` section, `ranges` the
+    `range_images` section (SLAM branch, augmentation, reconstruction loss), `slam` the shared `slam` section."""
 
-    def __init__(self, dslr: DSLR | InpaintingDSLR, data: RangeSequences, params: Params):
+    def __init__(self, dslr: DSLR | InpaintingDSLR, data: RangeSequences, params: DSLRParams,
+                 ranges: RangeImageParams, slam: SlamParams):
         self.dslr = dslr
-        self.adversarial_weight = params.dslr.adversarial_weight
-        self.arch = params.dslr.model
-        self.mask_tolerance = params.dslr.model.mask_tolerance_m / data.layout.scale_m
+        self.adversarial_weight = params.adversarial_weight
+        self.arch = params.model
+        self.mask_tolerance = params.model.mask_tolerance_m / data.layout.scale_m
         self.bce = nn.BCEWithLogitsLoss()
         self._code: torch.Tensor | None = None
         self._heads: tuple[torch.Tensor, torch.Tensor, torch.Tensor | None] | None = None
@@ -124,9 +130,8 @@ class AdversarialTask(RangeTask):
         self.mask_pos_weight = mask_pos_weight(self.arch, data, self.mask_tolerance)
         self.mask_bce = nn.BCEWithLogitsLoss(pos_weight=torch.tensor(self.mask_pos_weight, device=device))
         super().__init__(dslr.trainable, self._translate, data.dynamic.to(device), data.static.to(device),
-                         data, params.dslr.training.batch_size, params.range_images.slam,
-                         branch_slam_params(params.slam, params.range_images.slam), params.range_images.augment,
-                         params.range_images.reconstruction_loss)
+                         data, params.training.batch_size, ranges.slam, branch_slam_params(slam, ranges.slam),
+                         ranges.augment, ranges.reconstruction_loss)
 
     def _translate(self, dynamic: torch.Tensor) -> torch.Tensor:
         if isinstance(self.dslr, InpaintingDSLR):
@@ -175,17 +180,16 @@ def _freeze(module: nn.Module) -> None:
         p.requires_grad_(False)
 
 
-def _meta(data: RangeSequences, dataset: str, params: Params) -> dict:
+def _meta(data: RangeSequences, dataset: str, model: ModelParams, discriminator: DiscriminatorParams) -> dict:
     height, width = data.dynamic.shape[-2:]
     return {"dataset": dataset, "height": int(height), "width": int(width), "scale_m": data.layout.scale_m,
-            "model": params.range_images.model.model_dump(), "discriminator": params.dslr.discriminator.model_dump()}
+            "model": model.model_dump(), "discriminator": discriminator.model_dump()}
 
 
-def paper_params(params: Params) -> Params:
-    """`params` with stage 3's translator set to the paper's architecture (`dslr.model.arch: paper`): the
-    `dslr_paper` runs that show the paper's floor beside the default translator's."""
-    model = params.dslr.model.model_copy(update={"arch": "paper"})
-    return params.model_copy(update={"dslr": params.dslr.model_copy(update={"model": model})})
+def paper_params(dslr: DSLRParams) -> DSLRParams:
+    """The `dslr` section with stage 3's translator set to the paper's architecture (`dslr.model.arch: paper`):
+    the `dslr_paper` runs that show the paper's floor beside the default translator's."""
+    return dslr.model_copy(update={"model": dslr.model.model_copy(update={"arch": "paper"})})
 
 
 def build_dslr(meta: dict) -> DSLR | InpaintingDSLR:
@@ -204,47 +208,50 @@ def build_dslr(meta: dict) -> DSLR | InpaintingDSLR:
                                                              fill=translator.fill))
 
 
-def pretrain(params: Params, dataset: str, seed: int, out: str | Path, curves_path: str | Path,
-             resume: bool = False) -> Path:
+def pretrain(dslr: DSLRParams, ranges: RangeImageParams, slam: SlamParams, runtime: RuntimeParams, root: str | Path,
+             dataset: str, seed: int, out: str | Path, curves_path: str | Path, resume: bool = False) -> Path:
     """Stages 1 and 2 for `dataset` and `seed` into the run folder `out` (`autoencoder/`, `discriminator/`);
-    their curves beside `curves_path` as `<stem>_autoencoder.csv` and `<stem>_discriminator.csv`."""
-    device = resolve_device(params.runtime)
-    data = load_dslr_training(params, dataset)
-    meta = _meta(data, dataset, params)
+    their curves beside `curves_path` as `<stem>_autoencoder.csv` and `<stem>_discriminator.csv`. The sections
+    are `dslr`, `range_images` (preprocessing, model, SLAM branch), `slam`, `runtime` (the device); `root`
+    is `data.root`."""
+    device = resolve_device(runtime)
+    data = load_dslr_training(dslr, ranges.preprocess, root, dataset)
+    meta = _meta(data, dataset, ranges.model, dslr.discriminator)
     seed_everything(seed)
     model = build_dslr(meta).to(device)
     out, curves = Path(out), Path(curves_path)
     dynamic, static = data.dynamic.to(device), data.static.to(device)
     both = torch.cat((dynamic, static))
     stage1 = RangeTask(model.autoencoder, model.autoencoder, both, both, data,
-                       params.dslr.autoencoder.batch_size, params.range_images.slam,
-                       branch_slam_params(params.slam, params.range_images.slam), params.range_images.augment,
-                       params.range_images.reconstruction_loss)
-    fit(stage1, params.dslr.autoencoder.schedule(), out / "autoencoder", seed=seed, use_slam=False, resume=resume,
+                       dslr.autoencoder.batch_size, ranges.slam, branch_slam_params(slam, ranges.slam),
+                       ranges.augment, ranges.reconstruction_loss)
+    fit(stage1, dslr.autoencoder.schedule(), out / "autoencoder", seed=seed, use_slam=False, resume=resume,
         curves_path=curves.with_name(f"{curves.stem}_autoencoder.csv"), meta=meta,
         desc=f"dslr {dataset} seed{seed} autoencoder")
     _freeze(model.autoencoder)
     stage2 = DiscriminatorTask(model.discriminator, model.autoencoder, dynamic, static,
-                               params.dslr.pair_discriminator.batch_size)
-    fit(stage2, params.dslr.pair_discriminator.schedule(), out / "discriminator", seed=seed, use_slam=False,
+                               dslr.pair_discriminator.batch_size)
+    fit(stage2, dslr.pair_discriminator.schedule(), out / "discriminator", seed=seed, use_slam=False,
         resume=resume, curves_path=curves.with_name(f"{curves.stem}_discriminator.csv"), meta=meta,
         desc=f"dslr {dataset} seed{seed} discriminator")
     return out
 
 
-def build_adversarial_task(params: Params, dataset: str, device: torch.device,
+def build_adversarial_task(dslr: DSLRParams, ranges: RangeImageParams, slam: SlamParams, root: str | Path,
+                           dataset: str, device: torch.device,
                            pretrained: Path | None = None) -> tuple[AdversarialTask, DSLR, dict]:
     """Stage 3's task on `device`: from the stages 1-2 run folder `pretrained`, or (for timing only, with
-    `pretrained=None`) from a freshly initialised autoencoder and discriminator."""
-    data = load_dslr_training(params, dataset)
-    meta = _meta(data, dataset, params)
+    `pretrained=None`) from a freshly initialised autoencoder and discriminator. The sections are `pretrain`'s
+    but `runtime`."""
+    data = load_dslr_training(dslr, ranges.preprocess, root, dataset)
+    meta = _meta(data, dataset, ranges.model, dslr.discriminator)
     if pretrained is not None:
         ae_state, meta = load_model_state(pretrained / "autoencoder", device)
         disc_state, _ = load_model_state(pretrained / "discriminator", device)
         if abs(data.layout.scale_m - meta["scale_m"]) > 1e-6 * meta["scale_m"]:
             raise DataError(f"{pretrained}: pretrained on data with scale {meta['scale_m']}, now "
                             f"{data.layout.scale_m}: re-run the pretrain stage")
-    meta = {**meta, "translator": params.dslr.model.model_dump()}  # stage 3's, not a stages 1-2 setting
+    meta = {**meta, "translator": dslr.model.model_dump()}  # stage 3's, not a stages 1-2 setting
     model = build_dslr(meta).to(device)
     if pretrained is not None:
         load_weights(model.autoencoder, ae_state, pretrained / "autoencoder")
@@ -252,20 +259,23 @@ def build_adversarial_task(params: Params, dataset: str, device: torch.device,
     model.start_adversarial()
     _freeze(model.autoencoder)
     _freeze(model.discriminator)
-    return AdversarialTask(model, data, params), model, meta
+    return AdversarialTask(model, data, dslr, ranges, slam), model, meta
 
 
-def train_adversarial(params: Params, dataset: str, variant: str, seed: int, pretrained: str | Path,
+def train_adversarial(dslr: DSLRParams, ranges: RangeImageParams, slam: SlamParams, runtime: RuntimeParams,
+                      root: str | Path, dataset: str, variant: str, seed: int, pretrained: str | Path,
                       out: str | Path, curves_path: str | Path, resume: bool = False,
                       gamma_path: str | Path = GAMMA_FILE) -> Path:
     """Stage 3 (`variant` baseline or slam) from the stages 1-2 run folder `pretrained` into the run folder
-    `out`, which also gets `dslr.pt` (the whole model); its curves to `curves_path`. The SLAM variant reads
-    `gamma: auto` from `gamma_path` (the gamma-selection stage's file, `diffslam.experiments.dslr.gamma`)."""
-    training = params.dslr.training
+    `out`, which also gets `dslr.pt` (the whole model); its curves to `curves_path`. The sections are
+    `pretrain`'s. The SLAM variant reads `gamma: auto` from `gamma_path` (the gamma-selection stage's file,
+    `diffslam.experiments.dslr.gamma`)."""
+    training = dslr.training
     if variant == "slam":
         training = resolve_gamma(training, gamma_path)
     seed_everything(seed)
-    task, model, meta = build_adversarial_task(params, dataset, resolve_device(params.runtime), Path(pretrained))
+    task, model, meta = build_adversarial_task(dslr, ranges, slam, root, dataset, resolve_device(runtime),
+                                               Path(pretrained))
     out = Path(out)
     if variant == "slam":
         task.prepare_references(out / REFERENCES_FILE)

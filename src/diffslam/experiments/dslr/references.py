@@ -14,44 +14,50 @@ normalised units of the training data's scale (as a trained translator's), and c
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pandas as pd
 import torch
 
 from diffslam.data.benchmark import open_set
+from diffslam.experiments.dslr.config import DSLRParams, NavigationParams, RemovalParams
 from diffslam.experiments.dslr.evaluation import chamfer_rows, dynamic_regions
 from diffslam.experiments.dslr.pipeline import dslr_splits, load_dslr_training
 from diffslam.experiments.dslr.removal import METHODS, remove_dynamic
+from diffslam.experiments.range_images.config import PreprocessParams
 from diffslam.experiments.range_images.data import RangeSequences, build_range_sequences, load_sequences
 from diffslam.metrics.references import copy_input, mean_scan, oracle_delete, oracle_fill
-from diffslam.params import Params
 from diffslam.results.records import RECORD_COLUMNS
 
 REFERENCES = ("copy_input", "mean_scan", "oracle_fill", "oracle_delete", *METHODS)
 
 
-def removal_predictor(method: str, data: RangeSequences, params: Params, dataset: str):
+def removal_predictor(method: str, data: RangeSequences, nav: NavigationParams, removal: RemovalParams,
+                      dataset: str):
     """`predict(name, dynamic)` of `chamfer_rows` for a removal method: the run's dynamic images with the pixels
-    that `method` labels dynamic set to no return."""
+    that `method` labels dynamic set to no return. `nav` (the `navigation` section) configures the KISS-ICP
+    poses the methods use, `removal` (`dslr.removal`) the methods."""
 
     def predict(name: str, dynamic: torch.Tensor) -> torch.Tensor:
         points = data.layout.to_xyz(dynamic).double().numpy()
         valid = (dynamic[:, 0] > 0).numpy()
-        labels = remove_dynamic(method, points, valid, data.layout.projection, params.navigation,
-                                params.dslr.removal, desc=f"{dataset}/{name} {method}")
+        labels = remove_dynamic(method, points, valid, data.layout.projection, nav, removal,
+                                desc=f"{dataset}/{name} {method}")
         return oracle_delete(dynamic, torch.from_numpy(labels))
 
     return predict
 
 
-def dslr_reference_records(params: Params) -> pd.DataFrame:
-    """Records of Tables A1 (per test run) and 2 for every reference of REFERENCES on every DSLR dataset, seed 0."""
-    pre = params.range_images.preprocess
-    dslr = params.dslr
+def dslr_reference_records(dslr: DSLRParams, pre: PreprocessParams, nav: NavigationParams,
+                           root: str | Path) -> pd.DataFrame:
+    """Records of Tables A1 (per test run) and 2 for every reference of REFERENCES on every dataset of
+    `dslr.datasets`, seed 0: the data under `root` (`data.root`) preprocessed by `pre` (`range_images.preprocess`),
+    the removal methods' KISS-ICP configured by `nav` (the `navigation` section)."""
     rows = []
     for dataset in dslr.datasets:
-        train = load_dslr_training(params, dataset)
+        train = load_dslr_training(dslr, pre, root, dataset)
         mean_image = mean_scan(train.static, 1)
-        bench = open_set(params.data.root, dataset)
+        bench = open_set(root, dataset)
         _, test = dslr_splits(bench, dataset)
         sequences = load_sequences(bench, test, dslr.max_eval_frames)
         regions = dynamic_regions(sequences, pre.crop[dataset], dslr.max_eval_frames)
@@ -62,7 +68,7 @@ def dslr_reference_records(params: Params) -> pd.DataFrame:
             "mean_scan": lambda name, dynamic, m=mean_image: m.expand(len(dynamic), -1, -1, -1),
             "oracle_fill": lambda name, dynamic, d=data, r=regions: oracle_fill(dynamic, d.sequence(name)[1], r[name]),
             "oracle_delete": lambda name, dynamic, r=regions: oracle_delete(dynamic, r[name]),
-            **{method: removal_predictor(method, data, params, dataset) for method in METHODS},
+            **{method: removal_predictor(method, data, nav, dslr.removal, dataset) for method in METHODS},
         }
         for variant, predict in predictors.items():
             rows += chamfer_rows(data, regions, test, dataset, predict, variant, 0)

@@ -5,11 +5,22 @@ catalogue declares them in `diffslam.results.tables`): Table 2 (the Chamfer dist
 The paper's Table 3 caption says Chamfer though its columns are ATE / RPE; its values are kept as printed.
 Table 3 has no reference predictor of DSLR's output to beat: it is judged by the navigation rule
 (`reports.informative`), on the trajectories the navigation stage writes.
+
+The targets in the overview's checklist (declared in `diffslam.results.targets`), the baseline's on every seed:
+DSLR's Chamfer distance at most half the mean scan's on every dataset (Table 2); below the dynamic input's
+(`copy_input`), its dynamic-region part at most half and its static-region part at most twice the dynamic
+input's, on every dataset (Table 2) and every run (Table A1); KISS-ICP on its translations beats the dynamic
+input's ATE on most runs (`RUNS_NEEDED`) and travels close to the true length on every run (Table 3). Aimed for:
+a fifth of the mean scan's Chamfer distance, the dynamic-region part at most twice `oracle_fill`'s Chamfer
+distance, and the navigation rule on every tracked run. And the benchmark's, which DSLR's tables and input hold:
+KISS-ICP tracks the true static scans on every run, the dynamic objects hurt its odometry (Table 3), and the test
+frames of the range images are dynamic enough and move with the ego (`metrics/dataset.json`).
 """
 
 from __future__ import annotations
 
 from diffslam.results.tables import TableSpec, paper_pairs
+from diffslam.results.targets import TargetSpec
 
 REFERENCES = ("copy_input", "mean_scan")
 """The dynamic input itself and the training images' mean: what a translation must beat."""
@@ -52,3 +63,67 @@ TABLE3 = TableSpec(name="table3", stem="table3_dslr_slam",
                    paper=_table3_paper(), headline=True, rule="navigation")
 
 TABLES = (TABLE2, TABLEA1, TABLE3)
+
+RUNS_NEEDED = {"carla64": 3, "ard16": 1}
+"""Table 3's runs per dataset on which KISS-ICP on the translations must beat the dynamic input, and on which the
+dynamic objects must hurt KISS-ICP's odometry."""
+TRAVEL_TOLERANCE = 0.10
+"""KISS-ICP's travelled distance on the translations within this fraction of the true one."""
+HARM_FACTOR, HARM_MARGIN_M = 2.0, 0.5
+"""The dynamic objects hurt odometry: KISS-ICP's ATE on the dynamic input at least this many times, and this many
+metres more than, its ATE on the true static scans."""
+DYNAMIC_SHARES = {"carla64": (0.10, 0.30), "ard16": (0.06, 0.30)}
+"""Dataset -> the least `dynamic_pixel_share` and `co_moving_share` of its test frames (`metrics/dataset.json`)."""
+
+
+def _chamfer_ratio(section: str, target: str, table: str, where: str, metric: str, reference: str,
+                   factor: float | None, required: bool = True, reference_metric: str | None = None) -> TargetSpec:
+    return TargetSpec(section, target, "ratio", {"table": table, "metric": metric, "reference": reference,
+                                                 "factor": factor, "where": where,
+                                                 "reference_metric": reference_metric}, required)
+
+
+def _against_copy_input(table: str, where: str) -> tuple[TargetSpec, ...]:
+    label = "every dataset" if where == "dataset" else "every run of Table A1"
+    section = "translators, SLAM branch"
+    return (_chamfer_ratio(section, f"DSLR: Chamfer below copy_input on {label}", table, where, "chamfer",
+                           "copy_input", None),
+            _chamfer_ratio(section, f"DSLR: dynamic-region Chamfer <= 0.5 x copy_input's on {label}", table, where,
+                           "chamfer_dynamic", "copy_input", 0.5),
+            _chamfer_ratio(section, f"DSLR: static-region Chamfer <= 2 x copy_input's on {label}", table, where,
+                           "chamfer_static", "copy_input", 2.0))
+
+
+TARGETS = (
+    _chamfer_ratio("models learn", "DSLR: Chamfer <= 0.5 x mean_scan on every dataset", "table2", "dataset",
+                   "chamfer", "mean_scan", 0.5),
+    _chamfer_ratio("models learn", "aim: DSLR Chamfer <= 0.2 x mean_scan", "table2", "dataset", "chamfer",
+                   "mean_scan", 0.2, required=False),
+    TargetSpec("models learn", "aim: KISS-ICP on the baseline DSLR translations within {length_tolerance:.0%} of the "
+               "true length and ATE <= {ate_factor:g} x dynamic_input, on every tracked run", "navigation",
+               {"table": "table3"}, required=False),
+    *_against_copy_input("table2", "dataset"),
+    *_against_copy_input("tableA1", "run"),
+    TargetSpec("translators, SLAM branch", "KISS-ICP on the baseline DSLR translations: ATE below dynamic_input's "
+               f"on >= {RUNS_NEEDED['carla64']} of 4 carla64 runs and on the ard16 run, every seed", "beats_on_runs",
+               {"table": "table3", "metric": "ate", "reference": "dynamic_input", "runs_needed": RUNS_NEEDED,
+                "unit": "m"}),
+    TargetSpec("translators, SLAM branch", f"KISS-ICP on the baseline DSLR translations travels within "
+               f"{TRAVEL_TOLERANCE:.0%} of the true length on every run, every seed", "travel",
+               {"table": "table3", "tolerance": TRAVEL_TOLERANCE}),
+    _chamfer_ratio("translators, SLAM branch", "aim: DSLR dynamic-region Chamfer <= 2 x oracle_fill's Chamfer on "
+                   "every dataset", "table2", "dataset", "chamfer_dynamic", "oracle_fill", 2.0, required=False,
+                   reference_metric="chamfer"),
+    TargetSpec("benchmark", "SLAM runs: KISS-ICP on the true static scans ATE <= {tracked_ate_m:g} m on every run",
+               "tracked", {"table": "table3", "metric": "ate", "reference": "true_static", "unit": "m"}),
+    TargetSpec("benchmark", f"Dynamics hurt odometry: KISS-ICP ATE on dynamic_input >= {HARM_FACTOR:g} x and >= "
+               f"{HARM_MARGIN_M:g} m more than on true_static, on >= {RUNS_NEEDED['carla64']} of 4 carla64 runs and "
+               "on the ard16 run", "reference_gap",
+               {"table": "table3", "metric": "ate", "worse": "dynamic_input", "better": "true_static",
+                "factor": HARM_FACTOR, "margin": HARM_MARGIN_M, "runs_needed": RUNS_NEEDED, "unit": "m"}),
+    *(TargetSpec("benchmark", f"{dataset} test frames: dynamic_pixel_share >= {share:g} and co_moving_share >= "
+                 f"{co_moving:g}", "dataset_statistics",
+                 {"dataset": dataset, "minimums": {"dynamic_pixel_share": share, "co_moving_share": co_moving}})
+      for dataset, (share, co_moving) in DYNAMIC_SHARES.items()),
+)
+"""DSLR's and the benchmark's targets in the overview's checklist, in their order there."""

@@ -19,15 +19,18 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from diffslam.config.slam import SlamParams
 from diffslam.errors import ParamsError
+from diffslam.experiments.ae.config import AEParams
+from diffslam.experiments.gndnet.config import GndNetParams
+from diffslam.experiments.range_images.config import RangeImageParams
 from diffslam.experiments.slam_branch.outputs import MODELS, BranchRecord, model_record
-from diffslam.params import Params
+from diffslam.experiments.slam_branch.tables import HEADING_DEG, LENGTH
 from diffslam.slam import odometry, se3
 
-LENGTH_TARGET = 0.20
-"""The accuracy target: the median step-length error (a fraction of the true step length) at most this."""
-HEADING_TARGET_DEG = 0.5
-"""The accuracy target: the median heading error at most this many degrees."""
+LENGTH_TARGET, HEADING_TARGET_DEG = LENGTH, HEADING_DEG
+"""The accuracy targets (declared in `slam_branch.tables`): median step-length error (a fraction of the true
+step length) and median heading error (degrees) at most these."""
 ERRORS = ("length", "heading_deg", "translation")
 """The per-step errors of `step_errors`, in its column order."""
 
@@ -109,15 +112,17 @@ def check_frames(frames: int) -> int:
     return frames
 
 
-def slam_branch_check(params: Params, runs: dict[str, str | Path], frames: int) -> dict:
+def slam_branch_check(ae: AEParams, gndnet: GndNetParams, ranges: RangeImageParams, slam: SlamParams,
+                      root: str | Path, runs: dict[str, str | Path], frames: int) -> dict:
     """The SLAM-branch accuracy check of every model of `runs` ({model: run folder}, models of `MODELS`) on the first
-    `frames` scans of its first test sequence: {"targets": ..., "frames": ..., "models": {model: entry}}."""
+    `frames` scans of its first test sequence: {"targets": ..., "frames": ..., "models": {model: entry}}. The
+    sections and the data root (`data.root`) are `model_record`'s."""
     check_frames(frames)
     unknown = sorted(set(runs) - set(MODELS))
     if unknown:
         raise ParamsError(f"no SLAM-branch check for {unknown} (known: {', '.join(MODELS)})")
-    models = {model: check_record(model_record(params, model, runs[model], frames)) for model in MODELS
-              if model in runs}
+    models = {model: check_record(model_record(ae, gndnet, ranges, slam, root, model, runs[model], frames))
+              for model in MODELS if model in runs}
     return {"what": "the SLAM branch's odometry (each model's own ICP parameters) on the model's outputs and on "
                     "its targets, each step against the true relative pose",
             "targets": {"length": LENGTH_TARGET, "heading_deg": HEADING_TARGET_DEG}, "frames": frames,

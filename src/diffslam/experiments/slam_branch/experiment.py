@@ -1,5 +1,8 @@
 """The SLAM-branch check's command-line entry, registered as the `slam_branch` experiment:
-`diffslam evaluate slam-branch` (the accuracy check: the branch's odometry on each baseline's outputs and targets)."""
+`diffslam evaluate slam-branch` (the accuracy check: the branch's odometry on each baseline's outputs and targets).
+
+The command loads `Params` and unpacks it here: the check receives the sections it reads (`ae`, `gndnet`,
+`range_images`, `slam`) and `data.root`, never the whole `Params`."""
 
 from __future__ import annotations
 
@@ -52,7 +55,8 @@ def evaluate(out: Annotated[Path, typer.Option(help="The check's JSON to write."
     log_to_stderr()
     check_frames(frames)
     runs = check_runs({"gndnet": gndnet_run, "dslr": dslr_run, "ae": ae_run})
-    result = slam_branch_check(load_params(params), runs, frames)
+    p = load_params(params)
+    result = slam_branch_check(p.ae, p.gndnet, p.range_images, p.slam, p.data.root, runs, frames)
     write_json(out, result)
     for model, entry in result["models"].items():
         typer.echo(summary_line(model, entry))

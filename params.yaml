@@ -113,7 +113,10 @@ data:
     source: synthetic
     path: ""
     split_paths: {}
-    scene: {}
+    scene:                    # SemanticKITTI's stand-in: streets where odometry tracks, as on real KITTI (no platoon or
+                              # queue driving with the ego; parked and oncoming cars remain). With them, the SLAM branch's
+                              # odometry on the true scans missed the step length by 95-97 % on test runs 01-09
+      {platoon_vehicles: 0, lead_car: false}
     sensor:
       beams: 64
       fov_up_deg: 2.0
@@ -278,7 +281,9 @@ dslr:
                 grad_clip: null}   # lr 0.002: the inpainting translator's mask (old benchmark, 1e-3: Chamfer 5.85 vs 3.62)
 ae:
   dataset: carla64
-  scans: dynamic              # the autoencoder reconstructs (and its SLAM loss compares with) the dynamic scans
+  scans: static               # the scans it reconstructs (and its SLAM loss compares with). Validation run 08, the SLAM
+                              # branch's odometry on these targets: static 10.8 % / 0.12 deg, dynamic 90 % / 0.78 deg (the
+                              # traffic moving with the ego): on the dynamic scans the SLAM loss would follow a wrong motion
   seeds: [0, 1, 2]
   max_train_frames: 320       # every frame of the 16 training blocks (20 each)
   max_eval_frames: 16

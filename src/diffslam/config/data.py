@@ -181,7 +181,8 @@ class DataParams(Section):
         splits={"train": ["0", "1", "2"], "test": ["3"]},
         frames={"train": 60, "test": 300},
     )
-    kitti: SetParams = SetParams(
+    kitti: SetParams = SetParams(  # streets where odometry tracks, as on real KITTI: no traffic driving with the ego
+        scene={"platoon_vehicles": 0, "lead_car": False},
         splits={"train": ["00", "02", "03", "04", "06", "08", "10"], "test": ["01", "05", "07", "09"]},
         frames={"train": 40, "test": 40},
     )

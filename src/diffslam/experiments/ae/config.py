@@ -20,7 +20,8 @@ class AEParams(Section):
     """The `ae` section of params.yaml (AE_lidar on the 64-beam set)."""
 
     dataset: str = "carla64"
-    scans: Literal["dynamic", "static"] = Field("dynamic", description="which scans the autoencoder reconstructs")
+    scans: Literal["dynamic", "static"] = Field("static", description="which scans the autoencoder reconstructs "
+                                                 "(static: its SLAM loss's target trajectory follows the motion)")
     seeds: list[int] = Field(default_factory=lambda: [0, 1, 2])
     max_train_frames: int = Field(320, ge=1, description="frames in all, the first ones of each training block")
     max_eval_frames: int = Field(16, ge=1, description="first frames of each run for the Chamfer distance")

@@ -1,8 +1,9 @@
 """AE_lidar (Caccia et al.) with and without the SLAM loss: training, Chamfer evaluation, Tables 4 and A2.
 
-The autoencoder reconstructs the 64-beam set's scans (`ae.scans`: the dynamic scans, what the sensor sees,
-by default); the SLAM variant adds gamma * L_slam between odometry on the reconstructions and on the input
-scans on the schedule's epochs. Evaluation: DSLR's Chamfer distance per run on the validation run 08 and the
+The autoencoder reconstructs the 64-beam set's scans (`ae.scans`: the static scans by default, on which the
+SLAM branch's odometry follows the motion; on the dynamic ones the traffic moving with the ego stalls it); the
+SLAM variant adds gamma * L_slam between odometry on the reconstructions and on the input scans on the
+schedule's epochs. Evaluation: DSLR's Chamfer distance per run on the validation run 08 and the
 test runs 09-14 (Table A2), and Table 4's "avg 9-14" as the mean of runs 09-14, as its label says (the paper's
 2.83 / 3.03 are the means of runs 08-14; both averages go to the metrics JSON). gamma (`gamma: auto`) is
 chosen by the Chamfer distance on the validation block (the set's `val` split, run 08), which neither

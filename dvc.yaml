@@ -255,6 +255,7 @@ stages:
       - src/diffslam/experiments/range_images
       - src/diffslam/models/__init__.py
       - src/diffslam/models/autoencoder.py
+      - src/diffslam/models/feature_map_autoencoder.py
       - src/diffslam/config
       - src/diffslam/data
       - src/diffslam/metrics
@@ -267,13 +268,14 @@ stages:
       - ae.max_train_frames
       - ae.max_eval_frames
       - ae.training
+      - ae.model
       - range_images
       - slam
       - runtime
     outs:  # grid, metric per gamma, choice and rule: read by the training stages, not a DVC metric
       - metrics/gamma/ae.json:
           cache: false
-  train_ae:  # both variants of a seed at once, sharing the cores (runtime.jobs)
+  train_ae:  # both variants of a seed and the paper's autoencoder (baseline) at once, sharing the cores (runtime.jobs)
     matrix:
       seed: ${ae.seeds}
     cmd: >-
@@ -282,6 +284,8 @@ stages:
       --curves metrics/curves/ae/${ae.dataset}/baseline/seed${item.seed}.csv --gamma metrics/gamma/ae.json"
       "train ae --variant slam --seed ${item.seed} --out models/ae/${ae.dataset}/slam/seed${item.seed}
       --curves metrics/curves/ae/${ae.dataset}/slam/seed${item.seed}.csv --gamma metrics/gamma/ae.json"
+      "train ae --variant baseline --paper-arch --seed ${item.seed} --out models/ae/${ae.dataset}/paper/seed${item.seed}
+      --curves metrics/curves/ae/${ae.dataset}/paper/seed${item.seed}.csv --gamma metrics/gamma/ae.json"
     deps:
       - src/diffslam/cpu_pin.py
       - src/diffslam/workers.py
@@ -293,6 +297,7 @@ stages:
       - src/diffslam/experiments/range_images
       - src/diffslam/models/__init__.py
       - src/diffslam/models/autoencoder.py
+      - src/diffslam/models/feature_map_autoencoder.py
       - src/diffslam/config
       - src/diffslam/data
       - src/diffslam/metrics
@@ -303,15 +308,19 @@ stages:
       - ae.scans
       - ae.max_train_frames
       - ae.training
+      - ae.model
       - range_images
       - slam
       - runtime
     outs:
       - models/ae/${ae.dataset}/baseline/seed${item.seed}
       - models/ae/${ae.dataset}/slam/seed${item.seed}
+      - models/ae/${ae.dataset}/paper/seed${item.seed}
       - metrics/curves/ae/${ae.dataset}/baseline/seed${item.seed}.csv:
           cache: false
       - metrics/curves/ae/${ae.dataset}/slam/seed${item.seed}.csv:
+          cache: false
+      - metrics/curves/ae/${ae.dataset}/paper/seed${item.seed}.csv:
           cache: false
   references_ae:  # Tables 4 and A2's reference predictors (no trained model)
     cmd: diffslam evaluate ae-references --out metrics/references/ae.csv
@@ -325,6 +334,7 @@ stages:
       - src/diffslam/experiments/range_images
       - src/diffslam/models/__init__.py
       - src/diffslam/models/autoencoder.py
+      - src/diffslam/models/feature_map_autoencoder.py
       - src/diffslam/config
       - src/diffslam/data
       - src/diffslam/metrics
@@ -336,7 +346,8 @@ stages:
       - ae.max_train_frames
       - ae.max_eval_frames
       - range_images.preprocess
-      - range_images.model.latent
+      - range_images.model
+      - ae.model
     outs:
       - metrics/references/ae.csv:
           cache: false
@@ -356,6 +367,7 @@ stages:
       - src/diffslam/experiments/range_images
       - src/diffslam/models/__init__.py
       - src/diffslam/models/autoencoder.py
+      - src/diffslam/models/feature_map_autoencoder.py
       - src/diffslam/config
       - src/diffslam/data
       - src/diffslam/metrics
@@ -737,6 +749,7 @@ stages:
       - src/diffslam/experiments/range_images
       - src/diffslam/models/__init__.py
       - src/diffslam/models/autoencoder.py
+      - src/diffslam/models/feature_map_autoencoder.py
       - src/diffslam/models/inpainting.py
       - src/diffslam/config
       - src/diffslam/data
@@ -774,6 +787,7 @@ stages:
       - src/diffslam/experiments/range_images
       - src/diffslam/models/__init__.py
       - src/diffslam/models/autoencoder.py
+      - src/diffslam/models/feature_map_autoencoder.py
       - src/diffslam/models/dslr.py
       - src/diffslam/models/inpainting.py
       - src/diffslam/models/gndnet.py

@@ -287,6 +287,10 @@ ae:
   seeds: [0, 1, 2]
   max_train_frames: 320       # every frame of the 16 training blocks (20 each)
   max_eval_frames: 16
+  model:                      # the code: feature_map (code_channels x 5 x 32) | paper (Caccia's range_images.model.latent
+    arch: feature_map         # vector). Validation run 08, seed 0, SLAM branch on the reconstructions: the paper's vector
+    code_channels: 8          # 84 % / 1.33 deg (Chamfer 6.22); feature maps of 4 / 8 / 16 / 32 channels 33 / 16-24 / 19 /
+                              # 27 %, 0.79 / 0.58-0.88 / 0.85 / 0.76 deg, Chamfer 2.58 / 2.32-2.45 / 2.33 / 2.31 (docs/ae_code.md)
   training:                   # the paper: SLAM every 10th epoch; here 4 SLAM epochs (70, 73, 76, 79), then a model-only one
     epochs: 80                # ~3,200 Adam steps. Validation Chamfer (run 08), seeds 0/1, with range_images.augment:
     warmup_epochs: 67         # 62 epochs 5.59/6.58, 80 epochs 5.18/5.67 (without augmentation, 62 epochs 6.66/6.92;

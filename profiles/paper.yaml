@@ -30,6 +30,7 @@ dslr:
   max_eval_frames: 1024
   training: {epochs: 50, warmup_epochs: 15, slam_every: 5}   # the adversarial stage, where the SLAM loss enters
 ae:
+  model: {arch: paper}        # Caccia's vector code (the default is the feature map)
   seeds: [0, 1, 2]
   max_train_frames: 16384
   max_eval_frames: 2048

@@ -12,8 +12,8 @@ import math
 import pandas as pd
 
 VARIANT_ORDER = ["baseline", "slam", "dynamic_input", "true_static", "constant_elevation", "ransac_plane",
-                 "copy_input", "mean_scan", "pooled_code", "dslr_paper", "oracle_fill", "oracle_delete", "dufomap",
-                 "visibility"]
+                 "copy_input", "mean_scan", "pooled_code", "ae_paper", "dslr_paper", "oracle_fill", "oracle_delete",
+                 "dufomap", "visibility"]
 
 
 def format_cell(mean: float, std: float, n_seeds: int) -> str:

@@ -146,7 +146,7 @@ def ae_sections(params: Params) -> tuple:
 
 @pytest.fixture(scope="module")
 def ae_runs(tmp_path_factory):
-    from diffslam.experiments.ae.pipeline import train_autoencoder
+    from diffslam.experiments.ae.pipeline import paper_params, train_autoencoder
 
     root = tmp_path_factory.mktemp("ae")
     make_set(root / "data", "carla64", {"train": ["00", "01"], "val": ["08"], "test": ["09", "10"], "slam": ["0"]})
@@ -154,6 +154,10 @@ def ae_runs(tmp_path_factory):
     for variant in ("baseline", "slam"):
         train_autoencoder(*ae_sections(params), variant, 0, run_dir(root / "models/ae/carla64", variant, 0),
                           curves_file(root / "metrics/curves/ae/carla64", variant, 0))
+    # the paper's autoencoder's row (ae_paper): the baseline with Caccia's vector code, in the `paper` folder
+    train_autoencoder(paper_params(params.ae), *ae_sections(params)[1:], "baseline", 0,
+                      run_dir(root / "models/ae/carla64", "paper", 0), curves_file(root / "metrics/curves/ae/carla64",
+                                                                                  "paper", 0))
     return root, params
 
 
@@ -172,17 +176,27 @@ def test_training_follows_the_schedule(ae_runs):
 
 @pytest.mark.slow
 def test_evaluation_writes_tables_with_the_papers_keys(ae_runs):
-    from diffslam.experiments.ae.pipeline import chamfer_summary, evaluate_autoencoder, write_autoencoder_tables
+    from diffslam.experiments.ae.pipeline import (
+        chamfer_summary,
+        evaluate_autoencoder,
+        load_autoencoder,
+        write_autoencoder_tables,
+    )
 
     root, params = ae_runs
     records = evaluate_autoencoder(params.ae, params.range_images.preprocess, params.runtime, params.data.root,
                                    root / "models/ae/carla64")
     tables = write_autoencoder_tables(records, root / "tables", root / "records")
     t4 = pd.read_csv(root / "tables/table4_ae_chamfer.csv", dtype={"run": str})
-    assert set(t4["run"]) == {"avg_9_14"} and t4["paper"].notna().all()
+    ours = t4["variant"].isin(["baseline", "slam"])
+    assert set(t4["run"]) == {"avg_9_14"} and t4.loc[ours, "paper"].notna().all()
+    assert t4.loc[~ours, "paper"].isna().all()  # the paper reports no row of its architecture beside its own
     a2 = tables["tableA2"]
     assert set(a2["run"]) == {"08", "09", "10"} and (a2["mean"] > 0).all()
-    assert a2.loc[a2["run"] == "08", "paper"].notna().all()
+    assert a2.loc[(a2["run"] == "08") & a2["variant"].isin(["baseline", "slam"]), "paper"].notna().all()
+    assert set(a2["variant"]) == {"baseline", "slam", "ae_paper"}
+    assert load_autoencoder(root / "models/ae/carla64/paper/seed0", "cpu")[0].encode(
+        torch.zeros(1, 2, 8, 32)).shape == (1, params.range_images.model.latent)
     by_seed = records[records["table"] == "tableA2"].groupby("variant")["value"]
     summary = chamfer_summary(records)
     for variant in ("baseline", "slam"):

@@ -1,8 +1,9 @@
 """Parameters of the range-image autoencoder (AE_lidar, Caccia et al.): data, preprocessing, model, schedule.
 
 The preprocessing, model sizes and SLAM branch are the `range_images` section, shared with DSLR
-(`diffslam.experiments.range_images.config`). Defaults are the small CPU profile; the paper's scale is
-`training.epochs: 100+` (the SLAM loss every 10th epoch) and full data blocks.
+(`diffslam.experiments.range_images.config`); the form of the code is AE_lidar's own (`model`). Defaults are
+the small CPU profile; the paper's scale is `training.epochs: 100+` (the SLAM loss every 10th epoch), full data
+blocks and `model.arch: paper`.
 """
 
 from __future__ import annotations
@@ -16,6 +17,17 @@ from diffslam.config.training import TrainingParams, require_slam_epoch
 from diffslam.experiments.range_images.config import adam
 
 
+class AEModelParams(Section):
+    """AE_lidar's code. `paper`: Caccia's (B, range_images.model.latent) vector (`diffslam.models.autoencoder`,
+    shared with DSLR). `feature_map`: the encoder's last map reduced to `code_channels` channels
+    (`diffslam.models.feature_map_autoencoder`), whose reconstructions keep the scan's layout and motion; both use
+    `range_images.model`'s widths, stages and norm."""
+
+    arch: Literal["paper", "feature_map"] = Field("feature_map", description="the code: paper (Caccia's vector) "
+                                                  "| feature_map")
+    code_channels: int = Field(8, ge=1, description="channels of the feature-map code (feature_map only)")
+
+
 class AEParams(Section):
     """The `ae` section of params.yaml (AE_lidar on the 64-beam set)."""
 
@@ -25,6 +37,7 @@ class AEParams(Section):
     seeds: list[int] = Field(default_factory=lambda: [0, 1, 2])
     max_train_frames: int = Field(320, ge=1, description="frames in all, the first ones of each training block")
     max_eval_frames: int = Field(16, ge=1, description="first frames of each run for the Chamfer distance")
+    model: AEModelParams = AEModelParams()
     training: TrainingParams = TrainingParams(
         epochs=80, warmup_epochs=67, slam_every=3, gamma="auto", batch_size=8,
         optimiser=adam(0.002).model_copy(update={"lr_step_epochs": 20, "lr_decay": 0.4}),

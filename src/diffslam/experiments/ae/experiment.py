@@ -43,14 +43,18 @@ if TYPE_CHECKING:
 
 
 def train(variant: VariantOption, seed: SeedOption, out: RunOutOption, curves: CurvesOption, gamma: GammaFileOption,
-          resume: ResumeOption = False, params: ParamsOption = DEFAULT_PARAMS) -> None:
+          resume: ResumeOption = False,
+          paper_arch: Annotated[bool, typer.Option("--paper-arch", help="Train the paper's autoencoder "
+                                                   "(ae.model.arch: paper) whatever params say (the ae_paper "
+                                                   "row of Tables 4 and A2).")] = False,
+          params: ParamsOption = DEFAULT_PARAMS) -> None:
     """Train AE_lidar on `ae.dataset`'s training blocks, with or without the SLAM loss."""
-    from diffslam.experiments.ae.pipeline import train_autoencoder
+    from diffslam.experiments.ae.pipeline import paper_params, train_autoencoder
 
     log_to_stderr()
     p = load_params(params)
-    train_autoencoder(p.ae, p.range_images, p.slam, p.runtime, p.data.root, check_variant(variant), seed, out, curves,
-                      resume, gamma_path=gamma)
+    train_autoencoder(paper_params(p.ae) if paper_arch else p.ae, p.range_images, p.slam, p.runtime, p.data.root,
+                      check_variant(variant), seed, out, curves, resume, gamma_path=gamma)
     typer.echo(f"ae {variant} seed {seed}: model in {out}")
 
 

@@ -24,7 +24,8 @@ import torch
 from diffslam.config.runtime import RuntimeParams
 from diffslam.config.slam import SlamParams
 from diffslam.data.benchmark import open_set
-from diffslam.experiments.ae.config import AEParams
+from diffslam.experiments.ae.config import AEModelParams, AEParams
+from diffslam.experiments.ae.model import build_autoencoder
 from diffslam.experiments.ae.tables import TABLES
 from diffslam.experiments.common.icp import branch_slam_params
 from diffslam.experiments.common.paths import VARIANTS, run_dir
@@ -38,7 +39,6 @@ from diffslam.experiments.range_images.data import (
 )
 from diffslam.experiments.range_images.losses import chamfer_per_scan
 from diffslam.experiments.range_images.task import REFERENCES_FILE, RangeTask
-from diffslam.models.autoencoder import RangeAutoencoder
 from diffslam.results.records import RECORD_COLUMNS, write_results
 from diffslam.train import (
     fit,
@@ -57,6 +57,14 @@ log = logging.getLogger(__name__)
 TABLE4_RUNS = ("09", "10", "11", "12", "13", "14")
 GAMMA_FILE = gamma_file("ae")
 """Where the gamma-selection stage writes AE_lidar's chosen gamma (the default path of the SLAM runs)."""
+PAPER_VARIANT = "ae_paper"
+"""The row of the paper's autoencoder (`ae.model.arch: paper`, Caccia's vector code; baseline only), trained into
+`<runs>/paper/seed<k>`: the floor of the paper's architecture beside the default's."""
+
+
+def paper_params(ae: AEParams) -> AEParams:
+    """The `ae` section with the paper's code (`ae.model.arch: paper`): the `ae_paper` runs."""
+    return ae.model_copy(update={"model": ae.model.model_copy(update={"arch": "paper"})})
 
 
 def scans_of(data: RangeSequences, which: str) -> torch.Tensor:
@@ -83,10 +91,10 @@ def build_task(ae: AEParams, ranges: RangeImageParams, slam: SlamParams, root: s
     (preprocessing, model, SLAM branch, augmentation), `slam` the shared `slam` section, `root` `data.root`."""
     data = load_training_data(ae, ranges.preprocess, root)
     height, width = data.dynamic.shape[-2:]
-    model = RangeAutoencoder(height, width, ranges.model).to(device)
+    model = build_autoencoder(height, width, ranges.model, ae.model).to(device)
     images = scans_of(data, ae.scans).to(device)
     meta = {"height": int(height), "width": int(width), "scale_m": data.layout.scale_m, "dataset": ae.dataset,
-            "model": ranges.model.model_dump()}
+            "model": ranges.model.model_dump(), "code": ae.model.model_dump()}
     task = RangeTask(model, model, images, images, data, ae.training.batch_size, ranges.slam,
                      branch_slam_params(slam, ranges.slam), ranges.augment, ranges.reconstruction_loss)
     return task, meta
@@ -153,11 +161,13 @@ def select_ae_gamma(ae: AEParams, ranges: RangeImageParams, slam: SlamParams, ru
                        workers=pinned_workers(runtime, len(ae.training.gamma_grid)))
 
 
-def load_autoencoder(folder: str | Path, device: torch.device) -> tuple[RangeAutoencoder, dict]:
-    """The trained model of a run folder (in eval mode) and its metadata."""
+def load_autoencoder(folder: str | Path, device: torch.device) -> tuple[torch.nn.Module, dict]:
+    """The trained model of a run folder (in eval mode) and its metadata (runs written before the feature-map
+    code existed hold no `code` entry and are the paper's)."""
     state, meta = load_model_state(folder, device)
     require_meta(meta, ("height", "width", "scale_m", "model"), Path(folder) / FINAL_MODEL, "range-image autoencoder")
-    model = RangeAutoencoder(meta["height"], meta["width"], ModelParams(**meta["model"])).to(device)
+    code = AEModelParams(**meta.get("code", {"arch": "paper"}))
+    model = build_autoencoder(meta["height"], meta["width"], ModelParams(**meta["model"]), code).to(device)
     load_weights(model, state, Path(folder) / FINAL_MODEL)
     return model.eval(), meta
 
@@ -177,16 +187,17 @@ def evaluation_runs(bench) -> list[str]:
 def evaluate_autoencoder(ae: AEParams, pre: PreprocessParams, runtime: RuntimeParams, root: str | Path,
                          runs_root: str | Path) -> pd.DataFrame:
     """Per-seed Chamfer records (table tableA2, runs 08..14, and table4 avg_9_14) of every trained run under
-    `runs_root` (`<runs_root>/<variant>/seed<k>/`, e.g. models/ae/carla64), on `ae.dataset` under `root`
-    (`data.root`) preprocessed by `pre` (`range_images.preprocess`)."""
+    `runs_root` (`<runs_root>/<variant>/seed<k>/`, e.g. models/ae/carla64), and of the paper's autoencoder
+    (`ae_paper`) from `<runs_root>/paper/seed<k>/`, on `ae.dataset` under `root` (`data.root`) preprocessed by
+    `pre` (`range_images.preprocess`)."""
     device = resolve_device(runtime)
     bench = open_set(root, ae.dataset)
     runs = evaluation_runs(bench)
     sequences = load_sequences(bench, runs, ae.max_eval_frames)
     rows = []
-    for variant in VARIANTS:
+    for variant, folder in (*((v, v) for v in VARIANTS), (PAPER_VARIANT, "paper")):
         for seed in ae.seeds:
-            model, meta = load_autoencoder(run_dir(runs_root, variant, seed), device)
+            model, meta = load_autoencoder(run_dir(runs_root, folder, seed), device)
             data = build_range_sequences(sequences, bench.projection, pre.crop[ae.dataset], pre,
                                          meta["scale_m"], ae.max_eval_frames)
             rows += chamfer_rows(data, runs, ae.scans, ae.dataset, partial(reconstruct, model),

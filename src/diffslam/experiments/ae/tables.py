@@ -14,7 +14,7 @@ from diffslam.results.tables import TableSpec, paper_pairs
 from diffslam.results.targets import TargetSpec
 
 REFERENCES = ("mean_scan", "pooled_code")
-"""The training images' mean and each image pooled to the size of the model's latent code."""
+"""The training images' mean and each image pooled to the size of the model's code (`ae.model`)."""
 
 
 def _tableA2_paper() -> dict:

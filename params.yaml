@@ -211,7 +211,7 @@ gndnet:
       lr_step_epochs: 8       # halved every 8 epochs: 3e-3, 1.5e-3, 7.5e-4
       lr_decay: 0.5
       grad_clip: null
-range_images:                 # shared by AE_lidar and DSLR (the same autoencoder on the same preprocessing)
+range_images:                 # shared by AE_lidar and DSLR (the same preprocessing and network sizes; AE_lidar's code: ae.model)
   preprocess:                 # Caccia: rows 5:45, every 2nd column -> 40 x 256; ARD-16: 16 x 512
     crop:
       carla64: {row_start: 5, row_stop: 45, column_step: 2}

@@ -47,9 +47,11 @@ NO_PLUGINS := -p no:dash -p no:hydra_pytest -p no:anyio
 test: $(STAMP)
 	$(BIN)/python -m pytest -q --durations=15 $(NO_PLUGINS)
 
-# The fast loop: all but the tests marked `slow` (end to end, multi-process, model training runs).
+# The fast loop: all but the tests marked `slow` (end to end, multi-process, model training runs), spread over
+# the cores by pytest-xdist (one thread per worker: tests/conftest.py), the property tests on a quarter of their
+# examples (the `fast` Hypothesis profile: tests/helpers/properties.py). `make test` runs them all in full.
 test-fast: $(STAMP)
-	$(BIN)/python -m pytest -q -m "not slow" $(NO_PLUGINS)
+	$(BIN)/python -m pytest -q -m "not slow" -n auto --maxprocesses=4 --hypothesis-profile=fast $(NO_PLUGINS)
 
 lint: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks

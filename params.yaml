@@ -194,6 +194,7 @@ gndnet:
     col_stride: 4
     association: projective   # replaces slam.icp.association for GndNet's branch (on its strided range images)
     pixel_window: 3           # replaces slam.icp.window: a 3 x 3 pixel search (validation: as accurate as the KD-tree, faster)
+    pairs: batched            # replaces slam.icp.pairs (validation: as accurate as sequential, one ICP call a step)
   training:                   # the paper: 150 epochs, warm-up 15, k 5; GndNet: SGD 0.01, StepLR(15, 0.8)
     epochs: 25                # 8 epochs (280 steps) left GndNet worse than a constant elevation
     warmup_epochs: 12         # 3 SLAM epochs (16, 20, 24), then one model-only epoch (no run ends on a SLAM epoch)

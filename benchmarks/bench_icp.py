@@ -13,7 +13,7 @@ On the real KITTI pairs (scan i+1 registered to scan i) voxel-downsampled to abo
    reference as training runs it, forward and forward+backward time (and the ratio to the first choice:
    the profile's association with difference normals, unroll) and autograd memory, per association and
    normals, unroll / implicit and 1, 2, 4 x `--iterations` (memory only for 2 and 4 x), and the 'open3d'
-   backend (nearest association).
+   backend (the default association with the soft LM's iterations compiled; nearest association).
 
 Usage: .venv/bin/python benchmarks/bench_icp.py [--data DIR] [--voxel 0.5] [--repeats 15] [--threads 1]
        [--device cpu|cuda]
@@ -204,6 +204,7 @@ def slam_window_figures(params_path: Path, iterations: int, repeats: int, device
                      {"association": before, "organised_normals": "differences", "window": 1,
                       "pairs": "sequential", "backend": "torch"}),
                     (f"default: {default}, {icp_params.pairs} pairs", {"backend": "torch"}),
+                    ("default, compiled iterations (open3d backend)", {"backend": "open3d"}),
                     ("projective, PCA normals", {"association": "projective", "window": 1,
                                                  "organised_normals": "window", "backend": "torch"}),
                     ("window 3, PCA normals", {"association": "projective", "window": 3,

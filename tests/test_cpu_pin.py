@@ -76,6 +76,7 @@ def test_pinned_process_runs_every_library_at_the_declared_level(tmp_path):
     assert report["numpy_simd"] == "X86_V3"  # numpy's AVX2 dispatch group, none above it
     assert report["openblas_core"] in (None, "Haswell")
     assert report["torch_threads"] == 1
+    assert report["numba_cpu"] == "haswell"
 
 
 @pytest.mark.slow  # a second Python process, started under the pin
@@ -94,6 +95,7 @@ def test_without_the_pin_a_cpu_with_more_runs_at_more(tmp_path):
     assert report["torch_capability"].startswith("AVX512")
     assert report["numpy_simd"] not in ("X86_V3", "baseline")
     assert report["openblas_core"] != "Haswell"
+    assert report["numba_cpu"] == "host"
 
 
 @pytest.mark.slow  # a second Python process, started under the pin

@@ -12,7 +12,6 @@ import sys
 import time
 from pathlib import Path
 
-import nbformat
 import pytest
 import yaml
 from test_hostile_input import cli, refused
@@ -168,6 +167,8 @@ def test_dataset_stats_on_a_corrupt_sequence_names_the_file(prepared, tmp_path):
 
 def _notebook(folder: Path, name: str, body: str) -> None:
     """A report notebook: a parameters cell (`path`, `pause_s`) and `body`."""
+    import nbformat  # here, not at the top: importing it builds jsonschema's IRI grammar (seconds)
+
     folder.mkdir(parents=True, exist_ok=True)
     book = nbformat.v4.new_notebook(cells=[
         nbformat.v4.new_code_cell('path = "in.txt"\npause_s = 0', metadata={"tags": ["parameters"]}),
@@ -250,6 +251,8 @@ def test_a_killed_writers_temporary_file_is_removed_by_the_next_write(tmp_path):
 
 
 def test_report_parameters_are_read_from_the_cell_whatever_its_comments(tmp_path):
+    import nbformat
+
     from diffslam.errors import ParamsError
     from diffslam.reports.render import check_parameters
 

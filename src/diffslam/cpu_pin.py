@@ -49,6 +49,7 @@ LEVEL_ENV = {
         "MKL_CBWR": "AVX2",                     # MKL's conditional numerical reproducibility, AVX2 branch
         "NPY_ENABLE_CPU_FEATURES": "X86_V3",    # numpy 2.4's dispatch: the AVX2 group only, none above
         "OPENBLAS_CORETYPE": "Haswell",         # numpy's and scipy's OpenBLAS: the AVX2 kernels and blocking
+        "NUMBA_CPU_NAME": "haswell",            # numba (the compiled ICP iterations): code for AVX2, not the host
     },
 }
 """Each library's own switch for a level (docs/reproducibility.md: which ones the locked versions honour)."""
@@ -60,7 +61,7 @@ THREAD_ENV = ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS")
 LEVEL_FLAGS = {"avx2": ("avx", "avx2", "fma", "f16c", "bmi1", "bmi2", "movbe", "abm")}
 """The /proc/cpuinfo flags of a level (x86-64-v3; `abm` is LZCNT), as numpy's X86_V3 group requires them."""
 
-HEAVY_MODULES = ("numpy", "torch", "scipy", "open3d", "pandas")
+HEAVY_MODULES = ("numpy", "torch", "scipy", "open3d", "pandas", "numba")
 """Libraries that read their switches when they load: once one is imported, the pin cannot reach it."""
 
 
@@ -205,7 +206,8 @@ def _openblas_core() -> str | None:
 def dispatch_report(with_torch: bool = True) -> dict[str, object]:
     """What this process actually runs at: the declared level and threads (from the environment `apply` set),
     numpy's highest dispatched SIMD group, numpy's OpenBLAS kernel family, and (`with_torch`) torch's ATen
-    capability and intra-op threads. Imports numpy (and torch): call it where they are loaded anyway."""
+    capability and intra-op threads and the CPU numba compiles for ("host": the machine's own). Imports numpy
+    (and torch, numba): call it where they are loaded anyway."""
     from numpy._core._multiarray_umath import __cpu_dispatch__, __cpu_features__
 
     found = [group for group in __cpu_dispatch__ if __cpu_features__.get(group)]
@@ -220,6 +222,9 @@ def dispatch_report(with_torch: bool = True) -> dict[str, object]:
 
         report["torch_capability"] = torch.backends.cpu.get_cpu_capability()
         report["torch_threads"] = torch.get_num_threads()
+        import numba
+
+        report["numba_cpu"] = numba.config.CPU_NAME or "host"
     return report
 
 

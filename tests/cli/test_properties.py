@@ -1,7 +1,8 @@
 """Property tests of the command line: whatever the files and numbers given, a command either succeeds with
 finite output or exits with status 2 and one line naming the problem; no other exception escapes `main`.
 
-Bounded like `test_properties_readers` (derandomised, a fixed number of examples, no example database).
+Bounded like `test_properties_readers` (derandomised, a fixed number of examples, no example database:
+`helpers.properties`).
 """
 
 from __future__ import annotations
@@ -15,14 +16,14 @@ from pathlib import Path
 from unittest import mock
 
 import numpy as np
-from hypothesis import HealthCheck, given, settings
+from helpers.properties import bounded
+from hypothesis import given
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
 from diffslam.cli import main
 
-BOUNDED = settings(max_examples=40, deadline=None, derandomize=True, database=None,
-                   suppress_health_check=[HealthCheck.too_slow])
+BOUNDED = bounded(40)
 FLOATS = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.floats(-2, 2),
                    st.sampled_from([0.0, 1.0, -1.0, 1e-9, 1e39, 1e300]))
 
@@ -133,7 +134,7 @@ def test_chamfer_never_escapes(array, variant):
         assert np.isfinite(float(out))
 
 
-@settings(BOUNDED, max_examples=20)
+@bounded(20)
 @given(st.lists(st.one_of(st.tuples(st.sampled_from([".bin", ".ply", ".pcd", ".npy"]), st.binary(max_size=120)),
                           st.just((".npy", None))),  # None: a valid scan
                 min_size=0, max_size=3))

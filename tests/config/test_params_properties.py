@@ -2,7 +2,8 @@
 branch of a union such as `float | "auto"`), found by walking the models, is refused naming its key when NaN or
 inf, and any finite value either loads as given or is a one-line `ParamsError`, never another exception.
 
-Bounded like the readers' property tests (derandomised, a fixed number of examples, no example database).
+Bounded like the readers' property tests (derandomised, a fixed number of examples, no example database:
+`helpers.properties`).
 """
 
 from __future__ import annotations
@@ -15,15 +16,15 @@ from pathlib import Path
 
 import pytest
 import yaml
-from hypothesis import HealthCheck, given, settings
+from helpers.properties import bounded
+from hypothesis import given
 from hypothesis import strategies as st
 from pydantic import BaseModel
 
 from diffslam.errors import ParamsError
 from diffslam.params import Params, load_params
 
-BOUNDED = settings(max_examples=300, deadline=None, derandomize=True, database=None,
-                   suppress_health_check=[HealthCheck.too_slow])
+BOUNDED = bounded(300)
 
 
 def _models(annotation) -> list[type[BaseModel]]:

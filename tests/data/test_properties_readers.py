@@ -1,8 +1,8 @@
 """Property tests of the readers: for any bytes or array a reader returns finite, well-shaped data or raises a
 `DataError` whose message starts with the file's path; no other exception escapes.
 
-Bounded (derandomised, a fixed number of examples, no example database) so that `make test` stays fast
-and gives the same result on every run.
+Bounded (derandomised, a fixed number of examples, no example database: `helpers.properties`) so that
+`make test` stays fast and gives the same result on every run; `make test-fast` runs a quarter of the examples.
 """
 
 from __future__ import annotations
@@ -14,7 +14,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from helpers.properties import bounded
+from hypothesis import given
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
@@ -29,8 +30,7 @@ from diffslam.data.scan_io import read_scan
 from diffslam.errors import DataError
 from diffslam.metrics.trajectory import read_poses
 
-BOUNDED = settings(max_examples=60, deadline=None, derandomize=True, database=None,
-                   suppress_health_check=[HealthCheck.too_slow])
+BOUNDED = bounded(60)
 
 NUMBERS = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.integers(-10**6, 10**6),
                     st.sampled_from([0.0, 1.0, -1.0, 1e39, 1e-39, 1e300]))

@@ -1,9 +1,10 @@
-"""A synthetic box room ray-cast from any pose: organised scans with all six degrees of freedom constrained,
-shared by the ICP and SLAM-loss tests."""
+"""A synthetic box room ray-cast from any pose (organised scans with all six degrees of freedom constrained) and
+random sensor motions to register, shared by the ICP and SLAM-loss tests."""
 
 import torch
 
 from diffslam.data.projection import SphericalProjection
+from diffslam.slam import se3
 
 ROOM_LO, ROOM_HI = (-9.0, -7.0, -1.7), (11.0, 8.0, 4.0)
 BOXES = (
@@ -29,3 +30,13 @@ def raycast(pose: torch.Tensor, projection: SphericalProjection) -> torch.Tensor
         hit = (tmax >= tmin) & (tmin > 0)
         t = torch.where(hit, torch.minimum(t, tmin), t)
     return d_s * t[..., None]
+
+
+def random_pose(angle: float, translation: float, seed: int) -> torch.Tensor:
+    """(4, 4) float64 sensor motion: a rotation of `angle` rad about a random, mostly vertical axis and a
+    translation of `translation` m in a random direction, both drawn from `seed`."""
+    g = torch.Generator().manual_seed(seed)
+    axis = torch.randn(3, generator=g, dtype=torch.float64)
+    axis[2] += 2.0
+    direction = torch.randn(3, generator=g, dtype=torch.float64)
+    return se3.from_rt(se3.so3_exp(axis / axis.norm() * angle), direction / direction.norm() * translation)

@@ -5,7 +5,6 @@ virtual environment. The smoke profile shrinks every stage (one seed, a few fram
 mean nothing).
 """
 
-import nbformat
 import pytest
 
 from diffslam.experiments import catalogue
@@ -18,6 +17,8 @@ REFERENCES = {spec.name: spec.references for spec in catalogue.TABLES}
 
 @pytest.mark.slow
 def test_smoke_profile_pipeline(smoke_repo):
+    import nbformat  # here, not at the top: importing it builds jsonschema's IRI grammar (seconds)
+
     repo = smoke_repo.path
     for stem in TABLES:
         table = load_table(repo / "tables" / f"{stem}.csv")

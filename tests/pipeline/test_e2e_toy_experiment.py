@@ -7,7 +7,6 @@ README's results block find its table through its declaration.
 import json
 import sys
 
-import nbformat
 import pytest
 from helpers.commands import run
 from helpers.toy_experiment import CATALOGUE, NAME, ROOT, TABLE, recipe_files, toy_files
@@ -23,6 +22,8 @@ def test_the_recipe_names_exactly_the_toys_files():
 
 @pytest.mark.slow
 def test_the_toy_experiment_reaches_the_overview(smoke_repo, tmp_path):
+    import nbformat  # here, not at the top: importing it builds jsonschema's IRI grammar (seconds)
+
     repo, env = smoke_repo.path, smoke_repo.env
     assert json.loads((repo / "metrics" / "headline" / f"{TABLE}.json").read_text())["synthetic"]["baseline"] > 0
     overview = nbformat.read(repo / "reports" / "overview.ipynb", as_version=4)

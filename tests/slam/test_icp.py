@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
-from helpers.room import raycast
+from helpers.room import random_pose, raycast
 
 from diffslam.config.slam import IcpParams
 from diffslam.data.projection import SphericalProjection
@@ -20,13 +20,6 @@ from diffslam.slam.normals import pca_normals, range_image_normals
 KITTI = Path(__file__).resolve().parents[3] / "shared" / "data" / "kitti-velodyne-sample"
 PROJ = SphericalProjection.uniform(32, 10.0, -30.0, 256)
 
-
-def _pose(angle: float, translation: float, seed: int) -> torch.Tensor:
-    g = torch.Generator().manual_seed(seed)
-    axis = torch.randn(3, generator=g, dtype=torch.float64)
-    axis[2] += 2.0
-    direction = torch.randn(3, generator=g, dtype=torch.float64)
-    return se3.from_rt(se3.so3_exp(axis / axis.norm() * angle), direction / direction.norm() * translation)
 
 
 def _errors(T: torch.Tensor, truth: torch.Tensor) -> tuple[float, float]:
@@ -47,7 +40,7 @@ def test_organised_icp_recovers_known_motions(gate, association):
     rotations of driving data at 10 Hz stay far below that (see IcpParams.association)."""
     target = raycast(torch.eye(4, dtype=torch.float64), PROJ)
     motions = MOTIONS if association == "projective" else MOTIONS[:3]
-    truths = [_pose(a, t, seed) for seed, (a, t) in enumerate(motions)]
+    truths = [random_pose(a, t, seed) for seed, (a, t) in enumerate(motions)]
     sources = torch.stack([raycast(p, PROJ) for p in truths]).float()
     params = IcpParams(backend="torch", iterations=30, max_distance=3.0, gate=gate, association=association,
                        organised_normals="differences")  # window normals: tests/test_slam_window.py
@@ -61,7 +54,7 @@ def test_nearest_neighbour_icp_recovers_known_motions_exactly():
     """A cloud and a rigidly moved copy: the exact transform, for every motion of the range."""
     cloud = raycast(torch.eye(4, dtype=torch.float64), SphericalProjection.uniform(16, 10.0, -30.0, 128))
     cloud = cloud.reshape(-1, 3)
-    truths = [_pose(a, t, seed) for seed, (a, t) in enumerate(MOTIONS)]
+    truths = [random_pose(a, t, seed) for seed, (a, t) in enumerate(MOTIONS)]
     sources = torch.stack([se3.transform_points(se3.inverse(p), cloud) for p in truths])
     params = IcpParams(backend="torch", iterations=30, max_distance=3.0)
     result = icp(sources, cloud.expand(len(truths), -1, -1), config=params)
@@ -76,7 +69,7 @@ def test_each_pair_of_a_batch_is_registered_as_if_alone(association):
     """The iterations run on (3, B, N) coordinate planes; a batch of different pairs, weighted, must give
     each pair the transform, error, count and weight gradient of that pair registered alone."""
     target = raycast(torch.eye(4, dtype=torch.float64), PROJ).float()
-    truths = [_pose(a, t, seed) for seed, (a, t) in enumerate(MOTIONS[:3])]
+    truths = [random_pose(a, t, seed) for seed, (a, t) in enumerate(MOTIONS[:3])]
     sources = torch.stack([raycast(p, PROJ) for p in truths]).float()
     weights = torch.rand(sources.shape[:-1], generator=torch.Generator().manual_seed(0))
     params = IcpParams(backend="torch", iterations=8, max_distance=3.0, association=association)
@@ -98,7 +91,7 @@ def test_tolerance_stops_early_at_the_same_solution():
     the cap, the same converged transform; tolerance 0 always runs the cap (the paper's fixed count)."""
     cloud = raycast(torch.eye(4, dtype=torch.float64), SphericalProjection.uniform(16, 10.0, -30.0, 128))
     cloud = cloud.reshape(-1, 3)
-    truths = [_pose(a, t, seed) for seed, (a, t) in enumerate(MOTIONS[:2])]
+    truths = [random_pose(a, t, seed) for seed, (a, t) in enumerate(MOTIONS[:2])]
     sources = torch.stack([se3.transform_points(se3.inverse(p), cloud) for p in truths])
     targets = cloud.expand(len(truths), -1, -1)
     fixed = icp(sources, targets, config=IcpParams(backend="torch", iterations=30, max_distance=3.0))
@@ -138,7 +131,7 @@ def test_real_kitti_pair_agrees_with_open3d():
 @pytest.mark.skipif(not KITTI.is_dir(), reason="KITTI sample data absent")
 def test_known_motions_of_a_real_kitti_scan_are_recovered():
     cloud = torch.from_numpy(_kitti(0, 1.0)).float()
-    truths = [_pose(a, t, seed) for seed, (a, t) in enumerate(MOTIONS)]
+    truths = [random_pose(a, t, seed) for seed, (a, t) in enumerate(MOTIONS)]
     sources = torch.stack([se3.transform_points(se3.inverse(p).float(), cloud) for p in truths])
     params = IcpParams(backend="torch", iterations=30, max_distance=3.0)
     result = icp(sources, cloud.expand(len(truths), -1, -1), config=params)
@@ -151,7 +144,7 @@ def _fd_setup():
     """A small float64 scene for finite differences: 16 x 64 organised scans and a moved source."""
     proj = SphericalProjection.uniform(16, 10.0, -30.0, 64)
     target = raycast(torch.eye(4, dtype=torch.float64), proj).reshape(-1, 3)
-    truth = _pose(0.05, 0.1, 7)
+    truth = random_pose(0.05, 0.1, 7)
     source = se3.transform_points(se3.inverse(truth), target)
     source = source + 0.01 * torch.randn(source.shape, generator=torch.Generator().manual_seed(3), dtype=source.dtype)
     weights = torch.rand(len(source), generator=torch.Generator().manual_seed(4), dtype=source.dtype) * 0.5 + 0.5
@@ -214,7 +207,7 @@ def test_implicit_memory_graph_does_not_grow_with_iterations():
 
 
 def test_projective_index_matches_the_projection():
-    points = raycast(_pose(0.1, 0.3, 1), PROJ).reshape(1, -1, 3).float()
+    points = raycast(random_pose(0.1, 0.3, 1), PROJ).reshape(1, -1, 3).float()
     points = torch.cat((points, torch.tensor([[[0.0, 0.0, 5.0], [3.0, 0.0, -30.0]]])), dim=1)  # outside the beams
     index = ProjectiveIndex(torch.ones(1, PROJ.height * PROJ.width, dtype=torch.bool), PROJ)
     idx, found = index.associate(points)

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
-from helpers.room import raycast
+from helpers.room import random_pose, raycast
 
 from diffslam.config.slam import IcpParams
 from diffslam.data.projection import SphericalProjection
@@ -19,13 +19,6 @@ from diffslam.slam.icp import uses_library
 
 KITTI = Path(__file__).resolve().parents[3] / "shared" / "data" / "kitti-velodyne-sample"
 
-
-def _pose(angle: float, translation: float, seed: int) -> torch.Tensor:
-    g = torch.Generator().manual_seed(seed)
-    axis = torch.randn(3, generator=g, dtype=torch.float64)
-    axis[2] += 2.0
-    direction = torch.randn(3, generator=g, dtype=torch.float64)
-    return se3.from_rt(se3.so3_exp(axis / axis.norm() * angle), direction / direction.norm() * translation)
 
 
 def _errors(T: torch.Tensor, truth: torch.Tensor) -> tuple[float, float]:
@@ -75,7 +68,7 @@ def _fd_scene(organised: bool):
     proj = SphericalProjection.uniform(16, 10.0, -30.0, 64)
     g = torch.Generator().manual_seed(3)
     target = raycast(torch.eye(4, dtype=torch.float64), proj)
-    source = se3.transform_points(se3.inverse(_pose(0.05, 0.1, 7)), target)
+    source = se3.transform_points(se3.inverse(random_pose(0.05, 0.1, 7)), target)
     target = target + 0.01 * torch.randn(target.shape, generator=g, dtype=target.dtype)
     source = source + 0.01 * torch.randn(source.shape, generator=g, dtype=source.dtype)
     if not organised:
@@ -131,7 +124,7 @@ def test_each_pair_of_a_batch_is_registered_as_if_alone_from_its_initial_pose():
     truth (the source is an exact moved copy of the target)."""
     cloud = raycast(torch.eye(4, dtype=torch.float64), SphericalProjection.uniform(16, 10.0, -30.0, 128))
     cloud = cloud.reshape(-1, 3).float()
-    truths = [_pose(a, t, seed) for seed, (a, t) in enumerate([(0.05, 0.02), (0.1, 0.2), (0.4, 2.5)])]
+    truths = [random_pose(a, t, seed) for seed, (a, t) in enumerate([(0.05, 0.02), (0.1, 0.2), (0.4, 2.5)])]
     sources = torch.stack([se3.transform_points(se3.inverse(p).float(), cloud) for p in truths])
     targets = cloud.expand(3, -1, -1)
     weights = torch.rand(sources.shape[:-1], generator=torch.Generator().manual_seed(0)) + 0.1
@@ -158,7 +151,7 @@ def test_organised_scans_register_like_the_torch_backend_with_nearest_associatio
     backends solve the same problem and agree on pose and on the gradient to the source points."""
     proj = SphericalProjection.uniform(32, 10.0, -30.0, 256)
     target = raycast(torch.eye(4, dtype=torch.float64), proj)[None]
-    source = raycast(_pose(0.05, 0.3, 2), proj)[None]
+    source = raycast(random_pose(0.05, 0.3, 2), proj)[None]
     probe = torch.randn(4, 4, generator=torch.Generator().manual_seed(2), dtype=torch.float64)
     out = {}
     for backend in ("open3d", "torch"):

@@ -5,7 +5,7 @@ import math
 
 import pytest
 import torch
-from helpers.room import raycast
+from helpers.room import random_pose, raycast
 
 from diffslam.config.slam import IcpParams
 from diffslam.data.projection import SphericalProjection
@@ -17,23 +17,16 @@ from diffslam.slam.normals import smallest_eigenvector, window_normals
 PROJ = SphericalProjection.uniform(16, 10.0, -30.0, 64)
 
 
-def _pose(angle: float, translation: float, seed: int) -> torch.Tensor:
-    g = torch.Generator().manual_seed(seed)
-    axis = torch.randn(3, generator=g, dtype=torch.float64)
-    axis[2] += 2.0
-    direction = torch.randn(3, generator=g, dtype=torch.float64)
-    return se3.from_rt(se3.so3_exp(axis / axis.norm() * angle), direction / direction.norm() * translation)
-
 
 def _scan_with_holes(seed: int) -> tuple[torch.Tensor, torch.Tensor]:
-    scan = raycast(_pose(0.05, 0.2, seed), PROJ)
+    scan = raycast(random_pose(0.05, 0.2, seed), PROJ)
     valid = torch.rand(scan.shape[:2], generator=torch.Generator().manual_seed(seed)) > 0.2
     return scan * valid[..., None], valid
 
 
 def test_window_index_is_the_nearest_valid_pixel_of_the_window():
     target, valid = _scan_with_holes(0)
-    query = raycast(_pose(0.08, 0.4, 1), PROJ).reshape(1, -1, 3)
+    query = raycast(random_pose(0.08, 0.4, 1), PROJ).reshape(1, -1, 3)
     flat, fvalid = target.reshape(1, -1, 3), valid.reshape(1, -1)
     k, max_distance = 3, 0.6
     idx, found = WindowIndex(flat, fvalid, PROJ, k, max_distance).associate(query)
@@ -55,7 +48,7 @@ def test_window_index_is_the_nearest_valid_pixel_of_the_window():
 
 
 def test_window_index_of_a_batch_is_each_pair_alone():
-    pairs = [(_scan_with_holes(seed), raycast(_pose(0.06, 0.3, seed + 10), PROJ).reshape(1, -1, 3))
+    pairs = [(_scan_with_holes(seed), raycast(random_pose(0.06, 0.3, seed + 10), PROJ).reshape(1, -1, 3))
              for seed in (5, 6)]
     alone = [WindowIndex(t.reshape(1, -1, 3), v.reshape(1, -1), PROJ, 3, 0.6).associate(q) for (t, v), q in pairs]
     target = torch.cat([t.reshape(1, -1, 3) for (t, _), _ in pairs])
@@ -68,7 +61,7 @@ def test_window_index_of_a_batch_is_each_pair_alone():
 
 def test_window_one_is_the_projective_pixel():
     target, valid = _scan_with_holes(2)
-    query = raycast(_pose(0.02, 0.1, 3), PROJ).reshape(1, -1, 3)
+    query = raycast(random_pose(0.02, 0.1, 3), PROJ).reshape(1, -1, 3)
     flat, fvalid = target.reshape(1, -1, 3), valid.reshape(1, -1)
     idx, found = WindowIndex(flat, fvalid, PROJ, 1, 1e6).associate(query)
     pidx, pfound = ProjectiveIndex(fvalid, PROJ).associate(query)
@@ -121,7 +114,7 @@ MOTIONS = [(0.05, 0.02), (0.1, 0.2), (0.2, 0.5), (0.3, 1.0)]
 def test_windowed_icp_recovers_known_motions(window):
     proj = SphericalProjection.uniform(32, 10.0, -30.0, 256)
     target = raycast(torch.eye(4, dtype=torch.float64), proj)
-    truths = [_pose(a, t, seed) for seed, (a, t) in enumerate(MOTIONS)]
+    truths = [random_pose(a, t, seed) for seed, (a, t) in enumerate(MOTIONS)]
     sources = torch.stack([raycast(p, proj) for p in truths]).float()
     params = IcpParams(iterations=30, max_distance=3.0, association="projective", window=window,
                        organised_normals="window")
@@ -137,7 +130,7 @@ def test_windowed_gradients_match_finite_differences_with_frozen_correspondences
                                                                                  monkeypatch):
     """Exact gradients for the windowed association, through the window-PCA normals of both scans."""
     target = raycast(torch.eye(4, dtype=torch.float64), PROJ)[None]
-    source = raycast(_pose(0.03, 0.15, 7), PROJ)[None]
+    source = raycast(random_pose(0.03, 0.15, 7), PROJ)[None]
     weights = torch.rand(source.shape[:-1], generator=torch.Generator().manual_seed(1), dtype=torch.float64)
     weights = weights * 0.5 + 0.5
     params = IcpParams(iterations=iterations, backward=backward, max_distance=2.0, association="projective",
@@ -189,7 +182,7 @@ def test_normal_gradients_match_finite_differences(kind):
     """The eigenvector's exact first-order gradient (not a power-step approximation), both normal kinds."""
     from diffslam.slam.normals import pca_normals
 
-    scan = raycast(_pose(0.05, 0.2, 3), PROJ)
+    scan = raycast(random_pose(0.05, 0.2, 3), PROJ)
     scan = scan + 0.01 * torch.randn(scan.shape, generator=torch.Generator().manual_seed(0), dtype=scan.dtype)
     valid = torch.ones(scan.shape[:2], dtype=torch.bool)
     probe = torch.randn(scan.shape, generator=torch.Generator().manual_seed(1), dtype=scan.dtype)
@@ -214,7 +207,7 @@ def test_normal_gradients_match_finite_differences(kind):
 
 def test_implicit_graph_of_windowed_icp_does_not_grow_with_iterations():
     target = raycast(torch.eye(4, dtype=torch.float64), PROJ)[None].float()
-    source = raycast(_pose(0.03, 0.15, 7), PROJ)[None].float()
+    source = raycast(random_pose(0.03, 0.15, 7), PROJ)[None].float()
     sizes = {}
     for iterations in (3, 12):
         saved: list[int] = []
@@ -235,7 +228,7 @@ def test_implicit_graph_of_windowed_icp_does_not_grow_with_iterations():
 def test_windowed_icp_on_cuda_matches_cpu():
     """The same torch code on both devices: the windowed association and window normals agree."""
     target = raycast(torch.eye(4, dtype=torch.float64), PROJ)[None]
-    source = raycast(_pose(0.05, 0.3, 9), PROJ)[None]
+    source = raycast(random_pose(0.05, 0.3, 9), PROJ)[None]
     params = IcpParams(iterations=15, association="projective", window=3, organised_normals="window")
     cpu = icp(source, target, config=params, projection=PROJ).transform
     gpu = icp(source.cuda(), target.cuda(), config=params, projection=PROJ).transform.cpu()

@@ -30,10 +30,10 @@ class RuntimeParams(Section):
                      (`diffslam.train.jobs`); an integer caps the number at once. It caps, too, the
                      independent pieces one command runs side by side under the pin (gamma candidates, ablation
                      runs, Table 3's KISS-ICP sequences: `diffslam.workers`).
-    cpu_isa:         the instruction-set level numpy, torch, oneDNN, MKL and OpenBLAS run at in every `diffslam`
-                     process, set by the command line's entry before they load (`diffslam.cpu_pin`): avx2 (the
-                     same bits on every x86-64 CPU that has AVX2; a CPU without it gets an error naming it) or
-                     native (the pin off: the machine's own kernels, faster where it has more, other bits).
+    cpu_isa:         the instruction-set level numpy, torch, oneDNN, MKL, OpenBLAS and numba run at in every
+                     `diffslam` process, set by the command line's entry before they load (`diffslam.cpu_pin`):
+                     avx2 (the same bits on every x86-64 CPU that has AVX2; a CPU without it gets an error naming
+                     it) or native (the pin off: the machine's own kernels, faster where it has more, other bits).
     """
 
     device: Literal["auto", "cpu", "cuda"] = "auto"

@@ -24,9 +24,10 @@ class IcpParams(Section):
         "CPU float64 copies) solves, then torch takes Gauss-Newton steps at its final correspondences and "
         "differentiates the solution by the implicit function theorem (to source points, target points and "
         "their normals, weights); 'torch': the soft LM below (eq. 4-5), with `backward` unroll or implicit. "
-        "The 'open3d' backend applies to nearest-neighbour association with the implicit backward: "
-        "`association: projective` on organised scans (a projection given) and `backward: unroll` run the "
-        "torch soft LM whatever this says. Default 'open3d': about Open3D's cost (docs/icp.md)",
+        "With `association: projective` on organised scans (a projection given), which the library does not "
+        "offer, 'open3d' runs the same soft LM's iterations compiled (`diffslam.slam.projective_kernel`, "
+        "float64) and torch takes the implicit step at their solution; `backward: unroll` runs the torch "
+        "soft LM whatever this says. Default 'open3d': about Open3D's cost (docs/icp.md)",
     )
     refine_steps: int = Field(
         2, ge=1, description="'open3d' backend, weighted problems: weighted Gauss-Newton steps in torch at "

@@ -43,21 +43,42 @@ def _bottleneck_size(height: int, width: int, stages: int) -> tuple[int, int]:
     return height // factor, width // factor
 
 
+def encoder_stack(params: ModelParams, in_channels: int) -> tuple[list[nn.Module], int]:
+    """The encoder's `stages` stride-2 4 x 4 convs (base_channels doubled per stage, normalised after the first,
+    LeakyReLU 0.2) from `in_channels`: (the layers, the channels of the last map)."""
+    layers: list[nn.Module] = []
+    channels = in_channels
+    for i in range(params.stages):
+        out = params.base_channels * 2**i
+        layers.append(nn.Conv2d(channels, out, 4, stride=2, padding=1, bias=i == 0))
+        if i > 0:
+            layers.append(_norm(out, params))
+        layers.append(nn.LeakyReLU(0.2, inplace=True))
+        channels = out
+    return layers, channels
+
+
+def decoder_stack(params: ModelParams, out_channels: int) -> list[nn.Module]:
+    """The mirror of `encoder_stack`: `stages` stride-2 4 x 4 transposed convs from the last map's channels
+    down to `out_channels`, normalised and ReLU between, Tanh at the end (outputs in [-1, 1])."""
+    layers: list[nn.Module] = []
+    channels = params.base_channels * 2 ** (params.stages - 1)
+    for i in reversed(range(params.stages)):
+        last = i == 0
+        out = out_channels if last else params.base_channels * 2 ** (i - 1)
+        layers.append(nn.ConvTranspose2d(channels, out, 4, stride=2, padding=1, bias=last))
+        layers += [nn.Tanh()] if last else [_norm(out, params), nn.ReLU(inplace=True)]
+        channels = out
+    return layers
+
+
 class RangeEncoder(nn.Module):
     """(B, 2, H, W) polar range images -> (B, latent) codes."""
 
     def __init__(self, height: int, width: int, params: ModelParams, in_channels: int = 2):
         super().__init__()
         bh, bw = _bottleneck_size(height, width, params.stages)
-        layers: list[nn.Module] = []
-        channels = in_channels
-        for i in range(params.stages):
-            out = params.base_channels * 2**i
-            layers.append(nn.Conv2d(channels, out, 4, stride=2, padding=1, bias=i == 0))
-            if i > 0:
-                layers.append(_norm(out, params))
-            layers.append(nn.LeakyReLU(0.2, inplace=True))
-            channels = out
+        layers, channels = encoder_stack(params, in_channels)
         self.net = nn.Sequential(*layers)
         self.to_code = nn.Linear(channels * bh * bw, params.latent)
 
@@ -74,14 +95,7 @@ class RangeDecoder(nn.Module):
         channels = params.base_channels * 2 ** (params.stages - 1)
         self.map_shape = (channels, bh, bw)
         self.from_code = nn.Linear(params.latent, channels * bh * bw, bias=False)
-        layers: list[nn.Module] = [_norm(channels, params), nn.ReLU(inplace=True)]
-        for i in reversed(range(params.stages)):
-            last = i == 0
-            out = out_channels if last else params.base_channels * 2 ** (i - 1)
-            layers.append(nn.ConvTranspose2d(channels, out, 4, stride=2, padding=1, bias=last))
-            layers += [nn.Tanh()] if last else [_norm(out, params), nn.ReLU(inplace=True)]
-            channels = out
-        self.net = nn.Sequential(*layers)
+        self.net = nn.Sequential(_norm(channels, params), nn.ReLU(inplace=True), *decoder_stack(params, out_channels))
         self.latent = params.latent
 
     def forward(self, codes: torch.Tensor) -> torch.Tensor:

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 from torch import nn
 
-from diffslam.models.autoencoder import _bottleneck_size, _norm
+from diffslam.models.autoencoder import _bottleneck_size, _norm, decoder_stack, encoder_stack
 from diffslam.models.params import ModelParams
 
 
@@ -35,26 +35,10 @@ class FeatureMapAutoencoder(nn.Module):
     def __init__(self, height: int, width: int, params: ModelParams, code_channels: int, channels: int = 2):
         super().__init__()
         _bottleneck_size(height, width, params.stages)
-        encoder: list[nn.Module] = []
-        width_in = channels
-        for i in range(params.stages):
-            out = params.base_channels * 2**i
-            encoder.append(nn.Conv2d(width_in, out, 4, stride=2, padding=1, bias=i == 0))
-            if i > 0:
-                encoder.append(_norm(out, params))
-            encoder.append(nn.LeakyReLU(0.2, inplace=True))
-            width_in = out
-        encoder.append(nn.Conv2d(width_in, code_channels, 1))
-        decoder: list[nn.Module] = [nn.Conv2d(code_channels, width_in, 1, bias=False), _norm(width_in, params),
-                                    nn.ReLU(inplace=True)]
-        for i in reversed(range(params.stages)):
-            last = i == 0
-            out = channels if last else params.base_channels * 2 ** (i - 1)
-            decoder.append(nn.ConvTranspose2d(width_in, out, 4, stride=2, padding=1, bias=last))
-            decoder += [nn.Tanh()] if last else [_norm(out, params), nn.ReLU(inplace=True)]
-            width_in = out
-        self.encoder = nn.Sequential(*encoder)
-        self.decoder = nn.Sequential(*decoder)
+        encoder, map_channels = encoder_stack(params, channels)
+        self.encoder = nn.Sequential(*encoder, nn.Conv2d(map_channels, code_channels, 1))
+        self.decoder = nn.Sequential(nn.Conv2d(code_channels, map_channels, 1, bias=False), _norm(map_channels, params),
+                                     nn.ReLU(inplace=True), *decoder_stack(params, channels))
 
     def encode(self, images):
         return self.encoder(images)

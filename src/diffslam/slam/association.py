@@ -70,6 +70,11 @@ class ProjectiveIndex:
         self._lo = float(sorted_el[0]) - spacing
         self._hi = float(sorted_el[-1]) + spacing
 
+    def grid(self) -> tuple[np.ndarray, np.ndarray, float, float]:
+        """The pixel rule as arrays for the compiled kernel: (beams in elevation order (H,) int64, elevations
+        between consecutive beams (H - 1,) float64 rad, the lowest and highest elevation inside (rad))."""
+        return self._rows.cpu().numpy(), self._mid.to(torch.float64).cpu().numpy(), self._lo, self._hi
+
     def pixels(self, query: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         """query: (B, N, 3) points in the target frame -> (row (B, N), column (B, N) int64, inside (B, N))."""
         with torch.no_grad():
@@ -107,7 +112,7 @@ class WindowIndex:
         """target: (B, H*W, 3) metres; valid: (B, H*W) bool; window: odd k >= 1."""
         self.pixel = ProjectiveIndex(valid, projection)
         self.max_distance = max_distance
-        r = window // 2
+        self.radius = r = window // 2
         B = target.shape[0]
         H, W = valid.shape[1] // projection.width, projection.width
         dev = target.device

@@ -1,5 +1,6 @@
 """Differentiable point-to-plane ICP, batched over pairs: the entry point `icp`, and the paper's soft
-Levenberg-Marquardt (eq. 4, 5), the 'torch' backend (the default 'open3d' backend: `icp_compiled`).
+Levenberg-Marquardt (eq. 4, 5), the 'torch' backend (the default 'open3d' backend: `icp_compiled` for
+nearest-neighbour association; for projective association the same soft LM compiled, `projective_kernel`).
 
 Each iteration: associate (indices without gradient), build the weighted point-to-plane system
 `A = [n, p x n]`, `b = n . (d - p)` normalised by the weighted number of correspondences (so residuals are
@@ -16,6 +17,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
 import torch
 
 from diffslam.config.slam import IcpParams
@@ -128,6 +130,30 @@ def _soft_lm_step(T, damping, src, src_w, target, params: IcpParams):
     return se3.se3_exp(applied) @ T, damping * lam, r0, count, H, applied.detach().norm(dim=-1)
 
 
+def _compiled_iterations(T, src, src_w, target: _Target, params: IcpParams) -> tuple[torch.Tensor, int]:
+    """The soft-LM iterations of projective / pixel-window association run by the compiled kernel
+    (`projective_kernel.soft_lm`, float64 CPU copies) from T -> (the poses, (B, 4, 4) in T's dtype and
+    device, and the iterations run). Without gradient: only for the implicit backward."""
+    from diffslam.slam import projective_kernel  # numba loads on first use, not with every ICP import
+
+    index = target.index
+    pixel, radius = (index, 0) if isinstance(index, ProjectiveIndex) else (index.pixel, index.radius)
+    rows, mids, lo, hi = pixel.grid()
+    B = T.shape[0]
+
+    def host(x: torch.Tensor) -> np.ndarray:
+        return np.ascontiguousarray(x.detach().to("cpu", torch.float64).numpy())
+
+    config = np.array([params.iterations, params.tolerance, params.max_distance, params.initial_damping,
+                       params.lambda_min, params.lambda_max, params.D, params.sigma, float(params.gate == "paper"),
+                       params.step_sharpness, params.nu], dtype=np.float64)
+    poses, done = projective_kernel.soft_lm(
+        host(src.permute(1, 2, 0)), host(src_w), host(target.planes.T.reshape(B, target.size, 7)),
+        pixel.valid.detach().cpu().numpy(), target.size // pixel.width, pixel.width, rows, mids, lo, hi, radius,
+        host(T), config)
+    return torch.from_numpy(poses).to(dtype=T.dtype, device=T.device), int(done)
+
+
 def uses_library(params: IcpParams, projected: bool) -> bool:
     """Whether `icp` runs the 'open3d' backend: chosen, with the implicit backward (a library's iterations
     cannot be unrolled) and nearest-neighbour association (`projected`: organised scans with a projection,
@@ -160,7 +186,9 @@ def icp(
     Pixels with no return are zeros. *_weights: (B, N) / (B, H, W) in [0, 1], differentiable.
     init: (B, 4, 4) initial source-to-target transform (identity when None); it gets no gradient.
     Backend `config.backend` (`uses_library`): Open3D's iterations on CPU copies and the implicit gradient
-    (`icp_compiled`), or the soft LM below. Gradients flow to both scans' points and weights.
+    (`icp_compiled`), or the soft LM below, whose iterations run compiled on CPU float64 copies under
+    'open3d' with projective association and the implicit backward (`_compiled_iterations`). Gradients flow
+    to both scans' points and weights.
     Returns an `IcpResult` whose transform maps source points into the target frame.
     """
     params = resolve_icp_params(config)
@@ -180,8 +208,11 @@ def icp(
     damping = torch.full((B,), params.initial_damping, dtype=src.dtype, device=src.device)
     implicit = params.backward == "implicit"
     done = 0
+    compiled = implicit and params.backend == "open3d" and isinstance(tgt.index, ProjectiveIndex | WindowIndex)
+    if compiled:
+        T, done = _compiled_iterations(T, src, src_w, tgt, params)
     with torch.set_grad_enabled(torch.is_grad_enabled() and not implicit):
-        while done < params.iterations:
+        while not compiled and done < params.iterations:
             T, damping, r0, count, H, moved = _soft_lm_step(T, damping, src, src_w, tgt, params)
             done += 1
             if params.tolerance > 0 and float(moved.max()) < params.tolerance:

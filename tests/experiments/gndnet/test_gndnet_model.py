@@ -49,7 +49,7 @@ def test_pillar_net_takes_the_max_over_a_cells_points():
     assert image.shape == (2, 3, 4, 4)
     emb = torch.relu(net.norm(net.linear(batch.features)))
     torch.testing.assert_close(image[0, :, 2, 2], emb[:2].max(0).values)
-    assert image[0].abs().sum() == image[0, :, 2, 2].abs().sum()  # every other cell empty
+    torch.testing.assert_close(image[0].abs().sum(), image[0, :, 2, 2].abs().sum())  # every other cell empty
 
 
 @pytest.mark.parametrize("size", [(40, 40), (25, 31)])

@@ -9,7 +9,6 @@ import shlex
 from pathlib import Path
 
 import matplotlib.pyplot as plt
-import nbformat
 import numpy as np
 import pytest
 import yaml
@@ -96,6 +95,8 @@ def _report_parameters() -> dict[str, set[str]]:
 
 @pytest.mark.parametrize("name", sorted(NOTEBOOKS))
 def test_each_table_report_shows_its_model_s_slam_branch(name, result, tmp_path):
+    import nbformat  # here, not at the top: importing it builds jsonschema's IRI grammar (seconds)
+
     book = nbformat.read(ROOT / "notebooks" / f"{name}.ipynb", as_version=4)
     parameters = next(c for c in book.cells if "parameters" in c.metadata.get("tags", []))
     assert 'slam_branch_path = "metrics/slam_branch.json"' in parameters.source

@@ -61,8 +61,8 @@ class GndNetSlamParams(Section):
     """Windows of contiguous training scans for the SLAM loss (contiguous after taking every `frame_step`-th).
 
     The SLAM branch's range images keep every `row_stride`-th beam and `col_stride`-th column (1, 1: the
-    full scan), which bounds the odometry's cost per window. `association` and `pixel_window` replace
-    `slam.icp.association` and `slam.icp.window` when the task is built (`icp_overrides`).
+    full scan), which bounds the odometry's cost per window. `association`, `pixel_window` and `pairs` replace
+    `slam.icp.association`, `slam.icp.window` and `slam.icp.pairs` when the task is built (`icp_overrides`).
     """
 
     window: int = Field(4, ge=2)
@@ -77,6 +77,13 @@ class GndNetSlamParams(Section):
         "0.10 / 0.08 deg (0.08 / 0.07), in 0.41 s against the KD-tree's 0.57 s; the single pixel (window 1): 7.1 %, "
         "5.8 % (benchmarks/studies/bench_slam_branch_choices.py)")
     pixel_window: int = Field(3, ge=1, description="k of the projective k x k pixel search (odd)")
+    pairs: Literal["sequential", "batched"] = Field(
+        "batched", description="replaces slam.icp.pairs for the branch: 'batched' registers the window's pairs "
+        "in one ICP call from the identity, 'sequential' one call per step from the previous step's motion. "
+        "Default batched: with the trained baseline (seed 0) on the validation sequence 10 (16 SLAM scans) the "
+        "median step-length / heading error on the model's scans is 3.6 % / 0.31 deg (sequential 3.7 % / "
+        "0.25), on the targets 2.7 % / 0.25 (2.9 % / 0.40), and a SLAM step makes one ICP call instead of "
+        "three (docs/icp.md)")
 
     @field_validator("pixel_window")
     @classmethod
@@ -87,7 +94,7 @@ class GndNetSlamParams(Section):
 
     def icp_overrides(self) -> dict[str, object]:
         """The `slam.icp` keys GndNet's branch sets (`diffslam.experiments.common.icp.branch_slam_params`)."""
-        return {"association": self.association, "window": self.pixel_window}
+        return {"association": self.association, "window": self.pixel_window, "pairs": self.pairs}
 
 
 def _default_training() -> TrainingParams:

@@ -69,8 +69,8 @@ class SlamBranchParams(Section):
         "step's motion. Default batched: on the validation block (CARLA-64 run 08, benchmarks/studies/"
         "bench_slam_branch_choices.py) it is as accurate on the baselines' outputs (AE 12.1 % / 0.35 deg, "
         "DSLR 10.6 % / 0.48 deg; sequential 12.3 % / 0.36, 10.5 % / 0.48) and halves the ICP calls; its SLAM-loss "
-        "gradient differs from sequential's less than 10 iterations' does from 20's (GndNet's branch keeps "
-        "sequential: from the identity its 2-frame steps are missed)")
+        "gradient differs from sequential's less than 10 iterations' does from 20's (GndNet's branch measured the "
+        "same on its validation sequence: gndnet.slam.pairs)")
 
     def icp_overrides(self) -> dict[str, object]:
         """The `slam.icp` keys the range images' branch sets (`diffslam.experiments.common.icp.branch_slam_params`)."""

@@ -272,3 +272,23 @@ def test_a_report_only_edit_leaves_every_model_stage_unchanged():
         assert stale, module
         models = sorted(s.addressing for s in STAGES if s.addressing in stale and not _is_report_stage(s))
         assert not models, f"an edit of reports/{module} re-runs {models}"
+
+
+def test_code_deps_hash_the_sources_not_the_caches_running_them_leaves():
+    """A stage's code dep is hashed without the interpreter's bytecode and numba's compiled kernels (both written to
+    `__pycache__` beside the modules, numba's even where Python writes no bytecode): otherwise running any command
+    changes every code dep's hash, and a fresh clone's `dvc status` lists every stage as changed."""
+    from dvc.repo import Repo
+
+    folders = sorted({Path(d.fs_path).resolve() for s in STAGES for d in s.deps
+                      if Path(d.fs_path).resolve().is_dir() and _covered(Path(d.fs_path).resolve(), [SRC])})
+    assert folders
+    with Repo(str(ROOT)) as repo:
+        ignored = repo.dvcignore.is_ignored_file
+        for folder in folders:
+            module = next(folder.glob("*.py"), folder / "module.py")
+            cache = folder / "__pycache__"
+            assert not ignored(str(module)), f"{module}: ignored by .dvcignore, so its edits re-run nothing"
+            for name in (f"{module.stem}.cpython-311.pyc", f"{module.stem}.kernel-10.py311.nbi",
+                         f"{module.stem}.kernel-10.py311.1.nbc"):
+                assert ignored(str(cache / name)), f"{cache / name}: hashed into the stages' code deps"

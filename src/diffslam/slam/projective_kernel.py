@@ -134,6 +134,19 @@ def _associate(T, src, src_w, table, valid, height, width, rows, tan_mids, tan_l
 
 
 @numba.njit(cache=True)
+def _pair_weight(i, src_w, table, corr):
+    """The weight of source point i's correspondence: its own times its target's (0 without a target)."""
+    j = corr[i]
+    return 0.0 if j < 0 else src_w[i] * table[j, 6]
+
+
+@numba.njit(cache=True)
+def _plane_residual(table, j, px, py, pz):
+    """(target j - point) . target j's normal: the signed point-to-plane distance (m)."""
+    return (table[j, 0] - px) * table[j, 3] + (table[j, 1] - py) * table[j, 4] + (table[j, 2] - pz) * table[j, 5]
+
+
+@numba.njit(cache=True)
 def _system(src_w, table, corr, pts):
     """The normalised weighted point-to-plane system of one pair's correspondences:
     (H (6, 6), g (6,), r0, weighted count)."""
@@ -141,15 +154,13 @@ def _system(src_w, table, corr, pts):
     A = np.zeros(6)
     r0, count = 0.0, 0.0
     for i in range(corr.shape[0]):
-        j = corr[i]
-        if j < 0:
-            continue
-        w = src_w[i] * table[j, 6]
+        w = _pair_weight(i, src_w, table, corr)
         if w == 0.0:
             continue
+        j = corr[i]
         px, py, pz = pts[i, 0], pts[i, 1], pts[i, 2]
         nx, ny, nz = table[j, 3], table[j, 4], table[j, 5]
-        b = (table[j, 0] - px) * nx + (table[j, 1] - py) * ny + (table[j, 2] - pz) * nz
+        b = _plane_residual(table, j, px, py, pz)
         A[0], A[1], A[2] = nx, ny, nz
         A[3], A[4], A[5] = py * nz - pz * ny, pz * nx - px * nz, px * ny - py * nx
         for u in range(6):
@@ -174,17 +185,13 @@ def _lookahead(xi, src_w, table, corr, pts, count):
     E = _se3_exp(xi)
     r1 = 0.0
     for i in range(corr.shape[0]):
-        j = corr[i]
-        if j < 0:
-            continue
-        w = src_w[i] * table[j, 6]
+        w = _pair_weight(i, src_w, table, corr)
         if w == 0.0:
             continue
         p0, p1, p2 = pts[i, 0], pts[i, 1], pts[i, 2]
-        b = 0.0
-        for u in range(3):
-            q = E[u, 0] * p0 + E[u, 1] * p1 + E[u, 2] * p2 + E[u, 3]
-            b += (table[j, u] - q) * table[j, 3 + u]
+        b = _plane_residual(table, corr[i], E[0, 0] * p0 + E[0, 1] * p1 + E[0, 2] * p2 + E[0, 3],
+                            E[1, 0] * p0 + E[1, 1] * p1 + E[1, 2] * p2 + E[1, 3],
+                            E[2, 0] * p0 + E[2, 1] * p1 + E[2, 2] * p2 + E[2, 3])
         r1 += w * b * b
     return r1 / max(count, 1e-9)
 

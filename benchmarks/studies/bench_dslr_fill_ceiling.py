@@ -34,7 +34,6 @@ import pandas as pd
 import torch
 
 from diffslam.data.benchmark import open_set
-from diffslam.data.frame import DYNAMIC
 from diffslam.experiments.dslr.evaluation import chamfer_rows, dynamic_regions
 from diffslam.experiments.dslr.kiss_icp import KissPool, kiss_icp_poses
 from diffslam.experiments.dslr.navigation import _metric_points, relative_to_first, trajectory_errors
@@ -140,8 +139,7 @@ def navigation_table(params, window: int) -> pd.DataFrame:
                 scale = planar_maximum(seq.static[:n], pre)
                 layout = RangeLayout.from_sensor(bench.projection, crop, scale)
                 dynamic = torch.from_numpy(to_polar(seq.dynamic[:n], crop, pre, scale, f"{dataset}/{run}"))
-                region = torch.from_numpy(np.ascontiguousarray(
-                    seq.labels[:n, crop.row_start:crop.row_stop, :: crop.column_step] == DYNAMIC))
+                region = dynamic_regions([(run, seq)], crop, n)[run]
                 scans = {"dynamic_input": dynamic,
                          "true_mask_delete": oracle_delete(dynamic, region),
                          **{f"true_mask_{fill}": with_true_mask(fill, dynamic, region) for fill in FILLS},

@@ -201,7 +201,7 @@ gndnet:
     slam_every: 4
     gamma: auto               # chosen on the validation block (metrics/gamma/gndnet.json); a number overrides
     gamma_grid: [0.0001, 0.001, 0.01, 1.0]   # tried by the gamma-selection stage when gamma is auto
-    slam_gradient: cap        # sum (the paper) | cap (|gamma g_slam| <= ratio |g_model|) | balance
+    slam_gradient: sum        # sum (the paper; one backward) | cap (|gamma g_slam| <= ratio |g_model|) | balance
     slam_grad_ratio: 1.0
     batch_size: 4
     optimiser:                # Adam: on 8 CPU epochs it fits far better than GndNet's SGD (MSE 0.11 vs 0.20 m^2)
@@ -275,7 +275,7 @@ dslr:
     slam_every: 2
     gamma: auto               # chosen on CARLA-64's validation block (metrics/gamma/dslr.json); a number overrides
     gamma_grid: [0.0001, 0.001, 0.01, 1.0]   # tried by the gamma-selection stage when gamma is auto
-    slam_gradient: cap        # sum (the paper) | cap (|gamma g_slam| <= ratio |g_model|) | balance
+    slam_gradient: sum        # sum (the paper; one backward) | cap (|gamma g_slam| <= ratio |g_model|) | balance
     slam_grad_ratio: 1.0
     batch_size: 8
     optimiser: {name: adam, lr: 0.002, momentum: 0.0, weight_decay: 0.0, lr_step_epochs: 4, lr_decay: 0.5,
@@ -301,7 +301,7 @@ ae:
     slam_every: 3
     gamma: auto               # chosen on the validation block (metrics/gamma/ae.json); a number overrides
     gamma_grid: [0.0001, 0.001, 0.01, 1.0]   # tried by the gamma-selection stage when gamma is auto
-    slam_gradient: cap        # sum (the paper) | cap (|gamma g_slam| <= ratio |g_model|) | balance
+    slam_gradient: sum        # sum (the paper; one backward) | cap (|gamma g_slam| <= ratio |g_model|) | balance
     slam_grad_ratio: 1.0
     batch_size: 8
     optimiser: {name: adam, lr: 0.002, momentum: 0.0, weight_decay: 0.0, lr_step_epochs: 20, lr_decay: 0.4,

@@ -11,8 +11,9 @@ from diffslam.params import Params
 from diffslam.train import fit, seed_everything
 
 
-@pytest.mark.slow  # two 14-epoch training runs
-def test_autoencoder_baseline_is_the_slam_runs_matched_control(tmp_path):
+@pytest.mark.slow  # three 14-epoch training runs
+@pytest.mark.parametrize("rule", ["sum", "cap"])
+def test_autoencoder_baseline_is_the_slam_runs_matched_control(tmp_path, rule):
     """Warm-up 12 epochs (the SLAM term of a decoder this little trained has no gradient: its ICP stands still.
     Measured with the dense bottleneck and fused Adam: none after 4, 6, 8 and 10 warm-up epochs, a gradient
     after 12), one window epoch, a last epoch."""
@@ -22,14 +23,16 @@ def test_autoencoder_baseline_is_the_slam_runs_matched_control(tmp_path):
     params = Params.model_validate(raw)
 
     def run(variant: str, gamma: float):
-        training = params.ae.training.model_copy(update={"gamma": gamma})
+        training = params.ae.training.model_copy(update={"gamma": gamma, "slam_gradient": rule})
         seed_everything(0)
         task, _ = build_task(params.ae, params.range_images, params.slam, params.data.root, torch.device("cpu"))
         result = fit(task, training, tmp_path / f"{variant}{gamma}", seed=0, use_slam=variant == "slam")
         return task.model.state_dict(), result.curves
 
     (base, base_curves), (slam, slam_curves) = run("baseline", 0.0), run("slam", 0.0)
-    assert slam_curves["slam_grad_ratio"].iloc[12] > 0 and base_curves["loss_slam"].isna().all()
+    assert slam_curves["loss_slam"].iloc[12] > 0 and base_curves["loss_slam"].isna().all()
+    if rule == "cap":  # the SLAM term reaches the weights (under "sum": the gamma = 1e-3 run below differs)
+        assert slam_curves["slam_grad_ratio"].iloc[12] > 0
     assert base_curves["windows"].tolist() == slam_curves["windows"].tolist() == [0] * 12 + [1, 0]
     assert base_curves["batches"].tolist() == slam_curves["batches"].tolist()
     assert all(torch.equal(base[k], slam[k]) for k in base)

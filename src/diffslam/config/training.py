@@ -7,9 +7,10 @@ epochs without the SLAM loss, then the SLAM loss `L = L_model + gamma * L_slam` 
 
 `gamma: auto` takes the weight that the model's gamma-selection stage chose on the validation block
 (`metrics/gamma/<model>.json`, see `diffslam.train.gamma`); a number overrides it. `slam_gradient` says how
-the SLAM term's gradient joins the model term's (`diffslam.train.slam_gradient`): the plain sum of the paper,
-a cap on its norm relative to the model gradient's (the default: on the autoencoder the raw SLAM gradient
-is 143-309 x the model gradient and inflates Adam's second moments), or a fixed norm ratio.
+the SLAM term's gradient joins the model term's (`diffslam.train.slam_gradient`): the plain sum of the paper
+(the default: one backward pass, so a SLAM step costs about one model step plus the odometry), a cap on its
+norm relative to the model gradient's, or a fixed norm ratio (both take the two gradients apart, a second
+backward pass through the whole network).
 """
 
 from __future__ import annotations
@@ -39,9 +40,9 @@ class TrainingParams(Section):
     """Epochs, the SLAM-loss schedule and its weight, batch size and optimiser.
 
     gamma:          the SLAM term's weight, or "auto" (the chosen value of the gamma-selection stage).
-    gamma_grid:     the weights that stage tries on the validation block. The SLAM gradient is 100-300 x the
-                    model gradient, so gradient parity is near gamma = 0.003; with the cap, every gamma above
-                    about 0.01 acts alike, and 1 (the authors' value) stays in the grid for comparison.
+    gamma_grid:     the weights that stage tries on the validation block. On AE_lidar the SLAM gradient is
+                    100-300 x the model gradient, so gradient parity is near gamma = 0.003 there (GndNet and DSLR:
+                    2-3 x, parity near 0.4); 1 (the authors' value) stays in the grid for comparison.
     slam_gradient:  "sum" (L_model + gamma * L_slam, one backward), "cap" (gamma * g_slam, its norm capped at
                     slam_grad_ratio * |g_model|) or "balance" (g_slam rescaled to gamma * slam_grad_ratio *
                     |g_model|); "cap" and "balance" take the two gradients separately on SLAM batches.
@@ -53,7 +54,7 @@ class TrainingParams(Section):
     slam_every: int = Field(3, ge=1)
     gamma: float | Literal["auto"] = 1.0
     gamma_grid: list[float] = Field(default_factory=lambda: [0.0001, 0.001, 0.01, 1.0], min_length=1)
-    slam_gradient: Literal["sum", "cap", "balance"] = "cap"
+    slam_gradient: Literal["sum", "cap", "balance"] = "sum"
     slam_grad_ratio: float = Field(1.0, gt=0)
     batch_size: int = Field(2, ge=1)
     optimiser: OptimiserParams = OptimiserParams()

@@ -12,14 +12,16 @@ function theorem's: its backward is -u^T dg/dtheta with u = H^-1 dL/dxi, a few b
 correspondences, and nothing of the iterations is kept.
 
 Target normals: of clouds, Open3D's PCA of the `normal_neighbours` nearest neighbours; where the target needs
-a gradient, torch recomputes them at the corresponded points from the same neighbour sets, held fixed
-(`neighbourhood_normals`, its exact eigenvector gradient). Of organised scans, the torch normals of
-`organised_normals`, handed to Open3D. Zero-weight points do not enter the library's problem, so their weights
-get no gradient (as in the torch backend, which drops them from its association too).
+a gradient, torch's PCA of the same neighbourhoods instead (a KD-tree's, held fixed; `neighbourhood_normals`,
+its exact eigenvector gradient), handed to Open3D, so the neighbour search runs once (the two PCAs agree up
+to rounding: the poses with and without a target gradient differ in rounding only). Of organised scans, the
+torch normals of `organised_normals`, handed to Open3D. Zero-weight points do not enter the library's
+problem, so their weights get no gradient (as in the torch backend, which drops them from its association too).
 """
 
 from __future__ import annotations
 
+import os
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -112,25 +114,28 @@ def _gather(x: torch.Tensor, idx: torch.Tensor) -> torch.Tensor:
     return torch.gather(x, 1, idx[..., None].expand(-1, -1, x.shape[-1]))
 
 
-def _fixed_neighbour_normals(tgt: torch.Tensor, tgt_np: np.ndarray, tgt_ok: np.ndarray, rows: list[np.ndarray],
-                             idx: torch.Tensor, k: int) -> torch.Tensor:
-    """Differentiable PCA normals (B, K, 3) of the target points at `idx` (B, K), each from its k nearest
-    valid target points (the neighbour sets Open3D's normals used, found again by a KD-tree, held fixed)."""
-    B, K = idx.shape
-    nbr = np.zeros((B, K, k), dtype=np.int64)
-    have = np.zeros((B, K, k), dtype=bool)
-    for b, r in enumerate(rows):
+def _cloud_normals(tgt: torch.Tensor, tgt_np: np.ndarray, tgt_ok: np.ndarray, k: int) -> torch.Tensor:
+    """Differentiable PCA normals (B, M, 3) of every valid target point (zeros elsewhere), each from its k
+    nearest valid target points (the neighbourhoods Open3D's `estimate_normals` takes; found by a KD-tree on
+    every core the process may use, as Open3D's search does, then held fixed), with the eigenvector's exact
+    gradient (`neighbourhood_normals`)."""
+    B, M = tgt_ok.shape
+    k = max(1, min(k, M))
+    nbr = np.zeros((B, M, k), dtype=np.int64)
+    have = np.zeros((B, M, k), dtype=bool)
+    workers = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else -1
+    for b in range(B):
         ids = np.flatnonzero(tgt_ok[b])
-        if len(r) == 0 or len(ids) == 0:
+        if len(ids) == 0:
             continue
         kk = min(k, len(ids))
-        _, nn = cKDTree(tgt_np[b][ids]).query(tgt_np[b][r], k=kk, workers=torch.get_num_threads())
-        nbr[b, :len(r), :kk], have[b, :len(r), :kk] = ids[nn.reshape(len(r), kk)], True
+        _, nn = cKDTree(tgt_np[b][ids]).query(tgt_np[b][ids], k=kk, workers=workers)
+        nbr[b, ids, :kk], have[b, ids, :kk] = ids[nn.reshape(len(ids), kk)], True
     nbr_t = torch.from_numpy(nbr).to(tgt.device)
     have_t = torch.from_numpy(have).to(tgt.device)
-    nbrs = _gather(tgt, nbr_t.reshape(B, -1)).reshape(B, K, k, 3)
-    normals, _ = neighbourhood_normals(nbrs, have_t.to(tgt.dtype), have_t.sum(-1) >= 3)
-    return normals
+    nbrs = _gather(tgt, nbr_t.reshape(B, -1)).reshape(B, M, k, 3)
+    normals, ok = neighbourhood_normals(nbrs, have_t.to(tgt.dtype), have_t.sum(-1) >= 3)
+    return normals * ok[..., None]
 
 
 def _gauss_newton(T: torch.Tensor, s: torch.Tensor, d: torch.Tensor, n: torch.Tensor, w: torch.Tensor):
@@ -183,6 +188,8 @@ def compiled_icp(source: torch.Tensor, target: torch.Tensor, source_weights: tor
     T0 = se3.identity(B, dtype=torch.float64) if init is None else init.detach().cpu().double()
     tgt_np = tgt.detach().cpu().double().numpy()
     tgt_ok_np = tgt_ok.cpu().numpy()
+    if normals is None and tgt_grad:  # the same PCA in torch, so that it carries the target's gradient
+        normals = _cloud_normals(tgt, tgt_np, tgt_ok_np, params.normal_neighbours)
     transforms, src_rows, tgt_rows, estimated = library_solve(
         src.detach().cpu().double().numpy(), src_valid.cpu().numpy(), tgt_np, tgt_ok_np,
         None if normals is None else normals.detach().cpu().double().numpy(), T0.numpy(), params)
@@ -190,8 +197,6 @@ def compiled_icp(source: torch.Tensor, target: torch.Tensor, source_weights: tor
     ct, _ = _pad(tgt_rows, device)
     if normals is not None:
         n = _gather(normals, ct)
-    elif tgt_grad:
-        n = _fixed_neighbour_normals(tgt, tgt_np, tgt_ok_np, tgt_rows, ct, params.normal_neighbours)
     else:
         n = _gather(torch.from_numpy(estimated).to(device=device, dtype=dtype), ct)
     w = _gather(src_w[..., None], cs)[..., 0] * _gather(tgt_w[..., None], ct)[..., 0] * found

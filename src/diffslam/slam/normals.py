@@ -13,6 +13,7 @@ import numpy as np
 import torch
 from scipy.spatial import cKDTree
 
+from diffslam.slam.eigen_kernel import normals_and_jacobians
 from diffslam.slam.torch_neighbours import knn_indices_torch
 
 
@@ -144,27 +145,42 @@ def _normal_of_covariance(cov: torch.Tensor, valid: torch.Tensor) -> tuple[torch
     matrix invertible and is projected out again). Where the two smallest eigenvalues nearly coincide the
     true derivative is unbounded; a floor of 1e-9 tr(C) on the gap keeps it finite there. Without a gradient
     to take (no grad mode, or `cov` not requiring one: e.g. the normals of fixed target scans) J is not
-    formed and a normal counts where it is finite, the same value at a third of the cost.
+    formed and a normal counts where it is finite. n0 and J come from one compiled loop on the CPU
+    (`eigen_kernel`), from the same formulas as batched torch operations on other devices.
     """
     differentiable = torch.is_grad_enabled() and cov.requires_grad
     with torch.no_grad():
         c = cov.detach().double()
-        n0 = smallest_eigenvector(c)
-        trace = torch.diagonal(c, dim1=-2, dim2=-1).sum(-1)
+        if c.device.type == "cpu":
+            flat = np.ascontiguousarray(c.reshape(-1, 3, 3).numpy())
+            n0_np, jac_np, trace_np = normals_and_jacobians(flat, differentiable)
+            n0 = torch.from_numpy(n0_np).reshape(c.shape[:-1])
+            jac = torch.from_numpy(jac_np).reshape(c.shape)
+            trace = torch.from_numpy(trace_np).reshape(c.shape[:-2])
+        else:
+            n0 = smallest_eigenvector(c)
+            trace = torch.diagonal(c, dim1=-2, dim2=-1).sum(-1)
+            jac = _eigenvector_jacobian(c, n0, trace) if differentiable else None
         if not differentiable:  # nothing to differentiate: the value alone
             ok = valid & (trace.to(cov.dtype) > 1e-12) & torch.isfinite(n0).all(-1)
             return torch.where(ok[..., None], n0.to(cov.dtype), torch.zeros_like(cov[..., 0])), ok
-        lam0 = (n0 * (c @ n0[..., None])[..., 0]).sum(-1)
-        eye = torch.eye(3, dtype=c.dtype, device=c.device)
-        outer = n0[..., :, None] * n0[..., None, :]
-        floor = (1e-9 * trace + 1e-30)[..., None, None]
-        m = c - lam0[..., None, None] * eye + trace[..., None, None] * outer + floor * eye
-        jac = ((eye - outer) @ _symmetric_inverse(m)).to(cov.dtype)
+        jac = jac.to(cov.dtype)
         n0 = n0.to(cov.dtype)
     delta = cov - cov.detach()
     n = n0 - (jac @ (delta @ n0[..., None]))[..., 0]
     ok = valid & (trace.to(cov.dtype) > 1e-12) & torch.isfinite(jac).flatten(-2).all(-1)
     return torch.where(ok[..., None], n, torch.zeros_like(n)), ok
+
+
+def _eigenvector_jacobian(c: torch.Tensor, n0: torch.Tensor, trace: torch.Tensor) -> torch.Tensor:
+    """J = (I - n0 n0^T) (c - l0 I + tr(c) n0 n0^T + floor I)^-1 of (..., 3, 3) float64 covariances
+    (`_normal_of_covariance`), as batched torch operations (devices other than the CPU)."""
+    lam0 = (n0 * (c @ n0[..., None])[..., 0]).sum(-1)
+    eye = torch.eye(3, dtype=c.dtype, device=c.device)
+    outer = n0[..., :, None] * n0[..., None, :]
+    floor = (1e-9 * trace + 1e-30)[..., None, None]
+    m = c - lam0[..., None, None] * eye + trace[..., None, None] * outer + floor * eye
+    return (eye - outer) @ _symmetric_inverse(m)
 
 
 def _box_sum(image: torch.Tensor, window: int) -> torch.Tensor:

@@ -1,14 +1,19 @@
-"""How the SLAM term's gradient joins the model term's on a SLAM batch, so SLAM steps do not wreck the optimiser.
+"""How the SLAM term's gradient joins the model term's on a SLAM batch (`TrainingParams.slam_gradient`):
 
-Measured on the autoencoder at gamma = 1: L_slam is 36-120 x L_model and its gradient 143-309 x the model
-gradient, so one SLAM epoch inflated Adam's second-moment estimates about 15 x, which then shrank the
-following model-only steps for about a thousand steps. The modes (`TrainingParams.slam_gradient`):
-
-- "sum":     g = g_model + gamma * g_slam, from one backward of L_model + gamma * L_slam (the paper's rule).
+- "sum":     g = g_model + gamma * g_slam, from one backward of L_model + gamma * L_slam (the paper's rule,
+             the default).
 - "cap":     g = g_model + c * gamma * g_slam with c = min(1, r |g_model| / |gamma g_slam|), r = slam_grad_ratio:
              the SLAM term may steer the step but never outweigh the model term by more than r.
 - "balance": g = g_model + gamma * r |g_model| / |g_slam| * g_slam: the SLAM gradient always has gamma * r
              times the model gradient's norm (gamma becomes a dimensionless ratio).
+
+Why "cap" exists: measured on the autoencoder at gamma = 1, L_slam is 36-120 x L_model and its gradient 143-309 x
+the model gradient, so one SLAM epoch inflated Adam's second-moment estimates about 15 x, which then shrank the
+following model-only steps for about a thousand steps. Why it is not the default: it needs the two gradients
+apart, a second backward pass through the whole network on every SLAM step, which alone costs about half a
+baseline epoch (AE_lidar's SLAM epoch 2.04 x a baseline epoch under "cap", 1.46 x under "sum", docs/icp.md),
+while the gamma-selection stage picks gamma on the validation block under the rule in force, so a gamma whose
+SLAM gradient wrecks the optimiser loses there.
 
 "cap" and "balance" need the two gradients apart: `separate_gradients` takes them with `torch.autograd.grad`
 (under torch.distributed each is averaged over the ranks by hand, so the norms are global), and

@@ -306,17 +306,28 @@ ae:
     batch_size: 8
     optimiser: {name: adam, lr: 0.002, momentum: 0.0, weight_decay: 0.0, lr_step_epochs: 20, lr_decay: 0.4,
                 grad_clip: null}
-navigation:                   # KISS-ICP on DSLR's translations of each SLAM run (Table 3)
+navigation:                   # two odometries on DSLR's translations of each SLAM run (Table 3)
   runs:
     carla64: ['0', '1', '2', '3']
     ard16: ['3']
-  max_frames: 80              # first frames of each run (150: +3.5 min of the 45-minute budget)
-  max_range_m: 80.0
-  min_range_m: 2.0
-  voxel_size_m: 1.0
-  max_points_per_voxel: 20
-  initial_threshold_m: 2.0
-  min_motion_th_m: 0.1
+  max_frames: 80              # first frames of each run
+  frame_icp:                  # the primary odometry: frame-to-frame point-to-plane ICP (Open3D), scan t onto t-1
+    min_range_m: 2.0
+    max_range_m: 80.0
+    voxel_size_m: 0.5
+    max_correspondence_m: 1.0
+    normal_radius_m: 2.0
+    normal_neighbours: 20
+    max_iterations: 30
+    constant_velocity: true
+  kiss_icp:                   # the second odometry: KISS-ICP, a robust local-map odometry
+    max_range_m: 80.0
+    min_range_m: 2.0
+    voxel_size_m: 1.0
+    max_points_per_voxel: 20
+    initial_threshold_m: 2.0
+    min_motion_th_m: 0.1
+  removal_poses: kiss_icp     # whose poses on the dynamic scans DUFOMap and the visibility check use
   rpe_delta: 1
   align: se3
 ablations:                    # one factor at a time around the values above; the slam variant of `model`

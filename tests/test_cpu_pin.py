@@ -165,13 +165,13 @@ def test_the_dataset_figures_record_the_level(monkeypatch):
 
 
 def test_kiss_icp_runs_on_the_pinned_threads(monkeypatch):
-    from diffslam.experiments.dslr.config import NavigationParams
+    from diffslam.experiments.dslr.config import KissIcpParams
     from diffslam.experiments.dslr.kiss_icp import kiss_config
 
     monkeypatch.setenv(cpu_pin.THREADS_MARKER, "1")
-    assert cpu_pin.pinned_threads() == 1 and kiss_config(NavigationParams()).registration.max_num_threads == 1
+    assert cpu_pin.pinned_threads() == 1 and kiss_config(KissIcpParams()).registration.max_num_threads == 1
     monkeypatch.delenv(cpu_pin.THREADS_MARKER)
-    assert cpu_pin.pinned_threads() is None and kiss_config(NavigationParams()).registration.max_num_threads == 0
+    assert cpu_pin.pinned_threads() is None and kiss_config(KissIcpParams()).registration.max_num_threads == 0
 
 
 KERNEL = """

@@ -10,12 +10,13 @@ unmasked pixels moved into the current sensor frame by the true poses, z-buffere
 bridged by the chord; so it measures how much of what an actor hides now was visible a few scans earlier. It comes
 twice: `true_mask_map` moves the earlier scans by the true poses (an oracle: on Table 3 it hands the true motion to
 the odometry it is scored by), `true_mask_map_kiss` by KISS-ICP's poses on the scans with the masked pixels deleted
-(`true_mask_delete`), which a real pipeline could compute.
+(`true_mask_delete`), which a real pipeline could compute. As in Table 3, only real returns become navigation points:
+the scan's own, and the pixels a fill rewrote (`navigation.navigation_points`).
 
 - Tables 2 / A1: DSLR's Chamfer distance and its dynamic / static parts per test run (`chamfer_rows`), beside
   `copy_input`, `oracle_delete` (the dynamic pixels dropped) and `oracle_fill` (replaced by the true static ones);
-- Table 3: KISS-ICP's ATE and travelled length on every navigation run (`navigation.runs`, `navigation.max_frames`
-  frames), beside `dynamic_input`.
+- Table 3: the primary odometry's (frame-to-frame ICP) ATE and travelled length on every navigation run
+  (`navigation.runs`, `navigation.max_frames` frames), beside `dynamic_input`.
 
 The labels' mask is the natural ceiling of the mask head, not a strict one: the head learns the pair-difference target
 (`dynamic_mask_target`), and a mask that leaves an actor's pixels lying near the static surface can score lower with
@@ -35,11 +36,13 @@ import torch
 
 from diffslam.data.benchmark import open_set
 from diffslam.experiments.dslr.evaluation import chamfer_rows, dynamic_regions
-from diffslam.experiments.dslr.kiss_icp import KissPool, kiss_icp_poses
-from diffslam.experiments.dslr.navigation import _metric_points, relative_to_first, trajectory_errors
+from diffslam.experiments.dslr.frame_icp import frame_icp_poses
+from diffslam.experiments.dslr.kiss_icp import kiss_icp_poses
+from diffslam.experiments.dslr.navigation import navigation_points, relative_to_first, trajectory_errors
+from diffslam.experiments.dslr.odometry_pool import OdometryPool
 from diffslam.experiments.dslr.pipeline import dslr_splits, load_dslr_training
 from diffslam.experiments.range_images.data import build_range_sequences, load_sequences
-from diffslam.experiments.range_images.preprocess import RangeLayout, planar_maximum, to_polar
+from diffslam.experiments.range_images.preprocess import RangeLayout, planar_maximum, real_returns, to_polar
 from diffslam.metrics.references import copy_input, oracle_delete, oracle_fill
 from diffslam.models.inpainting import FILLS
 from diffslam.params import load_params
@@ -97,6 +100,8 @@ def dataset_rows(params, dataset: str, window: int) -> list[tuple]:
     _, test = dslr_splits(bench, dataset)
     sequences = load_sequences(bench, test, dslr.max_eval_frames)
     poses = {name: seq.poses[:dslr.max_eval_frames] for name, seq in sequences}
+    returns = {name: torch.from_numpy(real_returns(np.asarray(seq.dynamic[:dslr.max_eval_frames]), pre.crop[dataset],
+                                                   pre, name)) for name, seq in sequences}
     regions = dynamic_regions(sequences, pre.crop[dataset], dslr.max_eval_frames)
     data = build_range_sequences(sequences, bench.projection, pre.crop[dataset], pre, train.layout.scale_m,
                                  dslr.max_eval_frames)
@@ -107,7 +112,8 @@ def dataset_rows(params, dataset: str, window: int) -> list[tuple]:
         **{f"true_mask_{fill}": (lambda name, d, f=fill: with_true_mask(f, d, regions[name])) for fill in FILLS},
         "true_mask_map": lambda name, d: with_map_fill(d, regions[name], poses[name], data.layout, window),
         "true_mask_map_kiss": lambda name, d: with_map_fill(d, regions[name], kiss_icp_poses(
-            _metric_points(oracle_delete(d, regions[name]), data.layout), params.navigation, name, False),
+            navigation_points(d, returns[name] & ~regions[name], data.layout), params.navigation.kiss_icp, name,
+            False),
             data.layout, window),
     }
     rows = []
@@ -126,11 +132,11 @@ def chamfer_table(params, window: int) -> pd.DataFrame:
 
 
 def navigation_table(params, window: int) -> pd.DataFrame:
-    """Per navigation run: KISS-ICP's ATE (m) and travelled / true length on the dynamic input and on each
-    fill with the true mask; the map fill by KISS-ICP's poses waits for those of the deleted scans."""
+    """Per navigation run: the frame-to-frame ICP's ATE (m) and travelled / true length on the dynamic input and on
+    each fill with the true mask; the map fill by KISS-ICP's poses waits for those of the deleted scans."""
     nav, pre, root = params.navigation, params.range_images.preprocess, params.data.root
     pending, deleted = [], []
-    with KissPool(nav, pinned_workers(params.runtime)) as pool:
+    with OdometryPool(pinned_workers(params.runtime)) as pool:
         for dataset, runs in nav.runs.items():
             bench, crop = open_set(root, dataset), pre.crop[dataset]
             for run in runs:
@@ -140,20 +146,24 @@ def navigation_table(params, window: int) -> pd.DataFrame:
                 layout = RangeLayout.from_sensor(bench.projection, crop, scale)
                 dynamic = torch.from_numpy(to_polar(seq.dynamic[:n], crop, pre, scale, f"{dataset}/{run}"))
                 region = dynamic_regions([(run, seq)], crop, n)[run]
+                real = torch.from_numpy(real_returns(seq.dynamic[:n], crop, pre, f"{dataset}/{run}"))
+                kept = {"dynamic_input": real, "true_mask_delete": real & ~region}
                 scans = {"dynamic_input": dynamic,
                          "true_mask_delete": oracle_delete(dynamic, region),
                          **{f"true_mask_{fill}": with_true_mask(fill, dynamic, region) for fill in FILLS},
                          "true_mask_map": with_map_fill(dynamic, region, seq.poses[:n], layout, window)}
                 truth = relative_to_first(seq.poses[:n])
                 for name, polar in scans.items():
-                    future = pool.submit(_metric_points(polar, layout), f"{run} {name}")
+                    points = navigation_points(polar, kept.get(name, real | region), layout)
+                    future = pool.submit(frame_icp_poses, points, nav.frame_icp, f"{run} {name}")
                     pending.append((dataset, run, name, truth, future))
                     if name == "true_mask_delete":
-                        deleted.append((dataset, run, dynamic, region, layout, truth, future))
-        for dataset, run, dynamic, region, layout, truth, future in deleted:
-            filled = with_map_fill(dynamic, region, future.result(), layout, window)
+                        deleted.append((dataset, run, dynamic, region, real, layout, truth))
+        for dataset, run, dynamic, region, real, layout, truth in deleted:
+            moved = kiss_icp_poses(navigation_points(dynamic, real & ~region, layout), nav.kiss_icp, run, False)
+            filled = navigation_points(with_map_fill(dynamic, region, moved, layout, window), real | region, layout)
             pending.append((dataset, run, "true_mask_map_kiss", truth,
-                            pool.submit(_metric_points(filled, layout), f"{run} true_mask_map_kiss")))
+                            pool.submit(frame_icp_poses, filled, nav.frame_icp, f"{run} true_mask_map_kiss")))
         rows = []
         for dataset, run, name, truth, future in pending:
             poses = relative_to_first(future.result())

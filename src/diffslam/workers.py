@@ -4,7 +4,7 @@ Why: under the CPU pin (`runtime.cpu_isa`) a process runs every library on one t
 in the same order on every machine, and a command that loops over independent pieces (the KISS-ICP sequences
 of Table 3, the candidates of a gamma sweep, the ablation runs) then leaves the other cores idle. Each piece
 runs in a process of its own, started from the caller's state as it was before the first piece (a fork, or a
-spawned interpreter for `KissPool`), so a piece's result does not depend on which other pieces ran, in which
+spawned interpreter for `OdometryPool`), so a piece's result does not depend on which other pieces ran, in which
 order or how many at once. Unpinned, the libraries already spread over every core: the pieces then run one
 after the other in the caller.
 """

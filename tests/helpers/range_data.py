@@ -45,7 +45,7 @@ def small_params(root: Path, datasets: tuple[str, ...] = ("carla64",), seeds: tu
         "dslr": {"datasets": list(datasets), "seeds": list(seeds), "max_train_frames": 16, "max_eval_frames": 8,
                  "autoencoder": stage(1), "pair_discriminator": stage(1), "training": schedule(3, 1, 1)},
         "ae": {"seeds": list(seeds), "max_train_frames": 16, "max_eval_frames": 8, "training": schedule(3, 1, 1)},
-        "navigation": {"runs": {"carla64": ["0"]}, "voxel_size_m": 0.5},
+        "navigation": {"runs": {"carla64": ["0"]}, "kiss_icp": {"voxel_size_m": 0.5}},
     }
 
 

@@ -54,22 +54,47 @@ def test_select_gamma_picks_the_best_of_a_grid_on_a_toy_task(tmp_path):
     grid = [0.0, 0.01, 0.1, 1.0]
     out = gamma_file("toy", tmp_path / "metrics")
     choice = select_gamma(grid, train_and_validate, model="toy", metric_name="mse", out_path=out)
-    assert len(set(choice.metric)) == len(grid)  # the runs differ: the metric came from training with each gamma
-    assert choice.chosen == grid[choice.metric.index(min(choice.metric))]
+    assert len(set(choice.metric)) == len(choice.grid)  # the runs differ: the metric came from training with each gamma
+    assert choice.chosen == choice.grid[choice.metric.index(min(choice.metric))]
     assert choice.chosen > 0 and choice.metric[0] > min(choice.metric)  # the informative SLAM term is chosen
     saved = json.loads(out.read_text())
-    assert saved["grid"] == grid and saved["chosen"] == choice.chosen and "lowest validation mse" in saved["rule"]
+    assert saved["grid"][:len(grid)] == grid and saved["chosen"] == choice.chosen
+    assert "lowest validation mse" in saved["rule"]
     assert out == tmp_path / "metrics" / "gamma" / "toy.json"
 
 
 def test_selection_rule_ties_nan_and_direction():
     values = {0.001: 3.0, 0.01: 1.0, 0.1: 1.0, 1.0: float("nan")}
     assert select_gamma(list(values), values.__getitem__, model="m").chosen == 0.01
-    assert select_gamma(list(values), values.__getitem__, model="m", higher_is_better=True).chosen == 0.001
+    values[0.0001] = 2.0  # the decade below an edge choice is tried, and loses here
+    best_high = select_gamma([0.001, 0.01, 0.1, 1.0], values.__getitem__, model="m", higher_is_better=True)
+    assert best_high.chosen == 0.001 and best_high.extension == 0.0001 and best_high.edge == ""
     with pytest.raises(DataError, match="no gamma"):
         select_gamma([1.0, 2.0], lambda g: math.nan, model="m")
     with pytest.raises(ParamsError, match="distinct"):
         select_gamma([1.0, 1.0], lambda g: 0.0, model="m")
+
+
+def test_an_edge_choice_tries_one_more_decade_beyond_the_edge(tmp_path):
+    calls = []
+
+    def falling(gamma: float) -> float:  # lower is better: the metric falls with gamma on every decade tried
+        calls.append(gamma)
+        return -math.log10(gamma)
+
+    out = tmp_path / "g.json"
+    up = select_gamma([0.0001, 0.01, 1.0], falling, model="m", out_path=out)
+    assert calls == [0.0001, 0.01, 1.0, 10.0]  # one decade, not a walk to infinity
+    assert up.chosen == 10.0 and up.extension == 10.0 and up.edge == "largest"
+    assert json.loads(out.read_text())["grid"] == [0.0001, 0.01, 1.0, 10.0]
+    calls.clear()
+    down = select_gamma([0.0001, 0.01, 1.0], lambda g: -falling(g), model="m")
+    assert calls == [0.0001, 0.01, 1.0, 0.00001] and down.chosen == 0.00001 and down.edge == "smallest"
+    assert down.grid == [0.00001, 0.0001, 0.01, 1.0] and down.metric == sorted(down.metric)
+    inside = select_gamma([0.0, 0.1, 1.0], {0.0: 2.0, 0.1: 1.0, 1.0: 3.0}.__getitem__, model="m")
+    assert inside.extension is None and inside.edge == "" and inside.grid == [0.0, 0.1, 1.0]
+    off = select_gamma([0.0, 0.1], {0.0: 1.0, 0.1: 3.0}.__getitem__, model="m")
+    assert off.extension is None and off.edge == "smallest"  # gamma = 0 wins: no decade below it
 
 
 def test_gamma_auto_reads_the_chosen_value(tmp_path):
@@ -77,7 +102,7 @@ def test_gamma_auto_reads_the_chosen_value(tmp_path):
     auto = TrainingParams(gamma="auto")
     with pytest.raises(DataError, match="no gamma-selection file"):
         resolve_gamma(auto, path)
-    select_gamma([0.01, 0.1], {0.01: 2.0, 0.1: 1.0}.__getitem__, model="ae", out_path=path)
+    select_gamma([0.01, 0.1], {0.01: 2.0, 0.1: 1.0, 1.0: 1.5}.__getitem__, model="ae", out_path=path)
     assert resolve_gamma(auto, path).gamma == 0.1 == read_chosen_gamma(path)
     assert resolve_gamma(TrainingParams(gamma=0.5), path).gamma == 0.5  # a number overrides the file
     path.write_text("{}")

@@ -63,6 +63,11 @@ class DSLR(nn.Module):
         """(B, 2, H, W) dynamic polar images -> (B, 2, H, W) translated static images."""
         return self.autoencoder.decode(self.dynamic_encoder(dynamic))
 
+    def translate_with_mask(self, dynamic: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """`translate`'s output and the (B, H, W) pixels it rewrote: all of them (each is decoded from the code)."""
+        out = self.translate(dynamic)
+        return out, torch.ones(out[:, 0].shape, dtype=torch.bool, device=out.device)
+
 
 class InpaintingDSLR(nn.Module):
     """The autoencoder and pair discriminator of stages 1-2, and stage 3's masked inpainting translator."""
@@ -86,3 +91,7 @@ class InpaintingDSLR(nn.Module):
         """(B, 2, H, W) dynamic polar images -> (B, 2, H, W) translations: the input where the mask head says
         static, the inpainting where it says dynamic."""
         return self.translator.translate(dynamic)
+
+    def translate_with_mask(self, dynamic: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """`translate`'s output and the (B, H, W) bool pixels the mask head rewrote (the rest are the input's)."""
+        return self.translator.translate_with_mask(dynamic)

@@ -162,6 +162,11 @@ class MaskedInpainter(nn.Module):
 
     def translate(self, images: torch.Tensor) -> torch.Tensor:
         """The composed output (`compose`) of (B, 2, h, w) images, without the pixels the validity head drops."""
+        return self.translate_with_mask(images)[0]
+
+    def translate_with_mask(self, images: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """`translate`'s output and the (B, h, w) bool pixels it rewrote (the mask head's dynamic pixels): the
+        others are the input's, bit for bit."""
         decoded, logits, validity = self(images)
         out = compose(images, decoded, logits)
-        return out if validity is None else drop_invalid(out, validity)
+        return (out if validity is None else drop_invalid(out, validity)), logits[:, 0] > 0

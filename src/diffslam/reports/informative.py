@@ -11,9 +11,10 @@ A secondary metric where it trails a reference is reported beside the verdict, n
 the gap is within the baseline's seed standard deviation (then it is seed noise, as Table 1's precision 0.0009
 below RANSAC's inside a seed spread of 0.007 was).
 
-A table declared with the "navigation" rule (Table 3: KISS-ICP on a translator's outputs, which no learning-free
-predictor stands in for) is judged on ATE instead: on every run where KISS-ICP tracks the true static scans (their
-ATE <= 1 m), KISS-ICP on each baseline translation travels within 20% of the true trajectory's length and has
+A table declared with the "navigation" rule (Table 3: odometry on a translator's outputs, which no learning-free
+predictor stands in for) is judged on the primary odometry's ATE instead (the frame-to-frame ICP): on every run
+where it tracks the true static scans (their ATE <= 1 m), the odometry on each baseline translation travels within
+20% of the true trajectory's length and has
 ATE <= 3 x the `dynamic_input` reference's. The lengths come from the KITTI-format trajectories the navigation
 stage writes.
 
@@ -87,7 +88,7 @@ def path_length(poses: np.ndarray) -> float:
 
 def navigation_checks(table: pd.DataFrame, records: pd.DataFrame, trajectories_dir: str | Path) -> pd.DataFrame:
     """The navigation rule per (dataset, run, baseline seed): columns dataset, run, seed, static_ate, tracked,
-    length_ratio (KISS-ICP's distance on the translations / the true one; NaN on an untracked run), ate,
+    length_ratio (the odometry's distance on the translations / the true one; NaN on an untracked run), ate,
     ate_limit (3 x dynamic_input's), ok (length within 20% and ATE within the limit).
     `table` / `records`: long forms and per-seed records; their rows of the tables declared with the
     "navigation" rule (Table 3) are judged."""
@@ -126,7 +127,7 @@ def uninformative_reason(table: pd.DataFrame, records: pd.DataFrame | None = Non
         checks = navigation_checks(table, records, trajectories_dir)
         failed = checks[checks["tracked"] & ~checks["ok"]]
         if checks.empty or not checks["tracked"].any():
-            return "uninformative: KISS-ICP tracks the true static scans (ATE <= 1 m) on no run"
+            return "uninformative: the odometry tracks the true static scans (ATE <= 1 m) on no run"
         if failed.empty:
             return None
         tracked = int(checks["tracked"].sum())
@@ -134,7 +135,7 @@ def uninformative_reason(table: pd.DataFrame, records: pd.DataFrame | None = Non
                  if len(failed) > LISTED_CASES else
                  "; ".join(f"{r.dataset} run {r.run} seed {r.seed}: length {r.length_ratio:.2f} x the true one, "
                            f"ATE {r.ate:.3g} m against {r.ate_limit:.3g} m" for r in failed.itertuples()))
-        return ("uninformative: the baseline does not beat dynamic_input on ATE (KISS-ICP on the baseline DSLR "
+        return ("uninformative: the baseline does not beat dynamic_input on ATE (the odometry on the baseline DSLR "
                 f"translations must travel within 20% of the true length with ATE <= 3 x dynamic_input's): {cases}")
     comparisons = reference_comparisons(table)
     lost = comparisons[comparisons["primary"] & ~comparisons["beats"]]
@@ -178,8 +179,9 @@ def reference_summary(table: pd.DataFrame, records: pd.DataFrame | None = None,
         checks = navigation_checks(table, records, trajectories_dir)
         runs = checks.drop_duplicates(["dataset", "run"])
         tracked = checks[checks["tracked"]]
-        return (f"KISS-ICP tracks the true static scans (ATE <= {TRACKED_ATE_M:g} m) on {int(runs['tracked'].sum())} "
-                f"of {len(runs)} run(s); on those, the baseline translations travel within 20% of the true length "
+        return (f"The frame-to-frame ICP tracks the true static scans (ATE <= {TRACKED_ATE_M:g} m) on "
+                f"{int(runs['tracked'].sum())} of {len(runs)} run(s); on those, the baseline translations travel "
+                "within 20% of the true length "
                 f"with ATE <= 3 x dynamic_input's for {int(tracked['ok'].sum())} of {len(tracked)} (run, seed) "
                 "pair(s).")
     comparisons = reference_comparisons(table)

@@ -36,10 +36,13 @@ from diffslam.results.tables import paper_value
 
 # Whether a smaller value of a metric is better. Metrics absent here (e.g. frame counts) get no verdict.
 LOWER_IS_BETTER = {"mse": True, "chamfer": True, "chamfer_dynamic": True, "chamfer_static": True, "ate": True,
-                   "rpe_trans": True, "rpe_rot": True, "miou": False, "precision": False, "recall": False}
+                   "rpe_trans": True, "rpe_rot": True, "kiss_ate": True, "kiss_rpe_trans": True, "kiss_rpe_rot": True,
+                   "miou": False, "precision": False, "recall": False}
 METRIC_LABELS = {"mse": "MSE", "chamfer": "Chamfer distance", "chamfer_dynamic": "Chamfer, dynamic region",
                  "chamfer_static": "Chamfer, static region", "ate": "ATE", "rpe_trans": "RPE (translation)",
-                 "rpe_rot": "RPE (rotation)", "miou": "mIoU", "precision": "precision", "recall": "recall",
+                 "rpe_rot": "RPE (rotation)", "kiss_ate": "KISS-ICP ATE",
+                 "kiss_rpe_trans": "KISS-ICP RPE (translation)", "kiss_rpe_rot": "KISS-ICP RPE (rotation)",
+                 "miou": "mIoU", "precision": "precision", "recall": "recall",
                  "frames": "frames"}
 PRACTICAL_FRACTION = 0.10
 """The smallest |slam - baseline|, as a share of |the paper's relative effect at our scale|, that counts."""

@@ -113,7 +113,7 @@ def _navigation(inputs: Inputs, table: str) -> Result:
     checks = navigation_checks(inputs.tables, inputs.records, inputs.trajectories_dir)
     tracked = checks[checks["tracked"]]
     if tracked.empty:
-        return "not measured (KISS-ICP tracks the true static scans on no run)", None
+        return "not measured (the odometry tracks the true static scans on no run)", None
     parts = [f"{d} run {r}: " + ", ".join(f"length {c.length_ratio:.2f} x, ATE {c.ate:.3g} / {c.ate_limit:.3g} m"
                                           for c in group.sort_values("seed").itertuples())
              for (d, r), group in tracked.groupby(["dataset", "run"], sort=False)]
@@ -121,9 +121,10 @@ def _navigation(inputs: Inputs, table: str) -> Result:
 
 
 def _beats_on_runs(inputs: Inputs, table: str, metric: str, reference: str, runs_needed: Mapping[str, int],
-                   unit: str) -> Result:
-    """Per run of `table`: whether every baseline seed's `metric` is below the reference's; met when that holds on
-    at least `runs_needed[dataset]` runs of each dataset (values in `unit`)."""
+                   unit: str, statistic: str = "every_seed") -> Result:
+    """Per run of `table`: whether every baseline seed's `metric` (`statistic` "every_seed"), or their mean
+    ("mean"), is below the reference's; met when that holds on at least `runs_needed[dataset]` runs of each dataset
+    (values in `unit`)."""
     refs = _reference(inputs.tables, table, reference, metric)
     beaten: dict[str, int] = {}
     parts = []
@@ -132,18 +133,22 @@ def _beats_on_runs(inputs: Inputs, table: str, metric: str, reference: str, runs
         if ref is None:
             continue
         values = group.sort_values("seed")["value"].astype(float).tolist()
+        if statistic == "mean":
+            values = [sum(values) / len(values)]
         beaten[str(dataset)] = beaten.get(str(dataset), 0) + all(v < ref for v in values)
         parts.append(f"{dataset} run {run}: " + ", ".join(f"{v:.3g}" for v in values) + f" / {ref:.3g} {unit}")
     if not parts:
         return f"not measured (no baseline and {reference} rows in {table})", None
     met = all(beaten.get(d, 0) >= need for d, need in runs_needed.items())
     label = METRIC_LABELS.get(metric, metric)
-    return f"baseline {label} per seed / {reference}'s: " + "; ".join(parts), met
+    what = "mean over seeds" if statistic == "mean" else "per seed"
+    return f"baseline {label} {what} / {reference}'s: " + "; ".join(parts), met
 
 
 def _travel(inputs: Inputs, table: str, tolerance: float) -> Result:
-    """KISS-ICP's length on the baseline outputs over the true length (`informative.navigation_checks`), per run
-    and seed: within `tolerance` of 1 on every run (a run KISS-ICP cannot track reads NaN: not met)."""
+    """The primary odometry's length on the baseline outputs over the true length
+    (`informative.navigation_checks`), per run and seed: within `tolerance` of 1 on every run (a run the odometry
+    cannot track reads NaN: not met)."""
     if inputs.trajectories_dir is None or inputs.records[inputs.records["table"] == table].empty:
         return f"not measured (no {table} records or no trajectories folder)", None
     checks = navigation_checks(inputs.tables, inputs.records, inputs.trajectories_dir)
@@ -213,6 +218,27 @@ def _reference_gap(inputs: Inputs, table: str, metric: str, worse: str, better: 
     return text, met
 
 
+def _gap_recovered(inputs: Inputs, table: str, metric: str, variant: str, worse: str, better: str, share: float,
+                   runs_needed: Mapping[str, int], unit: str) -> Result:
+    """Per run of `table`: whether `variant`'s `metric` (its mean over seeds) removes at least `share` of the gap
+    between the `worse` and the `better` reference (<= better + (1 - share) x (worse - better)); met when that holds
+    on at least `runs_needed[dataset]` runs of each dataset (values in `unit`, the share removed in brackets)."""
+    got = _reference(inputs.tables, table, variant, metric)
+    high = _reference(inputs.tables, table, worse, metric)
+    low = _reference(inputs.tables, table, better, metric)
+    runs = [key for key in got if key in high and key in low]
+    if not runs:
+        return f"not measured (no {variant}, {worse} and {better} rows in {table})", None
+    ok = {key: got[key] <= low[key] + (1 - share) * (high[key] - low[key]) for key in runs}
+    parts = []
+    for d, r in runs:
+        gap = high[d, r] - low[d, r]
+        removed = (high[d, r] - got[d, r]) / gap if gap > 0 else math.nan
+        parts.append(f"{d} run {r}: {got[d, r]:.3g} {unit} ({removed:.0%})")
+    met = all(sum(ok[k] for k in runs if k[0] == d) >= need for d, need in runs_needed.items())
+    return f"{variant} (share of the {worse} - {better} gap removed): " + "; ".join(parts), met
+
+
 def _dataset_statistics(inputs: Inputs, dataset: str, minimums: Mapping[str, float]) -> Result:
     """The benchmark's statistics of `dataset` (its summary in `metrics/dataset.json`): each of `minimums` at least
     its value; not measured without the first of them (a missing other one reads NaN: not met)."""
@@ -227,7 +253,7 @@ def _dataset_statistics(inputs: Inputs, dataset: str, minimums: Mapping[str, flo
 MEASURES: dict[str, Callable[..., Result]] = {
     "ratio": _ratio, "at_least": _at_least, "navigation": _navigation, "beats_on_runs": _beats_on_runs,
     "travel": _travel, "slam_branch": _slam_branch, "reference_floor": _reference_floor, "tracked": _tracked,
-    "reference_gap": _reference_gap, "dataset_statistics": _dataset_statistics}
+    "reference_gap": _reference_gap, "gap_recovered": _gap_recovered, "dataset_statistics": _dataset_statistics}
 """The measures a target names (`diffslam.results.targets.MEASURES`): each takes the `Inputs` and the target's
 parameters as keyword arguments and returns its (measured text, met)."""
 

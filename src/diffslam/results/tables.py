@@ -23,7 +23,7 @@ PaperCell = tuple[str, str, str, str]
 RULES = ("references", "navigation")
 """How a table's comparison is judged informative (`reports.informative`): "references", the baseline beats
 each reference predictor on the primary metric; "navigation", the odometry rule on the baseline's trajectories
-(KISS-ICP on a translator's outputs, which no reference predictor stands in for)."""
+(Table 3: odometry on a translator's outputs, which no reference predictor stands in for)."""
 
 
 @dataclass(frozen=True)

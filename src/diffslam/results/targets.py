@@ -23,7 +23,7 @@ baseline difference means something); the translators' outputs and the SLAM bran
 good enough for odometry; the benchmark's task is hard and its odometry runs are sound."""
 
 MEASURES = ("ratio", "at_least", "navigation", "beats_on_runs", "travel", "slam_branch", "reference_floor",
-            "tracked", "reference_gap", "dataset_statistics")
+            "tracked", "reference_gap", "gap_recovered", "dataset_statistics")
 """How a target is measured: the checklist's measure of that name (`diffslam.reports.targets.MEASURES`), whose
 docstring names the parameters it takes."""
 

@@ -5,7 +5,11 @@ ours is averaged, and their ICP runs on metres / 120 where ours uses metres), an
 two orders of magnitude. So each model's gamma is chosen, by one stage and for one seed on a short schedule,
 on its validation block (never on test runs): `select_gamma` trains and validates once per grid value and
 keeps the best validation metric. Ties, and metrics equal up to rounding, go to the smaller gamma (the one
-closer to the baseline); a non-finite metric (a diverged run) is never chosen. The training stages read the
+closer to the baseline); a non-finite metric (a diverged run) is never chosen. A choice at the grid's edge is
+not a choice: the best may lie beyond it. So when the grid's largest (or its smallest non-zero) gamma wins, one
+more decade beyond that edge (x 10, or / 10) is tried before the stage commits, and the choice file says where
+the winner lies (`edge`): `smallest` after the extension means the validation block prefers the SLAM loss as
+weak as tried (off, in the limit). The training stages read the
 choice with `resolve_gamma` when their params say `gamma: auto`; a number in the params overrides it.
 
 `sweep_gamma` is the stages' short schedule: the model's warm-up (model loss only, identical for every gamma)
@@ -52,6 +56,10 @@ class GammaChoice:
     higher_is_better: bool
     chosen: float
     rule: str
+    extension: float | None = None
+    edge: str = ""
+    """`largest` or `smallest` when the chosen gamma is still at an edge of the grid with its extension (the
+    decade tried beyond an edge choice), else empty."""
 
 
 def select_gamma(grid: Sequence[float], train_and_validate: Callable[[float], float], *, model: str,
@@ -61,27 +69,56 @@ def select_gamma(grid: Sequence[float], train_and_validate: Callable[[float], fl
     `workers` gammas at once (`diffslam.workers.forked_map`: each from the caller's state).
 
     The rule: the best finite metric (lowest, or highest with `higher_is_better`); among equal metrics the
-    smallest gamma. Writes the choice as JSON to `out_path` when given ({model, grid, metric, metric_name,
-    higher_is_better, chosen, rule}). `ParamsError` for an empty grid or one with repeated values;
-    `DataError` when no gamma gives a finite metric."""
+    smallest gamma; a winner at the grid's largest or smallest non-zero gamma has the decade beyond it tried
+    too (`extension`), and the grid and metrics then hold it in order. Writes the choice as JSON to `out_path`
+    when given ({model, grid, metric, metric_name, higher_is_better, chosen, rule, extension, edge}).
+    `ParamsError` for an empty grid or one with repeated values; `DataError` when no gamma gives a finite metric."""
     values = [float(g) for g in grid]
     if not values or len(set(values)) != len(values) or any(g < 0 for g in values):
         raise ParamsError(f"gamma grid {values}: need distinct non-negative values")
     metrics = [float(m) for m in forked_map(train_and_validate, values, workers)]
+    chosen = _best(values, metrics, higher_is_better, model)
+    extension = _beyond_edge(values, chosen)
+    if extension is not None:
+        log.info("gamma selection for %s: %g is at the grid's edge; trying %g", model, chosen, extension)
+        metrics.append(float(train_and_validate(extension)))
+        values.append(extension)
+        order = sorted(range(len(values)), key=values.__getitem__)
+        values, metrics = [values[i] for i in order], [metrics[i] for i in order]
+        chosen = _best(values, metrics, higher_is_better, model)
     for gamma, metric in zip(values, metrics, strict=True):
         log.info("gamma selection for %s: gamma %g -> validation %s %.6g", model, gamma, metric_name, metric)
+    edge = ("largest" if chosen == max(values) else "smallest" if chosen == min(values) else "") \
+        if len(values) > 1 else ""
+    direction = "highest" if higher_is_better else "lowest"
+    rule = (f"{direction} validation {metric_name} over the grid (one seed, the validation block); "
+            f"ties to the smaller gamma; non-finite metrics excluded; a choice at the grid's largest or smallest "
+            f"non-zero gamma tries one more decade beyond it")
+    choice = GammaChoice(model, values, metrics, metric_name, higher_is_better, chosen, rule, extension, edge)
+    if out_path is not None:
+        write_json(out_path, asdict(choice))
+    return choice
+
+
+def _best(values: list[float], metrics: list[float], higher_is_better: bool, model: str) -> float:
+    """The gamma of the best finite metric, ties to the smaller gamma; `DataError` when none is finite."""
     finite = [(m, g) for g, m in zip(values, metrics, strict=True) if math.isfinite(m)]
     if not finite:
         raise DataError(f"gamma selection for {model}: no gamma of {values} gave a finite validation metric")
     sign = -1.0 if higher_is_better else 1.0
-    chosen = min(finite, key=lambda mg: (sign * mg[0], mg[1]))[1]
-    direction = "highest" if higher_is_better else "lowest"
-    rule = (f"{direction} validation {metric_name} over the grid (one seed, the validation block); "
-            f"ties to the smaller gamma; non-finite metrics excluded")
-    choice = GammaChoice(model, values, metrics, metric_name, higher_is_better, chosen, rule)
-    if out_path is not None:
-        write_json(out_path, asdict(choice))
-    return choice
+    return min(finite, key=lambda mg: (sign * mg[0], mg[1]))[1]
+
+
+def _beyond_edge(values: list[float], chosen: float) -> float | None:
+    """The decade beyond the grid's edge that `chosen` sits on (x 10 above its largest, / 10 below its smallest
+    non-zero value), or None when it is inside the grid, the only value, or gamma = 0."""
+    if len(values) < 2 or chosen <= 0:
+        return None
+    if chosen == max(values):
+        return chosen * 10.0
+    if chosen == min(values):
+        return chosen / 10.0
+    return None
 
 
 def read_chosen_gamma(path: str | Path) -> float:

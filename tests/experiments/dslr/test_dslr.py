@@ -116,12 +116,17 @@ def test_chamfer_and_navigation_tables(dslr_runs):
     t3 = write_navigation_table(records, root / "tables", root / "records")
     assert set(t3["variant"]) == {"baseline", "slam", "dynamic_input", "true_static", "oracle_fill",
                                   "oracle_delete", "dufomap", "visibility"}
-    assert set(t3["metric"]) == {"ate", "rpe_trans", "rpe_rot"} and np.isfinite(t3["mean"]).all()
-    assert t3.loc[t3["variant"] == "slam", "paper"].notna().all()
+    assert set(t3["metric"]) == {"ate", "rpe_trans", "rpe_rot", "kiss_ate", "kiss_rpe_trans", "kiss_rpe_rot"}
+    assert np.isfinite(t3["mean"]).all()
+    primary = t3["metric"].isin(["ate", "rpe_trans", "rpe_rot"])
+    assert t3.loc[(t3["variant"] == "slam") & primary, "paper"].notna().all()  # beside the primary odometry's
+    assert t3.loc[~primary, "paper"].isna().all()
     folder = root / "traj/carla64/0"
     for name in ("ground_truth", "dynamic_input", "true_static", "baseline_seed0", "slam_seed0"):
         assert np.loadtxt(folder / f"{name}.txt").shape == (8, 12)
-    assert reports["carla64"]["0"]["slam_seed0"]["poses"] == 8
+        assert np.loadtxt(folder / "kiss_icp" / f"{name}.txt").shape == (8, 12)
+    assert reports["frame_icp"]["carla64"]["0"]["slam_seed0"]["poses"] == 8
+    assert reports["kiss_icp"]["carla64"]["0"]["slam_seed0"]["poses"] == 8
 
 
 @pytest.mark.slow

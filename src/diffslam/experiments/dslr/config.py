@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from typing import Literal
 
-from pydantic import Field, field_validator
+from pydantic import Field, field_validator, model_validator
 
 from diffslam.config.base import Section
 from diffslam.config.training import OptimiserParams, PretrainingParams, TrainingParams, require_slam_epoch
@@ -102,21 +102,51 @@ class DSLRParams(Section):
     _slam_epoch = field_validator("training")(require_slam_epoch)
 
 
-class NavigationParams(Section):
-    """The `navigation` section of params.yaml: KISS-ICP (an independent odometry, not the differentiable one
-    used in training) on the metric clouds of DSLR's translations, the raw dynamic and the true static scans
-    (Table 3)."""
+class FrameIcpParams(Section):
+    """Table 3's primary odometry: frame-to-frame point-to-plane ICP, scan t onto scan t-1 (Open3D;
+    `diffslam.experiments.dslr.frame_icp`)."""
 
-    runs: dict[str, list[str]] = Field(
-        default_factory=lambda: {"carla64": ["0", "1", "2", "3"], "ard16": ["3"]},
-        description="SLAM runs per dataset",
-    )
-    max_frames: int = Field(80, ge=2, description="frames of each run given to KISS-ICP (the first ones)")
+    min_range_m: float = Field(2.0, ge=0, description="points nearer the sensor than this are dropped")
+    max_range_m: float = Field(80.0, gt=0, description="points farther than this are dropped")
+    voxel_size_m: float = Field(0.5, gt=0, description="voxel of the downsampling of both clouds")
+    max_correspondence_m: float = Field(1.0, gt=0, description="the gate: pairs farther apart are rejected")
+    normal_radius_m: float = Field(2.0, gt=0, description="the target normals' neighbourhood radius")
+    normal_neighbours: int = Field(20, ge=3, description="the target normals' most neighbours")
+    max_iterations: int = Field(30, ge=1, description="ICP iterations a pair")
+    constant_velocity: bool = Field(True, description="start each pair from the previous step's motion")
+
+    @model_validator(mode="after")
+    def _range_window(self) -> FrameIcpParams:
+        if self.min_range_m >= self.max_range_m:
+            raise ValueError(f"min_range_m {self.min_range_m:g} must be below max_range_m {self.max_range_m:g}")
+        return self
+
+
+class KissIcpParams(Section):
+    """Table 3's second odometry: KISS-ICP (Vizzo et al., RA-L 2023), a robust local-map odometry
+    (`diffslam.experiments.dslr.kiss_icp`)."""
+
     max_range_m: float = Field(80.0, gt=0)
     min_range_m: float = Field(2.0, ge=0)
     voxel_size_m: float = Field(1.0, gt=0, description="KISS-ICP map voxel; its default is max_range / 100")
     max_points_per_voxel: int = Field(20, ge=1)
     initial_threshold_m: float = Field(2.0, gt=0)
     min_motion_th_m: float = Field(0.1, ge=0)
+
+
+class NavigationParams(Section):
+    """The `navigation` section of params.yaml: two independent odometries (not the differentiable one used in
+    training) on the metric clouds of DSLR's translations, the raw dynamic and the true static scans (Table 3):
+    the primary frame-to-frame ICP (`frame_icp`) and KISS-ICP (`kiss_icp`)."""
+
+    runs: dict[str, list[str]] = Field(
+        default_factory=lambda: {"carla64": ["0", "1", "2", "3"], "ard16": ["3"]},
+        description="SLAM runs per dataset",
+    )
+    max_frames: int = Field(80, ge=2, description="frames of each run given to the odometries (the first ones)")
+    frame_icp: FrameIcpParams = FrameIcpParams()
+    kiss_icp: KissIcpParams = KissIcpParams()
+    removal_poses: Literal["kiss_icp", "frame_icp"] = Field(
+        "kiss_icp", description="whose poses on the dynamic scans the removal references (DUFOMap, visibility) use")
     rpe_delta: int = Field(1, ge=1, description="RPE pair spacing in frames")
     align: str = Field("se3", pattern="^(se3|sim3|origin|none)$", description="trajectory alignment before ATE")

@@ -50,6 +50,16 @@ def translate(model, dynamic: torch.Tensor, batch_size: int = 32) -> torch.Tenso
     return torch.cat([model.translate(chunk.to(device)).to(dynamic.device) for chunk in dynamic.split(batch_size)])
 
 
+@torch.no_grad()
+def translate_with_mask(model, dynamic: torch.Tensor, batch_size: int = 32) -> tuple[torch.Tensor, torch.Tensor]:
+    """`translate`'s (N, 2, h, w) images and the (N, h, w) bool pixels the translator rewrote (the rest are the
+    input's), in chunks on the model's device."""
+    device = next(model.parameters()).device
+    parts = [model.translate_with_mask(chunk.to(device)) for chunk in dynamic.split(batch_size)]
+    return (torch.cat([out.to(dynamic.device) for out, _ in parts]),
+            torch.cat([mask.to(dynamic.device) for _, mask in parts]))
+
+
 def evaluate_dslr_chamfer(dslr: DSLRParams, pre: PreprocessParams, runtime: RuntimeParams, root: str | Path,
                           models_root: str | Path) -> pd.DataFrame:
     """Per-seed records of Tables A1 (per test run) and 2 for every dataset of `dslr.datasets`, variant and seed,

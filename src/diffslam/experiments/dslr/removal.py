@@ -1,8 +1,10 @@
 """What a practitioner would use instead of a learned translator: dynamic-point removal from a scan sequence.
 
 Both methods label the points of a sequence of organised scans dynamic or static, given the sensor poses that
-KISS-ICP estimates on the dynamic scans themselves (never the true poses: a method that needs them could not
-run on a new drive); the points labelled dynamic are then deleted (their pixels set to no return):
+an odometry (`navigation.removal_poses`: KISS-ICP by default, or the frame-to-frame ICP) estimates on the dynamic
+scans themselves (never the true poses: a method that needs them could not run on a new drive); the points
+labelled dynamic are then deleted (their pixels set to no return). Only the scans' real returns (`valid`, never
+the hole fill's copies) enter the maps, the odometry and the labels:
 
 - `dufomap`: DUFOMap (Duberg et al., RA-L 2024, the `dufomap` package): every scan's rays are integrated into
   a voxel map of free and occupied space; points in space that some ray has seen through are dynamic.
@@ -29,6 +31,7 @@ from scipy.ndimage import minimum_filter
 from diffslam.data.projection import SphericalProjection
 from diffslam.errors import DataError
 from diffslam.experiments.dslr.config import NavigationParams, RemovalParams
+from diffslam.experiments.dslr.frame_icp import frame_icp_poses
 from diffslam.experiments.dslr.kiss_icp import kiss_icp_poses
 
 log = logging.getLogger(__name__)
@@ -36,18 +39,20 @@ METHODS = ("dufomap", "visibility")
 
 
 class RemovalFailed(DataError):
-    """A removal method could not run on a sequence (e.g. KISS-ICP gave it no usable poses)."""
+    """A removal method could not run on a sequence (e.g. the odometry gave it no usable poses)."""
 
 
 def estimated_poses(points: np.ndarray, nav: NavigationParams, desc: str) -> np.ndarray:
-    """(T, 4, 4) KISS-ICP poses of the (T, h, w, 3) metric scans (origin where no return); `RemovalFailed`
-    naming the reason when KISS-ICP cannot track them (no points, non-finite poses)."""
+    """(T, 4, 4) poses of the (T, h, w, 3) metric scans (origin where no return) by the odometry
+    `nav.removal_poses`; `RemovalFailed` naming the reason when it cannot track them (no points, non-finite
+    poses)."""
+    odometry = {"kiss_icp": kiss_icp_poses, "frame_icp": frame_icp_poses}[nav.removal_poses]
     try:
-        poses = kiss_icp_poses(points, nav, desc=f"{desc} KISS-ICP")
+        poses = odometry(points, getattr(nav, nav.removal_poses), desc=f"{desc} {nav.removal_poses}")
     except DataError as err:
-        raise RemovalFailed(f"no poses: KISS-ICP failed ({err})") from None
+        raise RemovalFailed(f"no poses: {nav.removal_poses} failed ({err})") from None
     if not np.isfinite(poses).all():
-        raise RemovalFailed("no poses: KISS-ICP returned non-finite poses")
+        raise RemovalFailed(f"no poses: {nav.removal_poses} returned non-finite poses")
     return poses
 
 
@@ -117,13 +122,13 @@ def visibility_dynamic(points: np.ndarray, valid: np.ndarray, poses: np.ndarray,
 def remove_dynamic(method: str, points: np.ndarray, valid: np.ndarray, projection: SphericalProjection,
                    nav: NavigationParams, params: RemovalParams, desc: str = "",
                    poses: np.ndarray | None = None) -> np.ndarray:
-    """(T, h, w) bool labels of `method` (one of METHODS) on the (T, h, w, 3) metric scans and their returns
-    `valid`, with KISS-ICP's poses on those scans (`poses`, when already estimated on them); `RemovalFailed`
-    with the reason when it cannot run."""
+    """(T, h, w) bool labels of `method` (one of METHODS) on the (T, h, w, 3) metric scans and their real returns
+    `valid`, with the `navigation.removal_poses` odometry's poses on those scans (`poses`, when already estimated
+    on them); `RemovalFailed` with the reason when it cannot run."""
     if poses is None:
         poses = estimated_poses(np.where(valid[..., None], points, 0.0), nav, desc or method)
     elif not np.isfinite(poses).all():
-        raise RemovalFailed("no poses: KISS-ICP returned non-finite poses")
+        raise RemovalFailed("no poses: the odometry returned non-finite poses")
     if method == "dufomap":
         return dufomap_dynamic(points, valid, poses, params)
     if method == "visibility":

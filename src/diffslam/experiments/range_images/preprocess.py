@@ -75,6 +75,21 @@ def fill_row_holes(polar: np.ndarray, valid: np.ndarray) -> np.ndarray:
     return np.where(has_any[:, None], filled, 0.0).astype(polar.dtype)
 
 
+def _returns(cropped: np.ndarray, planar: np.ndarray, params: PreprocessParams) -> np.ndarray:
+    """(T, h, w) bool: the cropped float32 scans' pixels that hold a return at least `min_planar_radius_m` away
+    (`planar`: their planar distances d)."""
+    return (planar >= params.min_planar_radius_m) & (np.abs(cropped[..., :3]).sum(-1) > 0)
+
+
+def real_returns(scans: np.ndarray, crop: CropParams, params: PreprocessParams, source: str = "scans") -> np.ndarray:
+    """(T, H, W, >=3) organised scans -> (T, h, w) bool: the pixels of `to_polar`'s images that hold a return of
+    the scan itself. Every other pixel of a hole-filled image is a copy of its row's nearest return (points at a
+    range fixed to the sensor, which move with it): whatever turns the images into points for an odometry or a
+    map keeps only these."""
+    cropped = crop_scans(scans, crop, source).astype(np.float32)
+    return _returns(cropped, np.hypot(cropped[..., 0], cropped[..., 1]), params)
+
+
 def planar_maximum(scans: np.ndarray, params: PreprocessParams) -> float:
     """The global maximum (metres) that normalises a dataset: the largest clipped |d| or |z| of its scans."""
     xyz = scans[..., :3].astype(np.float64)
@@ -95,7 +110,7 @@ def to_polar(scans: np.ndarray, crop: CropParams, params: PreprocessParams, scal
         raise DataError(f"{source}: scans hold NaN or inf coordinates")
     d = np.hypot(cropped[..., 0], cropped[..., 1])
     z = cropped[..., 2]
-    valid = (d >= params.min_planar_radius_m) & (np.abs(cropped[..., :3]).sum(-1) > 0)
+    valid = _returns(cropped, d, params)
     d = np.clip(d, 0.0, params.max_range_m)
     z = np.clip(z, -params.max_range_m, params.max_range_m)
     polar = np.stack((np.where(valid, d, 0.0), np.where(valid, z, 0.0)), axis=1) / np.float32(scale_m)

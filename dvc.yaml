@@ -603,7 +603,7 @@ stages:
           cache: false
   navigate_dslr:
     cmd: >-
-      diffslam evaluate navigation --models models/dslr --out metrics/navigation/kiss_icp.json
+      diffslam evaluate navigation --models models/dslr --out metrics/navigation/odometry.json
       --trajectories metrics/trajectories --tables tables --records metrics/records
     deps:
       - src/diffslam/cpu_pin.py
@@ -634,7 +634,7 @@ stages:
     outs:
       - metrics/trajectories:
           cache: false
-      - metrics/navigation/kiss_icp.json:
+      - metrics/navigation/odometry.json:
           cache: false
       - tables/table3_dslr_slam.csv:
           cache: false

@@ -2,7 +2,8 @@
 
 The values are random around the paper's cells: they test that the notebooks read and draw these formats,
 nothing about the science. Every table but Table 3 also holds its reference rows (one seed), which the
-baseline beats.
+baseline beats; Table 3 holds its navigation references on every seed, scaled so that the baseline beats the
+dynamic input and the odometry tracks the true static scans.
 """
 
 import json
@@ -17,6 +18,8 @@ from diffslam.results.records import write_results
 TABLE_FILES = {spec.name: spec.stem for spec in TABLES}
 PAPER = {(spec.name, *cell): value for spec in TABLES for cell, value in spec.paper.items()}
 REFERENCES = {spec.name: spec.references for spec in TABLES if spec.references}
+NAVIGATION_SCALE = {"dynamic_input": 3.0, "true_static": 0.2, "oracle_fill": 0.25, "oracle_delete": 0.4}
+"""Table 3's references around the paper's slam cell: a dynamic input the baseline beats, tracked true static scans."""
 
 
 def write_fake_outputs(root: Path, seeds: int = 3) -> None:
@@ -24,10 +27,14 @@ def write_fake_outputs(root: Path, seeds: int = 3) -> None:
     rng = np.random.default_rng(0)
     rows = []
     for (table, dataset, run, metric, variant), value in PAPER.items():
-        variants = [variant] + (["dynamic_input", "true_static"] if table == "table3" and variant == "slam" else [])
+        variants = [variant] + (["dynamic_input", "true_static", "oracle_fill", "oracle_delete"]
+                                if table == "table3" and variant == "slam" else [])
+        metrics = [metric] + ([f"kiss_{metric}"] if table == "table3" else [])  # Table 3's second odometry
         for v in variants:
+            scale = NAVIGATION_SCALE.get(v, 1.0)
             for seed in range(seeds):
-                rows.append((table, dataset, run, metric, v, seed, value * (1 + 0.05 * rng.normal())))
+                rows += [(table, dataset, run, m, v, seed, scale * value * (1 + 0.05 * rng.normal()))
+                         for m in metrics]
         if variant == "baseline" and table in REFERENCES:  # references the baseline beats, one seed each
             worse = 0.5 if metric in ("miou", "precision", "recall") else 2.0
             rows += [(table, dataset, run, metric, ref, 0, value * worse) for ref in REFERENCES[table]]
@@ -45,14 +52,18 @@ def write_fake_outputs(root: Path, seeds: int = 3) -> None:
             path.parent.mkdir(parents=True, exist_ok=True)
             curve.to_csv(path, index=False)
     steps = np.arange(30.0)
-    for variant, noise in (("ground_truth", 0.0), ("baseline_seed0", 0.5), ("slam_seed0", 0.2),
-                           ("slam_seed1", 0.3), ("true_static", 0.1)):
+    carla_0 = [("ground_truth", 0.0)] + [(f"baseline_seed{k}", 0.5 - 0.1 * k) for k in range(seeds)] + [
+        ("slam_seed0", 0.2), ("slam_seed1", 0.3), ("true_static", 0.1)]
+    for variant, noise in carla_0:
         poses = np.tile(np.eye(4), (30, 1, 1))
         poses[:, 0, 3] = steps + noise * np.sin(steps / 5)
         poses[:, 1, 3] = 0.02 * steps**2
-        path = root / "metrics" / "trajectories" / "carla64" / "0" / f"{variant}.txt"
-        path.parent.mkdir(parents=True, exist_ok=True)
-        np.savetxt(path, poses[:, :3, :4].reshape(30, 12))
+        for folder in ("", "kiss_icp"):  # the primary odometry's, then KISS-ICP's
+            path = root / "metrics" / "trajectories" / "carla64" / "0" / folder / f"{variant}.txt"
+            if folder and variant == "ground_truth":
+                continue
+            path.parent.mkdir(parents=True, exist_ok=True)
+            np.savetxt(path, poses[:, :3, :4].reshape(30, 12))
     nav_runs = {(d, r) for (t, d, r, _, _) in PAPER if t == "table3"} - {("carla64", "0")}
     for dataset, run in sorted(nav_runs):  # the other navigation runs: the truth and each baseline seed
         for variant, stretch in [("ground_truth", 1.0)] + [(f"baseline_seed{k}", 0.95) for k in range(seeds)]:

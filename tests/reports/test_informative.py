@@ -110,20 +110,35 @@ def test_table3_rule_checks_length_and_ate_on_tracked_runs(tmp_path):
     _write_traj(folder / "ground_truth.txt", _poses(np.arange(11.0)))  # 10 m
     _write_traj(folder / "baseline_seed0.txt", _poses(np.arange(11.0) * 0.9))  # 9 m: within 20%
     _write_traj(folder / "baseline_seed1.txt", _poses(np.arange(11.0) * 0.3))  # 3 m: stood nearly still
-    rows = [("table3", "carla64", "1", "ate", "dynamic_input", 0, 0.2), ("table3", "carla64", "1", "ate",
+    rows = [("table3", "carla64", "1", "ate", "dynamic_input", 0, 2.0), ("table3", "carla64", "1", "ate",
                                                                          "true_static", 0, 0.1)]
     good = _records(rows + [("table3", "carla64", "1", "ate", "baseline", 0, 0.5)])
     assert uninformative_reason(aggregate_seeds(good), good, tmp_path) is None
     checks = navigation_checks(aggregate_seeds(good), good, tmp_path)
-    assert checks["length_ratio"].item() == pytest.approx(0.9) and checks["ate_limit"].item() == pytest.approx(0.6)
+    assert checks["length_ratio"].item() == pytest.approx(0.9) and checks["ate_limit"].item() == pytest.approx(2.0)
     short = _records(rows + [("table3", "carla64", "1", "ate", "baseline", 0, 0.5),
                              ("table3", "carla64", "1", "ate", "baseline", 1, 0.5)])
     reason = uninformative_reason(aggregate_seeds(short), short, tmp_path)
-    assert reason.startswith("uninformative: the baseline does not beat dynamic_input on ATE") and "seed 1" in reason
-    far = _records(rows + [("table3", "carla64", "1", "ate", "baseline", 0, 0.7)])  # > 3 x 0.2
-    assert "seed 0" in uninformative_reason(aggregate_seeds(far), far, tmp_path)
+    assert reason.startswith("uninformative: the baseline does not beat dynamic_input on ATE") and "length" in reason
+    far = _records(rows + [("table3", "carla64", "1", "ate", "baseline", 0, 2.1)])  # not below dynamic_input's 2.0
+    assert "carla64 run 1: ATE 2.1 m against 2 m" in uninformative_reason(aggregate_seeds(far), far, tmp_path)
     untracked = _records([(*r[:6], 5.0) if r[4] == "true_static" else r for r in far.itertuples(index=False)])
     assert "on no run" in uninformative_reason(aggregate_seeds(untracked), untracked, tmp_path)
+
+
+def test_table3_is_informative_when_the_baseline_beats_the_dynamic_input_on_most_runs(tmp_path):
+    rows = []
+    for run, base in (("0", 0.5), ("1", 0.5), ("2", 0.5), ("3", 3.0)):  # beaten on 3 of 4 runs
+        folder = tmp_path / "carla64" / run
+        _write_traj(folder / "ground_truth.txt", _poses(np.arange(11.0)))
+        _write_traj(folder / "baseline_seed0.txt", _poses(np.arange(11.0)))
+        rows += [("table3", "carla64", run, "ate", "dynamic_input", 0, 2.0),
+                 ("table3", "carla64", run, "ate", "true_static", 0, 0.1),
+                 ("table3", "carla64", run, "ate", "baseline", 0, base)]
+    three = _records(rows)
+    assert uninformative_reason(aggregate_seeds(three), three, tmp_path) is None
+    half = _records([(*r[:6], 3.0) if r[2] == "2" and r[4] == "baseline" else r for r in rows])  # 2 of 4
+    assert "carla64 run 2: ATE 3 m" in uninformative_reason(aggregate_seeds(half), half, tmp_path)
 
 
 def test_readme_results_say_uninformative(outputs, tmp_path):
@@ -176,12 +191,12 @@ def test_checklist_measures_every_target_on_fake_tables():
     assert status["GndNet: MSE below ransac_plane"] == "met"
     assert status["GndNet: IoU at least ransac_plane's"] == "NOT MET"  # seed 0: 0.90 < 0.91
     assert status["Ground: constant_elevation MSE >= 0.25 m²"] == "met"
-    assert status["SLAM runs: KISS-ICP on the true static scans ATE <= 1 m on every run"] == "NOT MET"
+    assert status["SLAM runs: frame-to-frame ICP on the true static scans ATE <= 1 m on every run"] == "NOT MET"
     assert status["DSLR: Chamfer below copy_input on every dataset"] == "NOT MET"  # 3.0 and 4.0 against 1.0
     assert status["DSLR: dynamic-region Chamfer <= 0.5 x copy_input's on every dataset"] == "not measured"
     assert status["aim: AE_lidar Chamfer <= 0.2 x mean_scan"] == "NOT MET (aim)"
-    navigation = ("aim: KISS-ICP on the baseline DSLR translations within 20% of the true length and ATE <= 3 x "
-                  "dynamic_input, on every tracked run")
+    navigation = ("aim: frame-to-frame ICP on the baseline DSLR translations within 20% of the true length and ATE "
+                  "below dynamic_input's, on every tracked run and seed")
     assert status[navigation] == "not measured (aim)"  # no trajectories folder given
 
 
@@ -190,10 +205,10 @@ def test_checklist_judges_table3_navigation_from_the_trajectories(tmp_path):
     _write_traj(folder / "ground_truth.txt", _poses(np.arange(11.0)))  # 10 m
     _write_traj(folder / "baseline_seed0.txt", _poses(np.arange(11.0) * 0.9))  # 9 m
     _write_traj(folder / "baseline_seed1.txt", _poses(np.arange(11.0) * 0.3))  # 3 m: stood nearly still
-    rows = [("table3", "carla64", "1", "ate", "dynamic_input", 0, 0.2),
+    rows = [("table3", "carla64", "1", "ate", "dynamic_input", 0, 0.6),
             ("table3", "carla64", "1", "ate", "true_static", 0, 0.1),
             ("table3", "carla64", "1", "ate", "baseline", 0, 0.5)]
-    target = "aim: KISS-ICP on the baseline DSLR translations"
+    target = "aim: frame-to-frame ICP on the baseline DSLR translations"
 
     def line(records):
         frame = checklist_frame(checklist(aggregate_seeds(records), records, tmp_path))
@@ -208,7 +223,7 @@ def test_checklist_judges_table3_navigation_from_the_trajectories(tmp_path):
 def test_checklist_reads_the_files_and_names_targets_it_cannot_measure(outputs, tmp_path):
     frame = checklist_from_files(outputs / "tables", outputs / "metrics" / "records",
                                  outputs / "metrics" / "trajectories", outputs / "metrics" / "dataset.json")
-    assert len(frame) == 25
+    assert len(frame) == 28
     unmeasured = frame.loc[frame["status"].str.startswith("not measured"), "target"]
     # the fake outputs hold no region-split Chamfer rows and no SLAM-branch check: only those are not measured
     assert len(unmeasured) == 6 and all("region" in t or "SLAM branch" in t for t in unmeasured)
@@ -220,7 +235,7 @@ def test_checklist_reads_the_files_and_names_targets_it_cannot_measure(outputs, 
     write_results(_records(rows), tmp_path / "tables" / "table2_dslr_chamfer.csv",
                   tmp_path / "records" / "table2_dslr_chamfer.csv")
     bare = checklist_from_files(tmp_path / "tables", tmp_path / "records")
-    assert len(bare) == 25 and set(bare["status"]) == {"not measured", "not measured (aim)"}
+    assert len(bare) == 28 and set(bare["status"]) == {"not measured", "not measured (aim)"}
 
 
 def test_table_reports_state_the_reference_comparison(outputs, tmp_path):
@@ -232,12 +247,35 @@ def test_table_reports_state_the_reference_comparison(outputs, tmp_path):
     assert (t1.table.loc[t1.table["variant"].isin(["constant_elevation", "ransac_plane"]), "n_seeds"] == 1).all()
     t3 = table_report(outputs / "tables/table3_dslr_slam.csv", outputs / "metrics/records/table3_dslr_slam.csv",
                       trajectories_dir=outputs / "metrics/trajectories")
-    assert "KISS-ICP tracks the true static scans" in t3.verdict
+    assert "The frame-to-frame ICP tracks the true static scans" in t3.verdict
     write_results(_chamfer([1.0, 1.2, 1.1], [0.5, 0.6, 0.55], {"copy_input": 0.5, "mean_scan": 3.0}),
                   tmp_path / "t2.csv", tmp_path / "r2.csv")
     t2 = table_report(tmp_path / "t2.csv", tmp_path / "r2.csv")
     assert t2.verdict.startswith("uninformative: the baseline does not beat copy_input on Chamfer distance")
     assert t2.references.set_index("reference").loc["copy_input", "beats"] == False  # noqa: E712
+
+
+def test_the_oracle_targets_ask_for_a_share_of_the_harm_on_every_run():
+    from diffslam.experiments.dslr.tables import TARGETS
+    from diffslam.reports.targets import Inputs, measure
+
+    spec = next(t for t in TARGETS if t.target.startswith("Deleting the dynamic objects"))
+
+    def judge(deleted: dict) -> tuple[str, bool | None]:
+        rows = []
+        for (dataset, run), ate in deleted.items():
+            rows += [("table3", dataset, run, "ate", "dynamic_input", 4.3), ("table3", dataset, run, "ate",
+                                                                            "true_static", 0.3),
+                     ("table3", dataset, run, "ate", "oracle_delete", ate)]
+        frame = pd.DataFrame(rows, columns=["table", "dataset", "run", "metric", "variant", "mean"])
+        line = measure(spec, Inputs(frame, _records([])))
+        return line.measured, line.met
+
+    runs = {("carla64", r): 1.0 for r in "0123"} | {("ard16", "3"): 2.3}  # 2.3 m: exactly half of the 4 m gap
+    text, met = judge(runs)
+    assert met and "ard16 run 3: 2.3 m (50%)" in text and "carla64 run 0: 1 m (82%)" in text
+    assert judge({**runs, ("carla64", "2"): 2.4})[1] is False  # one run recovers less than half
+    assert judge({})[1] is None
 
 
 def test_every_fixture_table_with_references_holds_them_with_one_seed(outputs):
@@ -264,16 +302,16 @@ def test_the_dynamics_target_counts_runs_where_the_dynamic_input_drifts():
                                                                 "mean"]), _records([])))
         return line.measured, line.met
 
-    hurt = {("carla64", "0"): 1.2, ("carla64", "1"): 0.9, ("carla64", "2"): 2.0, ("carla64", "3"): 0.4,
+    hurt = {("carla64", "0"): 1.2, ("carla64", "1"): 0.9, ("carla64", "2"): 2.0, ("carla64", "3"): 5.0,
             ("ard16", "3"): 1.0}
     text, met = judge(hurt)
-    assert met and "carla64 run 3: 0.4 / 0.3 m" in text
-    text, met = judge({**hurt, ("carla64", "1"): 0.7})  # 2.3 x but only 0.4 m more: not hurt
+    assert met and "carla64 run 3: 5 / 0.3 m" in text
+    text, met = judge({**hurt, ("carla64", "1"): 0.7})  # 2.3 x but only 0.4 m more: not hurt, on one run of four
     assert not met
     assert judge({})[1] is None
 
 
-def test_the_translator_targets_judge_every_seed_against_copy_input_and_the_dynamic_input():
+def test_the_translator_targets_judge_every_seed_against_copy_input_and_the_seed_mean_against_the_dynamic_input():
     rows = []
     for seed, (dyn, sta, ate) in enumerate([(2.0, 1.5, 0.5), (2.4, 1.9, 0.8)]):
         rows += [("table2", "ard16", "3", "chamfer_dynamic", "baseline", seed, dyn),
@@ -287,9 +325,9 @@ def test_the_translator_targets_judge_every_seed_against_copy_input_and_the_dyna
     status = frame["status"]
     assert status["DSLR: dynamic-region Chamfer <= 0.5 x copy_input's on every dataset"] == "met"  # 0.40, 0.48
     assert status["DSLR: static-region Chamfer <= 2 x copy_input's on every dataset"] == "met"  # 1.5, 1.9
-    beat = [t for t in frame.index if t.startswith("KISS-ICP on the baseline DSLR translations: ATE below")][0]
-    assert status[beat] == "NOT MET"  # seed 1: 0.8 m against the dynamic input's 0.7 m (and no carla64 runs)
-    assert "ard16 run 3: 0.5, 0.8 / 0.7 m" in frame.loc[beat, "measured"]
+    beat = [t for t in frame.index if t.startswith("frame-to-frame ICP on the baseline DSLR translations: ATE (mean")][0]
+    assert status[beat] == "NOT MET"  # the seed mean 0.65 m beats the dynamic input's 0.7 m, but no carla64 runs
+    assert "ard16 run 3: 0.65 / 0.7 m" in frame.loc[beat, "measured"]
 
 
 def test_the_slam_branch_target_reads_each_model_s_output_medians():

@@ -16,7 +16,9 @@ def test_helpers_find_curves_and_trajectories(outputs):
     assert set(curves) == {"baseline/seed0", "slam/seed0"}
     assert slam_flag(curves["slam/seed0"]) == "slam" and loss_terms(curves) == ["loss_model", "loss_slam"]
     groups = find_trajectories(outputs / "metrics/trajectories")
-    assert list(groups["carla64/0"])[0] == "ground_truth" and len(groups["carla64/0"]) == 5
+    assert list(groups["carla64/0"])[0] == "ground_truth" and len(groups["carla64/0"]) == 7
+    kiss = groups["carla64/0/kiss_icp"]  # the second odometry's folder borrows its run's ground truth
+    assert list(kiss)[0] == "ground_truth" and len(kiss) == 7
 
 
 def test_table_report_keeps_its_own_table(outputs):

@@ -50,7 +50,7 @@ def test_headline_refuses_a_mixed_or_unknown_table(outputs):
 def test_trajectory_csvs_hold_the_positions(outputs, tmp_path):
     written = write_trajectory_csvs(outputs / "metrics" / "trajectories", tmp_path)
     gt = pd.read_csv(tmp_path / "carla64_0" / "ground_truth.csv")
-    poses = sorted((outputs / "metrics" / "trajectories").rglob("*.txt"))
+    poses = sorted((outputs / "metrics" / "trajectories").glob("*/*/*.txt"))  # the primary odometry's (Figure 3)
     assert len(written) == len(poses) > 1 and list(gt.columns) == ["x", "y"]
     assert gt["x"].tolist() == pytest.approx(list(range(30)))
     with pytest.raises(DataError, match="no <dataset>"):

@@ -64,8 +64,9 @@ def write_headline(table_path: str | Path, records_path: str | Path, out: str | 
 
 
 def write_trajectory_csvs(trajectories: str | Path, out_dir: str | Path) -> list[Path]:
-    """Each `<dataset>/<run>/<variant>.txt` KITTI pose file under `trajectories` as
-    `<out_dir>/<dataset>_<run>/<variant>.csv` with columns x, y (the ground-plane position, metres)."""
+    """Each `<dataset>/<run>/<variant>.txt` KITTI pose file under `trajectories` (Table 3's primary odometry, the
+    paper's Figure 3; the second odometry's subfolders are not read) as `<out_dir>/<dataset>_<run>/<variant>.csv`
+    with columns x, y (the ground-plane position, metres)."""
     files = sorted(Path(trajectories).glob("*/*/*.txt"))
     if not files:
         raise DataError(f"{trajectories}: no <dataset>/<run>/<variant>.txt trajectories")

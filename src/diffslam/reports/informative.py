@@ -12,10 +12,12 @@ the gap is within the baseline's seed standard deviation (then it is seed noise,
 below RANSAC's inside a seed spread of 0.007 was).
 
 A table declared with the "navigation" rule (Table 3: odometry on a translator's outputs, which no learning-free
-predictor stands in for) is judged on the primary odometry's ATE instead (the frame-to-frame ICP): on every run
-where it tracks the true static scans (their ATE <= 1 m), the odometry on each baseline translation travels within
-20% of the true trajectory's length and has
-ATE <= 3 x the `dynamic_input` reference's. The lengths come from the KITTI-format trajectories the navigation
+predictor stands in for) is judged on the primary odometry's ATE instead (the frame-to-frame ICP), against the
+`dynamic_input` reference (the odometry on the untranslated scans): a run counts where the odometry tracks the true
+static scans (their ATE <= 1 m); on such a run the baseline *beats* the dynamic input when its ATE, mean over seeds,
+is below the dynamic input's and on every seed the odometry travels within 20% of the true trajectory's length.
+The table is informative when the baseline beats the dynamic input on most tracked runs of each dataset (more than
+half; the one run of a dataset that has one). The lengths come from the KITTI-format trajectories the navigation
 stage writes.
 
 Verdict sentences stay short: up to LISTED_CASES failing cells are named in them, more are counted, and every
@@ -36,7 +38,6 @@ from diffslam.results.tables import declared, find_table, primary_metrics
 
 TRACKED_ATE_M = 1.0
 LENGTH_TOLERANCE = 0.2
-ATE_FACTOR = 3.0
 LISTED_CASES = 2
 
 
@@ -89,7 +90,7 @@ def path_length(poses: np.ndarray) -> float:
 def navigation_checks(table: pd.DataFrame, records: pd.DataFrame, trajectories_dir: str | Path) -> pd.DataFrame:
     """The navigation rule per (dataset, run, baseline seed): columns dataset, run, seed, static_ate, tracked,
     length_ratio (the odometry's distance on the translations / the true one; NaN on an untracked run), ate,
-    ate_limit (3 x dynamic_input's), ok (length within 20% and ATE within the limit).
+    ate_limit (dynamic_input's), ok (length within 20% and ATE below the limit).
     `table` / `records`: long forms and per-seed records; their rows of the tables declared with the
     "navigation" rule (Table 3) are judged."""
     names = [spec.name for spec in declared() if spec.rule == "navigation"]
@@ -107,11 +108,27 @@ def navigation_checks(table: pd.DataFrame, records: pd.DataFrame, trajectories_d
             truth = path_length(load_kitti_poses(folder / "ground_truth.txt"))
             travelled = path_length(load_kitti_poses(folder / f"baseline_seed{seed}.txt"))
             ratio = travelled / truth if truth > 0 else math.nan
-        limit = ATE_FACTOR * dynamic if dynamic is not None else math.nan
-        ok = abs(ratio - 1) <= LENGTH_TOLERANCE and float(r["value"]) <= limit
+        limit = float(dynamic) if dynamic is not None else math.nan
+        ok = abs(ratio - 1) <= LENGTH_TOLERANCE and float(r["value"]) < limit
         rows.append((dataset, run, seed, static, tracked, ratio, float(r["value"]), limit, bool(ok)))
     return pd.DataFrame(rows, columns=["dataset", "run", "seed", "static_ate", "tracked", "length_ratio", "ate",
                                        "ate_limit", "ok"])
+
+
+def navigation_runs(checks: pd.DataFrame) -> pd.DataFrame:
+    """`navigation_checks` per tracked (dataset, run): columns dataset, run, ate (the baseline's mean over seeds),
+    ate_limit, length_ok (every seed within 20%), beats (both)."""
+    rows = []
+    for (dataset, run), group in checks[checks["tracked"]].groupby(["dataset", "run"], sort=False):
+        mean, limit = float(group["ate"].mean()), float(group["ate_limit"].iloc[0])
+        length_ok = bool(((group["length_ratio"] - 1).abs() <= LENGTH_TOLERANCE).all())
+        rows.append((dataset, run, mean, limit, length_ok, length_ok and mean < limit))
+    return pd.DataFrame(rows, columns=["dataset", "run", "ate", "ate_limit", "length_ok", "beats"])
+
+
+def _most_runs_beaten(runs: pd.DataFrame) -> bool:
+    """Whether the baseline beats the dynamic input on more than half of each dataset's tracked runs."""
+    return all(2 * int(group["beats"].sum()) > len(group) for _, group in runs.groupby("dataset"))
 
 
 def uninformative_reason(table: pd.DataFrame, records: pd.DataFrame | None = None,
@@ -125,18 +142,20 @@ def uninformative_reason(table: pd.DataFrame, records: pd.DataFrame | None = Non
         if records is None or trajectories_dir is None:
             return "uninformative: the navigation rule needs the table's records and trajectories, which were not given"
         checks = navigation_checks(table, records, trajectories_dir)
-        failed = checks[checks["tracked"] & ~checks["ok"]]
         if checks.empty or not checks["tracked"].any():
             return "uninformative: the odometry tracks the true static scans (ATE <= 1 m) on no run"
-        if failed.empty:
+        runs = navigation_runs(checks)
+        if _most_runs_beaten(runs):
             return None
-        tracked = int(checks["tracked"].sum())
-        cases = (f"on {len(failed)} of {tracked} tracked (run, seed) pairs, listed in the navigation check"
-                 if len(failed) > LISTED_CASES else
-                 "; ".join(f"{r.dataset} run {r.run} seed {r.seed}: length {r.length_ratio:.2f} x the true one, "
-                           f"ATE {r.ate:.3g} m against {r.ate_limit:.3g} m" for r in failed.itertuples()))
-        return ("uninformative: the baseline does not beat dynamic_input on ATE (the odometry on the baseline DSLR "
-                f"translations must travel within 20% of the true length with ATE <= 3 x dynamic_input's): {cases}")
+        lost = runs[~runs["beats"]]
+        cases = (f"on {len(lost)} of {len(runs)} tracked runs, listed in the navigation check"
+                 if len(lost) > LISTED_CASES else
+                 "; ".join(f"{r.dataset} run {r.run}: ATE {r.ate:.3g} m against {r.ate_limit:.3g} m"
+                           + ("" if r.length_ok else ", a seed's length off by more than 20%")
+                           for r in lost.itertuples()))
+        return ("uninformative: the baseline does not beat dynamic_input on ATE on most tracked runs of each "
+                f"dataset (the odometry on the baseline DSLR translations, mean over seeds, below dynamic_input's, "
+                f"travelling within 20% of the true length): {cases}")
     comparisons = reference_comparisons(table)
     lost = comparisons[comparisons["primary"] & ~comparisons["beats"]]
     if lost.empty:
@@ -177,13 +196,12 @@ def reference_summary(table: pd.DataFrame, records: pd.DataFrame | None = None,
         if records is None or trajectories_dir is None:
             return "The navigation rule was not checked (no records or trajectories given)."
         checks = navigation_checks(table, records, trajectories_dir)
-        runs = checks.drop_duplicates(["dataset", "run"])
-        tracked = checks[checks["tracked"]]
+        every = checks.drop_duplicates(["dataset", "run"])
+        runs = navigation_runs(checks)
         return (f"The frame-to-frame ICP tracks the true static scans (ATE <= {TRACKED_ATE_M:g} m) on "
-                f"{int(runs['tracked'].sum())} of {len(runs)} run(s); on those, the baseline translations travel "
-                "within 20% of the true length "
-                f"with ATE <= 3 x dynamic_input's for {int(tracked['ok'].sum())} of {len(tracked)} (run, seed) "
-                "pair(s).")
+                f"{int(every['tracked'].sum())} of {len(every)} run(s); on those, the baseline translations (mean "
+                f"over seeds, every seed within 20% of the true length) beat dynamic_input's ATE on "
+                f"{int(runs['beats'].sum())} of {len(runs)} run(s).")
     comparisons = reference_comparisons(table)
     primary = comparisons[comparisons["primary"]]
     if primary.empty:

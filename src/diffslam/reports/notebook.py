@@ -72,12 +72,20 @@ def loss_terms(curves: dict[str, pd.DataFrame]) -> list[str]:
 def find_trajectories(root: str | Path) -> dict[str, dict[str, np.ndarray]]:
     """KITTI pose files under `root`, grouped by folder: {folder: {file stem: (N, 4, 4) poses}}.
 
-    Within a folder the ground truth (a stem starting with 'gt' or 'ground') comes first.
+    Within a folder the ground truth (a stem starting with 'gt' or 'ground') comes first; a folder without one
+    (a second odometry's, e.g. `carla64/0/kiss_icp`) borrows its parent folder's.
     """
     groups: dict[str, dict[str, np.ndarray]] = {}
     for path in sorted(Path(root).rglob("*.txt")):
         groups.setdefault(str(path.parent.relative_to(root)), {})[path.stem] = load_kitti_poses(path)
+
+    def is_truth(stem: str) -> bool:
+        return stem.lower().startswith(("gt", "ground"))
+
     for name, paths in groups.items():
-        first = sorted(paths, key=lambda stem: not stem.lower().startswith(("gt", "ground")))
+        if not any(map(is_truth, paths)):
+            parent = groups.get(str(Path(name).parent), {})
+            paths = {stem: poses for stem, poses in parent.items() if is_truth(stem)} | paths
+        first = sorted(paths, key=lambda stem: not is_truth(stem))
         groups[name] = {stem: paths[stem] for stem in first}
     return groups

@@ -22,12 +22,12 @@ from pathlib import Path
 
 import pandas as pd
 
-from diffslam.reports.informative import ATE_FACTOR, LENGTH_TOLERANCE, TRACKED_ATE_M, navigation_checks
+from diffslam.reports.informative import LENGTH_TOLERANCE, TRACKED_ATE_M, navigation_checks
 from diffslam.reports.paired import METRIC_LABELS
 from diffslam.results.records import load_records, load_table, records_path
 from diffslam.results.targets import TargetSpec, declared_targets
 
-NAVIGATION_RULE = {"tracked_ate_m": TRACKED_ATE_M, "length_tolerance": LENGTH_TOLERANCE, "ate_factor": ATE_FACTOR}
+NAVIGATION_RULE = {"tracked_ate_m": TRACKED_ATE_M, "length_tolerance": LENGTH_TOLERANCE}
 """The navigation rule's thresholds (`informative`), the format fields a target's wording may name."""
 
 

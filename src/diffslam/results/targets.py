@@ -34,7 +34,7 @@ class TargetSpec:
 
     section:  its group (one of `SECTIONS`).
     target:   its wording; it may name the navigation rule's thresholds (`diffslam.reports.informative`) as the
-              format fields `{tracked_ate_m}`, `{length_tolerance}` and `{ate_factor}`, which the checklist fills in.
+              format fields `{tracked_ate_m}` and `{length_tolerance}`, which the checklist fills in.
     measure:  how it is measured (one of `MEASURES`).
     params:   the measure's keyword arguments (the table, metric and reference variant, the factor, ...).
     required: whether it must hold (False: aimed for, reported but not required).

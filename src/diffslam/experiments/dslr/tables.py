@@ -115,8 +115,8 @@ TARGETS = (
     _chamfer_ratio("models learn", "aim: DSLR Chamfer <= 0.2 x mean_scan", "table2", "dataset", "chamfer",
                    "mean_scan", 0.2, required=False),
     TargetSpec("models learn", "aim: frame-to-frame ICP on the baseline DSLR translations within "
-               "{length_tolerance:.0%} of the true length and ATE <= {ate_factor:g} x dynamic_input, on every tracked "
-               "run", "navigation",
+               "{length_tolerance:.0%} of the true length and ATE below dynamic_input's, on every tracked run and "
+               "seed", "navigation",
                {"table": "table3"}, required=False),
     *_against_copy_input("table2", "dataset"),
     *_against_copy_input("tableA1", "run"),

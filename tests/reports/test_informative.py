@@ -325,7 +325,7 @@ def test_the_translator_targets_judge_every_seed_against_copy_input_and_the_seed
     status = frame["status"]
     assert status["DSLR: dynamic-region Chamfer <= 0.5 x copy_input's on every dataset"] == "met"  # 0.40, 0.48
     assert status["DSLR: static-region Chamfer <= 2 x copy_input's on every dataset"] == "met"  # 1.5, 1.9
-    beat = [t for t in frame.index if t.startswith("frame-to-frame ICP on the baseline DSLR translations: ATE (mean")][0]
+    beat = next(t for t in frame.index if t.startswith("frame-to-frame ICP on the baseline DSLR translations: ATE"))
     assert status[beat] == "NOT MET"  # the seed mean 0.65 m beats the dynamic input's 0.7 m, but no carla64 runs
     assert "ard16 run 3: 0.65 / 0.7 m" in frame.loc[beat, "measured"]
 

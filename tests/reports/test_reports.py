@@ -199,3 +199,10 @@ def test_figures_draw_from_small_inputs():
     ablation = pd.DataFrame({"factor": ["gamma"] * 2, "setting": ["0.1", "1.0"], "is_default": [False, True],
                              "seed": [0, 0], "metric": ["mse"] * 2, "value": [0.2, 0.3]})
     assert len(plots.plot_ablation(ablation, "mse").axes) == 1
+    choices = [{"model": "dslr", "grid": [0.0001, 0.001, 0.01, 1.0, 10.0], "metric": [5.0, 4.0, 3.0, 2.0, 2.5],
+                "metric_name": "chamfer", "chosen": 1.0, "extension": 10.0},
+               {"model": "ae", "grid": [0.0, 0.1, 1.0], "metric": [1.0, 2.0, 3.0], "metric_name": "chamfer",
+                "chosen": 0.0, "extension": None}]
+    fig = plots.plot_gamma_curves(choices)
+    assert len(fig.axes) == 2 and fig.axes[0].get_xscale() == "log"
+    assert [len(line.get_xdata()) for line in fig.axes[0].lines] == [5, 1, 1]  # the curve, chosen, the extension

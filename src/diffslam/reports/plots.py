@@ -122,3 +122,29 @@ def plot_ablation(results: pd.DataFrame, metric: str) -> plt.Figure:
     axes[0][0].set_ylabel(metric)
     fig.tight_layout()
     return fig
+
+
+def plot_gamma_curves(choices: list[dict]) -> plt.Figure:
+    """The whole validation curve of each gamma-selection file (`metrics/gamma/<model>.json`: grid, metric,
+    chosen, extension), one panel a model: the metric against gamma (log axis; gamma = 0 drawn at a decade below the
+    smallest non-zero value), the chosen gamma circled, the decade tried beyond an edge choice marked."""
+    fig, axes = plt.subplots(1, max(1, len(choices)), figsize=(4.2 * max(1, len(choices)), 3.2), squeeze=False)
+    for ax, choice in zip(axes[0], choices, strict=False):
+        grid = np.asarray(choice["grid"], dtype=float)
+        positive = grid[grid > 0]
+        floor = positive.min() / 10 if len(positive) else 1e-6
+        x = np.where(grid > 0, grid, floor)
+        ax.plot(x, choice["metric"], marker="o", color="C0")
+        chosen = grid.tolist().index(choice["chosen"])
+        ax.plot(x[chosen], choice["metric"][chosen], "o", ms=12, mfc="none", color="C3", label="chosen")
+        if choice.get("extension") is not None:
+            k = grid.tolist().index(choice["extension"])
+            ax.plot(x[k], choice["metric"][k], "s", ms=9, mfc="none", color="C2", label="decade beyond the edge")
+        ax.set_xscale("log")
+        ax.set_xlabel("gamma" + (" (0 drawn at the left end)" if (grid == 0).any() else ""))
+        ax.set_ylabel(f"validation {choice['metric_name']}")
+        ax.set_title(choice["model"])
+        ax.legend(fontsize=7)
+        ax.grid(alpha=0.3)
+    fig.tight_layout()
+    return fig

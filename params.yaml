@@ -135,7 +135,7 @@ data:
       test: 40
 slam:
   icp:
-    backend: open3d             # open3d (Open3D solves, implicit gradient in torch) | torch (the soft LM, eq. 4-5)
+    solver: compiled            # compiled (Open3D, or for projective association the soft LM's kernel) | torch (the soft LM)
     refine_steps: 2             # open3d, weighted problems: weighted Gauss-Newton steps in torch after the library
     iterations: 10
     tolerance: 0.0              # > 0: stop once every pair's step is shorter (m + rad); 0: always `iterations` (the paper)

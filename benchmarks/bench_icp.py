@@ -1,19 +1,19 @@
 """Benchmark of the differentiable ICP against Open3D's point-to-plane ICP, measured in the same run.
 
 On the real KITTI pairs (scan i+1 registered to scan i) voxel-downsampled to about 10,000 points:
-1. time per pair, every method in turns: Open3D (normals + 10 iterations); the 'open3d' backend's forward,
+1. time per pair, every method in turns: Open3D (normals + 10 iterations); the 'compiled' solver's (Open3D's) forward,
    forward+backward to weights and source points, and with target points (targets: <= 1.1, 1.5, 2 x Open3D);
-   the 'torch' backend's forward, forward+backward (implicit, unroll);
+   the 'torch' solver's forward, forward+backward (implicit, unroll);
 2. autograd memory of unroll and implicit at 10 and 40 iterations (CUDA: peak allocated memory; CPU: bytes
    the graph saves for backward); target: implicit flat in the number of iterations;
-3. the 'open3d' backend and the soft LM's step gates `paper` and `accept`: distance to Open3D's converged
+3. the 'compiled' solver (Open3D) and the soft LM's step gates `paper` and `accept`: distance to Open3D's converged
    solution after 3, 5, 10 iterations;
 4. the training case: one SLAM batch of the profile's (`--params`) own windows (GndNet's strided kitti scans
    with soft non-ground weights; AE/DSLR's carla64 crops), on simulated scans: `slam_loss` against a cached
    reference as training runs it, forward and forward+backward time (and the ratio to the first choice:
    the profile's association with difference normals, unroll) and autograd memory, per association and
-   normals, unroll / implicit and 1, 2, 4 x `--iterations` (memory only for 2 and 4 x), and the 'open3d'
-   backend (the default association with the soft LM's iterations compiled; nearest association).
+   normals, unroll / implicit and 1, 2, 4 x `--iterations` (memory only for 2 and 4 x), and the
+   'compiled' solver (the default association: the soft LM's kernel; nearest association: Open3D).
 
 Usage: .venv/bin/python benchmarks/bench_icp.py [--data DIR] [--voxel 0.5] [--repeats 15] [--threads 1]
        [--device cpu|cuda]
@@ -112,16 +112,16 @@ def graph_bytes(fn, device: torch.device) -> int:
     return sum(seen.values())
 
 
-TARGETS = {"open3d": "", "open3d backend: forward": "<= 1.1",
-           "open3d backend: fwd+bwd, weights + source points": "<= 1.5",
-           "open3d backend: fwd+bwd, + target points": "<= 2",
-           "torch backend: forward": "", "torch backend: fwd+bwd implicit": "", "torch backend: fwd+bwd unroll": ""}
+TARGETS = {"open3d": "", "compiled solver (Open3D): forward": "<= 1.1",
+           "compiled solver (Open3D): fwd+bwd, weights + source points": "<= 1.5",
+           "compiled solver (Open3D): fwd+bwd, + target points": "<= 2",
+           "torch solver: forward": "", "torch solver: fwd+bwd implicit": "", "torch solver: fwd+bwd unroll": ""}
 
 
 def time_pair(src: np.ndarray, tgt: np.ndarray, s: torch.Tensor, t: torch.Tensor, base: IcpParams, repeats: int,
               device: torch.device) -> dict[str, tuple[float, float]]:
-    """Milliseconds per pair of Open3D and of both backends' forward and forward+backward passes, in turns."""
-    lib, soft = base.model_copy(update={"backend": "open3d"}), base.model_copy(update={"backend": "torch"})
+    """Milliseconds per pair of Open3D and of both solvers' forward and forward+backward passes, in turns."""
+    lib, soft = base.model_copy(update={"solver": "compiled"}), base.model_copy(update={"solver": "torch"})
 
     def forward(params):
         with torch.no_grad():
@@ -135,12 +135,12 @@ def time_pair(src: np.ndarray, tgt: np.ndarray, s: torch.Tensor, t: torch.Tensor
 
     return interleaved({
         "open3d": lambda: open3d_icp(src, tgt, base.iterations, base.max_distance),
-        "open3d backend: forward": lambda: forward(lib),
-        "open3d backend: fwd+bwd, weights + source points": lambda: fwd_bwd(lib),
-        "open3d backend: fwd+bwd, + target points": lambda: fwd_bwd(lib, True),
-        "torch backend: forward": lambda: forward(soft),
-        "torch backend: fwd+bwd implicit": lambda: fwd_bwd(soft),
-        "torch backend: fwd+bwd unroll": lambda: fwd_bwd(soft.model_copy(update={"backward": "unroll"})),
+        "compiled solver (Open3D): forward": lambda: forward(lib),
+        "compiled solver (Open3D): fwd+bwd, weights + source points": lambda: fwd_bwd(lib),
+        "compiled solver (Open3D): fwd+bwd, + target points": lambda: fwd_bwd(lib, True),
+        "torch solver: forward": lambda: forward(soft),
+        "torch solver: fwd+bwd implicit": lambda: fwd_bwd(soft),
+        "torch solver: fwd+bwd unroll": lambda: fwd_bwd(soft.model_copy(update={"backward": "unroll"})),
     }, repeats)
 
 
@@ -202,18 +202,18 @@ def slam_window_figures(params_path: Path, iterations: int, repeats: int, device
         default = f"window {icp_params.window}" if icp_params.window > 1 else icp_params.association
         variants = [(f"before: {before}, difference normals",
                      {"association": before, "organised_normals": "differences", "window": 1,
-                      "pairs": "sequential", "backend": "torch"}),
-                    (f"default: {default}, {icp_params.pairs} pairs", {"backend": "torch"}),
-                    ("default, compiled iterations (open3d backend)", {"backend": "open3d"}),
+                      "pairs": "sequential", "solver": "torch"}),
+                    (f"default: {default}, {icp_params.pairs} pairs", {"solver": "torch"}),
+                    ("default, compiled solver (the soft LM's kernel)", {"solver": "compiled"}),
                     ("projective, PCA normals", {"association": "projective", "window": 1,
-                                                 "organised_normals": "window", "backend": "torch"}),
+                                                 "organised_normals": "window", "solver": "torch"}),
                     ("window 3, PCA normals", {"association": "projective", "window": 3,
-                                               "organised_normals": "window", "backend": "torch"}),
-                    ("open3d backend: nearest, PCA normals", {"association": "nearest", "backend": "open3d",
+                                               "organised_normals": "window", "solver": "torch"}),
+                    ("compiled solver (Open3D): nearest, PCA normals", {"association": "nearest", "solver": "compiled",
                                                               "organised_normals": "window"})]
         today = None  # forward+backward ms of the first variant (the first choice), unroll
         for name, update in variants:
-            for backward in ("unroll", "implicit") if update["backend"] == "torch" else ("implicit",):
+            for backward in ("unroll", "implicit") if update["solver"] == "torch" else ("implicit",):
                 for its in sorted({iterations, *(k * iterations for k in memory_scales)}):
                     config = SlamParams(icp=icp_params.model_copy(update={**update, "backward": backward,
                                                                           "iterations": its}))
@@ -261,7 +261,7 @@ def main() -> None:
     pairs = [(scans[i + 1], scans[i]) for i in range(len(scans) - 1)]
     print(f"{len(pairs)} KITTI pairs, voxel {args.voxel} m: {np.mean([len(s) for s, _ in pairs]):.0f} points a scan; "
           f"{args.iterations} iterations; device {device}; torch threads {torch.get_num_threads()}")
-    base = IcpParams(iterations=args.iterations)  # the default backend, Open3D's
+    base = IcpParams(iterations=args.iterations)  # the default solver: Open3D on clouds
 
     def tensors(src, tgt):
         return (torch.from_numpy(src).float().to(device)[None], torch.from_numpy(tgt).float().to(device)[None])
@@ -285,23 +285,23 @@ def main() -> None:
 
     # 2. autograd memory
     s, t = tensors(*pairs[0])
-    print("\n| backend | backward | iterations | graph memory MiB |")
+    print("\n| solver | backward | iterations | graph memory MiB |")
     print("|---|---|---|---|")
-    for backend, mode in (("torch", "unroll"), ("torch", "implicit"), ("open3d", "implicit")):
+    for solver, mode in (("torch", "unroll"), ("torch", "implicit"), ("compiled", "implicit")):
         for iterations in (10, 40):
-            params = base.model_copy(update={"backend": backend, "backward": mode, "iterations": iterations})
+            params = base.model_copy(update={"solver": solver, "backward": mode, "iterations": iterations})
             w = torch.ones(s.shape[:-1], device=device, requires_grad=True)
             mib = graph_bytes(lambda params=params, w=w: icp(s, t, w, config=params).transform, device) / 2**20
-            print(f"| {backend} | {mode} | {iterations} | {mib:.1f} |")
+            print(f"| {solver} | {mode} | {iterations} | {mib:.1f} |")
 
     # 3. step gates: distance to Open3D's converged solution
     converged = [open3d_icp(src, tgt, 100, base.max_distance) for src, tgt in pairs]
-    print("\n| backend: gate | step_sharpness | iterations | trans error cm | rot error deg | final residual cm^2 |")
+    print("\n| solver: gate | step_sharpness | iterations | trans error cm | rot error deg | final residual cm^2 |")
     print("|---|---|---|---|---|---|")
     for gate, sharpness in (("open3d", 1.0), ("paper", 1.0), ("accept", 1.0), ("accept", 100.0), ("accept", 1e4)):
         for iterations in (3, 5, 10):
-            backend = {"backend": "open3d"} if gate == "open3d" else {"backend": "torch", "gate": gate}
-            params = base.model_copy(update={**backend, "step_sharpness": sharpness, "iterations": iterations})
+            solver = {"solver": "compiled"} if gate == "open3d" else {"solver": "torch", "gate": gate}
+            params = base.model_copy(update={**solver, "step_sharpness": sharpness, "iterations": iterations})
             errs, resid = [], []
             for (src, tgt), ref in zip(pairs, converged, strict=True):
                 with torch.no_grad():

@@ -53,10 +53,10 @@ METHODS: dict[str, dict] = {
     "window 3": {"association": "projective", "window": 3, "organised_normals": "differences"},
     "window 3 + PCA normals": {"association": "projective", "window": 3, "organised_normals": "window"},
     "window 5 + PCA normals": {"association": "projective", "window": 5, "organised_normals": "window"},
-    "kd-tree nearest": {"association": "nearest", "organised_normals": "differences", "backend": "torch"},
-    "kd-tree nearest + PCA normals": {"association": "nearest", "organised_normals": "window", "backend": "torch"},
-    "open3d backend (nearest) + PCA normals": {"association": "nearest", "organised_normals": "window",
-                                               "backend": "open3d"},
+    "kd-tree nearest": {"association": "nearest", "organised_normals": "differences", "solver": "torch"},
+    "kd-tree nearest + PCA normals": {"association": "nearest", "organised_normals": "window", "solver": "torch"},
+    "compiled solver (Open3D, nearest) + PCA normals": {"association": "nearest", "organised_normals": "window",
+                                                        "solver": "compiled"},
 }
 
 

@@ -11,7 +11,7 @@ epochs, then as many SLAM epochs (L_model + gamma * L_slam, the first SLAM epoch
 mean seconds of each and the ratio SLAM / baseline (targets, with the stage-built cache free: at most 1.5 for
 AE_lidar and DSLR, 2.5 for GndNet), in wall time and in this process's CPU time.
 `--set gndnet.slam.association=nearest` (any dotted params key, YAML value) times a variant in the same way,
-e.g. a SLAM branch on the 'open3d' ICP backend (nearest-neighbour association) instead of its projective search.
+e.g. a SLAM branch on Open3D (`solver: compiled` with nearest-neighbour association) instead of its projective search.
 `--init RUN` starts from a trained run's final weights (e.g. models/ae/carla64/baseline/seed0) instead of
 fresh ones, so that the SLAM epochs register outputs like those of the training's own SLAM epochs, which
 come after the warm-up: an untrained model's outputs are unlike them (DSLR's frozen, untrained decoder gives

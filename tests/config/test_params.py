@@ -25,6 +25,18 @@ def test_unknown_top_level_key_is_named(tmp_path):
         load_params(bad)
 
 
+def test_the_renamed_icp_backend_key_is_refused_with_its_new_name(tmp_path):
+    """`slam.icp.backend` is now `solver`: a file still setting it gets one line naming file, key and the
+    value to write instead."""
+    old = tmp_path / "p.yaml"
+    old.write_text("slam:\n  icp:\n    backend: open3d\n")
+    with pytest.raises(ParamsError) as err:
+        load_params(old)
+    message = str(err.value)
+    assert "\n" not in message and message.startswith(f"{old}: slam.icp: ")
+    assert "'backend' is now 'solver': write 'solver: compiled'" in message
+
+
 def test_missing_file_is_named(tmp_path):
     with pytest.raises(ParamsError, match="no such parameter file"):
         load_params(tmp_path / "absent.yaml")

@@ -1,6 +1,6 @@
-"""Point-to-plane soft-LM ICP (the 'torch' backend): known transforms recovered, agreement with Open3D on real
+"""Point-to-plane soft-LM ICP (the 'torch' solver): known transforms recovered, agreement with Open3D on real
 KITTI pairs, gradients against finite differences (unroll and implicit), association and normals (bad and
-degenerate input on both backends: test_icp_bad_input.py)."""
+degenerate input on both solvers: test_icp_bad_input.py)."""
 
 import math
 from pathlib import Path
@@ -42,7 +42,7 @@ def test_organised_icp_recovers_known_motions(gate, association):
     motions = MOTIONS if association == "projective" else MOTIONS[:3]
     truths = [random_pose(a, t, seed) for seed, (a, t) in enumerate(motions)]
     sources = torch.stack([raycast(p, PROJ) for p in truths]).float()
-    params = IcpParams(backend="torch", iterations=30, max_distance=3.0, gate=gate, association=association,
+    params = IcpParams(solver="torch", iterations=30, max_distance=3.0, gate=gate, association=association,
                        organised_normals="differences")  # window normals: tests/test_slam_window.py
     result = icp(sources, target.float().expand(len(truths), -1, -1, -1), config=params, projection=PROJ)
     for T, truth in zip(result.transform, truths, strict=True):
@@ -56,7 +56,7 @@ def test_nearest_neighbour_icp_recovers_known_motions_exactly():
     cloud = cloud.reshape(-1, 3)
     truths = [random_pose(a, t, seed) for seed, (a, t) in enumerate(MOTIONS)]
     sources = torch.stack([se3.transform_points(se3.inverse(p), cloud) for p in truths])
-    params = IcpParams(backend="torch", iterations=30, max_distance=3.0)
+    params = IcpParams(solver="torch", iterations=30, max_distance=3.0)
     result = icp(sources, cloud.expand(len(truths), -1, -1), config=params)
     for T, truth in zip(result.transform, truths, strict=True):
         dt, dr = _errors(T, truth)
@@ -72,7 +72,7 @@ def test_each_pair_of_a_batch_is_registered_as_if_alone(association):
     truths = [random_pose(a, t, seed) for seed, (a, t) in enumerate(MOTIONS[:3])]
     sources = torch.stack([raycast(p, PROJ) for p in truths]).float()
     weights = torch.rand(sources.shape[:-1], generator=torch.Generator().manual_seed(0))
-    params = IcpParams(backend="torch", iterations=8, max_distance=3.0, association=association)
+    params = IcpParams(solver="torch", iterations=8, max_distance=3.0, association=association)
     w = weights.clone().requires_grad_(True)
     batch = icp(sources, target.expand(3, -1, -1, -1), w, config=params, projection=PROJ)
     batch.transform.sum().backward()
@@ -94,8 +94,8 @@ def test_tolerance_stops_early_at_the_same_solution():
     truths = [random_pose(a, t, seed) for seed, (a, t) in enumerate(MOTIONS[:2])]
     sources = torch.stack([se3.transform_points(se3.inverse(p), cloud) for p in truths])
     targets = cloud.expand(len(truths), -1, -1)
-    fixed = icp(sources, targets, config=IcpParams(backend="torch", iterations=30, max_distance=3.0))
-    early = icp(sources, targets, config=IcpParams(backend="torch", iterations=30, max_distance=3.0, tolerance=1e-6))
+    fixed = icp(sources, targets, config=IcpParams(solver="torch", iterations=30, max_distance=3.0))
+    early = icp(sources, targets, config=IcpParams(solver="torch", iterations=30, max_distance=3.0, tolerance=1e-6))
     assert fixed.iterations == 30 and 1 < early.iterations < 30
     assert torch.allclose(early.transform, fixed.transform, atol=1e-5)
     for T, truth in zip(early.transform, truths, strict=True):
@@ -122,7 +122,7 @@ def test_real_kitti_pair_agrees_with_open3d():
     ref = reg.registration_icp(a, b, 1.0, np.eye(4), reg.TransformationEstimationPointToPlane(),
                                reg.ICPConvergenceCriteria(max_iteration=30)).transformation
     ours = icp(torch.from_numpy(src).float()[None], torch.from_numpy(tgt).float()[None],
-               config=IcpParams(backend="torch", iterations=30)).transform[0]
+               config=IcpParams(solver="torch", iterations=30)).transform[0]
     dt, dr = _errors(ours.double(), torch.tensor(np.array(ref)))
     assert dt < 0.02 and dr < 0.2, (dt, dr)
     assert 0.3 < float(ours[0, 3]) < 1.2  # the car moves forward by about 0.7 m
@@ -133,7 +133,7 @@ def test_known_motions_of_a_real_kitti_scan_are_recovered():
     cloud = torch.from_numpy(_kitti(0, 1.0)).float()
     truths = [random_pose(a, t, seed) for seed, (a, t) in enumerate(MOTIONS)]
     sources = torch.stack([se3.transform_points(se3.inverse(p).float(), cloud) for p in truths])
-    params = IcpParams(backend="torch", iterations=30, max_distance=3.0)
+    params = IcpParams(solver="torch", iterations=30, max_distance=3.0)
     result = icp(sources, cloud.expand(len(truths), -1, -1), config=params)
     for T, truth in zip(result.transform, truths, strict=True):
         dt, dr = _errors(T, truth)
@@ -154,7 +154,7 @@ def _fd_setup():
 @pytest.mark.parametrize("backward,iterations", [("unroll", 5), ("implicit", 40)])
 def test_gradients_match_finite_differences_with_frozen_correspondences(backward, iterations, monkeypatch):
     source, target, weights = _fd_setup()
-    params = IcpParams(backend="torch", iterations=iterations, backward=backward, max_distance=2.0)
+    params = IcpParams(solver="torch", iterations=iterations, backward=backward, max_distance=2.0)
     probe = torch.randn(4, 4, generator=torch.Generator().manual_seed(5), dtype=torch.float64)
     seen = []
     original = association_module.NearestNeighbourIndex.associate
@@ -201,7 +201,7 @@ def test_implicit_memory_graph_does_not_grow_with_iterations():
 
         src = source.clone().requires_grad_(True)
         with torch.autograd.graph.saved_tensors_hooks(pack, lambda t: t):
-            icp(src, target, weights, config=IcpParams(backend="torch", iterations=iterations, backward="implicit"))
+            icp(src, target, weights, config=IcpParams(solver="torch", iterations=iterations, backward="implicit"))
         sizes[iterations] = sum(saved)
     assert sizes[3] == sizes[12]
 

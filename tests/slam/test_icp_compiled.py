@@ -1,7 +1,7 @@
-"""The 'open3d' ICP backend: Open3D's registration with the implicit-function-theorem gradient. Agreement with
-the torch backend's implicit mode on real KITTI pairs (poses, gradient cosines), gradients against finite
-differences with the library's correspondences held fixed (float64), batches, a given initial pose, organised
-scans, which configurations fall back to the torch soft LM, and CUDA tensors where present."""
+"""The 'compiled' ICP solver's Open3D path: Open3D's registration with the implicit-function-theorem
+gradient. Agreement with the torch soft LM's implicit mode on real KITTI pairs (poses, gradient cosines),
+gradients against finite differences with the library's correspondences held fixed (float64), batches, a
+given initial pose, organised scans, which solver each configuration runs, and CUDA tensors where present."""
 
 import math
 from pathlib import Path
@@ -15,7 +15,7 @@ from diffslam.config.slam import IcpParams
 from diffslam.data.projection import SphericalProjection
 from diffslam.slam import icp, se3
 from diffslam.slam import icp_compiled as compiled_module
-from diffslam.slam.icp import uses_library
+from diffslam.slam.icp import select_solver
 
 KITTI = Path(__file__).resolve().parents[3] / "shared" / "data" / "kitti-velodyne-sample"
 
@@ -43,8 +43,8 @@ def _grads(source, target, weights, params, probe):
 
 @pytest.mark.skipif(not KITTI.is_dir(), reason="KITTI sample data absent")
 @pytest.mark.parametrize("dtype", [torch.float32, torch.float64])
-def test_kitti_pairs_match_the_torch_backends_implicit_mode(dtype):
-    """Both backends converge to the same pose on real pairs; the gradients to source points, target points
+def test_kitti_pairs_match_the_torch_soft_lms_implicit_mode(dtype):
+    """Both solvers converge to the same pose on real pairs; the gradients to source points, target points
     (through their normals) and weights point the same way (the torch mode's last step is damped by
     initial_damping, 1e-4, so they differ by about that much)."""
     pairs = [(_kitti(1, 1.0), _kitti(0, 1.0)), (_kitti(3, 1.0), _kitti(2, 1.0))]
@@ -53,7 +53,7 @@ def test_kitti_pairs_match_the_torch_backends_implicit_mode(dtype):
         source, target = src.to(dtype)[None], tgt.to(dtype)[None]
         weights = torch.ones(source.shape[:-1], dtype=dtype)
         T_lib, g_lib = _grads(source, target, weights, IcpParams(iterations=20), probe)
-        T_torch, g_torch = _grads(source, target, weights, IcpParams(iterations=20, backend="torch"), probe)
+        T_torch, g_torch = _grads(source, target, weights, IcpParams(iterations=20, solver="torch"), probe)
         dt, dr = _errors(T_lib[0].double(), T_torch[0].double())
         assert dt < 1e-3 and dr < 0.01, (dt, dr)
         for a, b in zip(g_lib, g_torch, strict=True):
@@ -146,34 +146,36 @@ def test_each_pair_of_a_batch_is_registered_as_if_alone_from_its_initial_pose():
         assert dt < 1e-4 and dr < 1e-3, (b, dt, dr)
 
 
-def test_organised_scans_register_like_the_torch_backend_with_nearest_association():
+def test_organised_scans_register_like_the_torch_soft_lm_with_nearest_association():
     """Range images with nearest-neighbour association: Open3D is handed the torch window normals, so both
-    backends solve the same problem and agree on pose and on the gradient to the source points."""
+    solvers solve the same problem and agree on pose and on the gradient to the source points."""
     proj = SphericalProjection.uniform(32, 10.0, -30.0, 256)
     target = raycast(torch.eye(4, dtype=torch.float64), proj)[None]
     source = raycast(random_pose(0.05, 0.3, 2), proj)[None]
     probe = torch.randn(4, 4, generator=torch.Generator().manual_seed(2), dtype=torch.float64)
     out = {}
-    for backend in ("open3d", "torch"):
+    for solver in ("compiled", "torch"):
         s = source.clone().requires_grad_(True)
-        params = IcpParams(iterations=20, max_distance=2.0, backend=backend, association="nearest")
+        params = IcpParams(iterations=20, max_distance=2.0, solver=solver, association="nearest")
         T = icp(s, target, config=params, projection=proj).transform
         (T * probe).sum().backward()
-        out[backend] = (T.detach(), s.grad)
-    dt, dr = _errors(out["open3d"][0][0], out["torch"][0][0])
+        out[solver] = (T.detach(), s.grad)
+    dt, dr = _errors(out["compiled"][0][0], out["torch"][0][0])
     assert dt < 1e-3 and dr < 0.01, (dt, dr)
-    a, b = out["open3d"][1].flatten(), out["torch"][1].flatten()
+    a, b = out["compiled"][1].flatten(), out["torch"][1].flatten()
     assert float(torch.nn.functional.cosine_similarity(a, b, dim=0)) >= 0.999
 
 
-def test_the_torch_soft_lm_runs_where_the_library_does_not_apply():
-    """Projective association of projected range images and the unrolled backward stay on the soft LM."""
-    assert uses_library(IcpParams(), projected=False)
-    assert uses_library(IcpParams(association="projective"), projected=False)  # clouds: nearest anyway
-    assert not uses_library(IcpParams(association="projective"), projected=True)
-    assert uses_library(IcpParams(association="nearest"), projected=True)
-    assert not uses_library(IcpParams(backward="unroll"), projected=False)
-    assert not uses_library(IcpParams(backend="torch"), projected=False)
+def test_the_solver_is_chosen_by_association_and_backward():
+    """'compiled' calls Open3D only with nearest association (clouds always), the soft LM's kernel with
+    projective association of projected range images; the unrolled backward and 'torch' run the torch soft LM."""
+    assert select_solver(IcpParams(), projected=False) == "open3d"
+    assert select_solver(IcpParams(association="projective"), projected=False) == "open3d"  # clouds: nearest
+    assert select_solver(IcpParams(association="projective"), projected=True) == "soft_lm_kernel"
+    assert select_solver(IcpParams(association="nearest"), projected=True) == "open3d"
+    assert select_solver(IcpParams(backward="unroll"), projected=False) == "soft_lm_torch"
+    assert select_solver(IcpParams(association="projective", backward="unroll"), projected=True) == "soft_lm_torch"
+    assert select_solver(IcpParams(solver="torch"), projected=True) == "soft_lm_torch"
 
 
 @pytest.mark.skipif(not torch.cuda.is_available(), reason="no CUDA device")

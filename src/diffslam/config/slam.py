@@ -14,23 +14,26 @@ from pydantic import Field, model_validator
 
 from diffslam.config.base import Section
 
+RENAMED_BACKENDS = {"open3d": "compiled", "torch": "torch"}
+"""The old key `backend`'s values under its new name `solver`."""
+
 
 class IcpParams(Section):
     """Point-to-plane ICP: Open3D's iterations with the implicit gradient, or the soft Levenberg-Marquardt."""
 
-    backend: Literal["open3d", "torch"] = Field(
-        "open3d",
-        description="'open3d': Open3D's point-to-plane `registration_icp` (`iterations`, `max_distance`, on "
-        "CPU float64 copies) solves, then torch takes Gauss-Newton steps at its final correspondences and "
-        "differentiates the solution by the implicit function theorem (to source points, target points and "
-        "their normals, weights); 'torch': the soft LM below (eq. 4-5), with `backward` unroll or implicit. "
-        "With `association: projective` on organised scans (a projection given), which the library does not "
-        "offer, 'open3d' runs the same soft LM's iterations compiled (`diffslam.slam.projective_kernel`, "
-        "float64) and torch takes the implicit step at their solution; `backward: unroll` runs the torch "
-        "soft LM whatever this says. Default 'open3d': about Open3D's cost (docs/icp.md)",
+    solver: Literal["compiled", "torch"] = Field(
+        "compiled",
+        description="what iterates (`diffslam.slam.icp.select_solver`): 'compiled', with `backward: implicit`: "
+        "the iterations run compiled on CPU float64 copies without gradient, then torch differentiates their "
+        "solution by the implicit function theorem (to source points, target points and their normals, "
+        "weights): Open3D's point-to-plane `registration_icp` (`iterations`, `max_distance`) for nearest "
+        "association, and for `association: projective` on organised scans (a projection given), which the "
+        "library does not offer, the soft LM below compiled (`diffslam.slam.projective_kernel`). 'torch': the "
+        "soft LM (eq. 4-5) in torch, with `backward` unroll or implicit; `backward: unroll` runs it whatever "
+        "this says. Default 'compiled': about Open3D's cost (docs/icp.md)",
     )
     refine_steps: int = Field(
-        2, ge=1, description="'open3d' backend, weighted problems: weighted Gauss-Newton steps in torch at "
+        2, ge=1, description="Open3D's solves, weighted problems: weighted Gauss-Newton steps in torch at "
         "the library's final correspondences (the library takes no weights; the last step carries the "
         "gradient). Unweighted problems take one step, the gradient's",
     )
@@ -96,6 +99,15 @@ class IcpParams(Section):
         "from the previous step's motion) or 'batched' (all B x (T-1) pairs of the windows in one ICP call, "
         "started from the identity: no per-step Python loop, each scan prepared as a target once)",
     )
+
+    @model_validator(mode="before")
+    @classmethod
+    def _renamed_keys(cls, data):
+        if isinstance(data, dict) and "backend" in data:
+            new = RENAMED_BACKENDS.get(str(data["backend"]), "compiled | torch")
+            raise ValueError(f"'backend' is now 'solver': write 'solver: {new}' (compiled: Open3D for nearest "
+                             "association, the soft LM's compiled kernel for projective; torch: the soft LM in torch)")
+        return data
 
     @model_validator(mode="after")
     def _lambda_order(self) -> IcpParams:

@@ -1,6 +1,7 @@
 """Differentiable point-to-plane ICP, batched over pairs: the entry point `icp`, and the paper's soft
-Levenberg-Marquardt (eq. 4, 5), the 'torch' backend (the default 'open3d' backend: `icp_compiled` for
-nearest-neighbour association; for projective association the same soft LM compiled, `projective_kernel`).
+Levenberg-Marquardt (eq. 4, 5) in torch. `select_solver` is the one place that decides what registers a
+call: Open3D (`icp_compiled`), the soft LM compiled (`projective_kernel`) or the soft LM in torch (below); both
+soft-LM iterations take their damping schedule, step gate, floor and stopping rule from `soft_lm`.
 
 Each iteration: associate (indices without gradient), build the weighted point-to-plane system
 `A = [n, p x n]`, `b = n . (d - p)` normalised by the weighted number of correspondences (so residuals are
@@ -16,6 +17,7 @@ function theorem's, so memory does not grow with the number of iterations.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 import torch
@@ -37,6 +39,7 @@ from diffslam.slam.point_to_plane import (
     transform_planes,
     warn_if_degenerate,
 )
+from diffslam.slam.soft_lm import SoftLm, converged, soft_factors
 from diffslam.slam.torch_neighbours import TorchNearestNeighbourIndex
 
 
@@ -115,25 +118,39 @@ def _lookahead_error(xi, pieces):
     return (w * b1 * b1).sum(-1) / norm
 
 
-def _soft_lm_step(T, damping, src, src_w, target, params: IcpParams):
-    """One soft-LM iteration -> (new T, new damping, r0, count, H, the applied step's twist norm (B,))."""
+def _soft_lm_step(T, damping, src, src_w, target, params: IcpParams, lm: SoftLm):
+    """One soft-LM iteration -> (new T, new damping, r0, count, H, the applied step's twist norm (B,),
+    the step gate (B,))."""
     H, g, r0, count, pieces = _system(T, src, src_w, target, params.max_distance)
     xi = solve_damped(H, g, damping)
     r1 = _lookahead_error(xi, pieces)
-    diff = (r1 - r0).clamp(-70.0, 70.0)
-    lam = params.lambda_min + (params.lambda_max - params.lambda_min) / (1 + params.D * torch.exp(-params.sigma * diff))
-    if params.gate == "paper":
-        step = (1 + torch.exp(-params.step_sharpness * diff)) ** (-1.0 / params.nu)
-    else:
-        step = torch.sigmoid(-params.step_sharpness * diff)
+    factor, step = soft_factors(lm, r0, r1, torch.exp, torch.sigmoid, torch.clamp)
     applied = step[:, None] * xi
-    return se3.se3_exp(applied) @ T, damping * lam, r0, count, H, applied.detach().norm(dim=-1)
+    return se3.se3_exp(applied) @ T, damping * factor, r0, count, H, applied.detach().norm(dim=-1), step
 
 
-def _compiled_iterations(T, src, src_w, target: _Target, params: IcpParams) -> tuple[torch.Tensor, int]:
+def _torch_iterations(T, src, src_w, target: _Target, params: IcpParams, lm: SoftLm, trace: list | None = None):
+    """The soft-LM iterations in torch from T -> (T, r0, count, H of the last iterate, iterations run), with
+    gradient where enabled (the unroll backward). trace: a list that gets each iterate's (damping after the
+    update, step gate), (B,) each, detached."""
+    damping = torch.full((T.shape[0],), lm.initial_damping, dtype=T.dtype, device=T.device)
+    done, r0, count, H = 0, None, None, None
+    while done < params.iterations:
+        T, damping, r0, count, H, moved, step = _soft_lm_step(T, damping, src, src_w, target, params, lm)
+        done += 1
+        if trace is not None:
+            trace.append((damping.detach().clone(), step.detach().clone()))
+        if converged(float(moved.max()), params.tolerance):
+            break
+    return T, r0, count, H, done
+
+
+def _compiled_iterations(T, src, src_w, target: _Target, params: IcpParams, lm: SoftLm,
+                         trace: list | None = None) -> tuple[torch.Tensor, int]:
     """The soft-LM iterations of projective / pixel-window association run by the compiled kernel
     (`projective_kernel.soft_lm`, float64 CPU copies) from T -> (the poses, (B, 4, 4) in T's dtype and
-    device, and the iterations run). Without gradient: only for the implicit backward."""
+    device, and the iterations run). Without gradient: only for the implicit backward. trace: as
+    `_torch_iterations`' (float64)."""
     from diffslam.slam import projective_kernel  # numba loads on first use, not with every ICP import
 
     index = target.index
@@ -144,22 +161,28 @@ def _compiled_iterations(T, src, src_w, target: _Target, params: IcpParams) -> t
     def host(x: torch.Tensor) -> np.ndarray:
         return np.ascontiguousarray(x.detach().to("cpu", torch.float64).numpy())
 
-    config = np.array([params.iterations, params.tolerance, params.max_distance, params.initial_damping,
-                       params.lambda_min, params.lambda_max, params.D, params.sigma, float(params.gate == "paper"),
-                       params.step_sharpness, params.nu], dtype=np.float64)
+    record = np.zeros((params.iterations, B, 2))
     poses, done = projective_kernel.soft_lm(
         host(src.permute(1, 2, 0)), host(src_w), host(target.planes.T.reshape(B, target.size, 7)),
         pixel.valid.detach().cpu().numpy(), target.size // pixel.width, pixel.width, rows, mids, lo, hi, radius,
-        host(T), config)
+        host(T), lm, params.iterations, float(params.tolerance), float(params.max_distance), record)
+    if trace is not None:
+        trace.extend((torch.from_numpy(r[:, 0]), torch.from_numpy(r[:, 1])) for r in record[:done])
     return torch.from_numpy(poses).to(dtype=T.dtype, device=T.device), int(done)
 
 
-def uses_library(params: IcpParams, projected: bool) -> bool:
-    """Whether `icp` runs the 'open3d' backend: chosen, with the implicit backward (a library's iterations
-    cannot be unrolled) and nearest-neighbour association (`projected`: organised scans with a projection,
-    where 'projective' association, which the library does not offer, applies)."""
-    return (params.backend == "open3d" and params.backward == "implicit"
-            and not (projected and params.association == "projective"))
+Solver = Literal["open3d", "soft_lm_kernel", "soft_lm_torch"]
+
+
+def select_solver(params: IcpParams, projected: bool) -> Solver:
+    """What registers an `icp` call, decided here only. `solver: compiled` with the implicit backward (a
+    compiled loop's iterations cannot be unrolled): Open3D's ICP for nearest-neighbour association
+    ('open3d'), the soft LM's numba kernel for projective association ('soft_lm_kernel'; `projected`:
+    organised scans with a projection, where 'projective' applies; the library does not offer it).
+    Otherwise the soft LM in torch ('soft_lm_torch')."""
+    if params.solver != "compiled" or params.backward != "implicit":
+        return "soft_lm_torch"
+    return "soft_lm_kernel" if projected and params.association == "projective" else "open3d"
 
 
 def resolve_icp_params(config: IcpParams | None) -> IcpParams:
@@ -185,10 +208,9 @@ def icp(
     `window` x `window` pixel search when window > 1, else nearest neighbour over the valid pixels), metres.
     Pixels with no return are zeros. *_weights: (B, N) / (B, H, W) in [0, 1], differentiable.
     init: (B, 4, 4) initial source-to-target transform (identity when None); it gets no gradient.
-    Backend `config.backend` (`uses_library`): Open3D's iterations on CPU copies and the implicit gradient
-    (`icp_compiled`), or the soft LM below, whose iterations run compiled on CPU float64 copies under
-    'open3d' with projective association and the implicit backward (`_compiled_iterations`). Gradients flow
-    to both scans' points and weights.
+    Solver (`select_solver` of `config.solver`): Open3D's iterations on CPU copies and the implicit gradient
+    (`icp_compiled`), or the soft LM below, its iterations in torch or compiled on CPU float64 copies
+    (`_compiled_iterations`). Gradients flow to both scans' points and weights.
     Returns an `IcpResult` whose transform maps source points into the target frame.
     """
     params = resolve_icp_params(config)
@@ -197,29 +219,37 @@ def icp(
     B = source.shape[0]
     if target.shape[0] != B:
         raise DataError(f"source has {B} scans but target has {target.shape[0]}")
-    if uses_library(params, target.ndim == 4 and projection is not None):
+    solver = select_solver(params, target.ndim == 4 and projection is not None)
+    if solver == "open3d":
         return compiled_icp(source, target, source_weights, target_weights, init, params)
+    T, r0, count, H, done = _soft_lm(source, target, source_weights, target_weights, init, params, projection,
+                                     solver)
+    warn_if_degenerate(count, H)
+    return IcpResult(T, r0, count, done)
+
+
+def _soft_lm(source, target, source_weights, target_weights, init, params: IcpParams, projection,
+             solver: Solver, trace: list | None = None):
+    """`icp` by the soft LM (inputs checked) -> (T, r0, count, H, iterations run): the iterations in torch or
+    compiled (`solver`), then, with the implicit backward, the differentiable Gauss-Newton step at their
+    solution. trace: as `_torch_iterations`'."""
+    B = source.shape[0]
+    lm = SoftLm.of(params)
     tgt = _prepare_target(target, target_weights, params, projection)
     src = to_planes(source.reshape(B, -1, 3))
     src_valid = point_validity(source, source_weights).reshape(B, -1)
     src_w = src_valid.to(src.dtype) if source_weights is None else source_weights.reshape(B, -1) * src_valid
     T = (se3.identity(B, dtype=src.dtype, device=src.device) if init is None
          else init.detach().to(dtype=src.dtype, device=src.device))
-    damping = torch.full((B,), params.initial_damping, dtype=src.dtype, device=src.device)
     implicit = params.backward == "implicit"
-    done = 0
-    compiled = implicit and params.backend == "open3d" and isinstance(tgt.index, ProjectiveIndex | WindowIndex)
-    if compiled:
-        T, done = _compiled_iterations(T, src, src_w, tgt, params)
-    with torch.set_grad_enabled(torch.is_grad_enabled() and not implicit):
-        while not compiled and done < params.iterations:
-            T, damping, r0, count, H, moved = _soft_lm_step(T, damping, src, src_w, tgt, params)
-            done += 1
-            if params.tolerance > 0 and float(moved.max()) < params.tolerance:
-                break
+    if solver == "soft_lm_kernel":
+        T, done = _compiled_iterations(T, src, src_w, tgt, params, lm, trace)
+    else:
+        with torch.set_grad_enabled(torch.is_grad_enabled() and not implicit):
+            T, r0, count, H, done = _torch_iterations(T, src, src_w, tgt, params, lm, trace)
     if implicit:
         T = T.detach()
         H, g, r0, count, _ = _system(T, src, src_w, tgt, params.max_distance)
-        T = se3.se3_exp(solve_damped(H, g, torch.full_like(damping, params.initial_damping))) @ T
-    warn_if_degenerate(count, H)
-    return IcpResult(T, r0, count, done)
+        T = se3.se3_exp(solve_damped(H, g, torch.full((B,), lm.initial_damping, dtype=T.dtype,
+                                                      device=T.device))) @ T
+    return T, r0, count, H, done

@@ -16,7 +16,7 @@ a gradient, torch's PCA of the same neighbourhoods instead (a KD-tree's, held fi
 its exact eigenvector gradient), handed to Open3D, so the neighbour search runs once (the two PCAs agree up
 to rounding: the poses with and without a target gradient differ in rounding only). Of organised scans, the
 torch normals of `organised_normals`, handed to Open3D. Zero-weight points do not enter the library's
-problem, so their weights get no gradient (as in the torch backend, which drops them from its association too).
+problem, so their weights get no gradient (as in the torch soft LM, which drops them from its association too).
 """
 
 from __future__ import annotations
@@ -166,7 +166,7 @@ def _organised_normals(target: torch.Tensor, valid: torch.Tensor, params: IcpPar
 
 def compiled_icp(source: torch.Tensor, target: torch.Tensor, source_weights: torch.Tensor | None,
                  target_weights: torch.Tensor | None, init: torch.Tensor | None, params: IcpParams) -> IcpResult:
-    """`icp` with the 'open3d' backend (inputs already checked; shapes, units and result as `icp`).
+    """`icp` when `select_solver` picks Open3D (inputs already checked; shapes, units and result as `icp`).
 
     `IcpResult.iterations` is the cap handed to the library (Open3D stops earlier once its fitness and
     residual stop changing, and does not report how many it ran)."""

@@ -1,4 +1,4 @@
-"""The point-to-plane pieces both ICP backends share: the result type, input checks, coordinate-plane
+"""The point-to-plane pieces both ICP solvers share: the result type, input checks, coordinate-plane
 arithmetic, the damped solve of the 6 x 6 system and the degeneracy warning.
 
 Twists are `[v, w]` (translation first), left-multiplied: `T <- exp(xi) T` maps source points into the
@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import torch
 
 from diffslam.errors import DataError
+from diffslam.slam.soft_lm import damping_floor
 
 MIN_CORRESPONDENCES = 6.0  # a 6-DoF solve needs at least six (weighted) correspondences
 
@@ -69,10 +70,10 @@ def dot(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
 
 
 def solve_damped(H, g, damping):
-    """xi = (H + (damping + floor) I)^-1 g; the floor (1e-6 of H's mean diagonal) keeps degenerate systems
-    (a plane, no correspondences) finite without changing well-posed ones."""
+    """xi = (H + (damping + floor) I)^-1 g, the floor `soft_lm.damping_floor` of H's mean diagonal (the
+    compiled kernel adds the same one)."""
     eye = torch.eye(6, dtype=H.dtype, device=H.device)
-    floor = 1e-6 * torch.diagonal(H, dim1=-2, dim2=-1).mean(-1).detach() + 1e-12
+    floor = damping_floor(torch.diagonal(H, dim1=-2, dim2=-1).mean(-1).detach(), 1)
     return torch.linalg.solve(H + (damping + floor)[:, None, None] * eye, g[..., None])[..., 0]
 
 

@@ -1,10 +1,10 @@
 """The soft Levenberg-Marquardt iterations of projective / pixel-window ICP, compiled (numba), without gradient.
 
-The torch backend's iteration (`icp._soft_lm_step`) on organised scans is about a thousand small tensor
-operations, so its cost is the operations' count, not the arithmetic (GndNet's SLAM windows: 32 x 128 points,
-about 7 ms a system). With the implicit backward the iterations need no graph: only the pose they converge to
-matters, and the differentiable Gauss-Newton step at that pose is taken in torch afterwards. This module runs
-the same iteration in one compiled loop per pair, in float64:
+The torch iteration (`icp._soft_lm_step`) on organised scans is about a thousand small tensor operations, so
+its cost is the operations' count, not the arithmetic (GndNet's SLAM windows: 32 x 128 points, about 7 ms a
+system). With the implicit backward the iterations need no graph: only the pose they converge to matters, and
+the differentiable Gauss-Newton step at that pose is taken in torch afterwards. This module runs the same
+iteration in one compiled loop per pair, in float64:
 
     associate each source point (projected into the target's pixel grid, then the nearest valid target point
     among the k x k pixels around it, azimuth wrapping, beams not), gate at `max_distance`, build the
@@ -12,20 +12,48 @@ the same iteration in one compiled loop per pair, in float64:
     look-ahead error r1 at exp(xi) T with the same correspondences, and move T <- exp(gate(r1 - r0) xi) T with
     the damping scaled by eq. 4's soft factor,
 
-with the same association rule, gates, damping floor and stopping rule as the torch code, so the two backends
-solve the same problem and differ in rounding only (the torch iteration runs in the scans' dtype).
-Points of zero weight are skipped (they add nothing to the system).
+with the same association rule as the torch code, and its schedule, gate, damping floor and stopping rule
+from `soft_lm` (the functions both iterations call, compiled here), so the two solve the same problem and
+differ in rounding only (the torch iteration runs in the scans' dtype). Points of zero weight are skipped
+(they add nothing to the system).
+
+numba's cache checks only the file a function is defined in, and this kernel's cached code holds
+`soft_lm`'s compiled formulas: `drop_stale_cache` discards it when soft_lm.py's source changes.
 """
 
 from __future__ import annotations
 
+import hashlib
 import math
+from pathlib import Path
 
 import numba
 import numpy as np
 
+from diffslam.slam import soft_lm as schedule
+
 MIN_THETA2 = 1e-6
 """theta^2 below which se(3)'s exponential uses its Taylor series (float64)."""
+
+
+@numba.njit(cache=True)
+def _exp(x: float) -> float:
+    return math.exp(x)
+
+
+@numba.njit(cache=True)
+def _sigmoid(x: float) -> float:
+    return 1.0 / (1.0 + math.exp(-x))
+
+
+@numba.njit(cache=True)
+def _clip(x: float, lo: float, hi: float) -> float:
+    return min(max(x, lo), hi)
+
+
+_soft_factors = numba.njit(cache=True)(schedule.soft_factors)
+_damping_floor = numba.njit(cache=True)(schedule.damping_floor)
+_converged = numba.njit(cache=True)(schedule.converged)
 
 
 @numba.njit(cache=True)
@@ -197,23 +225,23 @@ def _lookahead(xi, src_w, table, corr, pts, count):
 
 
 @numba.njit(cache=True)
-def soft_lm(src, src_w, table, valid, height, width, rows, mids, lo, hi, radius, T0, config):
+def soft_lm(src, src_w, table, valid, height, width, rows, mids, lo, hi, radius, T0, lm, iterations, tolerance,
+            max_distance, trace):
     """Run the soft-LM iterations of B pairs.
 
     src: (B, N, 3) source points (m); src_w: (B, N) weights (0: no return); table: (B, M, 7) the target
     points' x, y, z, normal and weight (0 without a normal), M = height * width pixels in row-major order;
     valid: (B, M) bool, the pixels a source point may pair with; rows: (height,) the beams in elevation
     order, mids: (height - 1,) elevations (rad) between consecutive beams, lo / hi: the projection's limits;
-    radius: k // 2 of the k x k search; T0: (B, 4, 4) initial poses; config: (iterations, tolerance,
-    max_distance, initial_damping, lambda_min, lambda_max, D, sigma, paper_gate (1 / 0), step_sharpness, nu).
+    radius: k // 2 of the k x k search; T0: (B, 4, 4) initial poses; lm: the `soft_lm.SoftLm` schedule;
+    iterations (at most), tolerance (`soft_lm.converged`), max_distance (m): the stopping rule and the
+    correspondence gate; trace: (iterations, B, 2), filled per iterate run with each pair's damping after
+    the update and its step gate (rows beyond the iterations run are left as given).
     All float64. Returns ((B, 4, 4) poses, iterations run).
     """
-    iterations, tolerance, max_d = int(config[0]), config[1], config[2]
-    lam_min, lam_max, D, sigma = config[4], config[5], config[6], config[7]
-    paper_gate, sharp, nu = config[8] > 0.5, config[9], config[10]
     B, N = src.shape[0], src.shape[1]
     T = T0.copy()
-    damping = np.full(B, config[3])
+    damping = np.full(B, lm.initial_damping)
     corr = np.empty(N, dtype=np.int64)
     pts = np.zeros((N, 3))
     eye = np.eye(6)
@@ -223,21 +251,43 @@ def soft_lm(src, src_w, table, valid, height, width, rows, mids, lo, hi, radius,
         moved = 0.0
         for b in range(B):
             _associate(T[b], src[b], src_w[b], table[b], valid[b], height, width, rows, tan_mids, tan_lo,
-                       tan_hi, radius, max_d * max_d, corr, pts)
+                       tan_hi, radius, max_distance * max_distance, corr, pts)
             H, g, r0, count = _system(src_w[b], table[b], corr, pts)
-            floor = 1e-6 * (H[0, 0] + H[1, 1] + H[2, 2] + H[3, 3] + H[4, 4] + H[5, 5]) / 6.0 + 1e-12
+            floor = _damping_floor(H[0, 0] + H[1, 1] + H[2, 2] + H[3, 3] + H[4, 4] + H[5, 5], 6.0)
             xi = _solve_spd(H + (damping[b] + floor) * eye, g)
             r1 = _lookahead(xi, src_w[b], table[b], corr, pts, count)
-            diff = min(max(r1 - r0, -70.0), 70.0)
-            damping[b] *= lam_min + (lam_max - lam_min) / (1.0 + D * math.exp(-sigma * diff))
-            if paper_gate:
-                step = (1.0 + math.exp(-sharp * diff)) ** (-1.0 / nu)
-            else:
-                step = 1.0 / (1.0 + math.exp(sharp * diff))
+            factor, step = _soft_factors(lm, r0, r1, _exp, _sigmoid, _clip)
+            damping[b] *= factor
+            trace[done, b, 0], trace[done, b, 1] = damping[b], step
             applied = step * xi
             T[b] = _se3_exp(applied) @ T[b]
             moved = max(moved, math.sqrt((applied * applied).sum()))
         done += 1
-        if tolerance > 0 and moved < tolerance:
+        if _converged(moved, tolerance):
             break
     return T, done
+
+
+def drop_stale_cache(cache: Path, source: Path, module: str) -> bool:
+    """Discard `module`'s numba cache in the folder `cache` when `source` changed since it was written: numba
+    compares only the stamp of the file a function is defined in, so `soft_lm`'s formulas compiled into this
+    kernel's cached code would otherwise stay the old ones. Removes the cache's index files (numba then
+    recompiles and rewrites them) and records `source`'s digest beside them. Best effort: a read-only cache
+    is left as it is. Returns whether the cache was dropped."""
+    digest = hashlib.sha256(source.read_bytes()).hexdigest()
+    stamp = cache / f"{module}.{source.stem}.sha256"
+    try:
+        if stamp.read_text() == digest:
+            return False
+    except OSError:
+        pass
+    try:
+        for index in cache.glob(f"{module}.*.nbi"):
+            index.unlink(missing_ok=True)
+        stamp.write_text(digest)
+    except OSError:
+        return False
+    return True
+
+
+drop_stale_cache(Path(soft_lm._cache._cache_path), Path(schedule.__file__), Path(__file__).stem)

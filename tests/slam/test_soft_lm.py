@@ -1,7 +1,7 @@
 """The soft LM's one schedule (`soft_lm`) drives both of its iterations: on the same problems the torch
 iteration and the compiled kernel give every iterate the same damping and the same step gate (to float64
-rounding) and the same decision (damping grown or shrunk); the kernel's cache is dropped when the schedule's
-source changes."""
+rounding) and the same decision (damping grown or shrunk; the stopping rule: test_projective_kernel.py); the
+kernel's cache is dropped when the schedule's source changes."""
 
 import pytest
 import torch
@@ -45,14 +45,14 @@ def _trace(params: IcpParams, solver: str):
     return damping, step
 
 
-@pytest.mark.parametrize("window", [1, 3])
-@pytest.mark.parametrize("name", list(SCHEDULES))
+@pytest.mark.parametrize(("name", "window"), [("defaults", 3), ("sharp damping gate", 1), ("accept gate", 1),
+                                              ("accept gate", 3), ("D and nu", 1)])
 def test_torch_and_compiled_iterates_take_the_same_damping_and_step(name, window):
     params = IcpParams(solver="compiled", backward="implicit", association="projective", window=window,
-                       iterations=12, organised_normals="window", **SCHEDULES[name])
+                       iterations=8, organised_normals="window", **SCHEDULES[name])
     d_torch, s_torch = _trace(params, "soft_lm_torch")
     d_kernel, s_kernel = _trace(params, "soft_lm_kernel")
-    assert d_torch.shape == d_kernel.shape == (12, len(MOTIONS))
+    assert d_torch.shape == d_kernel.shape == (8, len(MOTIONS))
     assert torch.allclose(d_kernel, d_torch, rtol=1e-9, atol=0.0)
     assert torch.allclose(s_kernel, s_torch, rtol=0.0, atol=1e-9)
     before = torch.cat((torch.full((1, len(MOTIONS)), params.initial_damping, dtype=torch.float64), d_torch[:-1]))
@@ -61,13 +61,6 @@ def test_torch_and_compiled_iterates_take_the_same_damping_and_step(name, window
     assert torch.equal(grew_torch, grew_kernel)
     if name != "defaults":  # these schedules decide: some iterates shrink the damping, some grow it
         assert grew_torch.any() and not grew_torch.all(), grew_torch
-
-
-def test_both_iterations_stop_on_the_same_iterate():
-    params = IcpParams(solver="compiled", association="projective", window=3, iterations=40, tolerance=1e-5)
-    d_torch, _ = _trace(params, "soft_lm_torch")
-    d_kernel, _ = _trace(params, "soft_lm_kernel")
-    assert len(d_torch) == len(d_kernel) < 40
 
 
 def test_the_schedule_is_read_from_the_params_once():

@@ -31,7 +31,7 @@ ae:
   training: {epochs: 3, warmup_epochs: 1, slam_every: 1, gamma_grid: [0.01, 1.0]}
 navigation:
   runs: {carla64: ['0'], ard16: ['3']}
-  max_frames: 12  # KISS-ICP on every translation and reference: most of the stage's time
+  max_frames: 12  # both odometries on every translation and reference: most of the stage's time
 ablations:
   base: {gndnet.training.epochs: 3, gndnet.training.warmup_epochs: 1, gndnet.training.slam_every: 1}
   factors:

@@ -124,7 +124,8 @@ def test_chamfer_and_navigation_tables(dslr_runs):
     folder = root / "traj/carla64/0"
     for name in ("ground_truth", "dynamic_input", "true_static", "baseline_seed0", "slam_seed0"):
         assert np.loadtxt(folder / f"{name}.txt").shape == (8, 12)
-        assert np.loadtxt(folder / "kiss_icp" / f"{name}.txt").shape == (8, 12)
+        if name != "ground_truth":  # one ground truth a run, beside the primary odometry's trajectories
+            assert np.loadtxt(folder / "kiss_icp" / f"{name}.txt").shape == (8, 12)
     assert reports["frame_icp"]["carla64"]["0"]["slam_seed0"]["poses"] == 8
     assert reports["kiss_icp"]["carla64"]["0"]["slam_seed0"]["poses"] == 8
 

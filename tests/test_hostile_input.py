@@ -70,6 +70,75 @@ def test_a_params_file_that_is_not_utf8_is_refused(tmp_path):
     assert "not UTF-8 text" in refused("check-params", path)
 
 
+LAUGHS = "".join(f"l{i}: &l{i} [{', '.join([f'*l{i - 1}'] * 9)}]\n" for i in range(1, 10))
+"""A billion laughs: nine levels of nine aliases of the level below, 9^9 (387 million) strings once expanded."""
+
+
+@pytest.mark.parametrize("command", ["check-params", "profile", "prepare", "register"])
+def test_a_billion_laughs_params_file_is_refused_by_every_reader(tmp_path, command):
+    """Refused quickly, before anything walks the expanded document (`profile apply` expanded it for minutes)."""
+    import time
+
+    path = tmp_path / "p.yaml"
+    path.write_text("runtime:\n  cpu_isa: avx2\nl0: &l0 lol\n" + LAUGHS)
+    np.save(tmp_path / "a.npy", _room())
+    args = {"check-params": [path], "profile": ["apply", "smoke", "--params", path],
+            "prepare": ["-p", path, "--stats-out", tmp_path / "s.json"],
+            "register": [tmp_path / "a.npy", tmp_path / "a.npy", "-p", path]}[command]
+    before = path.read_bytes()
+    start = time.perf_counter()
+    line = refused(command, *args)
+    assert f"{path}: its aliases expand to more than 100000 values" in line
+    assert time.perf_counter() - start < 10 and path.read_bytes() == before
+
+
+def test_a_self_referring_alias_is_refused(tmp_path):
+    path = tmp_path / "p.yaml"
+    path.write_text("data:\n  root: x\nloop: &a [1, *a]\n")
+    assert f"{path}: line 3: an alias refers to the node that holds it" in refused("check-params", path)
+
+
+def test_aliases_within_the_limit_still_load(tmp_path):
+    path = tmp_path / "p.yaml"
+    path.write_text("data:\n  carla64:\n    sensor: &s {beams: 8, width: 64}\n  ard16:\n    sensor: *s\n"
+                    "  kitti:\n    sensor:\n      <<: *s\n      beams: 16\n")
+    assert cli("check-params", path)[0] == 0
+    from diffslam.params import load_params
+
+    data = load_params(path).data
+    assert (data.ard16.sensor.width, data.kitti.sensor.width, data.kitti.sensor.beams) == (64, 64, 16)
+
+
+@pytest.mark.parametrize(("key", "kind"), [("? [cpu_isa]\n  : avx2", "list"), ("? {cpu_isa: 1}\n  : avx2", "mapping")])
+@pytest.mark.parametrize("command", ["check-params", "odometry", "profile"])
+def test_a_key_that_is_a_list_or_mapping_is_refused_naming_file_and_line(tmp_path, key, kind, command):
+    path = tmp_path / "p.yaml"
+    path.write_text(f"data:\n  root: x\nruntime:\n  {key}\n")
+    np.save(tmp_path / "a.npy", _room())
+    np.save(tmp_path / "b.npy", _room(0.2))
+    args = {"check-params": [path], "odometry": [tmp_path, "-o", tmp_path / "poses.txt", "-p", path],
+            "profile": ["apply", "smoke", "--params", path]}[command]
+    assert f"{path}: line 4: a key must be a plain name, not a {kind}" in refused(command, *args)
+
+
+@pytest.mark.parametrize("value", ["true", "1.0", "0", "'2'"])
+def test_runtime_threads_has_one_rule_for_check_params_and_every_command(tmp_path, value):
+    """`check-params` said ok to `threads: true` and `1.0`, which the CPU pin (every other command) refused."""
+    path = tmp_path / "p.yaml"
+    path.write_text(f"runtime:\n  threads: {value}\n")
+    expected = f"runtime.threads: {yaml_value(value)!r} is not null or a whole number >= 1"
+    np.save(tmp_path / "a.npy", _room())
+    np.save(tmp_path / "b.npy", _room(0.2))
+    assert expected in refused("check-params", path)
+    assert expected in refused("odometry", tmp_path, "-o", tmp_path / "poses.txt", "-p", path)
+
+
+def yaml_value(text: str) -> object:
+    import yaml
+
+    return yaml.safe_load(text)
+
+
 # --- scans ------------------------------------------------------------------------------------------------------
 
 def _ply_with_list(path: Path, n: int, keep: float) -> None:

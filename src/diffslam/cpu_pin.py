@@ -11,8 +11,9 @@ has more, the bits then depend on the CPU).
 
 The libraries read their switches when they load, so the command line's entry (`diffslam.cli.main`) calls
 `apply` before it imports any of them; child processes (`diffslam jobs`, torchrun, papermill's kernels) inherit
-the environment. This module imports nothing heavy (the standard library and PyYAML), and `dispatch_report`
-imports numpy and torch only when asked. Measurements: docs/reproducibility.md.
+the environment. This module imports nothing heavy (the standard library, and PyYAML through
+`diffslam.params_file`), and `dispatch_report` imports numpy and torch only when asked. Measurements:
+docs/reproducibility.md.
 """
 
 from __future__ import annotations
@@ -25,9 +26,8 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
-import yaml
-
 from diffslam.errors import ParamsError
+from diffslam.params_file import read_yaml
 
 CPU_LEVELS = ("avx2", "native")
 """Values of `runtime.cpu_isa`: a declared level, or `native` (no pin)."""
@@ -108,13 +108,22 @@ def params_path(argv: list[str]) -> Path:
     return Path("params.yaml")
 
 
+def check_threads(value: object) -> object:
+    """`runtime.threads` as given when it is null or a whole number >= 1 (`true` and `1.0` are neither);
+    `ValueError` otherwise. The one rule of the key: the pin reads it here before the command validates the file
+    (`diffslam.config.runtime`), and both must agree."""
+    if value is not None and (isinstance(value, bool) or not isinstance(value, int) or value < 1):
+        raise ValueError(f"{value!r} is not null or a whole number >= 1")
+    return value
+
+
 def read_pin(path: str | Path) -> Pin:
     """The pin `path`'s `runtime` section declares (the defaults where the file, the section or a key is
     missing or the file does not parse: the command reports a broken file itself, with its own message)."""
     path = Path(path)
     try:
-        data = yaml.safe_load(path.read_text()) if path.is_file() else None
-    except (OSError, UnicodeDecodeError, yaml.YAMLError):
+        data = read_yaml(path) if path.is_file() else None
+    except (OSError, ParamsError):
         data = None
     runtime = data.get("runtime") if isinstance(data, dict) else None
     runtime = runtime if isinstance(runtime, dict) else {}
@@ -122,8 +131,10 @@ def read_pin(path: str | Path) -> Pin:
     threads = runtime.get("threads")
     if not isinstance(level, str):
         raise ParamsError(f"{path}: runtime.cpu_isa: {level!r} is not one of {', '.join(CPU_LEVELS)}")
-    if threads is not None and (isinstance(threads, bool) or not isinstance(threads, int) or threads < 1):
-        raise ParamsError(f"{path}: runtime.threads: {threads!r} is not null or a whole number >= 1")
+    try:
+        check_threads(threads)
+    except ValueError as err:
+        raise ParamsError(f"{path}: runtime.threads: {err}") from None
     try:
         return resolve(level, threads)
     except ParamsError as err:

@@ -1,4 +1,5 @@
-"""Loading `params.yaml` into validated pydantic models, with errors that name the file and the key."""
+"""Loading `params.yaml` into validated pydantic models, with errors that name the file and the key (the YAML
+itself is read by `diffslam.params_file.read_yaml`, re-exported here)."""
 
 from __future__ import annotations
 
@@ -6,12 +7,13 @@ import difflib
 from pathlib import Path
 from typing import Any, TypeVar
 
-import yaml
 from pydantic import BaseModel, ConfigDict, ValidationError
 
 from diffslam.errors import ParamsError
+from diffslam.params_file import read_yaml
 
 M = TypeVar("M", bound=BaseModel)
+__all__ = ["DEFAULT_PARAMS", "Section", "read_yaml", "validate"]
 DEFAULT_PARAMS = Path("params.yaml")
 """The parameter file every command reads unless given `--params`."""
 
@@ -50,6 +52,8 @@ def _format_errors(source: str, model: type[BaseModel], err: ValidationError) ->
         elif e["type"] == "finite_number":
             key = ".".join(str(p) for p in e["loc"] if p != "float")  # the union branch of e.g. `float | "auto"`
             msg = f"must be a finite number, got {e['input']}"
+        elif e["type"] == "value_error":  # a validator's own message, without pydantic's prefix
+            msg = str(e["ctx"]["error"]) if "error" in e.get("ctx", {}) else e["msg"].removeprefix("Value error, ")
         else:
             msg = e["msg"]
         lines.append(f"{source}: {key}: {msg}")
@@ -62,42 +66,3 @@ def validate(model: type[M], values: dict, source: str) -> M:
         return model.model_validate(values)
     except ValidationError as err:
         raise ParamsError(_format_errors(source, model, err)) from None
-
-
-class _UniqueKeyLoader(yaml.SafeLoader):
-    """PyYAML's safe loader refusing a key given twice in one mapping (plain PyYAML keeps the last silently)."""
-
-    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict:
-        seen: dict[object, int] = {}
-        for key_node, _ in node.value:
-            key = self.construct_object(key_node, deep=True)
-            line = key_node.start_mark.line + 1
-            if key in seen:
-                raise ParamsError(f"{key_node.start_mark.name}: line {line}: duplicate key '{key}' (first given on "
-                                  f"line {seen[key]})")
-            seen[key] = line
-        return super().construct_mapping(node, deep=deep)
-
-
-def read_yaml(path: str | Path) -> dict:
-    """Read a YAML mapping; a `ParamsError` naming the file when it is missing, not UTF-8 text, not valid YAML,
-    holds a key twice in one mapping, or is not a mapping."""
-    path = Path(path)
-    if not path.is_file():
-        raise ParamsError(f"{path}: no such parameter file")
-    try:
-        text = path.read_text(encoding="utf-8")
-    except UnicodeDecodeError as err:
-        raise ParamsError(f"{path}: not UTF-8 text (byte {err.start}: {err.reason})") from None
-    try:
-        loader = _UniqueKeyLoader(text)
-        loader.name = str(path)
-        try:
-            values = loader.get_single_data() or {}
-        finally:
-            loader.dispose()
-    except yaml.YAMLError as err:
-        raise ParamsError(f"{path}: not valid YAML: {err}") from None
-    if not isinstance(values, dict):
-        raise ParamsError(f"{path}: expected a mapping of sections at the top level")
-    return values

@@ -13,7 +13,7 @@ from typing import Literal
 from pydantic import Field, field_validator
 
 from diffslam.config.base import Section
-from diffslam.cpu_pin import CPU_LEVELS, DEFAULT_LEVEL, resolve
+from diffslam.cpu_pin import CPU_LEVELS, DEFAULT_LEVEL, check_threads, resolve
 
 
 class RuntimeParams(Section):
@@ -39,7 +39,7 @@ class RuntimeParams(Section):
     device: Literal["auto", "cpu", "cuda"] = "auto"
     nproc: int = Field(1, ge=1)
     mixed_precision: bool = False
-    threads: int | None = Field(None, ge=1)
+    threads: int | None = None
     jobs: Literal["auto"] | int = "auto"
     cpu_isa: Literal[CPU_LEVELS] = DEFAULT_LEVEL
 
@@ -47,6 +47,11 @@ class RuntimeParams(Section):
     def fixed_threads(self) -> int | None:
         """Threads every process of a run uses: `threads`, else the pin's (None: unpinned, the default)."""
         return resolve(self.cpu_isa, self.threads).threads
+
+    @field_validator("threads", mode="before")
+    @classmethod
+    def _null_or_positive(cls, value: object) -> object:
+        return check_threads(value)  # the pin's rule, which reads the key before this model does
 
     @field_validator("jobs", mode="before")
     @classmethod

@@ -139,6 +139,39 @@ def yaml_value(text: str) -> object:
     return yaml.safe_load(text)
 
 
+@pytest.mark.parametrize(("text", "message"), [
+    ("data:\n  carla64:\n    sensor: {min_range: 1000}\n",
+     "data.carla64.sensor: min_range (1000) must be smaller than max_range (80)"),
+    ("data:\n  ard16:\n    sensor: {fov_up_deg: 1000}\n", "data.ard16.sensor.fov_up_deg: Input should be less than"),
+    ("data:\n  kitti:\n    sensor: {fov_down_deg: -95.0}\n", "data.kitti.sensor.fov_down_deg: Input should be"),
+    ("data:\n  carla64:\n    sensor: {max_range: 1.0e+30}\n", "data.carla64.sensor.max_range: Input should be less"),
+    ("data:\n  carla64:\n    sensor: {width: 100000000}\n", "64 x 100000000 = 6400000000 pixels per sweep, more than"),
+    ("data:\n  grid: {x_min: 50.0, x_max: 50.0}\n", "data.grid: x_min (50) must be smaller than x_max (50)"),
+    ("data:\n  grid: {y_min: 60.0}\n", "data.grid: y_min (60) must be smaller than y_max (50)"),
+    ("data:\n  grid: {cell: 0.0001}\n", "data.grid: cell (0.0001) gives 1000000 x 1000000 = 1000000000000 cells"),
+    ("data:\n  grid: {cell: 500.0}\n", "data.grid: cell (500) is larger than the grid (100 x 100 m)"),
+    ("gndnet:\n  grid: {cell: 0.0001}\n", "gndnet.grid: cell (0.0001) gives 400000 x 400000"),
+    ("data:\n  terrain: {hill_wavelength_m: [0, 0]}\n", "data.terrain.hill_wavelength_m: the low end 0 must be > 0"),
+    ("data:\n  terrain: {bump_wavelength_m: [20, 6]}\n", "the low end (20) must be at most the high end (6)"),
+    ("data:\n  roadside: {bank_wavelength_m: [0, 10]}\n", "data.roadside.bank_wavelength_m: the low end 0 must be > 0"),
+    ("data:\n  scene: {lead_gap_m: [-1, 4]}\n", "data.scene.lead_gap_m: the low end -1 must be >= 0"),
+    ("data:\n  ego: {speed_range: [-6, 12]}\n", "data.ego.speed_range: the low end -6 must be >= 0"),
+    ("data:\n  ego: {rate_hz: 1.0e-9}\n", "data: carla64: a sequence of split 'slam' would hold about"),
+    ("data:\n  carla64:\n    frames: {train: 20, val: 40, test: 40, slam: 10000000}\n",
+     "carla64.frames.slam 10000000 x carla64.sensor.beams x width 64 x 512"),
+])
+@pytest.mark.parametrize("command", ["check-params", "prepare"])
+def test_values_the_simulator_cannot_use_are_refused_naming_the_key(tmp_path, text, message, command):
+    """Cross-field rules (min < max, angles within +-90 degrees, a grid with cells) and bounds (a sequence's arrays
+    estimated before any is allocated): `check-params` said ok, `prepare` built empty sweeps or died allocating."""
+    path = tmp_path / "p.yaml"
+    path.write_text(f"{text}runtime:\n  cpu_isa: avx2\n".replace("data:\n", f"data:\n  root: {tmp_path / 'b'}\n", 1))
+    args = [path] if command == "check-params" else ["-p", path, "--stats-out", tmp_path / "s.json"]
+    line = refused(command, *args)
+    assert f"{path}: " in line and message in line
+    assert not (tmp_path / "b").exists()
+
+
 # --- scans ------------------------------------------------------------------------------------------------------
 
 def _ply_with_list(path: Path, n: int, keep: float) -> None:

@@ -10,19 +10,29 @@ from __future__ import annotations
 import re
 from typing import Any, Literal
 
-from pydantic import Field, ValidationError, model_validator
+from pydantic import Field, ValidationError, field_validator, model_validator
 
 from diffslam.config.base import Section
+from diffslam.config.bounds import (
+    MAX_PIXELS,
+    MAX_RANGE_M,
+    MAX_SEQUENCE_BYTES,
+    gib,
+    grid_cells,
+    interval,
+    ordered,
+    sequence_bytes,
+)
 
 
 class SensorParams(Section):
     """A spinning LiDAR: `beams` rows equally spaced from `fov_up_deg` to `fov_down_deg`, `width` columns."""
 
     beams: int = Field(64, ge=1)
-    fov_up_deg: float = 2.0
-    fov_down_deg: float = -24.8
+    fov_up_deg: float = Field(2.0, ge=-90, le=90)
+    fov_down_deg: float = Field(-24.8, ge=-90, le=90)
     width: int = Field(512, ge=8)
-    max_range: float = Field(80.0, gt=0)
+    max_range: float = Field(80.0, gt=0, le=MAX_RANGE_M)
     min_range: float = Field(1.0, ge=0)
     height: float = Field(1.73, ge=0, description="mounting height above the ground under the vehicle, metres")
     range_noise_std: float = Field(0.02, ge=0, description="Gaussian range noise, metres")
@@ -32,6 +42,10 @@ class SensorParams(Section):
     def _fov_order(self) -> SensorParams:
         if self.fov_up_deg <= self.fov_down_deg:
             raise ValueError("fov_up_deg must be above fov_down_deg")
+        ordered(self.min_range, self.max_range, "min_range", "max_range")  # else no return at all
+        if self.beams * self.width > MAX_PIXELS:
+            raise ValueError(f"beams x width = {self.beams} x {self.width} = {self.beams * self.width} pixels per "
+                             f"sweep, more than the maximum of {MAX_PIXELS}")
         return self
 
 
@@ -43,6 +57,16 @@ class GridParams(Section):
     y_min: float = -50.0
     y_max: float = 50.0
     cell: float = Field(1.0, gt=0)
+
+    @model_validator(mode="after")
+    def _not_empty(self) -> GridParams:
+        grid_cells(self.x_min, self.x_max, self.y_min, self.y_max, self.cell)
+        return self
+
+    @property
+    def cells(self) -> int:
+        """Cells of the grid (nx * ny)."""
+        return grid_cells(self.x_min, self.x_max, self.y_min, self.y_max, self.cell)
 
 
 class TerrainParams(Section):
@@ -56,6 +80,11 @@ class TerrainParams(Section):
     bump_wavelength_m: tuple[float, float] = (6.0, 20.0)
     bump_amplitude_m: float = Field(0.05, ge=0)
 
+    @field_validator("hill_wavelength_m", "bump_wavelength_m")
+    @classmethod
+    def _wavelengths(cls, value: tuple[float, float], info) -> tuple[float, float]:
+        return interval(value, positive=True)
+
 
 class RoadsideParams(Section):
     """The road's cross-section (`diffslam.data.sim.roadside`): camber, curbs, driveways, ditches and banks."""
@@ -67,6 +96,11 @@ class RoadsideParams(Section):
     bank_height_m: float = Field(2.5, ge=0, description="highest cutting / deepest embankment beside the road")
     bank_slope: float = Field(0.33, gt=0, description="rise over run of a bank")
     bank_wavelength_m: tuple[float, float] = (60.0, 200.0)
+
+    @field_validator("curb_height_m", "bank_wavelength_m")
+    @classmethod
+    def _ranges(cls, value: tuple[float, float], info) -> tuple[float, float]:
+        return interval(value, positive=info.field_name == "bank_wavelength_m")
 
 
 class SceneParams(Section):
@@ -97,6 +131,11 @@ class SceneParams(Section):
     lead_gap_m: tuple[float, float] = Field((4.0, 12.0), description="range of the bumper-to-bumper gap (m) "
                                             "from the ego to the vehicle ahead and to the one behind (a queue)")
 
+    @field_validator("lead_gap_m")
+    @classmethod
+    def _gap(cls, value: tuple[float, float]) -> tuple[float, float]:
+        return interval(value)
+
 
 class EgoParams(Section):
     """The ego vehicle's drive: speed varies smoothly, the road turns, the driver slows for bends."""
@@ -107,6 +146,11 @@ class EgoParams(Section):
     min_turn_radius_m: float = Field(12.0, gt=0, description="tightest bend of the road's centreline")
     max_lateral_accel: float = Field(3.0, gt=0, description="m/s^2; the ego slows for bends to stay within it")
     rate_hz: float = Field(10.0, gt=0, description="sweeps per second; consecutive frames are consecutive sweeps")
+
+    @field_validator("speed_range")
+    @classmethod
+    def _speeds(cls, value: tuple[float, float]) -> tuple[float, float]:
+        return interval(value)
 
 
 SEQUENCE_NAME = re.compile(r"[A-Za-z0-9_-][A-Za-z0-9_.-]*")
@@ -210,7 +254,25 @@ class DataParams(Section):
     def _set_scenes(self) -> DataParams:
         for name in SET_NAMES:
             self.scene_of(name)
+            self._check_size(name)
         return self
+
+    def _check_size(self, name: str) -> None:
+        """`ValueError` naming the keys when one simulated sequence of set `name` would not fit in memory."""
+        sp = self.set_params(name)
+        if sp.source != "synthetic" or not sp.frames:
+            return
+        split, frames = max(sp.frames.items(), key=lambda item: item[1])
+        drive_m = frames * self.ego.speed_range[1] / self.ego.rate_hz
+        size = sequence_bytes(frames, sp.sensor.beams * sp.sensor.width, self.grid.cells, drive_m,
+                              sp.sensor.max_range)
+        if size > MAX_SEQUENCE_BYTES:
+            raise ValueError(
+                f"{name}: a sequence of split '{split}' would hold about {gib(size)} while it is built, more than "
+                f"{gib(MAX_SEQUENCE_BYTES)} ({name}.frames.{split} {frames} x {name}.sensor.beams x width "
+                f"{sp.sensor.beams} x {sp.sensor.width}, grid {self.grid.cells} cells, a drive of {drive_m:.3g} m "
+                f"(frames x ego.speed_range's high end / ego.rate_hz) within {name}.sensor.max_range "
+                f"{sp.sensor.max_range:g} m)")
 
     def set_params(self, name: str) -> SetParams:
         """The parameters of set `name` (one of carla64, ard16, kitti)."""

@@ -13,6 +13,7 @@ from pydantic import Field, field_validator, model_validator
 from pydantic_core import PydanticCustomError
 
 from diffslam.config.base import Section
+from diffslam.config.bounds import grid_cells, ordered
 from diffslam.config.data import SET_NAMES
 from diffslam.config.training import OptimiserParams, TrainingParams, require_slam_epoch
 from diffslam.models.params import GndNetModelParams
@@ -31,9 +32,8 @@ class GndNetGridParams(Section):
 
     @model_validator(mode="after")
     def _ordered(self) -> GndNetGridParams:
-        for lo, hi in (("x_min", "x_max"), ("y_min", "y_max"), ("z_min", "z_max")):
-            if getattr(self, lo) >= getattr(self, hi):
-                raise ValueError(f"{lo} must be smaller than {hi}")
+        grid_cells(self.x_min, self.x_max, self.y_min, self.y_max, self.cell)  # not empty, not too large
+        ordered(self.z_min, self.z_max, "z_min", "z_max")
         return self
 
 

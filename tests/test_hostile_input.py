@@ -222,6 +222,37 @@ def test_the_scan_size_limit_is_overridable(tmp_path, monkeypatch):
     assert "DIFFSLAM_MAX_SCAN_POINTS='many'" in refused("chamfer", tmp_path / "s.bin", tmp_path / "s.bin")
 
 
+@pytest.mark.parametrize("value", ["\u00b2", "-1", "abc", "0", "1e6"])
+@pytest.mark.parametrize("suffix", [".bin", ".npy", ".ply", ".pcd"])
+def test_a_bad_scan_size_limit_is_one_line_naming_the_variable_not_the_file(tmp_path, monkeypatch, value, suffix):
+    """'²' passed `str.isdigit` and failed `int` (a traceback); for `.npy` the good scan was blamed."""
+    import open3d as o3d
+
+    path = tmp_path / f"s{suffix}"
+    points = _room()
+    if suffix == ".bin":
+        np.c_[points, np.zeros(len(points), np.float32)].tofile(path)
+    elif suffix == ".npy":
+        np.save(path, points)
+    else:
+        o3d.io.write_point_cloud(str(path), o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points)))
+    assert cli("chamfer", path, path)[0] == 0
+    monkeypatch.setenv("DIFFSLAM_MAX_SCAN_POINTS", value)
+    line = refused("chamfer", path, path)
+    assert line == f"diffslam: error: DIFFSLAM_MAX_SCAN_POINTS={value!r}: expected a positive whole number of points"
+
+
+def test_a_sparse_npy_whose_header_announces_a_huge_row_is_refused_before_it_is_read(tmp_path, monkeypatch):
+    """Only the first dimension was checked: a (1, 400000000) header's file was read whole (30 s, 2 GB)."""
+    path = tmp_path / "wide.npy"
+    with open(path, "wb") as fh:
+        np.lib.format.write_array_header_1_0(fh, {"descr": "<f4", "fortran_order": False, "shape": (1, 400_000_000)})
+        fh.truncate(fh.tell() + 1_600_000_000)
+    monkeypatch.setattr(np, "load", lambda *a, **k: pytest.fail("read whole"))
+    line = refused("chamfer", path, path)
+    assert f"{path}: the .npy header announces shape (1, 400000000), 400000000 values, more than the maximum" in line
+
+
 def test_a_pcd_whose_points_are_not_width_by_height_is_refused(tmp_path):
     rows = "\n".join("1 2 3" for _ in range(6))
     (tmp_path / "c.pcd").write_text("VERSION .7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 3\n"

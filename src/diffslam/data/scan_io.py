@@ -18,11 +18,14 @@ import numpy as np
 
 from diffslam.data.cloud_headers import MAX_POINTS_ENV, pcd_point_count, ply_vertex_count
 from diffslam.data.validate import check_points, require_file
-from diffslam.errors import DataError, ParamsError
+from diffslam.errors import DataError, DiffslamError, ParamsError
 
 FORMATS = (".bin", ".npy", ".ply", ".pcd")
 DEFAULT_MAX_POINTS = 10_000_000
 """Largest scan read, in points: some 20 times a 128-beam sensor's sweep, 160 MB as float32 x, y, z, intensity."""
+VALUES_PER_POINT = 4
+"""A `.npy` scan may hold at most this many values per point of the cap in all (x, y, z, intensity): its header's
+total size is checked, not only its rows, so a (1, 400000000) array is refused before it is read."""
 
 
 def max_points() -> int:
@@ -30,7 +33,7 @@ def max_points() -> int:
     text = os.environ.get(MAX_POINTS_ENV, "").strip()
     if not text:
         return DEFAULT_MAX_POINTS
-    if not text.isdigit() or int(text) < 1:
+    if not (text.isascii() and text.isdigit()) or int(text) < 1:  # '²' is a digit to str.isdigit, not to int
         raise ParamsError(f"{MAX_POINTS_ENV}={text!r}: expected a positive whole number of points")
     return int(text)
 
@@ -69,7 +72,12 @@ def _npy_shape(path: Path) -> tuple[int, ...]:
     if dtype.hasobject:
         raise ValueError("an object array (a pickle), not numbers")
     _check_size(path, shape[0] if shape else 1)
-    needed = int(np.prod(shape, dtype=np.int64)) * dtype.itemsize
+    values = int(np.prod(shape, dtype=np.int64))
+    if values > VALUES_PER_POINT * max_points():
+        raise DataError(f"{path}: the .npy header announces shape {shape}, {values} values, more than the maximum "
+                        f"of {VALUES_PER_POINT * max_points()} ({VALUES_PER_POINT} per point x {max_points()} points; "
+                        f"raise it with {MAX_POINTS_ENV} if the scan is genuine)")
+    needed = values * dtype.itemsize
     if path.stat().st_size - offset < needed:
         raise DataError(f"{path}: truncated .npy: its header announces {shape} {dtype} ({needed} bytes), the file "
                         f"holds {path.stat().st_size - offset}")
@@ -82,10 +90,10 @@ def read_npy(path: str | Path) -> np.ndarray:
     try:
         _npy_shape(path)
         array = np.load(path, allow_pickle=False)
-    except DataError:
+    except DiffslamError:  # the file's own problem, or the size limit's variable (a ParamsError is a ValueError)
         raise
-    except (OSError, ValueError, EOFError) as err:
-        raise DataError(f"{path}: not a readable .npy array ({err})") from None
+    except (OSError, ValueError, EOFError, MemoryError) as err:
+        raise DataError(f"{path}: not a readable .npy array ({err or type(err).__name__})") from None
     return _with_intensity(array, path)
 
 

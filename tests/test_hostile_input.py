@@ -352,3 +352,31 @@ def test_a_gndnet_run_given_as_an_autoencoder_run_is_refused(tmp_path):
     checkpoint.save({"state_dict": {}, "meta": {"model": "gndnet", "variant": "baseline"}}, tmp_path / "model.pt")
     with pytest.raises(DataError, match="model.pt: not a range-image autoencoder run \\(a run of gndnet"):
         load_autoencoder(tmp_path, "cpu")
+
+
+# --- names and outputs ------------------------------------------------------------------------------------------
+
+def _notebook(path: Path) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps({"cells": [{"cell_type": "code", "metadata": {"tags": ["parameters"]}, "outputs": [],
+                                           "execution_count": None, "source": "x = 1\n"}],
+                                "metadata": {}, "nbformat": 4, "nbformat_minor": 5}))
+    return path
+
+
+@pytest.mark.parametrize("name", ["../nb/x", "../../elsewhere/nb", "sub/x", "/abs/x", "..", ".hidden", "x/"])
+def test_a_report_name_is_a_plain_name_of_the_notebooks_folder(tmp_path, name):
+    """`report ../notebooks/dataset` overwrote the tracked notebook with its executed copy; `../../x` ran any
+    notebook and wrote outside reports/."""
+    source = _notebook(tmp_path / "nb" / "x.ipynb")
+    before = source.read_bytes()
+    line = refused("report", name, "--notebooks", tmp_path / "nb", "--out-dir", tmp_path / "reports")
+    assert f"report name {name!r}: not a plain name of a notebook in {tmp_path / 'nb'}/" in line
+    assert source.read_bytes() == before and not (tmp_path / "reports").exists()
+
+
+def test_a_report_written_over_its_own_notebook_is_refused(tmp_path):
+    source = _notebook(tmp_path / "nb" / "x.ipynb")
+    before = source.read_bytes()
+    line = refused("report", "x", "--notebooks", tmp_path / "nb", "--out-dir", tmp_path / "nb" / "." )
+    assert "would overwrite its source" in line and source.read_bytes() == before

@@ -12,6 +12,7 @@ import ast
 import difflib
 import importlib
 import json
+import re
 import sys
 from pathlib import Path
 
@@ -20,6 +21,8 @@ from diffslam.errors import DataError, ParamsError
 
 NOTEBOOKS = Path("notebooks")
 REPORTS = Path("reports")
+REPORT_NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]*")
+"""A report's name: a plain file name of the notebooks folder (no folder, no `..`), also its outputs' names."""
 
 
 def parameter_value(text: str) -> object:
@@ -109,6 +112,9 @@ def render_report(name: str, parameters: dict[str, object], notebooks: Path = NO
     import papermill
     from nbconvert import HTMLExporter
 
+    if not REPORT_NAME.fullmatch(name) or ".." in name:
+        raise ParamsError(f"report name {name!r}: not a plain name of a notebook in {notebooks}/ (letters, digits, "
+                          f"'_', '-', '.'; no folder): it names the notebook and the outputs under {out_dir}/")
     source = Path(notebooks) / f"{name}.ipynb"
     if not source.is_file():
         known = sorted(p.stem for p in Path(notebooks).glob("*.ipynb"))
@@ -116,6 +122,9 @@ def render_report(name: str, parameters: dict[str, object], notebooks: Path = NO
     check_parameters(source, parameters)
     out_dir = Path(out_dir)
     executed, html = out_dir / f"{name}.ipynb", out_dir / f"{name}.html"
+    if executed.resolve() == source.resolve():
+        raise ParamsError(f"--out-dir {out_dir}: the executed notebook {executed} would overwrite its source "
+                          f"{source}")
     with atomic_path(executed) as tmp_nb, atomic_path(html) as tmp_html:
         try:
             papermill.execute_notebook(str(source), str(tmp_nb), parameters=parameters, kernel_name="python3",

@@ -380,3 +380,53 @@ def test_a_report_written_over_its_own_notebook_is_refused(tmp_path):
     before = source.read_bytes()
     line = refused("report", "x", "--notebooks", tmp_path / "nb", "--out-dir", tmp_path / "nb" / "." )
     assert "would overwrite its source" in line and source.read_bytes() == before
+
+
+def _table(tmp_path: Path) -> tuple[Path, Path]:
+    from diffslam.results.records import COLUMNS, RECORD_COLUMNS
+
+    table, records = tmp_path / "t.csv", tmp_path / "r.csv"
+    table.write_text(",".join(COLUMNS) + "\nt1,carla64,r,mse,slam,1.0,0.1,2,\nt1,carla64,r,mse,baseline,2.0,0.1,2,\n")
+    records.write_text(",".join(RECORD_COLUMNS) + "\nt1,carla64,r,mse,slam,0,1.0\n")
+    return table, records
+
+
+@pytest.mark.parametrize("case", ["odometry-scan", "odometry-link", "odometry-params", "headline-table",
+                                  "headline-records", "prepare-params"])
+def test_an_output_that_is_an_input_is_refused_and_the_input_kept(tmp_path, case):
+    """`odometry scans -o scans/000.bin` turned the scan into pose text; `headline --out t.csv` the table into JSON."""
+    np.save(tmp_path / "000.npy", _room())
+    np.save(tmp_path / "001.npy", _room(0.2))
+    (tmp_path / "p.yaml").write_text("slam: {}\n")
+    (tmp_path / "link.npy").symlink_to(tmp_path / "001.npy")
+    table, records = _table(tmp_path)
+    command, what = case.split("-")
+    out = {"scan": tmp_path / "000.npy", "link": tmp_path / "link.npy", "params": tmp_path / "p.yaml",
+           "table": table, "records": records}[what]
+    args = {"odometry": ["odometry", tmp_path, "-o", out, "-p", tmp_path / "p.yaml"],
+            "headline": ["headline", "--table", table, "--records", records, "--out", out],
+            "prepare": ["prepare", "-p", tmp_path / "p.yaml", "--stats-out", out]}[command]
+    before = {p: p.read_bytes() for p in tmp_path.iterdir() if p.is_file()}
+    line = refused(*args)
+    assert "is an input of this command" in line and str(out) in line
+    assert {p: p.read_bytes() for p in tmp_path.iterdir() if p.is_file()} == before
+
+
+def test_a_written_output_that_the_command_read_is_refused_at_the_writer(tmp_path):
+    """The writer's own guard, for commands without an up-front check: an input marked as read is not replaced."""
+    from diffslam.atomic import atomic_write
+    from diffslam.errors import ParamsError
+    from diffslam.inputs import mark_input, reset
+
+    table, _ = _table(tmp_path)
+    before = table.read_bytes()
+    mark_input(table)
+    try:
+        with pytest.raises(ParamsError, match="t.csv: is an input of this command"):
+            atomic_write(tmp_path / "." / "t.csv", lambda tmp: tmp.write_text("{}"))
+        assert table.read_bytes() == before
+        atomic_write(table, lambda tmp: tmp.write_text("in place\n"), in_place=True)
+        assert table.read_text() == "in place\n"
+    finally:
+        reset()
+    atomic_write(table, lambda tmp: tmp.write_text("{}"))

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from diffslam.errors import OutputError
+from diffslam.inputs import check_output
 
 WRITE_ERRORS = {errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EACCES, errno.EPERM, errno.EISDIR, errno.ENOTDIR,
                 errno.EFBIG, errno.EIO, errno.EEXIST}
@@ -49,12 +50,15 @@ def _running(pid: int) -> bool:
 
 
 @contextmanager
-def atomic_path(path: str | Path) -> Iterator[Path]:
+def atomic_path(path: str | Path, in_place: bool = False) -> Iterator[Path]:
     """Yield a temporary path beside `path`; on success it replaces `path`, on error it is removed (and the
-    previous `path` kept). A full disk, a read-only folder or a folder at `path` is an `OutputError`."""
+    previous `path` kept). A full disk, a read-only folder or a folder at `path` is an `OutputError`; a file the
+    command has read (`diffslam.inputs`) is a `ParamsError`, unless the command updates it `in_place`."""
     path = Path(path)
     if path.is_dir():
         raise OutputError(f"{path}: is a folder; give the path of a file to write")
+    if not in_place:
+        check_output(path)
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp{path.suffix}")
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -72,9 +76,9 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
             tmp.unlink(missing_ok=True)
 
 
-def atomic_write(path: str | Path, writer: Callable[[Path], object]) -> Path:
-    """Call `writer(tmp_path)` and rename the result onto `path`."""
-    with atomic_path(path) as tmp:
+def atomic_write(path: str | Path, writer: Callable[[Path], object], in_place: bool = False) -> Path:
+    """Call `writer(tmp_path)` and rename the result onto `path` (`in_place`: as `atomic_path`)."""
+    with atomic_path(path, in_place) as tmp:
         writer(tmp)
     return Path(path)
 

@@ -19,6 +19,7 @@ from pathlib import Path
 import yaml
 
 from diffslam.errors import ParamsError
+from diffslam.inputs import mark_input
 
 MAX_NODES = 100_000
 """Most YAML nodes a parameter file may expand to, aliases expanded; params.yaml holds about 1,500."""
@@ -76,6 +77,7 @@ def read_yaml(path: str | Path) -> dict:
     path = Path(path)
     if not path.is_file():
         raise ParamsError(f"{path}: no such parameter file")
+    mark_input(path)
     try:
         text = path.read_text(encoding="utf-8")
     except UnicodeDecodeError as err:

@@ -144,7 +144,7 @@ def apply_profile(name: str, params_path: str | Path = "params.yaml",
     current = validate(Params, _plain(document), str(params_path)).model_dump(mode="json")
     merge(document, overlay, current)
     params = validate(Params, _plain(document), f"{params_path} with profile '{name}'")
-    atomic_write(params_path, lambda tmp: yaml.dump(document, tmp))
+    atomic_write(params_path, lambda tmp: yaml.dump(document, tmp), in_place=True)
     return params
 
 

@@ -19,7 +19,7 @@ import sys
 
 import typer
 
-from diffslam import cpu_pin
+from diffslam import cpu_pin, inputs
 from diffslam.cli import application
 from diffslam.errors import DiffslamError
 
@@ -54,6 +54,7 @@ def __getattr__(name: str) -> typer.Typer:
 def main() -> None:
     """Console entry point: `sys.argv`'s first word, when not an option, picks the command module to load."""
     first = sys.argv[1] if len(sys.argv) > 1 and not sys.argv[1].startswith("-") else None
+    inputs.reset()  # the files an earlier command of this process read (the tests run many)
     try:
         cpu_pin.apply(sys.argv[1:])
         app = load_commands(first)

@@ -15,6 +15,7 @@ from diffslam.config.data import SET_NAMES
 from diffslam.data.benchmark import open_set
 from diffslam.data.stats import set_figures, summarise, test_frame_figures
 from diffslam.errors import ParamsError
+from diffslam.inputs import refuse_inputs
 from diffslam.params import load_params
 
 ParamsOpt = Annotated[Path, typer.Option("--params", "-p", help="parameter file")]
@@ -68,6 +69,7 @@ def prepare_command(
     loaded = load_params(params)
     data, crops = loaded.data, loaded.range_images.preprocess.crop
     chosen = _check_sets(sets)
+    refuse_inputs({"--stats-out": stats_out}, [params])
     with root_lock(data):  # a second prepare of this root waits, the figures included
         prepare(data, chosen, pinned_workers(loaded.runtime))
         # the figures cover every complete set under the root, so rebuilding one set keeps the others' figures

@@ -111,8 +111,10 @@ def headline(table: Annotated[Path, typer.Option(help="Table CSV (tables/<name>.
     """Write a table's small numbers-only headline (per dataset: each variant's primary metric, slam - baseline)
     for `dvc metrics show` and `dvc exp show`."""
     from diffslam.experiments import catalogue  # noqa: F401  (declares the tables: their primary metrics)
+    from diffslam.inputs import refuse_inputs
     from diffslam.reports.headline import write_headline
 
+    refuse_inputs({"--out": out}, [table, records])
     values = write_headline(table, records, out)
     typer.echo(f"{out}: {sum(len(v) for v in values.values())} values for {len(values)} dataset(s)")
 

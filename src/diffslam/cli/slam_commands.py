@@ -24,6 +24,7 @@ from diffslam.config import DEFAULT_PARAMS
 from diffslam.config.slam import SlamParams
 from diffslam.data.scan_io import FORMATS, read_scan
 from diffslam.errors import DataError, ParamsError
+from diffslam.inputs import refuse_inputs
 from diffslam.metrics.chamfer import chamfer_distance
 from diffslam.metrics.trajectory import (
     MAX_TIME_DIFF_S,
@@ -154,6 +155,7 @@ def odometry_command(
     files = sorted(p for p in scans_dir.iterdir() if p.suffix.lower() in FORMATS)
     if len(files) < 2:
         raise DataError(f"{scans_dir}: {len(files)} scan files ({', '.join(FORMATS)}); odometry needs 2")
+    refuse_inputs({"--out": out}, [*files, *([params] if params else [])])
     config = _slam_params(params).icp
     with tqdm(files, desc="odometry", unit="scan") as bar:  # closed before an error is printed
         scans = (_tensor(_read_scan(f, voxel)) for f in bar)

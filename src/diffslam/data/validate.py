@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from diffslam.errors import DataError
+from diffslam.inputs import mark_input
 
 MAX_COORDINATE = 1e9
 """Largest |x|, |y|, |z| (m) a point may have: beyond any survey coordinate, and far enough from float32's
@@ -18,6 +19,7 @@ def require_file(path: str | Path, what: str = "file") -> Path:
     path = Path(path)
     if not path.is_file():
         raise DataError(f"{path}: no such {what}")
+    mark_input(path)
     return path
 
 

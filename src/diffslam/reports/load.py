@@ -14,6 +14,7 @@ import numpy as np
 import pandas as pd
 
 from diffslam.errors import DataError
+from diffslam.inputs import mark_input
 from diffslam.results.records import read_csv
 
 
@@ -27,6 +28,7 @@ def load_kitti_poses(path: str | Path) -> np.ndarray:
     path = Path(path)
     if not path.is_file():
         raise DataError(f"{path}: no such pose file")
+    mark_input(path)
     try:
         rows = np.loadtxt(path, dtype=np.float64, ndmin=2)
     except ValueError as err:

@@ -157,4 +157,4 @@ def update_readme(readme: str | Path = "README.md", tables_dir: str | Path = "ta
         atomic_write(detail, lambda tmp: tmp.write_text(body))
         link = Path(os.path.relpath(detail.resolve(), readme.resolve().parent)).as_posix()
     block = results_markdown(tables_dir, records_dir, trajectories_dir, detail=link)
-    return atomic_write(readme, lambda tmp: tmp.write_text(f"{head}{START}\n{block}\n{END}{tail}"))
+    return atomic_write(readme, lambda tmp: tmp.write_text(f"{head}{START}\n{block}\n{END}{tail}"), in_place=True)

@@ -19,6 +19,7 @@ import pandas as pd
 
 from diffslam.atomic import atomic_write
 from diffslam.errors import DataError
+from diffslam.inputs import mark_input
 from diffslam.results.tables import TableSpec, paper_value
 
 KEY = ["table", "dataset", "run", "metric", "variant"]
@@ -72,6 +73,7 @@ def read_csv(path: str | Path, required: list[str]) -> pd.DataFrame:
     path = Path(path)
     if not path.is_file():
         raise DataError(f"{path}: no such file (has its pipeline stage run?)")
+    mark_input(path)
     try:
         frame = pd.read_csv(path, dtype={"run": str, "dataset": str, "table": str, "metric": str, "variant": str})
     except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as err:

@@ -12,6 +12,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 from test_hostile_input import cli, refused
@@ -121,6 +122,55 @@ def test_a_full_disk_during_prepare_keeps_the_previous_set(prepared, tmp_path, m
     line = refused(*_prepare_args(params, tmp_path))
     assert "No space left on device" in line and ".npz" in line
     assert _set_files(root) == before and sorted(p.name for p in root.iterdir()) == ["ard16"]
+
+
+@pytest.mark.parametrize(("key", "where"), [("path", "ard16"), ("path", "ard16/sub"), ("path", ".ard16.old"),
+                                           ("path", "kitti/x"), ("split_paths", "ard16")])
+def test_source_data_inside_a_folder_prepare_replaces_is_refused_before_anything_is_touched(tmp_path, key, where):
+    """`data.ard16.path: bench/ard16` exited 0 and deleted the source .npy files and the user's notes."""
+    root = tmp_path / "bench"
+    source = root / where
+    source.mkdir(parents=True)
+    np.save(source / "s0.npy", np.zeros((2, 3, 4), np.float32))
+    (source / "notes.txt").write_text("mine\n")
+    real = {"source": "dslr", "splits": {"test": ["0"]}, "frames": {"test": 0}}
+    real |= {"path": str(source)} if key == "path" else {"split_paths": {"test": str(source)}}
+    params = tmp_path / "p.yaml"
+    params.write_text(yaml.safe_dump({"data": {"root": str(root), "ard16": real}}))
+    before = sorted(str(p.relative_to(tmp_path)) for p in tmp_path.rglob("*"))
+    line = refused(*_prepare_args(params, tmp_path))
+    shown = "split_paths.test" if key == "split_paths" else "path"
+    assert f"data.ard16.{shown}: {source} lies in " in line and "a folder that prepare replaces" in line
+    assert sorted(str(p.relative_to(tmp_path)) for p in tmp_path.rglob("*")) == before
+    assert (source / "notes.txt").read_text() == "mine\n"
+
+
+def test_a_set_folder_that_is_a_link_is_written_through(tmp_path):
+    """The first run replaced the link by a folder; later runs failed and left a build folder behind."""
+    root, disk = tmp_path / "bench", tmp_path / "bigdisk"
+    (disk / "ard16").mkdir(parents=True)
+    (disk / "ard16" / "old.txt").write_text("the previous set\n")
+    root.mkdir()
+    (root / "ard16").symlink_to(disk / "ard16")
+    params = _params(tmp_path, root)
+    for _ in range(2):
+        code, _, err = cli(*_prepare_args(params, tmp_path))
+        assert code == 0, err
+        assert (root / "ard16").is_symlink() and (disk / "ard16" / "meta.json").is_file()
+        assert not (disk / "ard16" / "old.txt").exists()
+        assert sorted(p.name for p in root.iterdir()) == ["ard16"]
+        assert sorted(p.name for p in disk.iterdir()) == ["ard16"]
+
+
+def test_prepared_folders_follow_the_umask(tmp_path):
+    """mkdtemp's build folder is drwx------: a group sharing the benchmark could not read it."""
+    previous = os.umask(0o022)
+    try:
+        code, _, err = cli(*_prepare_args(_params(tmp_path, tmp_path / "bench"), tmp_path))
+    finally:
+        os.umask(previous)
+    assert code == 0, err
+    assert (tmp_path / "bench" / "ard16").stat().st_mode & 0o777 == 0o755
 
 
 def test_a_full_disk_during_headline_keeps_the_previous_file(tmp_path, monkeypatch):

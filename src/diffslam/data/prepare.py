@@ -4,7 +4,13 @@ A set is built in a hidden folder beside the old one (`root/.<set>.building.<uni
 meta.json written last, and swapped in only when complete: a failed or killed `prepare` (a missing source, a
 corrupt file, an interrupt) leaves the previous set as it was. Runs on one root hold its lock
 (`diffslam.filelock`): a second `prepare` waits for the first, saying who holds the root, instead of both
-rebuilding the same folders. Imported sets' source folders are checked before anything is simulated.
+rebuilding the same folders. Imported sets' source folders are checked before anything is simulated, and
+refused when they lie in a folder `prepare` replaces (`root/<set>`, or its build and aside folders): the old set
+is deleted once the new one is in place, and the user's data with it.
+
+A set folder that is a symbolic link (`root/kitti -> /bigdisk/kitti`) is written through: the set is built beside
+the link's target and swapped in there, the link kept. New folders follow the umask (`mkdtemp` makes them
+owner-only), so a group that shares the benchmark can read it.
 """
 
 from __future__ import annotations
@@ -62,14 +68,36 @@ def _meta(data: DataParams, set_name: str, sp: SetParams, frames: dict[str, int]
     }
 
 
-def check_source(set_name: str, sp: SetParams) -> None:
-    """`DataError` naming the key and folder when an imported set's source folder is missing."""
+def set_folder(root: str | Path, set_name: str) -> Path:
+    """Where set `set_name` is written: `root/<set>`, or the target of that path when it is a symbolic link."""
+    path = Path(root) / set_name
+    return Path(os.path.realpath(path)) if path.is_symlink() else path
+
+
+def _replaced_folders(root: str | Path) -> list[Path]:
+    """Every folder `prepare` may delete under `root`: each set's folder, its aside copy and its build folders."""
+    out = []
+    for name in SET_NAMES:
+        folder = set_folder(root, name).resolve()
+        out += [folder, _aside(folder), *folder.parent.glob(f".{name}.building*")]
+    return out
+
+
+def check_source(set_name: str, sp: SetParams, root: str | Path | None = None) -> None:
+    """`DataError` naming the key and folder when an imported set's source folder is missing; `ParamsError`
+    when it is, or lies inside, a folder that `prepare` replaces under `root` (its data would be deleted)."""
     if sp.source == "synthetic":
         return
+    replaced = _replaced_folders(root) if root is not None else []
     for split in sp.splits:
         folder = sp.split_paths.get(split, sp.path)
         key = f"data.{set_name}.split_paths.{split}" if split in sp.split_paths else f"data.{set_name}.path"
         require_dir(folder, f"folder of {sp.source} data ({key}, source '{sp.source}')")
+        resolved = Path(folder).resolve()
+        for output in replaced:
+            if resolved == output or output in resolved.parents:
+                raise ParamsError(f"{key}: {folder} lies in {output}, a folder that prepare replaces (data.root "
+                                  f"{root}); keep the source data outside the benchmark's set folders")
 
 
 def _aside(set_dir: Path) -> Path:
@@ -98,19 +126,30 @@ def prepare_set(data: DataParams, set_name: str, workers: int = 1) -> Path:
     `workers`: sequences built at once (`diffslam.workers.forked_map`; each sequence has its own seeded
     generator, so the bytes do not depend on it)."""
     sp = data.set_params(set_name)
-    check_source(set_name, sp)
+    check_source(set_name, sp, data.root)
     with root_lock(data):
         return _build_set(data, set_name, sp, workers)
 
 
+def _umask() -> int:
+    """The process's umask (read by setting it, then restoring it)."""
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
 def _build_set(data: DataParams, set_name: str, sp: SetParams, workers: int) -> Path:
-    set_dir = Path(data.root) / set_name
+    set_dir = set_folder(data.root, set_name)
+    if not set_dir.parent.is_dir():
+        raise ParamsError(f"data.root: {Path(data.root) / set_name} links to {set_dir}, whose folder "
+                          f"{set_dir.parent} does not exist")
     if _aside(set_dir).is_dir() and not set_dir.exists():  # a swap killed between its two renames
         os.replace(_aside(set_dir), set_dir)
     for stale in set_dir.parent.glob(f".{set_name}.building*"):  # of killed runs: the root's lock is ours
         shutil.rmtree(stale, ignore_errors=True)
     try:
         build_dir = Path(tempfile.mkdtemp(prefix=f".{set_name}.building.", dir=set_dir.parent))
+        os.chmod(build_dir, 0o777 & ~_umask())  # mkdtemp's folder is owner-only
     except OSError as err:
         raise output_error(set_dir, err) from None
     try:
@@ -144,6 +183,6 @@ def prepare(data: DataParams, sets: tuple[str, ...] = SET_NAMES, workers: int = 
     """Build every set of `sets` (all three by default), `workers` sequences at once; every imported set's
     source is checked first."""
     for name in sets:
-        check_source(name, data.set_params(name))
+        check_source(name, data.set_params(name), data.root)
     with root_lock(data):
         return [prepare_set(data, name, workers) for name in sets]

@@ -430,3 +430,26 @@ def test_a_written_output_that_the_command_read_is_refused_at_the_writer(tmp_pat
     finally:
         reset()
     atomic_write(table, lambda tmp: tmp.write_text("{}"))
+
+
+def test_one_flipped_bit_in_a_saved_model_is_refused_on_load(tmp_path):
+    """torch.load does not check its archive's CRCs: `evaluate` loaded the damaged weights and gave another MSE."""
+    import zipfile
+
+    from diffslam.train import checkpoint
+
+    state = torch.nn.Linear(64, 64).state_dict()
+    path = checkpoint.save({"state_dict": state, "meta": {"model": "x"}}, tmp_path / "model.pt")
+    assert torch.equal(checkpoint.load_model_state(tmp_path)[0]["weight"], state["weight"])
+    with zipfile.ZipFile(path) as archive:
+        info = max(archive.infolist(), key=lambda i: i.file_size)
+    raw = bytearray(path.read_bytes())
+    at = info.header_offset  # a local header: 30 bytes, then the name and the extra field, then the data
+    start = at + 30 + sum(int.from_bytes(raw[at + i:at + i + 2], "little") for i in (26, 28))
+    raw[start + info.file_size // 2] ^= 0x04
+    path.write_bytes(bytes(raw))
+    with pytest.raises(DataError, match=rf"model.pt: damaged checkpoint: record '{info.filename}' does not match"):
+        checkpoint.load_model_state(tmp_path)
+    path.write_bytes(bytes(raw[:-200]))
+    with pytest.raises(DataError, match="model.pt: not a readable checkpoint of diffslam"):
+        checkpoint.load(path)

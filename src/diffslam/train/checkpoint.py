@@ -8,12 +8,16 @@ A checkpoint may come from anywhere (a shared run folder, a download), so it is 
 code execution: files are read with `torch.load(weights_only=True)`, which rebuilds only tensors and
 plain containers and refuses any other object. The metadata (`meta`, `identity`, `curves`) is stored as
 JSON text inside the file, so it is plain data by construction and readable without torch.
+
+torch's zip archive stores a CRC-32 of every record, which `torch.load` does not check: a flipped bit in a
+weight loaded silently and gave another MSE. `load` checks every record's CRC first (`zipfile.testzip`).
 """
 
 from __future__ import annotations
 
 import io
 import json
+import zipfile
 from pathlib import Path
 
 import torch
@@ -49,6 +53,7 @@ def load(path: str | Path, device: torch.device | str | None = None) -> dict:
     path = Path(path)
     if not path.is_file():
         raise DataError(f"{path}: no such checkpoint")
+    _check_archive(path)
     try:
         obj = torch.load(path, map_location=device, weights_only=True)
     except Exception as err:  # torch raises many types for a corrupt or refused file
@@ -62,6 +67,18 @@ def load(path: str | Path, device: torch.device | str | None = None) -> dict:
     except (KeyError, TypeError, json.JSONDecodeError) as err:
         raise DataError(f"{path}: malformed checkpoint metadata ({err!r})") from None
     return obj
+
+
+def _check_archive(path: Path) -> None:
+    """`DataError` when `path` is not a whole zip archive or a record's bytes do not match its stored CRC-32."""
+    try:
+        with zipfile.ZipFile(path) as archive:
+            bad = archive.testzip()
+    except (zipfile.BadZipFile, OSError, EOFError, ValueError, NotImplementedError) as err:
+        raise DataError(f"{path}: not a readable checkpoint of diffslam (a damaged archive: {err})") from None
+    if bad is not None:
+        raise DataError(f"{path}: damaged checkpoint: record '{bad}' does not match its stored checksum (CRC-32); "
+                        "the file changed after it was written")
 
 
 def load_model_state(run_dir: str | Path, device: torch.device | str | None = None) -> tuple[dict, dict]:

@@ -453,3 +453,18 @@ def test_one_flipped_bit_in_a_saved_model_is_refused_on_load(tmp_path):
     path.write_bytes(bytes(raw[:-200]))
     with pytest.raises(DataError, match="model.pt: not a readable checkpoint of diffslam"):
         checkpoint.load(path)
+
+
+@pytest.mark.parametrize(("shape", "message"), [("point", "are all at one place"), ("line", "lie on one line")])
+@pytest.mark.parametrize("command", ["register", "odometry"])
+def test_registering_degenerate_scans_is_an_error(tmp_path, shape, message, command):
+    """All points identical, or on a line: register exited 0 with the identity and a warning."""
+    t = np.linspace(1, 10, 200, dtype=np.float32)[:, None]
+    points = np.tile([[1.0, 2.0, 0.5]], (200, 1)).astype(np.float32) if shape == "point" else t * [1, 0.5, 0.1]
+    np.save(tmp_path / "a.npy", _room())
+    np.save(tmp_path / "b.npy", points.astype(np.float32))
+    args = ([tmp_path / "b.npy", tmp_path / "a.npy"] if command == "register"
+            else [tmp_path, "-o", tmp_path / "p.txt"])
+    line = refused(command, *args)
+    assert f"{tmp_path / 'b.npy'}: its 200 points {message}" in line
+    assert not (tmp_path / "p.txt").exists()

@@ -55,6 +55,22 @@ def _slam_params(path: Path | None) -> SlamParams:
 
 MIN_CORRESPONDENCES = 6
 """Fewest correspondences that constrain all six degrees of freedom of a point-to-plane registration."""
+MIN_SPREAD = 1e-6
+"""Smallest spread (metres, RMS about the centroid) of a scan along its second principal axis for registration:
+points all at one place or on one line fix no rotation about that line, and ICP returned the identity."""
+
+
+def _check_spread(points: np.ndarray, path: Path) -> np.ndarray:
+    """`points` when they span at least a plane; `DataError` naming the file when they lie at one point or on a
+    line (the registration would be meaningless)."""
+    centred = points - points.mean(0)
+    spread = np.linalg.svd(centred, compute_uv=False) / np.sqrt(len(points))
+    if spread[0] < MIN_SPREAD:
+        raise DataError(f"{path}: its {len(points)} points are all at one place: no transform can be registered")
+    if spread[1] < MIN_SPREAD * max(1.0, spread[0]):
+        raise DataError(f"{path}: its {len(points)} points lie on one line: a rotation about it cannot be "
+                        "registered")
+    return points
 
 
 MAX_VOXELS_PER_AXIS = 2**20
@@ -121,9 +137,10 @@ def register(
     voxel: VoxelOpt = 0.0,
     params: ParamsOpt = None,
 ) -> None:
-    """Print the 4 x 4 transform that maps SOURCE into TARGET's frame (point-to-plane soft-LM ICP)."""
+    """Print the 4 x 4 transform that maps SOURCE into TARGET's frame (point-to-plane soft-LM ICP). Scans whose
+    points lie at one place or on one line are refused (no transform is defined)."""
     config = _slam_params(params).icp
-    src, tgt = _tensor(_read_scan(source, voxel)), _tensor(_read_scan(target, voxel))
+    src, tgt = (_tensor(_check_spread(_read_scan(path, voxel), path)) for path in (source, target))
     guess = None if init is None else torch.from_numpy(_read_transform(init)).float()[None]
     with torch.no_grad():
         result = icp(src[None], tgt[None], init=guess, config=config)
@@ -158,7 +175,7 @@ def odometry_command(
     refuse_inputs({"--out": out}, [*files, *([params] if params else [])])
     config = _slam_params(params).icp
     with tqdm(files, desc="odometry", unit="scan") as bar:  # closed before an error is printed
-        scans = (_tensor(_read_scan(f, voxel)) for f in bar)
+        scans = (_tensor(_check_spread(_read_scan(f, voxel), f)) for f in bar)
         poses = np.stack([p.double().numpy() for p in odometry_sequence(scans, config=config)])
     with atomic_path(out) as tmp:
         write_kitti_poses(tmp, poses)

@@ -468,3 +468,25 @@ def test_registering_degenerate_scans_is_an_error(tmp_path, shape, message, comm
     line = refused(command, *args)
     assert f"{tmp_path / 'b.npy'}: its 200 points {message}" in line
     assert not (tmp_path / "p.txt").exists()
+
+
+def test_a_command_run_in_another_checkout_runs_that_checkout_s_code(tmp_path):
+    """A queued DVC experiment runs in a copy of the repository at its commit; its stages' `diffslam` imported
+    the workspace's edited `src/` (the editable install). Here a copy whose check-params says something else."""
+    import os
+    import shutil
+    import subprocess
+
+    root = Path(__file__).resolve().parents[1]
+    copy = tmp_path / "exp"
+    shutil.copytree(root / "src", copy / "src", ignore=shutil.ignore_patterns("__pycache__"))
+    for name in ("pyproject.toml", "params.yaml"):
+        shutil.copy(root / name, copy / name)
+    commands = copy / "src" / "diffslam" / "cli" / "report_commands.py"
+    commands.write_text(commands.read_text().replace('typer.echo(f"{path}: ok")', 'typer.echo(f"{path}: queued ok")'))
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "DIFFSLAM_CHECKOUT_SRC")}
+    script = [sys.executable, "-c", "from diffslam.cli import main; main()", "check-params"]
+    ran = {where: subprocess.run(script, cwd=where, env=env, capture_output=True, text=True, timeout=120)
+           for where in (copy, root)}
+    assert ran[copy].stdout == "params.yaml: queued ok\n", ran[copy].stderr
+    assert ran[root].stdout == "params.yaml: ok\n", ran[root].stderr

@@ -5,11 +5,12 @@ pandas, seconds that were most of the start-up of a light pipeline stage such as
 `app`, the application with every module's commands, imports them all when named (`from diffslam.cli
 import app`, as the tests do).
 
-`main` first puts the process under the CPU pin of `params.yaml`'s `runtime` section (`diffslam.cpu_pin`: one
-instruction-set level and thread count for numpy, torch, oneDNN, MKL and OpenBLAS), before any command module
-imports them; the processes a command starts inherit it. `main` also turns the package's input errors
-(`DiffslamError`) into a one-line message on stderr and exit status 2, so that a bad file or parameter never
-shows a traceback.
+`main` first runs the command with the code of the checkout it runs in (`diffslam.cli.checkout`: a queued DVC
+experiment's copy of the repository, not the workspace the package was installed from), then puts the process
+under the CPU pin of `params.yaml`'s `runtime` section (`diffslam.cpu_pin`: one instruction-set level and thread
+count for numpy, torch, oneDNN, MKL and OpenBLAS), before any command module imports them; the processes a
+command starts inherit it. `main` also turns the package's input errors (`DiffslamError`) into a one-line message
+on stderr and exit status 2, so that a bad file or parameter never shows a traceback.
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ import sys
 import typer
 
 from diffslam import cpu_pin, inputs
-from diffslam.cli import application
+from diffslam.cli import application, checkout
 from diffslam.errors import DiffslamError
 
 COMMANDS = {
@@ -54,6 +55,7 @@ def __getattr__(name: str) -> typer.Typer:
 def main() -> None:
     """Console entry point: `sys.argv`'s first word, when not an option, picks the command module to load."""
     first = sys.argv[1] if len(sys.argv) > 1 and not sys.argv[1].startswith("-") else None
+    checkout.reexec_in_checkout()  # a queued experiment's copy of the repository runs its own code
     inputs.reset()  # the files an earlier command of this process read (the tests run many)
     try:
         cpu_pin.apply(sys.argv[1:])

@@ -22,7 +22,7 @@ from diffslam.errors import ParamsError
 from diffslam.inputs import mark_input
 
 MAX_NODES = 100_000
-"""Most YAML nodes a parameter file may expand to, aliases expanded; params.yaml holds about 1,500."""
+"""Most YAML nodes a parameter file may expand to, aliases expanded; params.yaml expands to some 900."""
 
 
 def _expanded_size(root: yaml.Node, name: str) -> int:
@@ -88,8 +88,8 @@ def read_yaml(path: str | Path) -> dict:
         try:
             node = loader.get_single_node()
             if node is not None and _expanded_size(node, str(path)) > MAX_NODES:
-                raise ParamsError(f"{path}: its aliases expand to more than {MAX_NODES} values (a parameter file "
-                                  "holds about 1,500)")
+                raise ParamsError(f"{path}: its aliases expand to more than {MAX_NODES} values (the project's "
+                                  "params.yaml: some 900)")
             values = (loader.construct_document(node) if node is not None else None) or {}
         finally:
             loader.dispose()

@@ -205,7 +205,8 @@ def test_a_swap_killed_between_its_renames_is_undone_by_the_next_prepare(tiny, m
         renames.append(src)
         os.replace(src, dst)
 
-    monkeypatch.setattr(prep, "os", SimpleNamespace(replace=killed_after_first))  # prepare's renames only
+    monkeypatch.setattr(prep, "os", SimpleNamespace(replace=killed_after_first, path=os.path, chmod=os.chmod,
+                                                    umask=os.umask))  # prepare's renames only
     with pytest.raises(KeyboardInterrupt):
         prep.prepare_set(data, "ard16")
     monkeypatch.undo()

@@ -7,6 +7,8 @@
 #   imports, so that a code change cannot leave a stale output;
 # - `params` lists the exact keys a stage reads (keys used in ${...} are tracked by DVC itself);
 # - every per-epoch curve is declared as a plot; every report notebook runs through `diffslam report NAME`.
+# - results files hold results only: each training epoch's wall time goes to metrics/timings/ (committed, the one
+#   output allowed to differ between runs; `diffslam verify` compares everything else with the commit).
 stages:
   # --- data ---
   prepare:
@@ -83,9 +85,11 @@ stages:
     cmd: >-
       diffslam jobs
       "train gndnet --variant baseline --seed ${item.seed} --out models/gndnet/baseline/seed${item.seed}
-      --curves metrics/curves/gndnet/baseline_seed${item.seed}.csv --gamma metrics/gamma/gndnet.json"
+      --curves metrics/curves/gndnet/baseline_seed${item.seed}.csv
+      --timings metrics/timings/gndnet/baseline_seed${item.seed}.csv --gamma metrics/gamma/gndnet.json"
       "train gndnet --variant slam --seed ${item.seed} --out models/gndnet/slam/seed${item.seed}
-      --curves metrics/curves/gndnet/slam_seed${item.seed}.csv --gamma metrics/gamma/gndnet.json"
+      --curves metrics/curves/gndnet/slam_seed${item.seed}.csv
+      --timings metrics/timings/gndnet/slam_seed${item.seed}.csv --gamma metrics/gamma/gndnet.json"
     deps:
       - src/diffslam/cpu_pin.py
       - src/diffslam/workers.py
@@ -120,7 +124,11 @@ stages:
       - models/gndnet/slam/seed${item.seed}
       - metrics/curves/gndnet/baseline_seed${item.seed}.csv:
           cache: false
+      - metrics/timings/gndnet/baseline_seed${item.seed}.csv:
+          cache: false
       - metrics/curves/gndnet/slam_seed${item.seed}.csv:
+          cache: false
+      - metrics/timings/gndnet/slam_seed${item.seed}.csv:
           cache: false
   evaluate_gndnet:
     matrix:
@@ -281,11 +289,14 @@ stages:
     cmd: >-
       diffslam jobs
       "train ae --variant baseline --seed ${item.seed} --out models/ae/${ae.dataset}/baseline/seed${item.seed}
-      --curves metrics/curves/ae/${ae.dataset}/baseline/seed${item.seed}.csv --gamma metrics/gamma/ae.json"
+      --curves metrics/curves/ae/${ae.dataset}/baseline/seed${item.seed}.csv
+      --timings metrics/timings/ae/${ae.dataset}/baseline/seed${item.seed}.csv --gamma metrics/gamma/ae.json"
       "train ae --variant slam --seed ${item.seed} --out models/ae/${ae.dataset}/slam/seed${item.seed}
-      --curves metrics/curves/ae/${ae.dataset}/slam/seed${item.seed}.csv --gamma metrics/gamma/ae.json"
+      --curves metrics/curves/ae/${ae.dataset}/slam/seed${item.seed}.csv
+      --timings metrics/timings/ae/${ae.dataset}/slam/seed${item.seed}.csv --gamma metrics/gamma/ae.json"
       "train ae --variant baseline --paper-arch --seed ${item.seed} --out models/ae/${ae.dataset}/paper/seed${item.seed}
-      --curves metrics/curves/ae/${ae.dataset}/paper/seed${item.seed}.csv --gamma metrics/gamma/ae.json"
+      --curves metrics/curves/ae/${ae.dataset}/paper/seed${item.seed}.csv
+      --timings metrics/timings/ae/${ae.dataset}/paper/seed${item.seed}.csv --gamma metrics/gamma/ae.json"
     deps:
       - src/diffslam/cpu_pin.py
       - src/diffslam/workers.py
@@ -318,9 +329,15 @@ stages:
       - models/ae/${ae.dataset}/paper/seed${item.seed}
       - metrics/curves/ae/${ae.dataset}/baseline/seed${item.seed}.csv:
           cache: false
+      - metrics/timings/ae/${ae.dataset}/baseline/seed${item.seed}.csv:
+          cache: false
       - metrics/curves/ae/${ae.dataset}/slam/seed${item.seed}.csv:
           cache: false
+      - metrics/timings/ae/${ae.dataset}/slam/seed${item.seed}.csv:
+          cache: false
       - metrics/curves/ae/${ae.dataset}/paper/seed${item.seed}.csv:
+          cache: false
+      - metrics/timings/ae/${ae.dataset}/paper/seed${item.seed}.csv:
           cache: false
   references_ae:  # Tables 4 and A2's reference predictors (no trained model)
     cmd: diffslam evaluate ae-references --out metrics/references/ae.csv
@@ -398,7 +415,8 @@ stages:
     cmd: >-
       diffslam jobs --for seed=dslr.seeds
       "train dslr-pretrain --dataset ${item.dataset} --seed {seed} --out models/dslr/${item.dataset}/pretrain/seed{seed}
-      --curves metrics/curves/dslr/${item.dataset}/pretrain/seed{seed}.csv"
+      --curves metrics/curves/dslr/${item.dataset}/pretrain/seed{seed}.csv
+      --timings metrics/timings/dslr/${item.dataset}/pretrain/seed{seed}.csv"
     deps:
       - src/diffslam/cpu_pin.py
       - src/diffslam/workers.py
@@ -431,6 +449,8 @@ stages:
     outs:  # one folder a dataset (a stage's outputs cannot come from a list either)
       - models/dslr/${item.dataset}/pretrain
       - metrics/curves/dslr/${item.dataset}/pretrain:
+          cache: false
+      - metrics/timings/dslr/${item.dataset}/pretrain:
           cache: false
   # stage 3's gamma chosen on CARLA-64's validation block (run 08) from its seed-0 stages 1-2: the shared
   # warm-up, then one SLAM and one model-only epoch per gamma of the grid; one gamma for every DSLR set
@@ -480,15 +500,18 @@ stages:
       "train dslr --dataset ${item.dataset} --variant baseline --seed ${item.seed}
       --pretrained models/dslr/${item.dataset}/pretrain/seed${item.seed}
       --out models/dslr/${item.dataset}/baseline/seed${item.seed}
-      --curves metrics/curves/dslr/${item.dataset}/baseline/seed${item.seed}.csv --gamma metrics/gamma/dslr.json"
+      --curves metrics/curves/dslr/${item.dataset}/baseline/seed${item.seed}.csv
+      --timings metrics/timings/dslr/${item.dataset}/baseline/seed${item.seed}.csv --gamma metrics/gamma/dslr.json"
       "train dslr --dataset ${item.dataset} --variant slam --seed ${item.seed}
       --pretrained models/dslr/${item.dataset}/pretrain/seed${item.seed}
       --out models/dslr/${item.dataset}/slam/seed${item.seed}
-      --curves metrics/curves/dslr/${item.dataset}/slam/seed${item.seed}.csv --gamma metrics/gamma/dslr.json"
+      --curves metrics/curves/dslr/${item.dataset}/slam/seed${item.seed}.csv
+      --timings metrics/timings/dslr/${item.dataset}/slam/seed${item.seed}.csv --gamma metrics/gamma/dslr.json"
       "train dslr --dataset ${item.dataset} --variant baseline --paper-arch --seed ${item.seed}
       --pretrained models/dslr/${item.dataset}/pretrain/seed${item.seed}
       --out models/dslr/${item.dataset}/paper/seed${item.seed}
-      --curves metrics/curves/dslr/${item.dataset}/paper/seed${item.seed}.csv --gamma metrics/gamma/dslr.json"
+      --curves metrics/curves/dslr/${item.dataset}/paper/seed${item.seed}.csv
+      --timings metrics/timings/dslr/${item.dataset}/paper/seed${item.seed}.csv --gamma metrics/gamma/dslr.json"
     deps:
       - src/diffslam/cpu_pin.py
       - src/diffslam/workers.py
@@ -526,9 +549,15 @@ stages:
       - models/dslr/${item.dataset}/paper/seed${item.seed}
       - metrics/curves/dslr/${item.dataset}/baseline/seed${item.seed}.csv:
           cache: false
+      - metrics/timings/dslr/${item.dataset}/baseline/seed${item.seed}.csv:
+          cache: false
       - metrics/curves/dslr/${item.dataset}/slam/seed${item.seed}.csv:
           cache: false
+      - metrics/timings/dslr/${item.dataset}/slam/seed${item.seed}.csv:
+          cache: false
       - metrics/curves/dslr/${item.dataset}/paper/seed${item.seed}.csv:
+          cache: false
+      - metrics/timings/dslr/${item.dataset}/paper/seed${item.seed}.csv:
           cache: false
   references_dslr:  # Tables 2 and A1's reference predictors (no trained model)
     cmd: diffslam evaluate dslr-references --out metrics/references/dslr.csv

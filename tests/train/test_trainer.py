@@ -56,7 +56,8 @@ def test_paper_schedule_has_27_slam_epochs():
 def test_fit_writes_curves_and_model(tmp_path):
     seed_everything(0)
     task = LineTask()
-    result = fit(task, _training(), tmp_path / "run", seed=0, use_slam=True, meta={"name": "line"})
+    result = fit(task, _training(), tmp_path / "run", seed=0, use_slam=True, meta={"name": "line"},
+                 timings_path=tmp_path / "timings.csv")
     curves = pd.read_csv(tmp_path / "run" / "curves.csv")
     assert list(curves["epoch"]) == [1, 2, 3, 4, 5, 6]
     # without a validator the window epoch 6 (the last) is dropped: both variants end on a model-only epoch
@@ -64,7 +65,10 @@ def test_fit_writes_curves_and_model(tmp_path):
     assert curves["loss_slam"].isna().tolist() == [True, True, True, False, True, True]
     assert list(curves["batches"]) == [4, 4, 4, 2, 4, 4]
     assert list(curves["lr"]) == pytest.approx([0.05, 0.05, 0.025, 0.025, 0.0125, 0.0125])
-    assert (curves["seconds"] > 0).all()
+    assert "seconds" not in curves  # wall time is no result: it goes to the timings file alone
+    timings = pd.read_csv(tmp_path / "timings.csv")
+    assert list(timings.columns) == ["epoch", "seconds"] and list(timings["epoch"]) == [1, 2, 3, 4, 5, 6]
+    assert (timings["seconds"] > 0).all()
     assert curves["loss_model"].iloc[-1] < curves["loss_model"].iloc[0]
     slam_rows = curves[curves["slam"] == 1]
     assert (slam_rows["loss_total"] - slam_rows["loss_model"] - 0.5 * slam_rows["loss_slam"]).abs().max() < 1e-5
@@ -95,6 +99,41 @@ def test_resume_after_a_kill_is_identical_to_an_uninterrupted_run(tmp_path):
     cols = ["epoch", "slam", "lr", "loss_total", "loss_model", "loss_slam"]
     pd.testing.assert_frame_equal(pd.read_csv(tmp_path / "a" / "curves.csv")[cols],
                                   pd.read_csv(tmp_path / "b" / "curves.csv")[cols])
+
+
+def test_two_runs_write_the_same_bytes_but_for_the_timings(tmp_path):
+    """The run folder (checkpoint, final model) and the curves depend on the inputs alone, so that their DVC
+    hashes and the committed curves reproduce; only the timings file holds wall time."""
+    for name in ("a", "b"):
+        seed_everything(3)
+        fit(LineTask(), _training(4), tmp_path / name, seed=3, use_slam=True, timings_path=tmp_path / f"{name}.csv")
+    for file in ("checkpoint.pt", "model.pt", "curves.csv"):
+        assert (tmp_path / "a" / file).read_bytes() == (tmp_path / "b" / file).read_bytes(), file
+    assert b"seconds" not in (tmp_path / "a" / "checkpoint.pt").read_bytes()
+    assert len(pd.read_csv(tmp_path / "a.csv")) == 4
+
+
+def test_resume_keeps_the_timings_of_the_epochs_before_the_kill(tmp_path):
+    seed_everything(1)
+    with pytest.raises(KeyboardInterrupt):
+        fit(LineTask(crash_at_epoch=4), _training(), tmp_path / "run", seed=1, use_slam=True,
+            timings_path=tmp_path / "t.csv")
+    before = pd.read_csv(tmp_path / "t.csv")
+    assert list(before["epoch"]) == [1, 2, 3]
+    fit(LineTask(), _training(), tmp_path / "run", seed=1, use_slam=True, resume=True, timings_path=tmp_path / "t.csv")
+    after = pd.read_csv(tmp_path / "t.csv")
+    assert list(after["epoch"]) == [1, 2, 3, 4, 5, 6]
+    assert after["seconds"].iloc[:3].tolist() == pytest.approx(before["seconds"].tolist())
+
+
+def test_a_timings_file_of_another_kind_is_named(tmp_path):
+    from diffslam.errors import DataError
+    from diffslam.train.curves import read_timings
+
+    bad = tmp_path / "t.csv"
+    bad.write_text("epoch,loss\n1,0.5\n")
+    with pytest.raises(DataError, match="t.csv: not a timings CSV"):
+        read_timings(bad, before=3)
 
 
 def test_resume_refuses_another_runs_checkpoint(tmp_path):

@@ -7,7 +7,8 @@ Contract (stable; other models code against it):
     task = MyTask(...)                    # has .model, .batches(windows, generator), .losses(batch, slam)
     training = resolve_gamma(params.<model>.training, gamma_file("<model>"))   # `gamma: auto` -> chosen
     result = fit(task, training, out_dir, seed=seed, use_slam=variant == "slam",
-                 resume=False, curves_path="metrics/curves/<model>/<run>.csv", meta={...},
+                 resume=False, curves_path="metrics/curves/<model>/<run>.csv",
+                 timings_path="metrics/timings/<model>/<run>.csv", meta={...},
                  validation=Validation(metric=lambda model: ..., higher_is_better=False))  # optional
 
 - `TrainingParams` (`diffslam.config.training`): epochs, warmup_epochs, slam_every (k), gamma (or "auto"),
@@ -23,7 +24,7 @@ Contract (stable; other models code against it):
 - gamma on validation: `select_gamma(grid, train_and_validate, model=...)` writes `metrics/gamma/<model>.json`.
 - `out_dir/checkpoint.pt` after every epoch (atomic; `resume=True` continues, CPU-identical to an uninterrupted
   run), `out_dir/model.pt` at the end ({"state_dict", "meta"}; `load_model_state(out_dir)`).
-- Curves CSV columns: see `diffslam.train.curves` (epoch, slam, lr, seconds, batches, skipped, loss_total,
+- Curves CSV columns: see `diffslam.train.curves` (epoch, slam, lr, batches, skipped, loss_total,
   loss_model, loss_slam, loss_<other terms>).
 - Device: `resolve_device(params.runtime)`; the task puts its model and batches there.
 - Several processes (torchrun; `runtime.nproc > 1` launches it, `diffslam.train.launch`): every rank calls `fit`

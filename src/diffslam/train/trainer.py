@@ -3,7 +3,9 @@
 A model plugs in through a `TrainTask` (see `diffslam.train`): its module, its batches for an epoch
 (contiguous-scan windows on window epochs) and its loss terms for a batch. `fit` owns the rest: the
 schedule (warm-up, then the SLAM loss every k-th epoch), the optimiser and StepLR, per-epoch seeding,
-an atomic checkpoint after every epoch, `resume`, per-epoch curves CSV and a tqdm bar.
+an atomic checkpoint after every epoch, `resume`, per-epoch curves CSV, a per-epoch wall-time CSV and a tqdm
+bar. The curves and the checkpoint hold results only (no wall time), so that two runs of the same inputs write
+the same bytes; each epoch's seconds go to the timings file alone (`diffslam.train.curves`).
 
 A fair comparison: the baseline is the SLAM run's matched control. Both variants train on the same
 batches in the same order (windows of contiguous frames on the schedule's epochs), the baseline without
@@ -29,7 +31,7 @@ from tqdm import tqdm
 from diffslam.config.training import TrainingParams
 from diffslam.errors import ParamsError
 from diffslam.train import checkpoint, distributed, precision, slam_gradient
-from diffslam.train.curves import curves_frame, write_curves
+from diffslam.train.curves import curves_frame, read_timings, write_curves, write_timings
 from diffslam.train.schedule import build_optimiser, is_slam_epoch, is_window_epoch, slam_epochs
 from diffslam.train.seeding import derive_seed, seed_everything
 
@@ -171,6 +173,7 @@ def fit(
     use_slam: bool,
     resume: bool = False,
     curves_path: str | Path | None = None,
+    timings_path: str | Path | None = None,
     meta: dict | None = None,
     desc: str = "train",
     mixed_precision: bool | None = None,
@@ -183,6 +186,8 @@ def fit(
     resume:   continue after the last epoch in `out_dir/checkpoint.pt` (same seed, use_slam, training params);
               on CPU the result is identical to an uninterrupted run. Without it an existing run is overwritten.
     curves_path: where the per-epoch CSV goes (default `out_dir/curves.csv`); rewritten after every epoch.
+    timings_path: where each epoch's wall time goes (columns epoch, seconds), rewritten after every epoch; None
+              writes none. Kept out of the curves and the checkpoint: the one output that differs between runs.
     meta:     stored with the final model (e.g. the params needed to rebuild it for evaluation).
     mixed_precision: bfloat16 autocast on CUDA; None takes the process default (`runtime.mixed_precision`).
     validation: the checkpoint rule (`Validation`): the final model is the best epoch's weights (also left
@@ -204,6 +209,7 @@ def fit(
     amp = precision.enabled_by_default() if mixed_precision is None else mixed_precision
     optimiser, scheduler = build_optimiser(task.model.parameters(), training.optimiser)
     rows: list[dict] = []
+    timings: list[dict] = []
     best: dict | None = None  # {"epoch", "metric", "model"}: the validation rule's pick so far
     start = 1
     ckpt_path = out_dir / checkpoint.CHECKPOINT
@@ -214,6 +220,7 @@ def fit(
         optimiser.load_state_dict(state["optimiser"])
         scheduler.load_state_dict(state["scheduler"])
         rows, start = state["curves"], state["epoch"] + 1
+        timings = read_timings(timings_path, before=start) if timings_path is not None else []
         best = state.get("best")
         if ctx.is_main:
             log.info("%s: resuming after epoch %d from %s", desc, state["epoch"], ckpt_path)
@@ -236,8 +243,8 @@ def fit(
             stats = train_epoch(task, optimiser, training, slam, generator, bar, dist_ctx=ctx, losses=losses,
                                 mixed_precision=amp, windows=windows)
             scheduler.step()
-            row = {"epoch": epoch, "slam": int(slam), "windows": int(windows), "lr": lr,
-                   "seconds": time.perf_counter() - tic, **stats}
+            timings.append({"epoch": epoch, "seconds": time.perf_counter() - tic})
+            row = {"epoch": epoch, "slam": int(slam), "windows": int(windows), "lr": lr, **stats}
             if validation is not None:
                 best = _validate(task, validation, epoch, best, row)
             rows.append(row)
@@ -248,6 +255,8 @@ def fit(
                                  "optimiser": optimiser.state_dict(), "scheduler": scheduler.state_dict(),
                                  "curves": rows, "best": best}, ckpt_path)
                 write_curves(rows, curves_path)
+                if timings_path is not None:
+                    write_timings(timings, timings_path)
             distributed.barrier(ctx)
     selected = rows[-1]["epoch"] if rows else 0
     if validation is not None:

@@ -29,6 +29,7 @@ from diffslam.experiments.common.options import (
     SamplesOutOption,
     SeedOption,
     TablesOption,
+    TimingsOption,
     VariantOption,
     log_to_stderr,
 )
@@ -43,7 +44,7 @@ if TYPE_CHECKING:
 
 
 def train(variant: VariantOption, seed: SeedOption, out: RunOutOption, curves: CurvesOption, gamma: GammaFileOption,
-          resume: ResumeOption = False,
+          resume: ResumeOption = False, timings: TimingsOption = None,
           paper_arch: Annotated[bool, typer.Option("--paper-arch", help="Train the paper's autoencoder "
                                                    "(ae.model.arch: paper) whatever params say (the ae_paper "
                                                    "row of Tables 4 and A2).")] = False,
@@ -54,7 +55,8 @@ def train(variant: VariantOption, seed: SeedOption, out: RunOutOption, curves: C
     log_to_stderr()
     p = load_params(params)
     train_autoencoder(paper_params(p.ae) if paper_arch else p.ae, p.range_images, p.slam, p.runtime, p.data.root,
-                      check_variant(variant), seed, out, curves, resume, gamma_path=gamma)
+                      check_variant(variant), seed, out, curves, resume, gamma_path=gamma,
+                      timings_path=timings)
     typer.echo(f"ae {variant} seed {seed}: model in {out}")
 
 

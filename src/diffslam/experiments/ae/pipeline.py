@@ -102,10 +102,12 @@ def build_task(ae: AEParams, ranges: RangeImageParams, slam: SlamParams, root: s
 
 def train_autoencoder(ae: AEParams, ranges: RangeImageParams, slam: SlamParams, runtime: RuntimeParams,
                       root: str | Path, variant: str, seed: int, out: str | Path, curves_path: str | Path,
-                      resume: bool = False, gamma_path: str | Path = GAMMA_FILE) -> Path:
+                      resume: bool = False, gamma_path: str | Path = GAMMA_FILE,
+                      timings_path: str | Path | None = None) -> Path:
     """Train AE_lidar (`variant` baseline or slam) with `seed` into the run folder `out` (model.pt at the
-    end), its per-epoch curves to `curves_path`; returns `out`. The sections are `build_task`'s and `runtime`
-    (the device). The SLAM variant reads `gamma: auto` from `gamma_path` (the gamma-selection stage's file)."""
+    end), its per-epoch curves to `curves_path` (wall times to `timings_path`); returns `out`. The sections are
+    `build_task`'s and `runtime` (the device). The SLAM variant reads `gamma: auto` from `gamma_path` (the
+    gamma-selection stage's file)."""
     training = ae.training
     if variant == "slam":
         training = resolve_gamma(training, gamma_path)
@@ -114,7 +116,8 @@ def train_autoencoder(ae: AEParams, ranges: RangeImageParams, slam: SlamParams, 
     if variant == "slam":
         task.prepare_references(Path(out) / REFERENCES_FILE)
     fit(task, training, Path(out), seed=seed, use_slam=variant == "slam", resume=resume,
-        curves_path=Path(curves_path), meta={**meta, "variant": variant, "gamma": training.gamma},
+        curves_path=Path(curves_path), timings_path=timings_path,
+        meta={**meta, "variant": variant, "gamma": training.gamma},
         desc=f"ae {variant} seed{seed}")
     return Path(out)
 

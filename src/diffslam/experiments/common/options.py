@@ -14,6 +14,8 @@ SeedOption = Annotated[int, typer.Option(help="Run seed (initial weights, shuffl
 RunOutOption = Annotated[Path, typer.Option("--out", help="Run folder: checkpoint.pt after every epoch, model.pt "
                                             "at the end.")]
 CurvesOption = Annotated[Path, typer.Option(help="Per-epoch curves CSV.")]
+TimingsOption = Annotated[Path | None, typer.Option(help="Per-epoch wall-time CSV (epoch, seconds), kept out of the "
+                                                  "curves so that they hold results only; none without it.")]
 ResumeOption = Annotated[bool, typer.Option(help="Continue after the last checkpoint in the run folder.")]
 GammaFileOption = Annotated[Path, typer.Option(
     "--gamma", help="The gamma-selection stage's JSON (metrics/gamma/<model>.json): the SLAM variant's gamma "

@@ -32,6 +32,7 @@ from diffslam.experiments.common.options import (
     SamplesOutOption,
     SeedOption,
     TablesOption,
+    TimingsOption,
     VariantOption,
     log_to_stderr,
 )
@@ -52,19 +53,24 @@ MetricsOutOption = Annotated[Path, typer.Option(help="Metrics JSON to write.")]
 def pretrain(dataset: DatasetOption, seed: SeedOption, out: RunOutOption,
              curves: Annotated[Path, typer.Option(help="Curves path: <stem>_autoencoder.csv and "
                                                   "<stem>_discriminator.csv are written beside it.")],
-             resume: ResumeOption = False, params: ParamsOption = DEFAULT_PARAMS) -> None:
+             resume: ResumeOption = False,
+             timings: Annotated[Path | None, typer.Option(help="Wall-time path: <stem>_autoencoder.csv and "
+                                                          "<stem>_discriminator.csv are written beside it.")] = None,
+             params: ParamsOption = DEFAULT_PARAMS) -> None:
     """DSLR stages 1 (autoencoder) and 2 (pair discriminator), shared by both variants of a seed."""
     from diffslam.experiments.dslr.pipeline import pretrain as pretrain_stages
 
     log_to_stderr()
     p = load_params(params)
-    pretrain_stages(p.dslr, p.range_images, p.slam, p.runtime, p.data.root, dataset, seed, out, curves, resume)
+    pretrain_stages(p.dslr, p.range_images, p.slam, p.runtime, p.data.root, dataset, seed, out, curves, resume,
+                    timings_path=timings)
     typer.echo(f"dslr {dataset} pretrain seed {seed}: models in {out}")
 
 
 def train(dataset: DatasetOption, variant: VariantOption, seed: SeedOption,
           pretrained: Annotated[Path, typer.Option(help="Run folder of the stages 1-2 (dslr-pretrain).")],
           out: RunOutOption, curves: CurvesOption, gamma: GammaFileOption, resume: ResumeOption = False,
+          timings: TimingsOption = None,
           paper_arch: Annotated[bool, typer.Option("--paper-arch", help="Train the paper's translator "
                                                    "(dslr.model.arch: paper) whatever params say (the "
                                                    "dslr_paper row of Tables 2 and A1).")] = False,
@@ -76,7 +82,8 @@ def train(dataset: DatasetOption, variant: VariantOption, seed: SeedOption,
     log_to_stderr()
     p = load_params(params)
     train_adversarial(paper_params(p.dslr) if paper_arch else p.dslr, p.range_images, p.slam, p.runtime, p.data.root,
-                      dataset, check_variant(variant), seed, pretrained, out, curves, resume, gamma_path=gamma)
+                      dataset, check_variant(variant), seed, pretrained, out, curves, resume, gamma_path=gamma,
+                      timings_path=timings)
     typer.echo(f"dslr {dataset} {variant} seed {seed}: model in {out}")
 
 

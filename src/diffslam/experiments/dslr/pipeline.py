@@ -209,11 +209,12 @@ def build_dslr(meta: dict) -> DSLR | InpaintingDSLR:
 
 
 def pretrain(dslr: DSLRParams, ranges: RangeImageParams, slam: SlamParams, runtime: RuntimeParams, root: str | Path,
-             dataset: str, seed: int, out: str | Path, curves_path: str | Path, resume: bool = False) -> Path:
+             dataset: str, seed: int, out: str | Path, curves_path: str | Path, resume: bool = False,
+             timings_path: str | Path | None = None) -> Path:
     """Stages 1 and 2 for `dataset` and `seed` into the run folder `out` (`autoencoder/`, `discriminator/`);
-    their curves beside `curves_path` as `<stem>_autoencoder.csv` and `<stem>_discriminator.csv`. The sections
-    are `dslr`, `range_images` (preprocessing, model, SLAM branch), `slam`, `runtime` (the device); `root`
-    is `data.root`."""
+    their curves beside `curves_path` as `<stem>_autoencoder.csv` and `<stem>_discriminator.csv` (wall times
+    likewise beside `timings_path`). The sections are `dslr`, `range_images` (preprocessing, model, SLAM
+    branch), `slam`, `runtime` (the device); `root` is `data.root`."""
     device = resolve_device(runtime)
     data = load_dslr_training(dslr, ranges.preprocess, root, dataset)
     meta = _meta(data, dataset, ranges.model, dslr.discriminator)
@@ -226,15 +227,22 @@ def pretrain(dslr: DSLRParams, ranges: RangeImageParams, slam: SlamParams, runti
                        dslr.autoencoder.batch_size, ranges.slam, branch_slam_params(slam, ranges.slam),
                        ranges.augment, ranges.reconstruction_loss)
     fit(stage1, dslr.autoencoder.schedule(), out / "autoencoder", seed=seed, use_slam=False, resume=resume,
-        curves_path=curves.with_name(f"{curves.stem}_autoencoder.csv"), meta=meta,
+        curves_path=curves.with_name(f"{curves.stem}_autoencoder.csv"),
+        timings_path=_beside(timings_path, "autoencoder"), meta=meta,
         desc=f"dslr {dataset} seed{seed} autoencoder")
     _freeze(model.autoencoder)
     stage2 = DiscriminatorTask(model.discriminator, model.autoencoder, dynamic, static,
                                dslr.pair_discriminator.batch_size)
     fit(stage2, dslr.pair_discriminator.schedule(), out / "discriminator", seed=seed, use_slam=False,
-        resume=resume, curves_path=curves.with_name(f"{curves.stem}_discriminator.csv"), meta=meta,
+        resume=resume, curves_path=curves.with_name(f"{curves.stem}_discriminator.csv"),
+        timings_path=_beside(timings_path, "discriminator"), meta=meta,
         desc=f"dslr {dataset} seed{seed} discriminator")
     return out
+
+
+def _beside(path: str | Path | None, stage: str) -> Path | None:
+    """`<stem>_<stage>.csv` beside `path` (a pretraining stage's own file), or None without a path."""
+    return None if path is None else Path(path).with_name(f"{Path(path).stem}_{stage}.csv")
 
 
 def build_adversarial_task(dslr: DSLRParams, ranges: RangeImageParams, slam: SlamParams, root: str | Path,
@@ -265,11 +273,11 @@ def build_adversarial_task(dslr: DSLRParams, ranges: RangeImageParams, slam: Sla
 def train_adversarial(dslr: DSLRParams, ranges: RangeImageParams, slam: SlamParams, runtime: RuntimeParams,
                       root: str | Path, dataset: str, variant: str, seed: int, pretrained: str | Path,
                       out: str | Path, curves_path: str | Path, resume: bool = False,
-                      gamma_path: str | Path = GAMMA_FILE) -> Path:
+                      gamma_path: str | Path = GAMMA_FILE, timings_path: str | Path | None = None) -> Path:
     """Stage 3 (`variant` baseline or slam) from the stages 1-2 run folder `pretrained` into the run folder
-    `out`, which also gets `dslr.pt` (the whole model); its curves to `curves_path`. The sections are
-    `pretrain`'s. The SLAM variant reads `gamma: auto` from `gamma_path` (the gamma-selection stage's file,
-    `diffslam.experiments.dslr.gamma`)."""
+    `out`, which also gets `dslr.pt` (the whole model); its curves to `curves_path` (wall times to
+    `timings_path`). The sections are `pretrain`'s. The SLAM variant reads `gamma: auto` from `gamma_path`
+    (the gamma-selection stage's file, `diffslam.experiments.dslr.gamma`)."""
     training = dslr.training
     if variant == "slam":
         training = resolve_gamma(training, gamma_path)
@@ -280,7 +288,8 @@ def train_adversarial(dslr: DSLRParams, ranges: RangeImageParams, slam: SlamPara
     if variant == "slam":
         task.prepare_references(out / REFERENCES_FILE)
     fit(task, training, out, seed=seed, use_slam=variant == "slam", resume=resume, curves_path=Path(curves_path),
-        meta={**meta, "variant": variant, "gamma": training.gamma}, desc=f"dslr {dataset} {variant} seed{seed}")
+        timings_path=timings_path, meta={**meta, "variant": variant, "gamma": training.gamma},
+        desc=f"dslr {dataset} {variant} seed{seed}")
     checkpoint.save({"state_dict": model.state_dict(), "meta": {**meta, "variant": variant, "seed": seed}},
                     out / TRANSLATOR)
     return out

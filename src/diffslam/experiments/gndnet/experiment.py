@@ -24,6 +24,7 @@ from diffslam.experiments.common.options import (
     RunOutOption,
     SamplesOutOption,
     SeedOption,
+    TimingsOption,
     VariantOption,
     log_to_stderr,
 )
@@ -39,14 +40,14 @@ if TYPE_CHECKING:
 
 
 def train(variant: VariantOption, seed: SeedOption, out: RunOutOption, curves: CurvesOption, gamma: GammaFileOption,
-          resume: ResumeOption = False, params: ParamsOption = DEFAULT_PARAMS) -> None:
+          resume: ResumeOption = False, timings: TimingsOption = None, params: ParamsOption = DEFAULT_PARAMS) -> None:
     """Train GndNet on the training sequences of `gndnet.dataset`, with or without the SLAM loss."""
     from diffslam.experiments.gndnet.pipeline import train_gndnet
 
     log_to_stderr()
     p = load_params(params)
     result = train_gndnet(p.gndnet, p.slam, p.runtime, p.data.root, variant, seed, out, curves_path=curves,
-                          resume=resume, gamma_path=gamma)
+                          timings_path=timings, resume=resume, gamma_path=gamma)
     last = result.curves.iloc[-1]
     typer.echo(f"gndnet {variant} seed {seed}: {len(result.curves)} epochs, last loss_total "
                f"{last['loss_total']:.4g}; model in {out}")

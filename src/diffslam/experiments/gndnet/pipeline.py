@@ -114,7 +114,8 @@ def build_task(gndnet: GndNetParams, slam: SlamParams, root: str | Path,
 
 
 def train_gndnet(gndnet: GndNetParams, slam: SlamParams, runtime: RuntimeParams, root: str | Path, variant: str,
-                 seed: int, out_dir: str | Path, *, curves_path: str | Path | None = None, resume: bool = False,
+                 seed: int, out_dir: str | Path, *, curves_path: str | Path | None = None,
+                 timings_path: str | Path | None = None, resume: bool = False,
                  gamma_path: str | Path = GAMMA_FILE) -> FitResult:
     """Train GndNet `variant` ("baseline" or "slam") with `seed` on the training sequences into `out_dir`
     (sections as `build_task`'s, `runtime` the device); `gamma: auto` is read from `gamma_path` (the
@@ -132,7 +133,7 @@ def train_gndnet(gndnet: GndNetParams, slam: SlamParams, runtime: RuntimeParams,
     if variant == "slam":
         task.prepare_references(Path(out_dir) / REFERENCES_FILE)
     return fit(task, training, out_dir, seed=seed, use_slam=variant == "slam", resume=resume,
-               curves_path=curves_path, meta=meta, desc=f"gndnet {variant} seed {seed}")
+               curves_path=curves_path, timings_path=timings_path, meta=meta, desc=f"gndnet {variant} seed {seed}")
 
 
 def validation_mse(gndnet: GndNetParams, root: str | Path, device: torch.device) -> Callable[[torch.nn.Module], float]:

@@ -1,6 +1,7 @@
 """Executing a report notebook: papermill runs `notebooks/<name>.ipynb` with the given parameters into
 `<out_dir>/<name>.ipynb`, and nbconvert exports it to `<out_dir>/<name>.html` (the pipeline's report stages).
 The HTML shows only the cells' outputs, to read like a results section; the code stays in the executed notebook.
+Both are written deterministically (`diffslam.reports.deterministic`): the same inputs give the same bytes.
 
 The notebooks read only files the pipeline wrote (tables, records, curves, trajectories, figure samples);
 every path they read reaches them as a papermill parameter, so that dvc.yaml names each one once.
@@ -17,6 +18,7 @@ from pathlib import Path
 
 from diffslam.atomic import atomic_path
 from diffslam.errors import DataError, ParamsError
+from diffslam.reports.deterministic import normalise
 
 NOTEBOOKS = Path("notebooks")
 REPORTS = Path("reports")
@@ -122,7 +124,10 @@ def render_report(name: str, parameters: dict[str, object], notebooks: Path = NO
                                        log_output=True, progress_bar=False)
         except papermill.PapermillExecutionError as err:
             raise _failure(source, err) from None
+        source_ids = {cell.get("id") for cell in nbformat.read(source, as_version=4).cells}
+        notebook = normalise(nbformat.read(tmp_nb, as_version=4), source_ids, executed)
+        nbformat.write(notebook, tmp_nb)
         exporter = HTMLExporter(exclude_input=True, exclude_input_prompt=True, exclude_output_prompt=True)
-        body, _ = exporter.from_notebook_node(nbformat.read(tmp_nb, as_version=4))
+        body, _ = exporter.from_notebook_node(notebook)
         tmp_html.write_text(body, encoding="utf-8")
     return executed, html

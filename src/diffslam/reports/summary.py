@@ -152,10 +152,9 @@ def report_summary(records_paths: Iterable[str | Path], primary_only: bool = Fal
 
 def show_summary(*records_paths: str | Path, primary_only: bool = False, trajectories_dir: str | Path | None = None,
                  stats_path: str | Path | None = None) -> None:
-    """Display `report_summary` in a notebook: the coloured table, then the full verdicts, folded."""
+    """Display `report_summary`'s coloured table in a notebook. Its full verdicts are not repeated here: each
+    notebook prints each verdict once, beside its table (the overview all of them below the summary)."""
     from IPython.display import HTML, display
 
-    table, verdicts = report_summary(records_paths, primary_only, trajectories_dir, stats_path)
-    long = "".join(f"<p style='font-size:12px'><b>{html.escape(name)}:</b> {html.escape(text)}</p>"
-                   for name, text in verdicts.items())
-    display(HTML(f"<h3>Summary</h3>{table}<details><summary>Verdicts in full</summary>{long}</details>"))
+    table, _verdicts = report_summary(records_paths, primary_only, trajectories_dir, stats_path)
+    display(HTML(f"<h3>Summary</h3>{table}"))

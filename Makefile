@@ -11,7 +11,7 @@ SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 export DVC_NO_ANALYTICS := 1
 export PATH := $(abspath $(BIN)):$(PATH)
 
-.PHONY: install lock repro test test-fast lint bench clean-venv
+.PHONY: install lock repro verify test test-fast lint bench clean-venv
 
 install: $(STAMP)
 
@@ -37,6 +37,11 @@ lock:
 
 repro: $(STAMP)
 	$(BIN)/dvc repro
+
+# After `make repro`: which committed results files (dvc.lock, tables/, metrics/, reports/) the run reproduced bit
+# for bit, and for each other file its first differing line; the timing files (metrics/timings/) are not compared.
+verify: $(STAMP)
+	$(BIN)/diffslam verify
 
 # Pytest plugins that other packages install (Dash's, Hydra's, AnyIO's) and no test uses: not loading them saves
 # about a seventh of the collection's time.

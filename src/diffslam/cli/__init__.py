@@ -30,6 +30,7 @@ COMMANDS = {
                         "trajectory-plots"),
     "slam_commands": ("register", "odometry", "traj-metrics", "chamfer"),
     "job_commands": ("jobs",),
+    "verify_commands": ("verify",),
 }
 """Command module -> the top-level commands and command groups it registers. A command none of them names
 (`--help`, a typo) loads every module, in this order, that of `diffslam --help`."""

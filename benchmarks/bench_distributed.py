@@ -118,7 +118,8 @@ def train_run(out: Path, batch_size: int, epochs: int, device_name: str) -> None
     task = RegressionTask(batch_size, device)
     training = TrainingParams(epochs=epochs, warmup_epochs=0, batch_size=batch_size,
                               optimiser=OptimiserParams(lr=0.01, lr_step_epochs=10))
-    fit(task, training, out, seed=0, use_slam=False, desc=f"bench b={batch_size}")
+    fit(task, training, out, seed=0, use_slam=False, timings_path=Path(out) / "timings.csv",
+        desc=f"bench b={batch_size}")
 
 
 def bench_ddp(epochs: int, device: torch.device) -> None:
@@ -146,9 +147,11 @@ def bench_ddp(epochs: int, device: torch.device) -> None:
         wall_two = time.perf_counter() - tic
         one = pd.read_csv(tmp / "one" / "curves.csv")
         two = pd.read_csv(tmp / "two" / "curves.csv")
+        one_s = pd.read_csv(tmp / "one" / "timings.csv")["seconds"]  # the epochs' wall times: not in the curves
+        two_s = pd.read_csv(tmp / "two" / "timings.csv")["seconds"]
         a, b = load_model_state(tmp / "one")[0], load_model_state(tmp / "two")[0]
         diff = max(float((a[k] - b[k]).abs().max()) for k in a)
-    s1, s2 = one["seconds"].median(), two["seconds"].median()
+    s1, s2 = one_s.median(), two_s.median()
     print(f"data-parallel on {device.type}, {int(one['batches'].iloc[0])} steps/epoch of global batch 128: "
           f"1 process {s1:.3f} s/epoch, 2 processes {s2:.3f} s/epoch, speed-up {s1 / s2:.2f}x; "
           f"wall incl. start-up {wall_one:.1f} s vs {wall_two:.1f} s; "

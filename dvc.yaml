@@ -7,8 +7,10 @@
 #   imports, so that a code change cannot leave a stale output;
 # - `params` lists the exact keys a stage reads (keys used in ${...} are tracked by DVC itself);
 # - every per-epoch curve is declared as a plot; every report notebook runs through `diffslam report NAME`.
-# - results files hold results only: each training epoch's wall time goes to metrics/timings/ (committed, the one
-#   output allowed to differ between runs; `diffslam verify` compares everything else with the commit).
+# - results files hold results only: each training epoch's wall time goes to metrics/timings/ (`--timings`; committed,
+#   the one output allowed to differ between runs). The training stages write them beside their outs, undeclared: DVC
+#   would record each one's md5 in dvc.lock, which would then change on every run; `diffslam verify` compares
+#   everything else with the commit.
 stages:
   # --- data ---
   prepare:
@@ -124,11 +126,7 @@ stages:
       - models/gndnet/slam/seed${item.seed}
       - metrics/curves/gndnet/baseline_seed${item.seed}.csv:
           cache: false
-      - metrics/timings/gndnet/baseline_seed${item.seed}.csv:
-          cache: false
       - metrics/curves/gndnet/slam_seed${item.seed}.csv:
-          cache: false
-      - metrics/timings/gndnet/slam_seed${item.seed}.csv:
           cache: false
   evaluate_gndnet:
     matrix:
@@ -329,15 +327,9 @@ stages:
       - models/ae/${ae.dataset}/paper/seed${item.seed}
       - metrics/curves/ae/${ae.dataset}/baseline/seed${item.seed}.csv:
           cache: false
-      - metrics/timings/ae/${ae.dataset}/baseline/seed${item.seed}.csv:
-          cache: false
       - metrics/curves/ae/${ae.dataset}/slam/seed${item.seed}.csv:
           cache: false
-      - metrics/timings/ae/${ae.dataset}/slam/seed${item.seed}.csv:
-          cache: false
       - metrics/curves/ae/${ae.dataset}/paper/seed${item.seed}.csv:
-          cache: false
-      - metrics/timings/ae/${ae.dataset}/paper/seed${item.seed}.csv:
           cache: false
   references_ae:  # Tables 4 and A2's reference predictors (no trained model)
     cmd: diffslam evaluate ae-references --out metrics/references/ae.csv
@@ -450,8 +442,6 @@ stages:
       - models/dslr/${item.dataset}/pretrain
       - metrics/curves/dslr/${item.dataset}/pretrain:
           cache: false
-      - metrics/timings/dslr/${item.dataset}/pretrain:
-          cache: false
   # stage 3's gamma chosen on CARLA-64's validation block (run 08) from its seed-0 stages 1-2: the shared
   # warm-up, then one SLAM and one model-only epoch per gamma of the grid; one gamma for every DSLR set
   gamma_dslr:
@@ -549,15 +539,9 @@ stages:
       - models/dslr/${item.dataset}/paper/seed${item.seed}
       - metrics/curves/dslr/${item.dataset}/baseline/seed${item.seed}.csv:
           cache: false
-      - metrics/timings/dslr/${item.dataset}/baseline/seed${item.seed}.csv:
-          cache: false
       - metrics/curves/dslr/${item.dataset}/slam/seed${item.seed}.csv:
           cache: false
-      - metrics/timings/dslr/${item.dataset}/slam/seed${item.seed}.csv:
-          cache: false
       - metrics/curves/dslr/${item.dataset}/paper/seed${item.seed}.csv:
-          cache: false
-      - metrics/timings/dslr/${item.dataset}/paper/seed${item.seed}.csv:
           cache: false
   references_dslr:  # Tables 2 and A1's reference predictors (no trained model)
     cmd: diffslam evaluate dslr-references --out metrics/references/dslr.csv

@@ -292,3 +292,18 @@ def test_code_deps_hash_the_sources_not_the_caches_running_them_leaves():
             for name in (f"{module.stem}.cpython-311.pyc", f"{module.stem}.kernel-10.py311.nbi",
                          f"{module.stem}.kernel-10.py311.1.nbc"):
                 assert ignored(str(cache / name)), f"{cache / name}: hashed into the stages' code deps"
+
+
+def test_the_timing_files_are_written_by_the_training_stages_but_not_hashed_into_the_lock():
+    """Each training stage passes `--timings` under metrics/timings/ (the epochs' wall times, out of the curves), and
+    no stage declares them: a declared output's md5 goes into dvc.lock, which would change on every run."""
+    timed = [s for s in STAGES if "--timings" in s.cmd]
+    assert {s.addressing.split("@")[0] for s in timed} == {"train_gndnet", "train_ae", "dslr_pretrain", "train_dslr"}
+    for stage in timed:
+        words = shlex.split(stage.cmd.replace('"', " "))
+        paths = [words[i + 1] for i, w in enumerate(words) if w == "--timings"]
+        curves = [words[i + 1] for i, w in enumerate(words) if w == "--curves"]
+        assert len(paths) == len(curves), f"{stage.addressing}: a training command without --timings"
+        assert all(p.startswith("metrics/timings/") for p in paths), stage.addressing
+    declared = [o.def_path for s in STAGES for o in [*s.outs, *s.deps] if "metrics/timings" in o.def_path]
+    assert declared == []

@@ -11,7 +11,15 @@ import pytest
 import diffslam.experiments.catalogue  # noqa: F401  (declares the tables)
 from diffslam.reports.notebook import table_report
 from diffslam.reports.render import parse_parameters, render_report
-from diffslam.reports.show import PAGE_PX, column_widths, is_truncated, split_columns, table_html
+from diffslam.reports.show import (
+    PAGE_PX,
+    column_widths,
+    fits,
+    is_truncated,
+    page_parts,
+    split_columns,
+    table_html,
+)
 from diffslam.reports.summary import report_summary
 from diffslam.results.records import records_path
 
@@ -27,7 +35,7 @@ def test_a_long_frame_is_shown_whole_and_a_wide_one_split_to_fit_the_page():
     long = pd.DataFrame({"run": [f"run{i}" for i in range(78)], "value": range(78)})
     assert not is_truncated(table_html(long)) and "run77" in table_html(long) and "run40" in table_html(long)
     assert is_truncated(long.to_html(max_rows=10))  # the marker the check looks for is pandas' own
-    wide = pd.DataFrame({f"column number {i} of the frame": ["a fairly long cell text, wrapped"] * 3
+    wide = pd.DataFrame({f"column number {i} of the frame": ["a fairly long cell text, wrapped"] * 40
                          for i in range(20)})
     parts = split_columns(wide)
     assert len(parts) > 1 and [c for p in parts for c in p.columns] == list(wide.columns)
@@ -35,6 +43,10 @@ def test_a_long_frame_is_shown_whole_and_a_wide_one_split_to_fit_the_page():
         index, widths = column_widths(part)
         assert index + sum(widths) <= PAGE_PX
     assert table_html(wide).count("<table") == len(parts)
+    few = pd.DataFrame({f"metric {i} (variant, paper)": [f"{i}.123 ± 0.01 (n=3)"] * 2 for i in range(12)},
+                       index=["carla64 run 0", "ard16 run 3"])
+    shown, transposed = page_parts(few)
+    assert transposed and shown[0].shape == (12, 2) and fits(shown[0])  # a few rows of many columns: one table
 
 
 @pytest.mark.slow

@@ -1,6 +1,7 @@
 """A data frame shown whole and within the page: every row (pandas' display cuts a long frame to its first and
-last five rows, "..." between), and its columns split into consecutive parts that each fit `PAGE_PX`, the
-width at which the reports are read (the HTML export at 1300 px), each part repeating the index.
+last five rows, "..." between), and within `PAGE_PX`, the width at which the reports are read (the HTML export at
+1300 px): a frame wider than that is transposed when it then fits (a few rows of many columns, like the paper
+layout of a table), else its columns are split into consecutive parts that each fit, each repeating the index.
 
 A part's width is estimated from its text: each column as wide as its longest cell or header, up to `WRAP`
 characters (longer cells wrap: the table's style lets them), at `CHAR_PX` pixels a character plus `PAD_PX` of
@@ -56,10 +57,28 @@ def split_columns(frame: pd.DataFrame, page_px: float = PAGE_PX) -> list[pd.Data
     return [frame.iloc[:, positions] for positions in parts if positions] or [frame]
 
 
+def fits(frame: pd.DataFrame, page_px: float = PAGE_PX) -> bool:
+    """Whether `frame` is estimated to fit `page_px` whole."""
+    index, widths = column_widths(frame)
+    return index + sum(widths) <= page_px
+
+
+def page_parts(frame: pd.DataFrame, page_px: float = PAGE_PX) -> tuple[list[pd.DataFrame], bool]:
+    """(the frames to show, whether transposed): `frame` itself when it fits, its transpose when that fits, else
+    `split_columns`."""
+    if fits(frame, page_px):
+        return [frame], False
+    flipped = frame.T
+    if fits(flipped, page_px):
+        return [flipped], True
+    return split_columns(frame, page_px), False
+
+
 def table_html(frame: pd.DataFrame, page_px: float = PAGE_PX) -> str:
-    """The HTML of all of `frame`: every row, its columns split to fit the page (`split_columns`)."""
-    parts = split_columns(frame, page_px)
-    blocks = []
+    """The HTML of all of `frame`: every row, laid out to fit the page (`page_parts`)."""
+    parts, transposed = page_parts(frame, page_px)
+    blocks = ["<p style='font-size:12px;color:#555'>transposed to fit the page: one row per column</p>"
+              if transposed else ""]
     for i, part in enumerate(parts):
         label = (f"<p style='font-size:12px;color:#555'>columns, part {i + 1} of {len(parts)}</p>"
                  if len(parts) > 1 else "")

@@ -7,6 +7,10 @@
 #   imports, so that a code change cannot leave a stale output;
 # - `params` lists the exact keys a stage reads (keys used in ${...} are tracked by DVC itself);
 # - every per-epoch curve is declared as a plot; every report notebook runs through `diffslam report NAME`.
+# - results files hold results only: each training epoch's wall time goes to metrics/timings/ (`--timings`; committed,
+#   the one output allowed to differ between runs). The training stages write them beside their outs, undeclared: DVC
+#   would record each one's md5 in dvc.lock, which would then change on every run; `diffslam verify` compares
+#   everything else with the commit.
 stages:
   # --- data ---
   prepare:
@@ -83,9 +87,11 @@ stages:
     cmd: >-
       diffslam jobs
       "train gndnet --variant baseline --seed ${item.seed} --out models/gndnet/baseline/seed${item.seed}
-      --curves metrics/curves/gndnet/baseline_seed${item.seed}.csv --gamma metrics/gamma/gndnet.json"
+      --curves metrics/curves/gndnet/baseline_seed${item.seed}.csv
+      --timings metrics/timings/gndnet/baseline_seed${item.seed}.csv --gamma metrics/gamma/gndnet.json"
       "train gndnet --variant slam --seed ${item.seed} --out models/gndnet/slam/seed${item.seed}
-      --curves metrics/curves/gndnet/slam_seed${item.seed}.csv --gamma metrics/gamma/gndnet.json"
+      --curves metrics/curves/gndnet/slam_seed${item.seed}.csv
+      --timings metrics/timings/gndnet/slam_seed${item.seed}.csv --gamma metrics/gamma/gndnet.json"
     deps:
       - src/diffslam/cpu_pin.py
       - src/diffslam/workers.py
@@ -281,11 +287,14 @@ stages:
     cmd: >-
       diffslam jobs
       "train ae --variant baseline --seed ${item.seed} --out models/ae/${ae.dataset}/baseline/seed${item.seed}
-      --curves metrics/curves/ae/${ae.dataset}/baseline/seed${item.seed}.csv --gamma metrics/gamma/ae.json"
+      --curves metrics/curves/ae/${ae.dataset}/baseline/seed${item.seed}.csv
+      --timings metrics/timings/ae/${ae.dataset}/baseline/seed${item.seed}.csv --gamma metrics/gamma/ae.json"
       "train ae --variant slam --seed ${item.seed} --out models/ae/${ae.dataset}/slam/seed${item.seed}
-      --curves metrics/curves/ae/${ae.dataset}/slam/seed${item.seed}.csv --gamma metrics/gamma/ae.json"
+      --curves metrics/curves/ae/${ae.dataset}/slam/seed${item.seed}.csv
+      --timings metrics/timings/ae/${ae.dataset}/slam/seed${item.seed}.csv --gamma metrics/gamma/ae.json"
       "train ae --variant baseline --paper-arch --seed ${item.seed} --out models/ae/${ae.dataset}/paper/seed${item.seed}
-      --curves metrics/curves/ae/${ae.dataset}/paper/seed${item.seed}.csv --gamma metrics/gamma/ae.json"
+      --curves metrics/curves/ae/${ae.dataset}/paper/seed${item.seed}.csv
+      --timings metrics/timings/ae/${ae.dataset}/paper/seed${item.seed}.csv --gamma metrics/gamma/ae.json"
     deps:
       - src/diffslam/cpu_pin.py
       - src/diffslam/workers.py
@@ -398,7 +407,8 @@ stages:
     cmd: >-
       diffslam jobs --for seed=dslr.seeds
       "train dslr-pretrain --dataset ${item.dataset} --seed {seed} --out models/dslr/${item.dataset}/pretrain/seed{seed}
-      --curves metrics/curves/dslr/${item.dataset}/pretrain/seed{seed}.csv"
+      --curves metrics/curves/dslr/${item.dataset}/pretrain/seed{seed}.csv
+      --timings metrics/timings/dslr/${item.dataset}/pretrain/seed{seed}.csv"
     deps:
       - src/diffslam/cpu_pin.py
       - src/diffslam/workers.py
@@ -480,15 +490,18 @@ stages:
       "train dslr --dataset ${item.dataset} --variant baseline --seed ${item.seed}
       --pretrained models/dslr/${item.dataset}/pretrain/seed${item.seed}
       --out models/dslr/${item.dataset}/baseline/seed${item.seed}
-      --curves metrics/curves/dslr/${item.dataset}/baseline/seed${item.seed}.csv --gamma metrics/gamma/dslr.json"
+      --curves metrics/curves/dslr/${item.dataset}/baseline/seed${item.seed}.csv
+      --timings metrics/timings/dslr/${item.dataset}/baseline/seed${item.seed}.csv --gamma metrics/gamma/dslr.json"
       "train dslr --dataset ${item.dataset} --variant slam --seed ${item.seed}
       --pretrained models/dslr/${item.dataset}/pretrain/seed${item.seed}
       --out models/dslr/${item.dataset}/slam/seed${item.seed}
-      --curves metrics/curves/dslr/${item.dataset}/slam/seed${item.seed}.csv --gamma metrics/gamma/dslr.json"
+      --curves metrics/curves/dslr/${item.dataset}/slam/seed${item.seed}.csv
+      --timings metrics/timings/dslr/${item.dataset}/slam/seed${item.seed}.csv --gamma metrics/gamma/dslr.json"
       "train dslr --dataset ${item.dataset} --variant baseline --paper-arch --seed ${item.seed}
       --pretrained models/dslr/${item.dataset}/pretrain/seed${item.seed}
       --out models/dslr/${item.dataset}/paper/seed${item.seed}
-      --curves metrics/curves/dslr/${item.dataset}/paper/seed${item.seed}.csv --gamma metrics/gamma/dslr.json"
+      --curves metrics/curves/dslr/${item.dataset}/paper/seed${item.seed}.csv
+      --timings metrics/timings/dslr/${item.dataset}/paper/seed${item.seed}.csv --gamma metrics/gamma/dslr.json"
     deps:
       - src/diffslam/cpu_pin.py
       - src/diffslam/workers.py

@@ -36,7 +36,8 @@ def test_plan_adds_the_reference_once_per_factor():
 
 
 def test_plan_resolves_an_auto_reference_gamma_from_the_selection_file(tmp_path):
-    select_gamma([0.01, 1.0], lambda g: {0.001: 0.3, 0.01: 0.2, 1.0: 0.5}[g], model="gndnet", out_path=tmp_path / "g.json")
+    metric = {0.001: 0.3, 0.01: 0.2, 1.0: 0.5}  # 0.001: the decade below the edge choice 0.01
+    select_gamma([0.01, 1.0], metric.__getitem__, model="gndnet", out_path=tmp_path / "g.json")
     params = _params(base_gamma="auto", gamma=AblationFactor(key="gndnet.training.gamma", values=[1.0, 10.0]))
     reference, runs = plan(params, tmp_path / "g.json")
     assert reference.gndnet.training.gamma == 0.01  # the chosen gamma is the default row; the authors' 1 a row

@@ -216,7 +216,9 @@ def test_gamma_selection_scores_the_validation_block_and_the_slam_run_reads_it(a
     params = params.model_copy(update={"ae": params.ae.model_copy(update={"training": training})})
     choice = select_ae_gamma(*ae_sections(params), tmp_path / "gamma" / "ae.json")
     written = json.loads((tmp_path / "gamma" / "ae.json").read_text())
-    assert written["grid"] == [0.01, 1.0] and written["metric_name"] == "chamfer" and written["chosen"] == choice.chosen
+    assert written["metric_name"] == "chamfer" and written["chosen"] == choice.chosen
+    # a two-value grid's winner is at an edge: the decade beyond it is tried too
+    assert written["grid"] == sorted([0.01, 1.0, written["extension"]]) and written["extension"] in (0.001, 10.0)
     assert all(np.isfinite(written["metric"]))
     assert written["chosen"] == written["grid"][int(np.argmin(written["metric"]))]
     run = tmp_path / "slam"

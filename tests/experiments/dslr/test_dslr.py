@@ -203,7 +203,8 @@ def test_gamma_command_scores_carla64_validation_and_stage_3_reads_it(dslr_runs,
                                       "--params", str(params_file)])
     assert result.exit_code == 0, result.output
     choice = json.loads(out.read_text())
-    assert choice["grid"] == [0.01, 1.0] and choice["metric_name"] == "chamfer" and len(choice["metric"]) == 2
+    assert choice["metric_name"] == "chamfer" and len(choice["metric"]) == 3  # with the decade beyond the edge
+    assert choice["grid"] == sorted([0.01, 1.0, choice["extension"]]) and choice["extension"] in (0.001, 10.0)
     assert choice["chosen"] == choice["grid"][int(np.argmin(choice["metric"]))]
     from diffslam.experiments.dslr.pipeline import train_adversarial
 

@@ -23,6 +23,7 @@ def test_the_pool_gives_each_sequence_its_own_poses_whatever_runs_beside_it_and_
     test process ran them on every core before); a sequence with a bad scan raises its own error from
     `result()`."""
     monkeypatch.setenv(THREADS_MARKER, "1")
+    monkeypatch.setenv("OMP_NUM_THREADS", "1")  # Open3D's OpenMP loops, as the pin sets them
     rng = np.random.default_rng(3)
     seq = make_sequence("a", 4, projection=SphericalProjection.uniform(32, 4.0, -20.0, 512))
     scans = [seq.static[:, ..., :3], seq.dynamic[:, ..., :3], seq.static[::-1, ..., :3] + rng.normal(0, 0.02)]

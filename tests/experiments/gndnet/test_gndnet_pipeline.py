@@ -281,7 +281,8 @@ def test_gamma_command_writes_the_choice_and_the_slam_stage_reads_it(tiny_params
     res = runner.invoke(app, ["train", "gndnet-gamma", "--out", str(choice_file), "--params", str(params_file)])
     assert res.exit_code == 0, res.output
     choice = json.loads(choice_file.read_text())
-    assert choice["grid"] == [0.001, 1.0] and choice["metric_name"] == "mse" and len(choice["metric"]) == 2
+    assert choice["metric_name"] == "mse" and len(choice["metric"]) == 3  # with the decade beyond the edge
+    assert choice["grid"] == sorted([0.001, 1.0, choice["extension"]]) and choice["extension"] in (0.0001, 10.0)
     assert all(np.isfinite(choice["metric"])) and choice["chosen"] == choice["grid"][int(np.argmin(choice["metric"]))]
     metas = {}
     for variant in ("baseline", "slam"):

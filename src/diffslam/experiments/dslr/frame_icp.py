@@ -10,23 +10,47 @@ odometry has no defence against what moves with the sensor: a vehicle keeping pa
 gate in consecutive scans and drags the estimate towards its own motion, the failure the paper (and DSLR) set
 out to remove.
 
-Under the CPU pin Open3D's OpenMP loops run on the pin's one thread (`OMP_NUM_THREADS`), so the poses are the
-same on every run and machine.
+Open3D's parallel loops size themselves by the CPUs the process may run on, not by `OMP_NUM_THREADS`, and their
+reductions then add up in an order that varies from run to run (three runs of one sequence gave three different
+trajectories in their last bits, under `OMP_NUM_THREADS=1` too). So under the CPU pin's one thread the process is
+bound to one CPU before Open3D is first imported (`bind_to_one_cpu`): the poses are then the same on every run.
 """
 
 from __future__ import annotations
 
+import os
+import sys
 from collections.abc import Iterable
+from pathlib import Path
 
 import numpy as np
 from tqdm import tqdm
 
+from diffslam.cpu_pin import pinned_threads
 from diffslam.errors import DataError
 from diffslam.experiments.dslr.config import FrameIcpParams
 
 
+def bind_to_one_cpu() -> None:
+    """Restrict this process to one of the CPUs it may run on (the one it runs on now, so that processes started
+    side by side tend to keep different ones); nothing where it may run on one only or the system has no affinity."""
+    if not hasattr(os, "sched_setaffinity"):
+        return
+    allowed = sorted(os.sched_getaffinity(0))
+    if len(allowed) <= 1:
+        return
+    try:
+        current = int(Path("/proc/self/stat").read_text().rsplit(")", 1)[1].split()[36])
+    except (OSError, ValueError, IndexError):
+        current = allowed[0]
+    os.sched_setaffinity(0, {current if current in allowed else allowed[0]})
+
+
 def _open3d():
-    """Open3D, imported on first use (a second of start-up for the commands that never register)."""
+    """Open3D, imported on first use (a second of start-up for the commands that never register); under the CPU
+    pin's one thread, after binding the process to one CPU (module docstring)."""
+    if "open3d" not in sys.modules and pinned_threads() == 1:
+        bind_to_one_cpu()
     import open3d
 
     return open3d

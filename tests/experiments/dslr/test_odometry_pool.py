@@ -39,7 +39,7 @@ def test_the_pool_gives_each_sequence_its_own_poses_whatever_runs_beside_it_and_
                 bad.result()
     again = [pose for i in range(len(scans))[::-1] for pose in runs[1][2 * i:2 * i + 2]]
     for k, (pose, repeat) in enumerate(zip(runs[0], again, strict=True)):
-        assert np.array_equal(pose, repeat)
+        assert np.array_equal(pose, repeat), k
         fn, params = odometries[k % 2]
         assert np.allclose(pose, fn(scans[k // 2], params, progress=False), atol=1e-6)
     assert not np.allclose(runs[0][0], runs[0][4], atol=1e-3)  # the sequences differ: each got its own

@@ -12,14 +12,15 @@ out to remove.
 
 Open3D's parallel loops size themselves by the CPUs the process may run on, not by `OMP_NUM_THREADS`, and their
 reductions then add up in an order that varies from run to run (three runs of one sequence gave three different
-trajectories in their last bits, under `OMP_NUM_THREADS=1` too). So under the CPU pin's one thread the process is
-bound to one CPU before Open3D is first imported (`bind_to_one_cpu`): the poses are then the same on every run.
+trajectories in their last bits, under `OMP_NUM_THREADS=1` too); KISS-ICP's TBB reductions split their work by the
+CPUs allowed even on one thread (its poses changed with the affinity). So under the CPU pin's one thread both
+odometries first bind the process to one CPU (`pin_odometry`, before Open3D is imported): the poses are then the
+same on every run and on machines with any number of cores.
 """
 
 from __future__ import annotations
 
 import os
-import sys
 from collections.abc import Iterable
 from pathlib import Path
 
@@ -46,11 +47,14 @@ def bind_to_one_cpu() -> None:
     os.sched_setaffinity(0, {current if current in allowed else allowed[0]})
 
 
-def _open3d():
-    """Open3D, imported on first use (a second of start-up for the commands that never register); under the CPU
-    pin's one thread, after binding the process to one CPU (module docstring)."""
-    if "open3d" not in sys.modules and pinned_threads() == 1:
+def pin_odometry() -> None:
+    """Under the CPU pin's one thread, bind the process to one CPU (module docstring); else nothing."""
+    if pinned_threads() == 1:
         bind_to_one_cpu()
+
+
+def _open3d():
+    """Open3D, imported on first use (a second of start-up for the commands that never register)."""
     import open3d
 
     return open3d
@@ -89,6 +93,7 @@ def frame_icp_poses(scans: Iterable[np.ndarray], params: FrameIcpParams, desc: s
 
     Returns (T, 4, 4) float64 sensor-to-world poses, the first one the identity. `progress`: a bar over the scans.
     """
+    pin_odometry()
     o3d = _open3d()
     reg = o3d.pipelines.registration
     estimation = reg.TransformationEstimationPointToPlane()
@@ -111,4 +116,4 @@ def frame_icp_poses(scans: Iterable[np.ndarray], params: FrameIcpParams, desc: s
     return np.stack(poses)
 
 
-__all__ = ["frame_icp_poses", "valid_points"]
+__all__ = ["bind_to_one_cpu", "frame_icp_poses", "pin_odometry", "valid_points"]

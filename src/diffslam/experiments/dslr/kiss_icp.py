@@ -18,7 +18,7 @@ from tqdm import tqdm
 from diffslam.cpu_pin import pinned_threads
 from diffslam.errors import DataError
 from diffslam.experiments.dslr.config import KissIcpParams
-from diffslam.experiments.dslr.frame_icp import valid_points
+from diffslam.experiments.dslr.frame_icp import pin_odometry, valid_points
 
 
 def kiss_config(params: KissIcpParams) -> KISSConfig:
@@ -46,6 +46,7 @@ def kiss_icp_poses(scans: Iterable[np.ndarray], params: KissIcpParams, desc: str
 
     Returns (T, 4, 4) float64 sensor-to-world poses, the first one identity. `progress`: a bar over the scans.
     """
+    pin_odometry()  # its reductions split by the CPUs allowed (frame_icp's docstring)
     odometry = KissICP(kiss_config(params))
     poses = []
     for i, scan in enumerate(tqdm(scans, desc=desc, unit="scan", leave=False, disable=not progress)):

@@ -829,9 +829,11 @@ stages:
       --out metrics/headline/${item.table}.json
     deps:
       - src/diffslam/cpu_pin.py
+      - src/diffslam/config
       - src/diffslam/reports
       - src/diffslam/results
       - src/diffslam/experiments/catalogue.py
+      - src/diffslam/experiments/declared.py
       - src/diffslam/experiments/gndnet/tables.py
       - src/diffslam/experiments/dslr/tables.py
       - src/diffslam/experiments/ae/tables.py
@@ -864,6 +866,7 @@ stages:
       - src/diffslam/reports
       - src/diffslam/results
       - src/diffslam/experiments/catalogue.py
+      - src/diffslam/experiments/declared.py
       - src/diffslam/experiments/gndnet/tables.py
       - src/diffslam/experiments/dslr/tables.py
       - src/diffslam/experiments/ae/tables.py
@@ -892,6 +895,7 @@ stages:
       - src/diffslam/reports
       - src/diffslam/results
       - src/diffslam/experiments/catalogue.py
+      - src/diffslam/experiments/declared.py
       - src/diffslam/experiments/gndnet/tables.py
       - src/diffslam/experiments/dslr/tables.py
       - src/diffslam/experiments/ae/tables.py
@@ -920,6 +924,7 @@ stages:
       - src/diffslam/reports
       - src/diffslam/results
       - src/diffslam/experiments/catalogue.py
+      - src/diffslam/experiments/declared.py
       - src/diffslam/experiments/gndnet/tables.py
       - src/diffslam/experiments/dslr/tables.py
       - src/diffslam/experiments/ae/tables.py
@@ -945,6 +950,7 @@ stages:
       - src/diffslam/reports
       - src/diffslam/results
       - src/diffslam/experiments/catalogue.py
+      - src/diffslam/experiments/declared.py
       - src/diffslam/experiments/gndnet/tables.py
       - src/diffslam/experiments/dslr/tables.py
       - src/diffslam/experiments/ae/tables.py
@@ -975,6 +981,7 @@ stages:
       - src/diffslam/reports
       - src/diffslam/results
       - src/diffslam/experiments/catalogue.py
+      - src/diffslam/experiments/declared.py
       - src/diffslam/experiments/gndnet/tables.py
       - src/diffslam/experiments/dslr/tables.py
       - src/diffslam/experiments/ae/tables.py
@@ -1007,6 +1014,7 @@ stages:
       - src/diffslam/reports
       - src/diffslam/results
       - src/diffslam/experiments/catalogue.py
+      - src/diffslam/experiments/declared.py
       - src/diffslam/experiments/gndnet/tables.py
       - src/diffslam/experiments/dslr/tables.py
       - src/diffslam/experiments/ae/tables.py

@@ -37,8 +37,8 @@ from diffslam.config import DEFAULT_PARAMS
 from diffslam.config.slam import IcpParams, SlamParams
 from diffslam.data.projection import SphericalProjection
 from diffslam.data.sim.world import simulate_sequence
+from diffslam.experiments.catalogue import load_params
 from diffslam.experiments.common.icp import branch_slam_params
-from diffslam.params import load_params
 from diffslam.slam import icp, odometry, slam_loss
 
 DEFAULT_DATA = Path(__file__).resolve().parents[2] / "shared" / "data" / "kitti-velodyne-sample"

@@ -26,8 +26,8 @@ import numpy as np
 import torch
 
 from diffslam.config import DEFAULT_PARAMS
+from diffslam.experiments.catalogue import Params, load_params
 from diffslam.experiments.slam_branch.outputs import model_record
-from diffslam.params import Params, load_params
 from diffslam.train import seed_everything
 
 

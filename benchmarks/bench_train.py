@@ -36,7 +36,7 @@ from diffslam.config import DEFAULT_PARAMS
 from diffslam.config.training import TrainingParams
 from diffslam.errors import DataError, DiffslamError
 from diffslam.experiments.ablations.runner import with_overrides
-from diffslam.params import Params, load_params
+from diffslam.experiments.catalogue import Params, load_params
 from diffslam.train import TrainTask, build_optimiser, load_model_state, resolve_device, seed_everything, train_epoch
 
 

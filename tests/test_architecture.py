@@ -1,6 +1,7 @@
 """The package's structure: no import circles (deferred, function-level imports included), the core (config,
-models, slam, data, train, metrics, results, reports) imports no experiment, so that an experiment package can
-be added or removed without touching the core, and nothing but the reports and the command line imports the
+models, slam, data, train, metrics, results, reports) and the core's part of the parameters (`params.py`) import
+no experiment, so that an experiment package can be added or removed without touching the core (the experiments'
+catalogue assembles `Params` above both), and nothing but the reports and the command line imports the
 reports, so that a report-only edit re-runs no training or evaluation stage."""
 
 from __future__ import annotations
@@ -10,7 +11,7 @@ import importlib.util
 from pathlib import Path
 
 PACKAGE = Path(__file__).resolve().parents[1] / "src" / "diffslam"
-CORE = ("config", "models", "slam", "data", "train", "metrics", "results", "reports")
+CORE = ("config", "models", "slam", "data", "train", "metrics", "results", "reports", "params")
 REPORT_USERS = ("reports", "cli")
 
 
@@ -64,6 +65,7 @@ def test_no_import_circles_even_through_deferred_imports():
 
 
 def test_the_core_imports_no_experiment():
+    assert "diffslam.params" in MODULES and any(name.startswith("diffslam.train.") for name in MODULES)
     offenders = [f"{name} imports {target}" for name, path in MODULES.items()
                  if name.split(".")[1:2] and name.split(".")[1] in CORE
                  for target in _imports(path, top_level_only=False) if target.startswith("diffslam.experiments")]

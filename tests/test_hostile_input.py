@@ -103,7 +103,7 @@ def test_aliases_within_the_limit_still_load(tmp_path):
     path.write_text("data:\n  carla64:\n    sensor: &s {beams: 8, width: 64}\n  ard16:\n    sensor: *s\n"
                     "  kitti:\n    sensor:\n      <<: *s\n      beams: 16\n")
     assert cli("check-params", path)[0] == 0
-    from diffslam.params import load_params
+    from diffslam.experiments.catalogue import load_params
 
     data = load_params(path).data
     assert (data.ard16.sensor.width, data.kitti.sensor.width, data.kitti.sensor.beams) == (64, 64, 16)

@@ -35,6 +35,7 @@ import pandas as pd
 import torch
 
 from diffslam.data.benchmark import open_set
+from diffslam.experiments.catalogue import load_params
 from diffslam.experiments.dslr.evaluation import chamfer_rows, dynamic_regions
 from diffslam.experiments.dslr.frame_icp import frame_icp_poses
 from diffslam.experiments.dslr.kiss_icp import kiss_icp_poses
@@ -45,7 +46,6 @@ from diffslam.experiments.range_images.data import build_range_sequences, load_s
 from diffslam.experiments.range_images.preprocess import RangeLayout, planar_maximum, real_returns, to_polar
 from diffslam.metrics.references import copy_input, oracle_delete, oracle_fill
 from diffslam.models.inpainting import FILLS
-from diffslam.params import load_params
 from diffslam.reports.informative import path_length
 from diffslam.results.records import RECORD_COLUMNS
 from diffslam.workers import pinned_workers

@@ -34,10 +34,10 @@ from diffslam.data.frame import GROUND
 from diffslam.data.grid import GridSpec
 from diffslam.data.prepare import sequence_rng
 from diffslam.data.sim.world import simulate_sequence
+from diffslam.experiments.catalogue import load_params
 from diffslam.experiments.gndnet.evaluation import evaluate_frames, summarise
 from diffslam.experiments.gndnet.frames import GroundFrame, frames_from_sequence, model_grid
 from diffslam.metrics.ground import ground_cells
-from diffslam.params import load_params
 
 MAX_TILT_COS = np.cos(np.deg2rad(30.0))
 

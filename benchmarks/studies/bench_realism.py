@@ -22,7 +22,7 @@ from diffslam.data.grid import GridSpec
 from diffslam.data.prepare import sequence_rng
 from diffslam.data.sim.world import simulate_sequence
 from diffslam.data.stats import sequence_figures, summarise
-from diffslam.params import load_params
+from diffslam.experiments.catalogue import load_params
 
 COLUMNS = ("ground_share", "static_share", "dynamic_share", "hidden_static_share_mean", "length_m", "turning_deg",
            "pitch_std_deg", "roll_std_deg", "elevation_std_m", "elevation_plane_rms_m", "elevation_constant_rms_m")

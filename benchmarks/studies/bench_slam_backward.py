@@ -28,7 +28,7 @@ from pathlib import Path
 import torch
 
 from diffslam.config import DEFAULT_PARAMS
-from diffslam.params import Params, load_params
+from diffslam.experiments.catalogue import Params, load_params
 from diffslam.train import TrainTask, load_model_state, resolve_device, seed_everything
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # benchmarks/, for bench_train

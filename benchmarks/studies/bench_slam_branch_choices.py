@@ -24,9 +24,9 @@ from pathlib import Path
 import numpy as np
 
 from diffslam.config import DEFAULT_PARAMS
+from diffslam.experiments.catalogue import load_params
 from diffslam.experiments.slam_branch.check import branch_trajectory, relative_truth, step_errors
 from diffslam.experiments.slam_branch.outputs import MODELS, BranchRecord, model_record
-from diffslam.params import load_params
 from diffslam.slam import se3
 
 CHOICES: dict[str, dict] = {

@@ -27,8 +27,8 @@ import torch
 
 from diffslam.config.training import TrainingParams
 from diffslam.experiments.ae.pipeline import build_task
+from diffslam.experiments.catalogue import Params, load_params
 from diffslam.experiments.range_images.losses import reconstruction_loss
-from diffslam.params import Params, load_params
 from diffslam.train import build_optimiser, seed_everything, train_epoch
 
 MODES = ("control", "sum", "cap", "balance")

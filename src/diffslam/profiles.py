@@ -22,7 +22,7 @@ from ruamel.yaml.comments import CommentedMap, CommentedSeq
 from diffslam.atomic import atomic_write
 from diffslam.config.base import Section, read_yaml, validate
 from diffslam.errors import ParamsError
-from diffslam.params import Params
+from diffslam.experiments.catalogue import Params
 
 PROFILES_DIR = Path("profiles")
 

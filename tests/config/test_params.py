@@ -8,7 +8,7 @@ import pytest
 import yaml
 
 from diffslam.errors import ParamsError
-from diffslam.params import Params, load_params
+from diffslam.experiments.catalogue import Params, load_params
 from diffslam.profiles import apply_profile, leaf_keys
 
 ROOT = Path(__file__).resolve().parents[2]

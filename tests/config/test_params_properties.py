@@ -22,7 +22,7 @@ from hypothesis import strategies as st
 from pydantic import BaseModel
 
 from diffslam.errors import ParamsError
-from diffslam.params import Params, load_params
+from diffslam.experiments.catalogue import Params, load_params
 
 BOUNDED = bounded(300)
 

@@ -9,7 +9,7 @@ import yaml
 
 from diffslam.cli import main
 from diffslam.errors import ParamsError
-from diffslam.params import load_params
+from diffslam.experiments.catalogue import load_params
 
 
 def _check(tmp_path, monkeypatch, capsys, params: dict) -> tuple[int, str]:

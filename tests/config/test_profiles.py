@@ -9,7 +9,7 @@ from typer.testing import CliRunner
 
 from diffslam.cli import app
 from diffslam.errors import ParamsError
-from diffslam.params import Params, load_params
+from diffslam.experiments.catalogue import Params, load_params
 from diffslam.profiles import apply_profile, available_profiles, effective_overlay, leaf_keys, load_profile
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -13,7 +13,7 @@ from diffslam.data.benchmark import open_set, save_sequence
 from diffslam.data.frame import LidarFrame
 from diffslam.data.prepare import prepare
 from diffslam.errors import DataError, ParamsError
-from diffslam.params import load_params
+from diffslam.experiments.catalogue import load_params
 
 TINY = {
     "carla64": {"splits": {"train": ["00"], "val": ["08"], "slam": ["0"]}, "frames": {"train": 2, "val": 1, "slam": 3},

@@ -20,11 +20,11 @@ from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
 from diffslam.data.benchmark import open_set
-from diffslam.data.dslr_format import load_dslr_block
-from diffslam.data.gndnet_format import load_gndnet_frames
+from diffslam.data.formats.dslr import load_dslr_block
+from diffslam.data.formats.gndnet import load_gndnet_frames
+from diffslam.data.formats.kitti import read_calib_tr, read_label
+from diffslam.data.formats.kitti import read_poses as read_kitti_camera_poses
 from diffslam.data.grid import GridSpec
-from diffslam.data.kitti import read_calib_tr, read_label
-from diffslam.data.kitti import read_poses as read_kitti_camera_poses
 from diffslam.data.projection import SphericalProjection
 from diffslam.data.scan_io import read_scan
 from diffslam.errors import DataError

@@ -8,16 +8,16 @@ import pytest
 import yaml
 
 from diffslam.data.benchmark import open_set
-from diffslam.data.dslr_format import load_dslr_block
+from diffslam.data.formats.dslr import load_dslr_block
+from diffslam.data.formats.gndnet import LIDAR_HEIGHT_M, load_gndnet_frames
+from diffslam.data.formats.kitti import load_kitti_frames, load_kitti_sequence, read_poses
 from diffslam.data.frame import DYNAMIC, GROUND, STATIC, UNLABELLED
-from diffslam.data.gndnet_format import LIDAR_HEIGHT_M, load_gndnet_frames
 from diffslam.data.grid import GridSpec
-from diffslam.data.kitti import load_kitti_frames, load_kitti_sequence, read_poses
 from diffslam.data.prepare import prepare
 from diffslam.data.projection import SphericalProjection
 from diffslam.data.scan_io import read_scan
 from diffslam.errors import DataError
-from diffslam.params import load_params
+from diffslam.experiments.catalogue import load_params
 
 SHARED = Path(__file__).resolve().parents[3] / "shared" / "data"
 KITTI_SAMPLE = SHARED / "kitti-velodyne-sample"

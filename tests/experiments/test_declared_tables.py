@@ -13,7 +13,7 @@ from typer.testing import CliRunner
 
 from diffslam.cli import app
 from diffslam.errors import DataError, ParamsError
-from diffslam.experiments import catalogue
+from diffslam.experiments import declared
 from diffslam.reports.headline import headline_metrics
 from diffslam.reports.informative import reference_comparisons, uninformative_reason
 from diffslam.reports.readme import results_detail, results_markdown
@@ -31,7 +31,7 @@ COLS = ["table", "dataset", "run", "metric", "variant", "seed", "value"]
 
 @pytest.fixture
 def toy():
-    """TOY declared for one test, as the catalogue declares a package's `TABLES`."""
+    """TOY declared for one test, as `diffslam.experiments.declared` declares a package's `TABLES`."""
     declare(TOY)
     yield TOY
     withdraw(TOY.name)
@@ -87,9 +87,9 @@ def test_an_undeclared_table_has_no_paper_values_and_no_headline(tmp_path):
         headline_metrics(load_table(path), records)
 
 
-def test_a_lookup_before_any_declaration_names_the_catalogue(monkeypatch):
+def test_a_lookup_before_any_declaration_names_the_declaring_module(monkeypatch):
     monkeypatch.setattr(tables, "_DECLARED", {})
-    with pytest.raises(tables.NoTablesDeclared, match="import diffslam.experiments.catalogue"):
+    with pytest.raises(tables.NoTablesDeclared, match="import diffslam.experiments.declared"):
         tables.primary_metrics()
 
 
@@ -105,12 +105,13 @@ def test_declaring_a_taken_name_or_stem_is_an_error(toy):
 
 def test_the_built_in_declarations_match_the_pipeline():
     stages = yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"]
-    assert stages["headline"]["matrix"]["table"] == [s.stem for s in catalogue.TABLES if s.headline]
-    for spec in catalogue.TABLES:
+    assert stages["headline"]["matrix"]["table"] == [s.stem for s in declared.TABLES if s.headline]
+    for spec in declared.TABLES:
         assert spec.primary in {metric for (_, _, metric, _) in spec.paper}, spec.name
         assert any(f"tables/{spec.stem}.csv" in stage.get("cmd", "") for stage in stages.values()), spec.stem
-    modules = {f"src/diffslam/experiments/{name}/tables.py" for name in catalogue.BUILT_IN}
+    modules = {f"src/diffslam/experiments/{name}/tables.py" for name in declared.tables_modules()}
+    modules |= {"src/diffslam/experiments/catalogue.py", "src/diffslam/experiments/declared.py"}
     readers = {name: set(stage["deps"]) for name, stage in stages.items()
-               if "src/diffslam/experiments/catalogue.py" in stage.get("deps", [])}
+               if "src/diffslam/experiments/declared.py" in stage.get("deps", [])}
     assert {"headline", "report_table1", "report_overview"} <= set(readers)  # notebooks read the declarations too
     assert all(modules <= deps for deps in readers.values()), {n: modules - d for n, d in readers.items()}

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from diffslam.experiments.catalogue import TABLES
+from diffslam.experiments.declared import TABLES
 from diffslam.results.records import write_results
 
 TABLE_FILES = {spec.name: spec.stem for spec in TABLES}

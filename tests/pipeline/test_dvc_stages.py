@@ -5,9 +5,9 @@ and stages name exact param keys that exist.
 The modules a command runs: the imports its function's body makes and the module-level imports it uses,
 then everything those modules import (at any level), with their packages' `__init__`s. Exempt are modules
 that hold no computation (`diffslam/__init__.py`, `errors.py`, `atomic.py`, `inputs.py`: the writer's refusal of
-an output that is an input) and the params file's reader and schemas that `diffslam.params` composes into
-`Params` (`params_file.py`, `params.py` itself, `experiments/<x>/config.py` and their package markers, the
-models' sizes `models/params.py` and its package marker): their values reach a stage only through
+an output that is an input) and the params file's reader and schemas that the experiments' catalogue composes
+into `Params` (`params_file.py`, `params.py`, the catalogue itself, `experiments/<x>/config.py` and their package
+markers, the models' sizes `models/params.py` and its package marker): their values reach a stage only through
 params.yaml, whose keys DVC tracks.
 """
 
@@ -26,12 +26,13 @@ import typer
 import yaml
 
 from diffslam.cli import app
-from diffslam.params import Params, load_params
+from diffslam.experiments.catalogue import Params, load_params
 
 ROOT = Path(__file__).resolve().parents[2]
 SRC = ROOT / "src"
 EXEMPT = {"diffslam", "diffslam.errors", "diffslam.atomic", "diffslam.inputs", "diffslam.params_file",
-          "diffslam.experiments", "diffslam.params", "diffslam.models", "diffslam.models.params"}
+          "diffslam.experiments", "diffslam.experiments.catalogue", "diffslam.params", "diffslam.models",
+          "diffslam.models.params"}
 
 
 def _stages() -> list:

@@ -7,12 +7,12 @@ mean nothing).
 
 import pytest
 
-from diffslam.experiments import catalogue
+from diffslam.experiments import declared
 from diffslam.reports import load_records, load_table, records_path
 from diffslam.reports.load import load_ablations
 
-TABLES = [spec.stem for spec in catalogue.TABLES]
-REFERENCES = {spec.name: spec.references for spec in catalogue.TABLES}
+TABLES = [spec.stem for spec in declared.TABLES]
+REFERENCES = {spec.name: spec.references for spec in declared.TABLES}
 
 
 @pytest.mark.slow

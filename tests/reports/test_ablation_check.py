@@ -8,7 +8,7 @@ import matplotlib
 import pandas as pd
 import pytest
 
-import diffslam.experiments.catalogue  # noqa: F401  (declares the tables)
+import diffslam.experiments.declared  # noqa: F401  (declares the tables)
 from diffslam.reports import plots
 from diffslam.reports.ablation_check import UNINFORMATIVE_MARK, judge_ablations, mark_panels
 from diffslam.reports.render import parse_parameters, render_report

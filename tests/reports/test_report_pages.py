@@ -8,7 +8,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-import diffslam.experiments.catalogue  # noqa: F401  (declares the tables)
+import diffslam.experiments.declared  # noqa: F401  (declares the tables)
 from diffslam.reports.notebook import table_report
 from diffslam.reports.render import parse_parameters, render_report
 from diffslam.reports.show import (

@@ -7,7 +7,7 @@ import torch
 from helpers.range_data import make_set, small_params
 
 from diffslam.experiments.ae.pipeline import build_task
-from diffslam.params import Params
+from diffslam.experiments.catalogue import Params
 from diffslam.train import fit, seed_everything
 
 

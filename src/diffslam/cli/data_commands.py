@@ -15,8 +15,8 @@ from diffslam.config.data import SET_NAMES
 from diffslam.data.benchmark import open_set
 from diffslam.data.stats import set_figures, summarise, test_frame_figures
 from diffslam.errors import ParamsError
+from diffslam.experiments.catalogue import load_params
 from diffslam.inputs import refuse_inputs
-from diffslam.params import load_params
 
 ParamsOpt = Annotated[Path, typer.Option("--params", "-p", help="parameter file")]
 SetsOpt = Annotated[list[str] | None, typer.Option("--set", "-s", help="only this set (repeatable)")]

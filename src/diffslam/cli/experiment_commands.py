@@ -1,6 +1,7 @@
 """The experiments' command groups: `diffslam train|evaluate|table|figures <command>`, one sub-command per
 command an experiment registers (`diffslam.experiments.common.registry`): each experiment of the catalogue
-(`diffslam.experiments.catalogue.BUILT_IN`) registers its commands when its `experiment` module is imported.
+(`diffslam.experiments.catalogue.CATALOGUE`) that has an `experiment` module registers its commands when that
+module is imported.
 
 `train` runs `prepare_training` first, which re-executes the command under torchrun when
 `runtime.nproc > 1`.
@@ -9,11 +10,12 @@ command an experiment registers (`diffslam.experiments.common.registry`): each e
 from __future__ import annotations
 
 import importlib
+import importlib.util
 
 import typer
 
 from diffslam.cli.application import app
-from diffslam.experiments import catalogue
+from diffslam.experiments.catalogue import CATALOGUE
 from diffslam.experiments.common.registry import Experiment, registered
 from diffslam.train.launch import prepare_training
 
@@ -40,10 +42,11 @@ def attach(experiment: Experiment) -> None:
 
 
 def load_experiments() -> list[Experiment]:
-    """Import the `experiment` module of every experiment of the catalogue (registering its commands); the
-    registered experiments."""
-    for name in catalogue.BUILT_IN:
-        importlib.import_module(f"diffslam.experiments.{name}.experiment")
+    """Import the `experiment` module of every experiment of the catalogue that has one (registering its
+    commands); the registered experiments."""
+    for name in CATALOGUE:
+        if importlib.util.find_spec(f"diffslam.experiments.{name}.experiment") is not None:
+            importlib.import_module(f"diffslam.experiments.{name}.experiment")
     return registered()
 
 

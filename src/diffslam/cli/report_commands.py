@@ -7,7 +7,7 @@ import typer
 
 from diffslam.cli.application import app
 from diffslam.config import DEFAULT_PARAMS
-from diffslam.params import load_params
+from diffslam.experiments.catalogue import load_params
 from diffslam.profiles import (
     PROFILES_DIR,
     apply_profile,
@@ -97,7 +97,7 @@ def readme_results(readme: Annotated[Path, typer.Option(help="README to update i
                        Path("docs/results.md"))) -> None:
     """Fill the README's results block (one line per table with its verdict) and write every table in full, ours
     beside the paper's with the verdicts' numbers, to `--detail`, from the table files (the declared ones)."""
-    from diffslam.experiments import catalogue  # noqa: F401  (declares the tables)
+    from diffslam.experiments import declared  # noqa: F401  (declares the tables)
     from diffslam.reports.readme import update_readme
 
     update_readme(readme, tables, records, trajectories, detail)
@@ -110,7 +110,7 @@ def headline(table: Annotated[Path, typer.Option(help="Table CSV (tables/<name>.
              out: Annotated[Path, typer.Option(help="Headline metrics JSON to write.")]) -> None:
     """Write a table's small numbers-only headline (per dataset: each variant's primary metric, slam - baseline)
     for `dvc metrics show` and `dvc exp show`."""
-    from diffslam.experiments import catalogue  # noqa: F401  (declares the tables: their primary metrics)
+    from diffslam.experiments import declared  # noqa: F401  (declares the tables: their primary metrics)
     from diffslam.inputs import refuse_inputs
     from diffslam.reports.headline import write_headline
 

@@ -24,6 +24,7 @@ from diffslam.config import DEFAULT_PARAMS
 from diffslam.config.slam import SlamParams
 from diffslam.data.scan_io import FORMATS, read_scan
 from diffslam.errors import DataError, ParamsError
+from diffslam.experiments.catalogue import load_params
 from diffslam.inputs import refuse_inputs
 from diffslam.metrics.chamfer import chamfer_distance
 from diffslam.metrics.trajectory import (
@@ -35,7 +36,6 @@ from diffslam.metrics.trajectory import (
     trajectory_report,
     write_kitti_poses,
 )
-from diffslam.params import load_params
 from diffslam.slam.icp import icp
 from diffslam.slam.odometry import odometry_sequence
 

@@ -8,7 +8,7 @@ blocks, `gndnet`: GndNet's processed npy). Either way `diffslam prepare` writes 
 from __future__ import annotations
 
 import re
-from typing import Any, Literal
+from typing import Any
 
 from pydantic import Field, ValidationError, field_validator, model_validator
 
@@ -164,7 +164,9 @@ class SetParams(Section):
     e.g. DSLR's SLAM runs lie in their own folder). `frames` caps the frames imported from real data (0 = all).
     """
 
-    source: Literal["synthetic", "kitti", "dslr", "gndnet"] = "synthetic"
+    source: str = Field("synthetic", pattern=r"^[a-z][a-z0-9_]*$",
+                        description="'synthetic' (simulated) or a format of `diffslam.data.formats` (checked by "
+                                    "`prepare` before anything is written)")
     path: str = ""
     split_paths: dict[str, str] = {}
     sensor: SensorParams = SensorParams()

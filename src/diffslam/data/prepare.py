@@ -28,6 +28,7 @@ import numpy as np
 from diffslam.atomic import output_error
 from diffslam.config.data import SET_NAMES, DataParams, SetParams
 from diffslam.data.benchmark import Sequence, save_sequence, write_meta
+from diffslam.data.formats import SYNTHETIC, importer_of
 from diffslam.data.grid import GridSpec
 from diffslam.data.importers import import_sequence
 from diffslam.data.sim.lidar import projection_of
@@ -84,10 +85,12 @@ def _replaced_folders(root: str | Path) -> list[Path]:
 
 
 def check_source(set_name: str, sp: SetParams, root: str | Path | None = None) -> None:
-    """`DataError` naming the key and folder when an imported set's source folder is missing; `ParamsError`
-    when it is, or lies inside, a folder that `prepare` replaces under `root` (its data would be deleted)."""
-    if sp.source == "synthetic":
+    """`ParamsError` naming the key when an imported set's format is unknown (`diffslam.data.formats`);
+    `DataError` naming the key and folder when its source folder is missing; `ParamsError` when it is, or lies
+    inside, a folder that `prepare` replaces under `root` (its data would be deleted)."""
+    if sp.source == SYNTHETIC:
         return
+    importer_of(sp.source, f"data.{set_name}.source")
     replaced = _replaced_folders(root) if root is not None else []
     for split in sp.splits:
         folder = sp.split_paths.get(split, sp.path)
@@ -163,7 +166,7 @@ def _build_set(data: DataParams, set_name: str, sp: SetParams, workers: int) -> 
             if sp.source == "synthetic":
                 seq = _synthetic(data, set_name, sp, split, name)
             else:
-                seq = import_sequence(sp, split, name, GridSpec(**data.grid.model_dump()))
+                seq = import_sequence(sp, split, name, GridSpec(**data.grid.model_dump()), set_name)
             save_sequence(build_dir / f"{name}.npz", seq, store_xyz=sp.source != "synthetic")
             log.info("built %s (%d frames)", set_dir / f"{name}.npz", len(seq))
             return len(seq)

@@ -1,39 +1,45 @@
-"""The built-in experiments, one entry each: GndNet, DSLR, AE_lidar and the check of their SLAM branches on their
-outputs (`slam_branch`, an evaluation only, with no table of its own). A new experiment adds its entry to
-`BUILT_IN` (with the import of its `tables` module).
+"""The experiments, one line each: its package under `diffslam.experiments` and its sections of `params.yaml`.
 
-Importing this module declares every experiment's tables in `diffslam.results.tables` (name, caption, primary
-metric, references, the paper's values) and its targets in `diffslam.results.targets` (the overview's checklist:
-group, wording, how measured), both from `<experiment>/tables.py`, which is all that the reports, the README's
-results block and the headline step know of an experiment. It imports nothing else of the experiments (no
-command, model or pipeline), so that a stage reading the declarations depends on the `tables` modules alone.
-The command line imports each entry's `experiment` module (`diffslam.cli.experiment_commands`), which registers
-the experiment's commands (`diffslam.experiments.common.registry`): its `train|evaluate|table|figures` groups.
+This is the one registration point of an experiment. From it:
+- `Params`, the model of all of `params.yaml`, is assembled (the core's sections, `diffslam.params`, then each
+  entry's, in this order);
+- `diffslam.experiments.declared` declares the tables and targets of every entry whose package has a `tables`
+  module (the reports, the README's results block and the headline step read them);
+- the command line imports every entry's `experiment` module, when it has one, which registers its commands
+  (`diffslam.experiments.common.registry`).
+
+It imports the experiments' schemas and nothing else of them (no table, command, model or pipeline): every stage
+reads its parameters through it, and a stage must not depend on code it does not run (a table's caption must
+not re-run a training stage).
 """
 
 from __future__ import annotations
 
-from types import ModuleType
+from pathlib import Path
 
-from diffslam.experiments.ae import tables as ae
-from diffslam.experiments.dslr import tables as dslr
-from diffslam.experiments.gndnet import tables as gndnet
-from diffslam.experiments.slam_branch import tables as slam_branch
-from diffslam.results.tables import TableSpec, declare
-from diffslam.results.targets import SECTIONS, TargetSpec, declare_targets
+from diffslam.config.base import DEFAULT_PARAMS, Section
+from diffslam.experiments.ablations.config import AblationsParams
+from diffslam.experiments.ae.config import AEParams
+from diffslam.experiments.dslr.config import DSLRParams, NavigationParams
+from diffslam.experiments.gndnet.config import GndNetParams
+from diffslam.experiments.range_images.config import RangeImageParams
+from diffslam.params import compose_params, read_params
 
-BUILT_IN: dict[str, ModuleType] = {"gndnet": gndnet, "dslr": dslr, "ae": ae, "slam_branch": slam_branch}
-"""Experiment (its package under `diffslam.experiments`) -> its `tables` module, whose `TABLES` (in the README
-block's order) and `TARGETS` are declared here."""
+CATALOGUE: dict[str, dict[str, type[Section]]] = {
+    "gndnet": {"gndnet": GndNetParams},
+    "range_images": {"range_images": RangeImageParams},
+    "dslr": {"dslr": DSLRParams, "navigation": NavigationParams},
+    "ae": {"ae": AEParams},
+    "slam_branch": {},
+    "ablations": {"ablations": AblationsParams},
+}
+"""Experiment (its package) -> its params.yaml sections (key -> schema), in the order of the tables and of the
+file. `range_images` holds what AE_lidar and DSLR share; `slam_branch` has no section of its own."""
+
+Params = compose_params({key: schema for sections in CATALOGUE.values() for key, schema in sections.items()},
+                        __name__)
 
 
-def _checklist() -> list[TargetSpec]:
-    """Every experiment's targets in the checklist's order: by group (`diffslam.results.targets.SECTIONS`), each
-    group's required targets before its aims, and within those in the catalogue's order."""
-    targets = [spec for module in BUILT_IN.values() for spec in module.TARGETS]
-    return [spec for section in SECTIONS for required in (True, False) for spec in targets
-            if spec.section == section and spec.required == required]
-
-
-TABLES: tuple[TableSpec, ...] = declare(*(spec for module in BUILT_IN.values() for spec in module.TABLES))
-TARGETS: tuple[TargetSpec, ...] = declare_targets(*_checklist())
+def load_params(path: str | Path = DEFAULT_PARAMS) -> Params:
+    """Read and validate a parameter file; `ParamsError` naming the file and key on any problem."""
+    return read_params(Params, path)

@@ -1,7 +1,7 @@
 """What the rest of the code knows of a result table: its declaration (`TableSpec`) and the declared tables.
 
 Each experiment package declares its tables in its `tables` module (name, file stem, caption, primary metric,
-reference predictors, the paper's values) and `diffslam.experiments.catalogue` declares them here on import.
+reference predictors, the paper's values) and `diffslam.experiments.declared` declares them here on import.
 The reports, the README's results block, the headline step and `records.aggregate_seeds` read them from here,
 so that none of them names a model: a new experiment's table reaches them through its declaration alone.
 This module sits below the experiments (it imports none); what is declared depends on what was imported, so a
@@ -63,7 +63,7 @@ def paper_pairs(dataset: str, run: str, metric: str, slam: float, baseline: floa
 
 
 class NoTablesDeclared(DataError):
-    """A table lookup before any table was declared: the caller has not imported the experiments' catalogue."""
+    """A table lookup before any table was declared: the caller has not imported `diffslam.experiments.declared`."""
 
 
 _DECLARED: dict[str, TableSpec] = {}
@@ -91,7 +91,7 @@ def withdraw(name: str) -> None:
 def declared() -> list[TableSpec]:
     """The declared tables, in declaration order (the README block's order)."""
     if not _DECLARED:
-        raise NoTablesDeclared("no result tables are declared (import diffslam.experiments.catalogue first)")
+        raise NoTablesDeclared("no result tables are declared (import diffslam.experiments.declared first)")
     return list(_DECLARED.values())
 
 

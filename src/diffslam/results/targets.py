@@ -2,7 +2,7 @@
 declared targets.
 
 Each experiment package declares the targets its results must meet beside its tables (`TARGETS` in its `tables`
-module: the checklist group, the wording, how it is measured) and `diffslam.experiments.catalogue` declares them
+module: the checklist group, the wording, how it is measured) and `diffslam.experiments.declared` declares them
 here on import, in the checklist's order. The checklist (`diffslam.reports.targets`) measures each declaration by
 the measure it names, so that it names no model: a new experiment's targets reach it through their declarations
 alone. This module sits below the experiments (it imports none); a lookup when nothing is declared is an error
@@ -57,7 +57,7 @@ class TargetSpec:
 
 
 class NoTargetsDeclared(DataError):
-    """A target lookup before any target was declared: the caller has not imported the experiments' catalogue."""
+    """A target lookup before any target was declared: the caller has not imported `diffslam.experiments.declared`."""
 
 
 _DECLARED: dict[str, TargetSpec] = {}
@@ -77,5 +77,5 @@ def declare_targets(*specs: TargetSpec) -> tuple[TargetSpec, ...]:
 def declared_targets() -> list[TargetSpec]:
     """The declared targets, in declaration order (the checklist's order)."""
     if not _DECLARED:
-        raise NoTargetsDeclared("no checklist targets are declared (import diffslam.experiments.catalogue first)")
+        raise NoTargetsDeclared("no checklist targets are declared (import diffslam.experiments.declared first)")
     return list(_DECLARED.values())

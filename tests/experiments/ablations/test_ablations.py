@@ -6,7 +6,7 @@ import pytest
 from diffslam.errors import ParamsError
 from diffslam.experiments.ablations.config import AblationFactor, AblationsParams
 from diffslam.experiments.ablations.runner import get_key, plan, run_ablations, with_overrides
-from diffslam.params import Params
+from diffslam.experiments.catalogue import Params
 from diffslam.train.gamma import select_gamma
 
 

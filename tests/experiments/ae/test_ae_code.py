@@ -12,10 +12,10 @@ from diffslam.experiments.ae.config import AEModelParams
 from diffslam.experiments.ae.model import build_autoencoder, code_values
 from diffslam.experiments.ae.pipeline import load_autoencoder
 from diffslam.experiments.ae.references import ae_reference_records
+from diffslam.experiments.catalogue import Params
 from diffslam.experiments.range_images.config import ModelParams
 from diffslam.models.autoencoder import RangeAutoencoder
 from diffslam.models.feature_map_autoencoder import FeatureMapAutoencoder
-from diffslam.params import Params
 from diffslam.train import checkpoint
 
 SIZES = ModelParams(base_channels=4, stages=2, latent=8)

@@ -8,7 +8,7 @@ from helpers.range_data import make_set, small_params
 
 from diffslam.experiments.ae.pipeline import write_autoencoder_tables
 from diffslam.experiments.ae.references import ae_reference_records
-from diffslam.params import Params
+from diffslam.experiments.catalogue import Params
 from diffslam.results.records import with_references, write_records
 
 

@@ -13,6 +13,7 @@ from helpers.range_data import PROJECTION, make_sequence, make_set, small_params
 from diffslam.config.slam import SlamParams
 from diffslam.errors import DataError, ParamsError
 from diffslam.experiments.ae.tables import TABLE4
+from diffslam.experiments.catalogue import Params
 from diffslam.experiments.common.icp import branch_slam_params
 from diffslam.experiments.common.paths import curves_file, run_dir
 from diffslam.experiments.range_images.config import CropParams, ModelParams, PreprocessParams, SlamBranchParams
@@ -23,7 +24,6 @@ from diffslam.experiments.range_images.losses import (
 )
 from diffslam.experiments.range_images.preprocess import RangeLayout, fill_row_holes, planar_maximum, to_polar
 from diffslam.models.autoencoder import RangeAutoencoder
-from diffslam.params import Params
 from diffslam.train import load_model_state
 
 CROP = CropParams(row_start=0, row_stop=8, column_step=2)

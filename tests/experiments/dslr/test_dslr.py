@@ -10,13 +10,13 @@ import yaml
 from helpers.range_data import make_set, small_params
 
 from diffslam.errors import DataError
+from diffslam.experiments.catalogue import Params
 from diffslam.experiments.common.paths import curves_file, run_dir
 from diffslam.experiments.dslr.config import DiscriminatorParams
 from diffslam.experiments.dslr.pipeline import dslr_splits
 from diffslam.experiments.range_images.config import ModelParams
 from diffslam.models.autoencoder import RangeAutoencoder
 from diffslam.models.dslr import DSLR, PairDiscriminator
-from diffslam.params import Params
 
 
 def test_dslr_modules_shapes_and_encoder_copy():

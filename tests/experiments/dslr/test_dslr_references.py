@@ -8,12 +8,12 @@ import pytest
 from helpers.range_data import make_set, small_params
 
 from diffslam.data.benchmark import open_set
+from diffslam.experiments.catalogue import Params
 from diffslam.experiments.dslr.evaluation import write_dslr_chamfer_tables
 from diffslam.experiments.dslr.pipeline import load_dslr_training
 from diffslam.experiments.dslr.references import REFERENCES, dslr_reference_records
 from diffslam.experiments.range_images.data import build_range_sequences, load_sequences
 from diffslam.experiments.range_images.losses import chamfer_per_scan
-from diffslam.params import Params
 
 
 def test_reference_rows_join_tables_2_and_A1_with_one_seed(tmp_path):

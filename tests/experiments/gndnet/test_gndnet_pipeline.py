@@ -18,9 +18,10 @@ from diffslam.cli import app
 from diffslam.config.slam import SlamParams
 from diffslam.config.training import TrainingParams
 from diffslam.data.benchmark import Sequence, save_sequence, write_meta
+from diffslam.data.formats.gndnet import load_gndnet_frames
 from diffslam.data.frame import GROUND, STATIC
-from diffslam.data.gndnet_format import load_gndnet_frames
 from diffslam.errors import DataError
+from diffslam.experiments.catalogue import Params
 from diffslam.experiments.gndnet.config import GndNetGridParams, GndNetParams
 from diffslam.experiments.gndnet.evaluation import evaluate_frames, summarise
 from diffslam.experiments.gndnet.frames import frames_from_sequence, make_frame, model_grid, pillar_batch
@@ -35,7 +36,6 @@ from diffslam.experiments.gndnet.pipeline import (
 )
 from diffslam.experiments.gndnet.task import GndNetTask
 from diffslam.models.gndnet import GndNet
-from diffslam.params import Params
 from diffslam.results.records import COLUMNS
 from diffslam.train import load_model_state, resolve_device, seed_everything
 

@@ -13,7 +13,7 @@ from helpers.gndnet_data import GRID, PROJECTION, tiny_sequence
 from helpers.range_data import make_set, small_params
 
 from diffslam.data.benchmark import Sequence, save_sequence, write_meta
-from diffslam.params import Params
+from diffslam.experiments.catalogue import Params
 
 GNDNET = {"grid": {"x_min": -8, "x_max": 8, "y_min": -8, "y_max": 8, "z_min": -4, "z_max": 3}, "seeds": [0],
           "frame_step": 1, "val_sequences": ["03"], "model": {"pillar_channels": 4, "widths": [4, 8]},

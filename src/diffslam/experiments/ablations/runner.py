@@ -24,7 +24,7 @@ import pandas as pd
 from diffslam.atomic import atomic_write
 from diffslam.config.base import validate
 from diffslam.errors import ParamsError
-from diffslam.params import Params
+from diffslam.experiments.catalogue import Params
 from diffslam.train.gamma import read_chosen_gamma
 from diffslam.workers import forked_map, pinned_workers
 

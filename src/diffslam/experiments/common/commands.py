@@ -15,8 +15,8 @@ from typing import TYPE_CHECKING
 import typer
 
 from diffslam.atomic import write_json
+from diffslam.experiments.catalogue import Params, load_params
 from diffslam.experiments.common.options import log_to_stderr
-from diffslam.params import Params, load_params
 from diffslam.results.records import with_references, write_records
 
 if TYPE_CHECKING:

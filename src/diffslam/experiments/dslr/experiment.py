@@ -16,6 +16,7 @@ import typer
 
 from diffslam.atomic import write_json
 from diffslam.config import DEFAULT_PARAMS
+from diffslam.experiments.catalogue import Params, load_params
 from diffslam.experiments.common import commands
 from diffslam.experiments.common.options import (
     CurvesOption,
@@ -38,7 +39,6 @@ from diffslam.experiments.common.options import (
 )
 from diffslam.experiments.common.paths import check_variant
 from diffslam.experiments.common.registry import Experiment, register
-from diffslam.params import Params, load_params
 
 if TYPE_CHECKING:
     import pandas as pd

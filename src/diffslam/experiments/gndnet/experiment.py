@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING, Annotated
 import typer
 
 from diffslam.config import DEFAULT_PARAMS
+from diffslam.experiments.catalogue import Params, load_params
 from diffslam.experiments.common import commands
 from diffslam.experiments.common.options import (
     CurvesOption,
@@ -30,7 +31,6 @@ from diffslam.experiments.common.options import (
 )
 from diffslam.experiments.common.paths import VARIANTS
 from diffslam.experiments.common.registry import Experiment, register
-from diffslam.params import Params, load_params
 from diffslam.results.records import load_records
 
 if TYPE_CHECKING:

@@ -14,9 +14,9 @@ import typer
 from diffslam.atomic import write_json
 from diffslam.config import DEFAULT_PARAMS
 from diffslam.errors import DataError, ParamsError
+from diffslam.experiments.catalogue import load_params
 from diffslam.experiments.common.options import ParamsOption, log_to_stderr
 from diffslam.experiments.common.registry import Experiment, register
-from diffslam.params import load_params
 
 FRAMES = 12
 """Scans per model by default (GndNet: SLAM scans, every `frame_step`-th); fewer when the sequence is shorter."""

@@ -9,10 +9,10 @@ from typing import Annotated
 import typer
 
 from diffslam.config import DEFAULT_PARAMS
+from diffslam.experiments.catalogue import load_params
 from diffslam.experiments.common.options import ParamsOption, SeedOption
 from diffslam.experiments.common.paths import VARIANTS, run_dir
 from diffslam.experiments.common.registry import Experiment, register
-from diffslam.params import load_params
 
 
 def train(seed: SeedOption, runs: Annotated[Path, typer.Option(help="Folder of the runs to write: "

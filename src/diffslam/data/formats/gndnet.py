@@ -14,7 +14,9 @@ from pathlib import Path
 import numpy as np
 
 from diffslam.data.benchmark import Sequence
+from diffslam.data.formats import register_format
 from diffslam.data.frame import LidarFrame
+from diffslam.data.grid import GridSpec
 from diffslam.data.organise import to_range_image
 from diffslam.data.projection import SphericalProjection
 from diffslam.data.validate import check_finite, check_points, check_shape, load_npy, require_dir
@@ -54,3 +56,12 @@ def load_gndnet_sequence(root: str | Path, name: str, projection: SphericalProje
     labels = np.stack([lab for _, lab in images])
     elevation = np.stack([f.elevation for f in frames])
     return Sequence(name, dyn, dyn.copy(), labels, np.full((len(frames), 4, 4), np.nan), elevation)
+
+
+@register_format("gndnet")
+def import_gndnet_sequence(root: str | Path, name: str, projection: SphericalProjection, grid: GridSpec,
+                           limit: int | None = None) -> Sequence:
+    """Sequence `name` of a GndNet set: the folder `<root>/<name>/` when it exists (one folder per sequence),
+    else `root` itself; GndNet's files carry their own elevation grid, so `grid` is not used."""
+    folder = Path(root) / name
+    return load_gndnet_sequence(folder if folder.is_dir() else root, name, projection, limit)

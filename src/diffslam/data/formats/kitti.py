@@ -16,6 +16,7 @@ import numpy as np
 
 from diffslam.data.benchmark import Sequence
 from diffslam.data.elevation import ground_elevation
+from diffslam.data.formats import register_format
 from diffslam.data.frame import DYNAMIC, GROUND, STATIC, UNLABELLED, LidarFrame
 from diffslam.data.grid import GridSpec
 from diffslam.data.organise import to_range_image
@@ -136,6 +137,7 @@ def load_kitti_frames(root: str | Path, name: str, limit: int | None = None) -> 
     return frames
 
 
+@register_format("kitti")
 def load_kitti_sequence(root: str | Path, name: str, projection: SphericalProjection, grid: GridSpec,
                         limit: int | None = None) -> Sequence:
     """A KITTI sequence organised into range images of `projection`.

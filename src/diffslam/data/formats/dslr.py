@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from diffslam.data.benchmark import Sequence
+from diffslam.data.formats import register_format
 from diffslam.data.frame import UNLABELLED
 from diffslam.data.grid import GridSpec
 from diffslam.data.projection import SphericalProjection
@@ -52,6 +53,7 @@ def block_to_images(block: np.ndarray, projection: SphericalProjection, source: 
     return check_finite(out, source, "block (beyond float32's range)")
 
 
+@register_format("dslr")
 def load_dslr_block(root: str | Path, name: str, projection: SphericalProjection, grid: GridSpec,
                     limit: int | None = None) -> Sequence:
     """Block `name` of a DSLR folder: the first `limit` (all if None) paired scans."""

@@ -3,8 +3,8 @@ the smoke pipeline (`tests/pipeline/conftest.py`) runs its stages and the overvi
 
 The toy's files lie in `tests/pipeline/toy_experiment/` at their paths in the repository: the new ones (its
 package, its notebook) are copied; `<path>.add` holds what is added to a file the clone already has (its
-params.yaml section, appended; its dvc.yaml stages, merged: `add_stages`). Its lines in the catalogue and in
-`diffslam.params` (its import and entries) are written here. `add_toy` applies exactly the files the recipe names,
+params.yaml section, appended; its dvc.yaml stages, merged: `add_stages`). Its line in the catalogue (and its
+import) is written here. `add_toy` applies exactly the files the recipe names,
 and fails when the toy has a file the recipe does not name or the recipe names one the toy does not have.
 """
 
@@ -21,17 +21,18 @@ FILES = ROOT / "tests" / "pipeline" / "toy_experiment"
 NAME = "toy"
 """The toy's name: its package, params section and commands (`diffslam train toy`, `diffslam evaluate toy`)."""
 SECTION = "ToyParams"
-"""Its params section's class (`diffslam.experiments.toy.config`)."""
+"""Its params section's class (in its package's `__init__`)."""
 TABLE = "tableZ_toy_mse"
 """Its table's stem (`diffslam.experiments.toy.tables`)."""
 CATALOGUE = "src/diffslam/experiments/catalogue.py"
+DECLARED = "src/diffslam/experiments/declared.py"
 TABLES_DEP = re.compile(r"src/diffslam/experiments/\w+/tables\.py")
 
 
 def recipe_files(readme: str, name: str = NAME) -> list[str]:
     """The files that the README's "Adding a model" section names for a model called `name` (the recipe's
     `mymodel`): each numbered step's backticked paths before its first ': ', and under the step that names the
-    package folder, the module of each bullet; the folder itself stands for its `__init__.py`."""
+    package folder, the module of each bullet; the folder itself stands for its `__init__.py` (once)."""
     if "\n## Adding a model\n" not in readme:
         raise AssertionError("README.md has no '## Adding a model' section")
     section = readme.split("\n## Adding a model\n", 1)[1].split("\n## ", 1)[0]
@@ -45,30 +46,20 @@ def recipe_files(readme: str, name: str = NAME) -> list[str]:
             files += [f"{path}__init__.py" if path.endswith("/") else path for path in paths]
         elif bullet and package:
             files.append(package + bullet.group(1))
-    return [path.replace("mymodel", name) for path in files]
+    return list(dict.fromkeys(path.replace("mymodel", name) for path in files))  # its `__init__.py` named twice
 
 
 def _add_to_catalogue(repo: Path) -> None:
-    """The toy's `tables` import and its entry in the catalogue's `BUILT_IN`."""
+    """The toy's line in the catalogue's `CATALOGUE` (its package -> its params section), with its import."""
     path = repo / CATALOGUE
     text = path.read_text()
-    imports = re.findall(r"^from diffslam\.experiments\.\w+ import tables as \w+\n", text, re.M)
-    assert imports, f"{CATALOGUE}: no `from diffslam.experiments.<name> import tables as <name>` line"
-    text = text.replace(imports[-1], f"{imports[-1]}from diffslam.experiments.{NAME} import tables as {NAME}\n")
-    text, found = re.subn(r"^(BUILT_IN: [^\n]*= {[^}]*)}", rf'\1, "{NAME}": {NAME}}}', text, count=1, flags=re.M)
-    assert found, f"{CATALOGUE}: no `BUILT_IN` mapping"
-    path.write_text(text)
-
-
-def _add_to_params(repo: Path) -> None:
-    """The toy's section in `Params`, with its import."""
-    path = repo / "src/diffslam/params.py"
-    text = path.read_text()
     imports = re.findall(r"^from diffslam\.experiments\.[\w.]+ import [^\n]+\n", text, re.M)
-    body = re.search(r"^class Params\(Section\):\n.*?\n(?=\n\n)", text, re.M | re.S)
-    assert imports and body, "src/diffslam/params.py: no experiment import or no `class Params(Section)`"
-    text = f"{text[:body.end()]}    {NAME}: {SECTION} = {SECTION}()\n{text[body.end():]}"
-    text = text.replace(imports[-1], f"{imports[-1]}from diffslam.experiments.{NAME}.config import {SECTION}\n")
+    assert imports, f"{CATALOGUE}: no `from diffslam.experiments.<name>... import <Section>` line"
+    text = text.replace(imports[-1], f"{imports[-1]}from diffslam.experiments.{NAME} import {SECTION}\n")
+    line = f'    "{NAME}": {{"{NAME}": {SECTION}}},\n'
+    text, found = re.subn(r"^(CATALOGUE: [^\n]*= {\n(?:    [^\n]*\n)*)}", lambda m: m.group(1) + line + "}", text,
+                          count=1, flags=re.M)
+    assert found, f"{CATALOGUE}: no `CATALOGUE` mapping"
     path.write_text(text)
 
 
@@ -80,8 +71,9 @@ def _add_params_section(repo: Path) -> None:
 
 def add_stages(dvc_yaml: dict, added: dict) -> None:
     """Merge `added` (`dvc.yaml.add`) into the stages of `dvc_yaml`: a new stage is added; an existing one gets
-    the added matrix values and deps appended. Then every stage that depends on the catalogue depends on every
-    experiment's `tables.py` that any of them depends on, the toy's included (the catalogue imports them all)."""
+    the added matrix values and deps appended. Then every stage that depends on the tables' declarations
+    (`experiments/declared.py`) depends on every experiment's `tables.py` that any of them depends on, the toy's
+    included (`declared` imports them all)."""
     stages = dvc_yaml["stages"]
     for name, stage in added["stages"].items():
         if name not in stages:
@@ -90,7 +82,7 @@ def add_stages(dvc_yaml: dict, added: dict) -> None:
         for key, values in stage.get("matrix", {}).items():
             stages[name]["matrix"][key] += [v for v in values if v not in stages[name]["matrix"][key]]
         stages[name]["deps"] += [dep for dep in stage.get("deps", []) if dep not in stages[name]["deps"]]
-    readers = [stage for stage in stages.values() if CATALOGUE in stage.get("deps", [])]
+    readers = [stage for stage in stages.values() if DECLARED in stage.get("deps", [])]
     modules = list(dict.fromkeys([*(dep for stage in readers for dep in stage["deps"] if TABLES_DEP.fullmatch(dep)),
                                   f"src/diffslam/experiments/{NAME}/tables.py"]))
     for stage in readers:
@@ -107,8 +99,7 @@ def _add_dvc_stages(repo: Path) -> None:
     yaml.dump(dvc_yaml, repo / "dvc.yaml")
 
 
-EDITS = {CATALOGUE: _add_to_catalogue, "src/diffslam/params.py": _add_to_params, "params.yaml": _add_params_section,
-         "dvc.yaml": _add_dvc_stages}
+EDITS = {CATALOGUE: _add_to_catalogue, "params.yaml": _add_params_section, "dvc.yaml": _add_dvc_stages}
 """The files the toy adds to, and how."""
 
 

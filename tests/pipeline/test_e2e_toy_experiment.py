@@ -9,15 +9,17 @@ import sys
 
 import pytest
 from helpers.commands import run
-from helpers.toy_experiment import CATALOGUE, NAME, ROOT, TABLE, recipe_files, toy_files
+from helpers.toy_experiment import CATALOGUE, EDITS, NAME, ROOT, TABLE, recipe_files, toy_files
 
 
-def test_the_recipe_names_exactly_the_toys_files():
+def test_the_recipe_names_exactly_the_toys_files_at_most_seven_three_of_them_shared():
     named = recipe_files((ROOT / "README.md").read_text())
     assert len(named) == len(set(named)) and set(named) == toy_files()
+    shared = [path for path in named if (ROOT / path).exists()]
+    assert len(named) <= 7 and sorted(shared) == sorted(EDITS) and len(shared) <= 3, (named, shared)
     package = f"src/diffslam/experiments/{NAME}/"
     outside = {path for path in named if path.startswith("src/") and not path.startswith(package)}
-    assert outside == {CATALOGUE, "src/diffslam/params.py"}, "the core beyond the catalogue and the params' lines"
+    assert outside == {CATALOGUE}, "the core touched beyond the catalogue's line"
 
 
 @pytest.mark.slow

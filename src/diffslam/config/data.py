@@ -197,8 +197,6 @@ class SetParams(Section):
         return self
 
 
-SET_NAMES = ("carla64", "ard16", "kitti")
-"""The benchmark's sets, in the order `prepare` builds them."""
 
 
 def _names(first: int, last: int, digits: int = 2) -> list[str]:
@@ -292,3 +290,8 @@ class DataParams(Section):
             problems = "; ".join(f"{'.'.join(map(str, e['loc']))}: {e['msg']}" for e in err.errors())
             raise ValueError(f"{name}.scene: {problems}") from None
 
+
+SET_NAMES: tuple[str, ...] = tuple(name for name, field in DataParams.model_fields.items()
+                                   if field.annotation is SetParams)
+"""The benchmark's sets, the `SetParams` fields of `DataParams`, in the order `prepare` builds them: a new set is
+one new field (docs/extending.md)."""

@@ -1,5 +1,5 @@
-"""The toy experiment's declarations for the reports (the experiments' catalogue declares them): one table of
-its constant predictor's MSE, and no target in the overview's checklist."""
+"""The toy experiment's declarations for the reports (`diffslam.experiments.declared` declares them): one table
+of its constant predictor's MSE, and no target in the overview's checklist."""
 
 from __future__ import annotations
 

@@ -2,7 +2,7 @@
 the table files.
 
 The targets are the experiments' own (`diffslam.results.targets.TargetSpec`: each experiment declares them beside
-its tables, and the experiments' catalogue registers them in the checklist's order): each names its group, its
+its tables, and `diffslam.experiments.declared` registers them in the checklist's order): each names its group, its
 wording, and how it is measured, one of the generic measures here (`MEASURES`) with its parameters (the table,
 metric and reference variant, the factor...). This module names no model, so that a new experiment's targets
 reach the checklist through their declarations alone. Each target is one line: what it asks, the values measured

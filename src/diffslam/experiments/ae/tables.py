@@ -1,6 +1,6 @@
-"""AE_lidar's tables, declared for the reports, the README's results block and the headline step (the
-experiments' catalogue declares them in `diffslam.results.tables`): Table 4 (the Chamfer distance averaged over
-CARLA-64's test runs) and Table A2 (per run); and its targets in the overview's checklist (declared in
+"""AE_lidar's tables, declared for the reports, the README's results block and the headline step
+(`diffslam.experiments.declared` declares them in `diffslam.results.tables`): Table 4 (the Chamfer distance averaged
+over CARLA-64's test runs) and Table A2 (per run); and its targets in the overview's checklist (declared in
 `diffslam.results.targets`): the baseline's Chamfer distance on every test run of Table A2 at most half the mean
 scan's and below the pooled code's (aimed for: a fifth and a quarter of the mean scan's).
 

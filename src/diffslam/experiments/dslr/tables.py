@@ -1,7 +1,7 @@
-"""DSLR's tables, declared for the reports, the README's results block and the headline step (the experiments'
-catalogue declares them in `diffslam.results.tables`): Table 2 (the Chamfer distance per dataset), Table A1
-(per run) and Table 3 (the ATE and RPE of two odometries on DSLR's translations: the primary frame-to-frame ICP,
-`ate` / `rpe_trans` / `rpe_rot`, and KISS-ICP, `kiss_ate` / ...).
+"""DSLR's tables, declared for the reports, the README's results block and the headline step
+(`diffslam.experiments.declared` declares them in `diffslam.results.tables`): Table 2 (the Chamfer distance per
+dataset), Table A1 (per run) and Table 3 (the ATE and RPE of two odometries on DSLR's translations: the primary
+frame-to-frame ICP, `ate` / `rpe_trans` / `rpe_rot`, and KISS-ICP, `kiss_ate` / ...).
 
 The paper's Table 3 caption says Chamfer though its columns are ATE / RPE; its values are kept as printed.
 Table 3 has no reference predictor of DSLR's output to beat: it is judged by the navigation rule

@@ -1,7 +1,8 @@
-"""GndNet's table, declared for the reports, the README's results block and the headline step (the experiments'
-catalogue declares it in `diffslam.results.tables`): Table 1, the paper's protocol on SemanticKITTI's test split;
-and its targets in the overview's checklist (declared in `diffslam.results.targets`): the baseline beats the
-constant elevation by half and the RANSAC plane, and the ground task is hard (the constant elevation is far off)."""
+"""GndNet's table, declared for the reports, the README's results block and the headline step
+(`diffslam.experiments.declared` declares it in `diffslam.results.tables`): Table 1, the paper's protocol on
+SemanticKITTI's test split; and its targets in the overview's checklist (declared in `diffslam.results.targets`):
+the baseline beats the constant elevation by half and the RANSAC plane, and the ground task is hard (the constant
+elevation is far off)."""
 
 from __future__ import annotations
 

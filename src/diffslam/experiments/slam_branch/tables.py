@@ -1,4 +1,4 @@
-"""The SLAM-branch check's declarations for the reports (the experiments' catalogue declares them): no table of
+"""The SLAM-branch check's declarations for the reports (`diffslam.experiments.declared` declares them): no table of
 its own, and its target in the overview's checklist (declared in `diffslam.results.targets`): the SLAM branch's
 odometry on every model's outputs within the accuracy targets (`metrics/slam_branch.json`, written by `check`).
 """

@@ -16,11 +16,10 @@ from pathlib import Path
 from typing import Any
 
 from pydantic import BaseModel
-from ruamel.yaml import YAML
-from ruamel.yaml.comments import CommentedMap, CommentedSeq
 
 from diffslam.atomic import atomic_write
-from diffslam.config.base import Section, read_yaml, validate
+from diffslam.config.base import read_yaml, validate
+from diffslam.config.defaults import round_trip_yaml, section_type, styled
 from diffslam.errors import ParamsError
 from diffslam.params import Params
 
@@ -52,9 +51,7 @@ def load_profile(name: str, profiles_dir: str | Path = PROFILES_DIR) -> dict:
 
 def _section_field(model: type[BaseModel], key: str) -> type[BaseModel] | None:
     """The Section type of `model.key` when that field is itself a params section, else None."""
-    field = model.model_fields.get(key)
-    annotation = getattr(field, "annotation", None)
-    return annotation if isinstance(annotation, type) and issubclass(annotation, Section) else None
+    return section_type(model.model_fields.get(key))
 
 
 def _check_keys(model: type[BaseModel], overlay: dict, source: str, where: tuple[str, ...]) -> None:
@@ -122,10 +119,10 @@ def merge(base: dict, overlay: dict, current: dict, model: type[BaseModel] = Par
         sub = _section_field(model, key)
         if sub is not None and isinstance(value, dict):
             if not isinstance(base.get(key), dict):
-                base[key] = _styled(current[key])
+                base[key] = styled(current[key])
             merge(base[key], value, current[key], sub)
         else:
-            base[key] = _styled(value)
+            base[key] = styled(value)
     return base
 
 
@@ -135,32 +132,13 @@ def apply_profile(name: str, params_path: str | Path = "params.yaml",
     overlay = effective_overlay(name, profiles_dir)
     params_path = Path(params_path)
     read_yaml(params_path)  # a clear error when the file is missing or not a mapping
-    yaml = YAML()
-    yaml.preserve_quotes = True
-    yaml.width = 120
-    yaml.indent(mapping=2, sequence=4, offset=2)
-    yaml.representer.add_representer(type(None), lambda rep, _: rep.represent_scalar("tag:yaml.org,2002:null", "null"))
+    yaml = round_trip_yaml()
     document = yaml.load(params_path.read_text())
     current = validate(Params, _plain(document), str(params_path)).model_dump(mode="json")
     merge(document, overlay, current)
     params = validate(Params, _plain(document), f"{params_path} with profile '{name}'")
     atomic_write(params_path, lambda tmp: yaml.dump(document, tmp), in_place=True)
     return params
-
-
-def _styled(value: Any) -> Any:
-    """Plain values -> ruamel containers in params.yaml's style: lists of scalars inline (`[0, 1, 2]`)."""
-    if isinstance(value, dict):
-        out = CommentedMap()
-        for k, v in value.items():
-            out[k] = _styled(v)
-        return out
-    if isinstance(value, list):
-        seq = CommentedSeq(_styled(v) for v in value)
-        if not any(isinstance(v, dict | list) for v in value):
-            seq.fa.set_flow_style()
-        return seq
-    return value
 
 
 def _plain(value: Any) -> Any:

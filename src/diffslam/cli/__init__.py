@@ -27,7 +27,7 @@ from diffslam.errors import DiffslamError
 COMMANDS = {
     "data_commands": ("prepare", "dataset-stats"),
     "experiment_commands": ("train", "evaluate", "table", "figures"),
-    "report_commands": ("check-params", "profile", "ablate", "report", "readme-results", "headline",
+    "report_commands": ("check-params", "params", "profile", "ablate", "report", "readme-results", "headline",
                         "trajectory-plots"),
     "slam_commands": ("register", "odometry", "traj-metrics", "chamfer"),
     "job_commands": ("jobs",),

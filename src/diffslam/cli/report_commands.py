@@ -5,9 +5,12 @@ from typing import Annotated
 
 import typer
 
+from diffslam.atomic import atomic_write
 from diffslam.cli.application import app
 from diffslam.config import DEFAULT_PARAMS
-from diffslam.params import load_params
+from diffslam.config.defaults import is_current, render
+from diffslam.errors import ParamsError
+from diffslam.params import Params, load_params
 from diffslam.profiles import (
     PROFILES_DIR,
     apply_profile,
@@ -24,6 +27,28 @@ def check_params(path: Annotated[Path, typer.Argument(help="Parameter file to va
     """Validate a parameter file: prints 'ok' or one line per unknown or wrong key."""
     load_params(path)
     typer.echo(f"{path}: ok")
+
+
+params_app = typer.Typer(help="The parameter file from the params models.", no_args_is_help=True)
+app.add_typer(params_app, name="params")
+
+
+@params_app.command("defaults")
+def params_defaults(
+    out: Annotated[Path, typer.Option(help="Parameter file to write (or to check).")] = DEFAULT_PARAMS,
+    check: Annotated[bool, typer.Option(help="Write nothing; an error when the file differs from what this "
+                                             "command writes.")] = False,
+) -> None:
+    """Write params.yaml from the params models: every key at its default, each with its one-line comment."""
+    if check:
+        if not is_current(Params, out):
+            raise ParamsError(f"{out}: not the models' defaults as `diffslam params defaults` writes them (stale, "
+                              f"edited or at a profile); rewrite it with `diffslam params defaults --out {out}`")
+        typer.echo(f"{out}: current")
+        return
+    text = render(Params)
+    atomic_write(out, lambda tmp: tmp.write_text(text), in_place=True)
+    typer.echo(f"{out}: written from the params models' defaults")
 
 
 profile_app = typer.Typer(help="Profiles: named overlays of params.yaml (smoke, default, paper).", no_args_is_help=True)

@@ -28,12 +28,12 @@ from diffslam.config.bounds import (
 class SensorParams(Section):
     """A spinning LiDAR: `beams` rows equally spaced from `fov_up_deg` to `fov_down_deg`, `width` columns."""
 
-    beams: int = Field(64, ge=1)
-    fov_up_deg: float = Field(2.0, ge=-90, le=90)
-    fov_down_deg: float = Field(-24.8, ge=-90, le=90)
-    width: int = Field(512, ge=8)
-    max_range: float = Field(80.0, gt=0, le=MAX_RANGE_M)
-    min_range: float = Field(1.0, ge=0)
+    beams: int = Field(64, ge=1, description="rows of the range image, one per laser")
+    fov_up_deg: float = Field(2.0, ge=-90, le=90, description="elevation of the top beam, degrees")
+    fov_down_deg: float = Field(-24.8, ge=-90, le=90, description="elevation of the bottom beam, degrees")
+    width: int = Field(512, ge=8, description="columns of the range image (azimuth steps of a sweep)")
+    max_range: float = Field(80.0, gt=0, le=MAX_RANGE_M, description="farthest return, metres")
+    min_range: float = Field(1.0, ge=0, description="nearest return, metres")
     height: float = Field(1.73, ge=0, description="mounting height above the ground under the vehicle, metres")
     range_noise_std: float = Field(0.02, ge=0, description="Gaussian range noise, metres")
     dropout: float = Field(0.02, ge=0, lt=1, description="probability that a return is lost")
@@ -52,11 +52,11 @@ class SensorParams(Section):
 class GridParams(Section):
     """GndNet's bird's-eye grid over x, y in the sensor frame (metres)."""
 
-    x_min: float = -50.0
-    x_max: float = 50.0
-    y_min: float = -50.0
-    y_max: float = 50.0
-    cell: float = Field(1.0, gt=0)
+    x_min: float = Field(-50.0, description="rear edge, metres")
+    x_max: float = Field(50.0, description="front edge, metres")
+    y_min: float = Field(-50.0, description="right edge, metres")
+    y_max: float = Field(50.0, description="left edge, metres")
+    cell: float = Field(1.0, gt=0, description="cell edge, metres")
 
     @model_validator(mode="after")
     def _not_empty(self) -> GridParams:
@@ -70,15 +70,17 @@ class GridParams(Section):
 
 
 class TerrainParams(Section):
-    """The height field: a few swells (hills: crests and sags within the sensor's 20 m) plus short bumps, all
-    smooth sinusoids. The road's cross-section is added on top (`RoadsideParams`)."""
+    """The height field: a few swells plus short bumps, all smooth sinusoids.
+
+    The swells are hills: crests and sags within the sensor's 20 m. The road's cross-section is added on top
+    (`RoadsideParams`)."""
 
     hills: int = Field(4, ge=0, description="number of long sinusoids")
-    hill_wavelength_m: tuple[float, float] = (30.0, 120.0)
+    hill_wavelength_m: tuple[float, float] = Field((30.0, 120.0), description="range of the hills' wavelengths")
     max_slope: float = Field(0.12, ge=0, description="bound on the summed hill slopes (rise over run)")
     bumps: int = Field(4, ge=0, description="number of short sinusoids")
-    bump_wavelength_m: tuple[float, float] = (6.0, 20.0)
-    bump_amplitude_m: float = Field(0.05, ge=0)
+    bump_wavelength_m: tuple[float, float] = Field((6.0, 20.0), description="range of the bumps' wavelengths")
+    bump_amplitude_m: float = Field(0.05, ge=0, description="amplitude of each bump")
 
     @field_validator("hill_wavelength_m", "bump_wavelength_m")
     @classmethod
@@ -90,12 +92,13 @@ class RoadsideParams(Section):
     """The road's cross-section (`diffslam.data.sim.roadside`): camber, curbs, driveways, ditches and banks."""
 
     camber: float = Field(0.02, ge=0, description="cross fall of the lanes from the crown, rise over run")
-    curb_height_m: tuple[float, float] = (0.1, 0.2)
+    curb_height_m: tuple[float, float] = Field((0.1, 0.2), description="range of the curbs' heights")
     driveways_per_100m: float = Field(2.0, ge=0, description="per side: curb lowered to the road, with ramps")
     ditch_depth_m: float = Field(0.5, ge=0, description="deepest ditch behind the sidewalk")
     bank_height_m: float = Field(2.5, ge=0, description="highest cutting / deepest embankment beside the road")
     bank_slope: float = Field(0.33, gt=0, description="rise over run of a bank")
-    bank_wavelength_m: tuple[float, float] = (60.0, 200.0)
+    bank_wavelength_m: tuple[float, float] = Field((60.0, 200.0), description="range of the banks' wavelengths "
+                                                   "along the road")
 
     @field_validator("curb_height_m", "bank_wavelength_m")
     @classmethod
@@ -106,30 +109,32 @@ class RoadsideParams(Section):
 class SceneParams(Section):
     """Density of the static scene along the road and of the dynamic actors (per 100 m of road)."""
 
-    road_half_width: float = Field(7.0, gt=0)
-    sidewalk_width: float = Field(3.0, ge=0)
+    road_half_width: float = Field(7.0, gt=0, description="metres, centreline to curb (7: two 3.5 m lanes per "
+                                   "direction)")
+    sidewalk_width: float = Field(3.0, ge=0, description="metres, curb to building line")
     buildings_per_100m: float = Field(9.0, ge=0, description="per side of the road")
     building_gap_prob: float = Field(0.5, ge=0, le=1, description="share of building slots left open or walled")
     poles_per_100m: float = Field(5.0, ge=0, description="per side")
     trees_per_100m: float = Field(5.0, ge=0, description="per side")
     parked_cars_per_100m: float = Field(3.0, ge=0, description="per side")
     moving_cars_per_100m: float = Field(3.0, ge=0, description="per direction")
-    pedestrians_per_100m: float = Field(6.0, ge=0)
+    pedestrians_per_100m: float = Field(6.0, ge=0, description="on the sidewalks, both sides")
     lead_car: bool = Field(True, description="a vehicle ahead of and one behind the ego vehicle in its lane")
     lanes_per_side: int = Field(2, ge=1, description="driving lanes per direction, each road_half_width / "
                                 "lanes_per_side wide")
     ego_lane: int = Field(0, ge=0, description="the lane of the right side the ego drives, 0 the innermost")
-    platoon_vehicles: int = Field(4, ge=0, description="vehicles driving with the ego in each same-direction lane "
-                                  "beside its own, the nearest 3-15 m away (none with one lane per side)")
-    truck_share: float = Field(0.4, ge=0, le=1, description="share of the moving vehicles that are trucks or buses")
-    parked_cars_dynamic: bool = Field(True, description="parked cars are movable objects, labelled dynamic and "
-                                      "absent from the static scans (DSLR's convention)")
-    open_stretch_share: float = Field(0.5, ge=0, lt=1, description="share of the road through open land: no "
-                                      "buildings, walls or parked cars there (trees and poles remain)")
+    platoon_vehicles: int = Field(4, ge=0, description="per same-direction lane beside the ego's: drive with it, "
+                                  "the nearest 3-15 m away")
+    truck_share: float = Field(0.4, ge=0, le=1, description="of the moving vehicles: trucks and buses (7-12 m long, "
+                               "3-3.8 m tall)")
+    parked_cars_dynamic: bool = Field(True, description="movable, so dynamic (DSLR's convention): absent from the "
+                                      "static scans")
+    open_stretch_share: float = Field(0.5, ge=0, lt=1, description="of the road, open land: no buildings, walls or "
+                                      "parked cars (trees, poles, bushes remain)")
     bushes_per_100m: float = Field(30.0, ge=0, description="per side, on the open stretches only")
     open_tree_share: float = Field(1.0, ge=0, le=1, description="share of the trees kept on the open stretches")
-    lead_gap_m: tuple[float, float] = Field((4.0, 12.0), description="range of the bumper-to-bumper gap (m) "
-                                            "from the ego to the vehicle ahead and to the one behind (a queue)")
+    lead_gap_m: tuple[float, float] = Field((4.0, 12.0), description="bumper-to-bumper gap to the vehicles ahead "
+                                            "and behind, metres (a queue)")
 
     @field_validator("lead_gap_m")
     @classmethod
@@ -140,9 +145,9 @@ class SceneParams(Section):
 class EgoParams(Section):
     """The ego vehicle's drive: speed varies smoothly, the road turns, the driver slows for bends."""
 
-    speed_range: tuple[float, float] = (6.0, 12.0)
+    speed_range: tuple[float, float] = Field((6.0, 12.0), description="range of the ego's speed, m/s")
     turns_per_100m: float = Field(1.0, ge=0, description="along the driven part of the road")
-    max_turn_deg: float = Field(90.0, ge=0)
+    max_turn_deg: float = Field(90.0, ge=0, description="largest heading change of one turn, degrees")
     min_turn_radius_m: float = Field(12.0, gt=0, description="tightest bend of the road's centreline")
     max_lateral_accel: float = Field(3.0, gt=0, description="m/s^2; the ego slows for bends to stay within it")
     rate_hz: float = Field(10.0, gt=0, description="sweeps per second; consecutive frames are consecutive sweeps")
@@ -164,14 +169,15 @@ class SetParams(Section):
     e.g. DSLR's SLAM runs lie in their own folder). `frames` caps the frames imported from real data (0 = all).
     """
 
-    source: Literal["synthetic", "kitti", "dslr", "gndnet"] = "synthetic"
-    path: str = ""
-    split_paths: dict[str, str] = {}
+    source: Literal["synthetic", "kitti", "dslr", "gndnet"] = Field(
+        "synthetic", description="synthetic (the simulator) | kitti | dslr | gndnet (real data in that format)")
+    path: str = Field("", description="folder of the real data (not synthetic)")
+    split_paths: dict[str, str] = Field({}, description="split -> its own folder, over `path`")
     sensor: SensorParams = SensorParams()
-    scene: dict[str, Any] = Field(default_factory=dict, description="keys of `data.scene` that this set's "
-                                  "worlds change (e.g. ARD-16's industrial site: more trucks, longer open yards)")
-    splits: dict[str, list[str]]
-    frames: dict[str, int]
+    scene: dict[str, Any] = Field(default_factory=dict, description="keys of `data.scene` this set's worlds "
+                                  "change")
+    splits: dict[str, list[str]] = Field(description="split -> its sequence names")
+    frames: dict[str, int] = Field(description="split -> frames per sequence (real data: at most; 0 = all)")
 
     @model_validator(mode="after")
     def _frames_per_split(self) -> SetParams:
@@ -204,32 +210,32 @@ def _names(first: int, last: int, digits: int = 2) -> list[str]:
 
 
 class DataParams(Section):
-    """The `data` section of params.yaml: where the benchmark lives and how each set is made."""
+    """The benchmark: where it lives and how each set is made (the prepare stage)."""
 
-    root: str = "data/benchmark"
-    seed: int = Field(0, ge=0, description="numpy seeds are non-negative")
+    root: str = Field("data/benchmark", description="folder of the prepared sets")
+    seed: int = Field(0, ge=0, description="seed of the simulated worlds (non-negative)")
     grid: GridParams = GridParams()
     terrain: TerrainParams = TerrainParams()
     roadside: RoadsideParams = RoadsideParams()
     scene: SceneParams = SceneParams()
     ego: EgoParams = EgoParams()
-    carla64: SetParams = SetParams(  # training: 16 blocks of 20 frames (more scenes, same frames)
+    carla64: SetParams = Field(SetParams(
         splits={"train": _names(0, 7) + _names(15, 22), "val": ["08"], "test": _names(9, 14),
                 "slam": ["0", "1", "2", "3"]},
         frames={"train": 20, "val": 40, "test": 40, "slam": 300},
-    )
-    ard16: SetParams = SetParams(
+    ), description="CARLA-64's stand-in: 64 beams; training in 16 blocks of 20 frames (more scenes, same frames)")
+    ard16: SetParams = Field(SetParams(
         sensor=SensorParams(beams=16, fov_up_deg=15.0, fov_down_deg=-15.0, width=1024, max_range=100.0,
                             range_noise_std=0.03),
         scene={"lanes_per_side": 3, "ego_lane": 1, "road_half_width": 10.5, "truck_share": 0.7},
         splits={"train": ["0", "1", "2"], "test": ["3"]},
         frames={"train": 60, "test": 300},
-    )
-    kitti: SetParams = SetParams(  # streets where odometry tracks, as on real KITTI: no traffic driving with the ego
+    ), description="ARD-16's: an industrial site, a wider road, the ego in the middle lane, mostly trucks")
+    kitti: SetParams = Field(SetParams(
         scene={"platoon_vehicles": 0, "lead_car": False},
         splits={"train": ["00", "02", "03", "04", "06", "08", "10"], "test": ["01", "05", "07", "09"]},
         frames={"train": 40, "test": 40},
-    )
+    ), description="SemanticKITTI's stand-in: streets where odometry tracks (no traffic driving with the ego)")
 
     @model_validator(mode="before")
     @classmethod

@@ -17,7 +17,7 @@ from diffslam.cpu_pin import CPU_LEVELS, DEFAULT_LEVEL, check_threads, resolve
 
 
 class RuntimeParams(Section):
-    """The `runtime` section of params.yaml.
+    """Where training runs; nproc > 1: `diffslam train` re-executes under torchrun.
 
     device:          auto (CUDA when available, else CPU), cpu or cuda (each process takes cuda:LOCAL_RANK).
     nproc:           training processes on this machine; > 1 launches torchrun (gloo on CPU, nccl on CUDA).
@@ -36,12 +36,16 @@ class RuntimeParams(Section):
                      it) or native (the pin off: the machine's own kernels, faster where it has more, other bits).
     """
 
-    device: Literal["auto", "cpu", "cuda"] = "auto"
-    nproc: int = Field(1, ge=1)
-    mixed_precision: bool = False
-    threads: int | None = None
-    jobs: Literal["auto"] | int = "auto"
-    cpu_isa: Literal[CPU_LEVELS] = DEFAULT_LEVEL
+    device: Literal["auto", "cpu", "cuda"] = Field("auto", description="auto | cpu | cuda")
+    nproc: int = Field(1, ge=1, description="processes on this machine (one per GPU); global batch = nproc x "
+                       "batch_size")
+    mixed_precision: bool = Field(False, description="bfloat16 autocast on CUDA (SLAM loss stays float32)")
+    threads: int | None = Field(None, description="torch/OpenMP/MKL threads per process (null: 1 under cpu_isa "
+                                "avx2; the default if native)")
+    jobs: Literal["auto"] | int = Field("auto", description="commands a stage (or a command's pieces) runs at "
+                                        "once: auto (all on CPU; 1 on CUDA) | N")
+    cpu_isa: Literal[CPU_LEVELS] = Field(DEFAULT_LEVEL, description="avx2: every library at AVX2, the same bits "
+                                         "on every x86-64 CPU | native: the pin off (other bits)")
 
     @property
     def fixed_threads(self) -> int | None:

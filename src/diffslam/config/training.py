@@ -24,16 +24,18 @@ from diffslam.config.base import Section
 
 
 class OptimiserParams(Section):
-    """The optimiser and its step-decay learning-rate schedule (GndNet's own: SGD 0.01, momentum 0.9,
-    weight decay 5e-4, learning rate times 0.8 every 15 epochs)."""
+    """The optimiser and its step-decay learning-rate schedule.
 
-    name: Literal["sgd", "adam"] = "sgd"
-    lr: float = Field(0.01, gt=0)
-    momentum: float = Field(0.9, ge=0, lt=1)
-    weight_decay: float = Field(5e-4, ge=0)
-    lr_step_epochs: int = Field(15, ge=1)
-    lr_decay: float = Field(0.8, gt=0, le=1)
-    grad_clip: float | None = Field(None, gt=0)
+    The defaults are GndNet's own: SGD 0.01, momentum 0.9, weight decay 5e-4, learning rate times 0.8 every
+    15 epochs."""
+
+    name: Literal["sgd", "adam"] = Field("sgd", description="sgd | adam")
+    lr: float = Field(0.01, gt=0, description="initial learning rate")
+    momentum: float = Field(0.9, ge=0, lt=1, description="SGD's momentum")
+    weight_decay: float = Field(5e-4, ge=0, description="L2 weight decay")
+    lr_step_epochs: int = Field(15, ge=1, description="epochs between learning-rate steps")
+    lr_decay: float = Field(0.8, gt=0, le=1, description="factor of each learning-rate step")
+    grad_clip: float | None = Field(None, gt=0, description="clip the gradient's norm to this (null: no clipping)")
 
 
 class TrainingParams(Section):
@@ -49,14 +51,17 @@ class TrainingParams(Section):
     slam_grad_ratio: the cap (or the ratio for "balance") of |SLAM gradient| / |model gradient|.
     """
 
-    epochs: int = Field(12, ge=1)
-    warmup_epochs: int = Field(3, ge=0)
-    slam_every: int = Field(3, ge=1)
-    gamma: float | Literal["auto"] = 1.0
-    gamma_grid: list[float] = Field(default_factory=lambda: [0.0001, 0.001, 0.01, 1.0], min_length=1)
-    slam_gradient: Literal["sum", "cap", "balance"] = "sum"
-    slam_grad_ratio: float = Field(1.0, gt=0)
-    batch_size: int = Field(2, ge=1)
+    epochs: int = Field(12, ge=1, description="epochs in all (the last one model-only)")
+    warmup_epochs: int = Field(3, ge=0, description="epochs without the SLAM loss before the first SLAM epoch")
+    slam_every: int = Field(3, ge=1, description="k: after the warm-up, the SLAM loss on every k-th epoch")
+    gamma: float | Literal["auto"] = Field(1.0, description="the SLAM term's weight, or auto: the gamma-selection "
+                                           "stage's choice (metrics/gamma/<model>.json)")
+    gamma_grid: list[float] = Field(default_factory=lambda: [0.0001, 0.001, 0.01, 1.0], min_length=1,
+                                    description="tried by the gamma-selection stage when gamma is auto")
+    slam_gradient: Literal["sum", "cap", "balance"] = Field(
+        "sum", description="sum (the paper; one backward) | cap (|gamma g_slam| <= ratio |g_model|) | balance")
+    slam_grad_ratio: float = Field(1.0, gt=0, description="the ratio of cap and balance: |g_slam| / |g_model|")
+    batch_size: int = Field(2, ge=1, description="scans a batch (per process)")
     optimiser: OptimiserParams = OptimiserParams()
 
     @field_validator("gamma")
@@ -75,10 +80,10 @@ class TrainingParams(Section):
 
 
 class PretrainingParams(Section):
-    """A training stage without the SLAM loss (DSLR's stages 1 and 2): epochs, batch size and optimiser only."""
+    """A training stage without the SLAM loss: epochs, batch size and optimiser only (DSLR's stages 1 and 2)."""
 
-    epochs: int = Field(4, ge=1)
-    batch_size: int = Field(8, ge=1)
+    epochs: int = Field(4, ge=1, description="epochs in all")
+    batch_size: int = Field(8, ge=1, description="scans a batch (per process)")
     optimiser: OptimiserParams = OptimiserParams()
 
     def schedule(self) -> TrainingParams:

@@ -18,8 +18,9 @@ from diffslam.config.base import Section
 class GndNetModelParams(Section):
     """Widths: pillar feature channels and the output channels of each encoder stage (the decoder mirrors them)."""
 
-    pillar_channels: int = Field(16, ge=1)
-    widths: list[int] = Field(default_factory=lambda: [16, 32], min_length=1)
+    pillar_channels: int = Field(16, ge=1, description="feature channels of a pillar")
+    widths: list[int] = Field(default_factory=lambda: [16, 32], min_length=1,
+                              description="output channels of each encoder stage (the decoder mirrors them)")
 
 
 class ModelParams(Section):
@@ -29,8 +30,8 @@ class ModelParams(Section):
     stages: int = Field(3, ge=1, description="number of stride-2 conv stages (rows and columns must divide 2^stages)")
     latent: int = Field(128, ge=1, description="size of the 1 x 1 latent code (Caccia: 128-512, DSLR: 160)")
     norm: Literal["batch", "group"] = Field(
-        "batch", description="normalisation after the inner (transposed) convs: batch (Caccia's and DCGAN's "
-                             "BatchNorm) or group (GroupNorm, each scan by its own statistics)")
+        "batch", description="after the inner (transposed) convs: batch (BatchNorm: Caccia's, DCGAN's) | group "
+                             "(GroupNorm)")
     norm_groups: int = Field(8, ge=1, description="GroupNorm's groups (the largest divisor of a layer's channels "
                                                    "up to this)")
 
@@ -38,5 +39,5 @@ class ModelParams(Section):
 class DiscriminatorParams(Section):
     """The pair discriminator: an MLP on two concatenated latents."""
 
-    hidden: int = Field(64, ge=1)
-    layers: int = Field(2, ge=1)
+    hidden: int = Field(64, ge=1, description="width of each hidden layer")
+    layers: int = Field(2, ge=1, description="hidden layers")

@@ -19,8 +19,8 @@ Setting = bool | int | float | str
 class AblationFactor(Section):
     """One factor: the params key it sets and the settings tried besides the current value."""
 
-    key: str
-    values: list[Setting] = Field(min_length=1)
+    key: str = Field(description="the dotted params key varied")
+    values: list[Setting] = Field(min_length=1, description="the settings tried (the current value is added)")
 
 
 def _default_factors() -> dict[str, AblationFactor]:
@@ -42,9 +42,11 @@ def _default_base() -> dict[str, Setting]:
 
 
 class AblationsParams(Section):
-    """The `ablations` section of params.yaml."""
+    """One factor at a time around the values above; the slam variant of `model`."""
 
-    model: Literal["gndnet"] = "gndnet"
-    seeds: list[int] = Field(default_factory=lambda: [0], min_length=1)
-    base: dict[str, Setting] = Field(default_factory=_default_base, description="dotted key -> value set in every run")
-    factors: dict[str, AblationFactor] = Field(default_factory=_default_factors)
+    model: Literal["gndnet"] = Field("gndnet", description="the model whose slam variant is ablated")
+    seeds: list[int] = Field(default_factory=lambda: [0], min_length=1, description="one run per seed and setting")
+    base: dict[str, Setting] = Field(default_factory=_default_base, description="dotted key -> value set in every "
+                                     "ablation run: a shorter schedule than the main runs")
+    factors: dict[str, AblationFactor] = Field(default_factory=_default_factors, description="name -> the params "
+                                               "key varied and its settings (the current value is added)")

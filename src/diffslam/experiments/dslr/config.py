@@ -27,27 +27,25 @@ class DSLRModelParams(Section):
     `mask_weight` x the mask head's BCE against the pixels where the pair differs by more than
     `mask_tolerance_m`, and the adversarial loss on the frozen encoder's code of the composed output."""
 
-    arch: Literal["paper", "inpaint"] = Field("inpaint", description="stage 3's translator (paper: DSLR's)")
-    mask_tolerance_m: float = Field(0.5, gt=0, description="a pixel is dynamic (the mask head's target) where "
-                                    "the dynamic and static scans differ by more than this, metres, in d or z")
+    arch: Literal["paper", "inpaint"] = Field("inpaint", description="paper (DSLR's encoder -> frozen decoder) | "
+                                              "inpaint (U-Net with a dynamic-mask head)")
+    mask_tolerance_m: float = Field(0.5, gt=0, description="a pixel is dynamic (the mask's target) where the scans "
+                                    "differ by more, metres, in d or z")
     mask_weight: float = Field(1.0, ge=0, description="weight of the mask head's BCE")
     mask_pos_weight: float = Field(2.0, gt=0, description="BCE weight of a dynamic pixel against a static one "
-                                   "(a missed dynamic pixel keeps an actor; a false one is only inpainted); "
-                                   "with mask_balance, times the training pairs' static-to-dynamic pixel ratio")
+                                   "(x the static/dynamic ratio with mask_balance)")
     mask_balance: bool = Field(True, description="scale mask_pos_weight by the training pairs' static/dynamic "
-                               "pixel ratio, so the bias toward recall is the same on a set whose pixels are "
-                               "mostly dynamic as on one where few are")
-    inpaint_weight: float = Field(1.0, ge=0, description="weight of the inpainting head's reconstruction loss "
-                                  "over the whole image (so it learns the static scene wherever the mask may fall)")
-    base_channels: int | None = Field(8, ge=1, description="the U-Net's full-resolution channels (doubled per "
-                                      "stage, range_images.model.stages of them); None: range_images.model's")
-    fill: Literal["chord", "nearest"] = Field("chord", description="the masked pixels' starting guess: the "
-                                              "straight chord between the bounding static returns of the row, or "
-                                              "a copy of the nearest one")
-    residual: bool = Field(False, description="a learned residual on the row-fill guess of the masked pixels "
-                           "(false: the row fill is the inpainting; the network learns only the mask)")
-    validity_head: bool = Field(False, description="a ray-drop head (BCE against the static scan's returns, "
-                                "weight mask_weight): pixels it calls no-return leave the output's point cloud")
+                               "pixel ratio")
+    inpaint_weight: float = Field(1.0, ge=0, description="weight of the inpainting head's reconstruction loss over "
+                                  "the whole image")
+    base_channels: int | None = Field(8, ge=1, description="the U-Net's full-resolution channels, doubled per stage "
+                                      "(null: range_images.model's)")
+    fill: Literal["chord", "nearest"] = Field("chord", description="the masked pixels' starting guess: chord "
+                                              "between the row's static returns | nearest")
+    residual: bool = Field(False, description="a learned residual on the row fill of the masked pixels (false: "
+                           "the network learns the mask)")
+    validity_head: bool = Field(False, description="a ray-drop head: pixels it calls no-return leave the output's "
+                                "point cloud")
 
 
 class DufomapParams(Section):
@@ -59,19 +57,21 @@ class DufomapParams(Section):
 
 
 class VisibilityParams(Section):
-    """The range-image visibility check: a point is dynamic where `min_votes` of the frames within `neighbours`
-    of its own see more than `margin_m` + `margin_rel` x its range beyond it along its ray."""
+    """The range-image visibility check: a point is dynamic where neighbour frames see through it.
 
-    neighbours: int = Field(3, ge=1)
-    margin_m: float = Field(0.5, ge=0)
-    margin_rel: float = Field(0.02, ge=0)
-    min_votes: int = Field(1, ge=1)
+    That is where `min_votes` of the frames within `neighbours` of its own see more than `margin_m` +
+    `margin_rel` x its range beyond it along its ray."""
+
+    neighbours: int = Field(3, ge=1, description="frames on either side that vote")
+    margin_m: float = Field(0.5, ge=0, description="fixed part of the see-through margin, metres")
+    margin_rel: float = Field(0.02, ge=0, description="part of the margin proportional to the point's range")
+    min_votes: int = Field(1, ge=1, description="frames that must see through the point")
 
 
 class RemovalParams(Section):
     """The dynamic-removal references of Tables 2, A1 and 3 (`diffslam.experiments.dslr.removal`)."""
 
-    dufomap: DufomapParams = DufomapParams()
+    dufomap: DufomapParams = Field(DufomapParams(), description="DUFOMap's KITTI settings")
     visibility: VisibilityParams = VisibilityParams()
 
 
@@ -81,30 +81,37 @@ def _stage(epochs: int, optimiser: OptimiserParams | None = None) -> Pretraining
 
 
 class DSLRParams(Section):
-    """The `dslr` section of params.yaml."""
+    """DSLR's three training stages (autoencoder, pair discriminator, adversarial translator)."""
 
     datasets: list[str] = Field(default_factory=lambda: ["carla64", "ard16"],
-                                 description="sets trained and tested; kitti (tests on 08) is off by default for time")
-    seeds: list[int] = Field(default_factory=lambda: [0, 1, 2])
-    max_train_frames: int = Field(256, ge=1, description="frames in all, the first ones of each training sequence")
+                                 description="sets trained and tested; add kitti (tests on 08, the paper)")
+    seeds: list[int] = Field(default_factory=lambda: [0, 1, 2], description="one run per seed and variant")
+    max_train_frames: int = Field(256, ge=1, description="frames in all, the first ones of each training sequence "
+                                  "(contiguous)")
     max_eval_frames: int = Field(16, ge=1, description="first frames of each test run for the Chamfer distance")
     adversarial_weight: float = Field(0.01, ge=0, description="weight of the adversarial BCE beside the "
                                       "reconstruction loss to the static scan")
-    model: DSLRModelParams = DSLRModelParams()
-    removal: RemovalParams = RemovalParams()
+    model: DSLRModelParams = Field(DSLRModelParams(), description="stage 3's translator")
+    removal: RemovalParams = Field(RemovalParams(), description="the dynamic-removal references of Tables 2, A1, 3 "
+                                   "(KISS-ICP's poses on the dynamic scans)")
     discriminator: DiscriminatorParams = DiscriminatorParams()
-    autoencoder: PretrainingParams = _stage(48, adam(0.002).model_copy(update={"lr_step_epochs": 16, "lr_decay": 0.4}))
-    pair_discriminator: PretrainingParams = _stage(10)
-    training: TrainingParams = TrainingParams(epochs=9, warmup_epochs=2, slam_every=2, gamma="auto", batch_size=8,
-                                              optimiser=adam(0.002).model_copy(update={"lr_step_epochs": 4,
-                                                                                       "lr_decay": 0.5}))
+    autoencoder: PretrainingParams = Field(
+        _stage(48, adam(0.002).model_copy(update={"lr_step_epochs": 16, "lr_decay": 0.4})),
+        description="stage 1, the autoencoder on static and dynamic scans (no SLAM loss)")
+    pair_discriminator: PretrainingParams = Field(_stage(10), description="stage 2, the pair discriminator on the "
+                                                  "latents (no SLAM loss)")
+    training: TrainingParams = Field(
+        TrainingParams(epochs=9, warmup_epochs=2, slam_every=2, gamma="auto", batch_size=8,
+                       optimiser=adam(0.002).model_copy(update={"lr_step_epochs": 4, "lr_decay": 0.5})),
+        description="stage 3, adversarial, with the SLAM loss (the paper: 50 epochs, warm-up 15, k 5)")
 
     _slam_epoch = field_validator("training")(require_slam_epoch)
 
 
 class FrameIcpParams(Section):
-    """Table 3's primary odometry: frame-to-frame point-to-plane ICP, scan t onto scan t-1 (Open3D;
-    `diffslam.experiments.dslr.frame_icp`)."""
+    """The primary odometry: frame-to-frame point-to-plane ICP (Open3D), scan t onto t-1.
+
+    Table 3's; `diffslam.experiments.dslr.frame_icp`."""
 
     min_range_m: float = Field(2.0, ge=0, description="points nearer the sensor than this are dropped")
     max_range_m: float = Field(80.0, gt=0, description="points farther than this are dropped")
@@ -123,21 +130,24 @@ class FrameIcpParams(Section):
 
 
 class KissIcpParams(Section):
-    """Table 3's second odometry: KISS-ICP (Vizzo et al., RA-L 2023), a robust local-map odometry
-    (`diffslam.experiments.dslr.kiss_icp`)."""
+    """The second odometry: KISS-ICP, a robust local-map odometry.
 
-    max_range_m: float = Field(80.0, gt=0)
-    min_range_m: float = Field(2.0, ge=0)
+    Table 3's; KISS-ICP: Vizzo et al., RA-L 2023 (`diffslam.experiments.dslr.kiss_icp`)."""
+
+    max_range_m: float = Field(80.0, gt=0, description="points farther than this are dropped")
+    min_range_m: float = Field(2.0, ge=0, description="points nearer than this are dropped")
     voxel_size_m: float = Field(1.0, gt=0, description="KISS-ICP map voxel; its default is max_range / 100")
-    max_points_per_voxel: int = Field(20, ge=1)
-    initial_threshold_m: float = Field(2.0, gt=0)
-    min_motion_th_m: float = Field(0.1, ge=0)
+    max_points_per_voxel: int = Field(20, ge=1, description="points a map voxel holds at most")
+    initial_threshold_m: float = Field(2.0, gt=0, description="the adaptive correspondence threshold's start")
+    min_motion_th_m: float = Field(0.1, ge=0, description="smallest motion that updates the adaptive threshold")
 
 
 class NavigationParams(Section):
-    """The `navigation` section of params.yaml: two independent odometries (not the differentiable one used in
-    training) on the metric clouds of DSLR's translations, the raw dynamic and the true static scans (Table 3):
-    the primary frame-to-frame ICP (`frame_icp`) and KISS-ICP (`kiss_icp`)."""
+    """Two odometries on DSLR's translations of each SLAM run (Table 3).
+
+    Independent odometries (not the differentiable one used in training) on the metric clouds of DSLR's
+    translations, the raw dynamic and the true static scans: the primary frame-to-frame ICP (`frame_icp`) and
+    KISS-ICP (`kiss_icp`)."""
 
     runs: dict[str, list[str]] = Field(
         default_factory=lambda: {"carla64": ["0", "1", "2", "3"], "ard16": ["3"]},

@@ -20,15 +20,17 @@ from diffslam.models.params import GndNetModelParams
 
 
 class GndNetGridParams(Section):
-    """The bird's-eye grid the model regresses (metres, sensor frame) and the height band of its input points."""
+    """The bird's-eye grid the model regresses (sensor frame) and the height band of its input points.
 
-    x_min: float = -20.0
-    x_max: float = 20.0
-    y_min: float = -20.0
-    y_max: float = 20.0
-    cell: float = Field(1.0, gt=0)
-    z_min: float = -6.0
-    z_max: float = 4.0
+    Metres; GndNet's own: [-50, 50) m, 1 m cells."""
+
+    x_min: float = Field(-20.0, description="rear edge, metres")
+    x_max: float = Field(20.0, description="front edge, metres")
+    y_min: float = Field(-20.0, description="right edge, metres")
+    y_max: float = Field(20.0, description="left edge, metres")
+    cell: float = Field(1.0, gt=0, description="cell edge, metres")
+    z_min: float = Field(-6.0, description="lowest input point kept, metres")
+    z_max: float = Field(4.0, description="highest input point kept, metres")
 
     @model_validator(mode="after")
     def _ordered(self) -> GndNetGridParams:
@@ -40,9 +42,9 @@ class GndNetGridParams(Section):
 class GndNetLossParams(Section):
     """L_model = smoothl1_weight * SmoothL1(elevation) + smoothness_weight * mean |second differences|."""
 
-    smoothl1_weight: float = Field(0.9, ge=0)
-    smoothness_weight: float = Field(0.1, ge=0)
-    smoothl1_beta: float = Field(1.0, gt=0)
+    smoothl1_weight: float = Field(0.9, ge=0, description="weight of the elevation's SmoothL1")
+    smoothness_weight: float = Field(0.1, ge=0, description="weight of the mean |second differences|")
+    smoothl1_beta: float = Field(1.0, gt=0, description="SmoothL1's beta, metres (quadratic below it)")
 
 
 class GndNetSelectionParams(Section):
@@ -52,38 +54,33 @@ class GndNetSelectionParams(Section):
     as the paper (zero gradient to h). `tau` is also GndNet's evaluation threshold (0.2 m).
     """
 
-    mode: Literal["soft", "hard"] = "soft"
-    tau: float = 0.2
-    temperature: float = Field(0.1, gt=0)
+    mode: Literal["soft", "hard"] = Field("soft", description="soft (differentiable) | hard (the paper's "
+                                          "threshold, zero gradient)")
+    tau: float = Field(0.2, description="height above the ground of a non-ground point, metres (also the eval "
+                       "threshold)")
+    temperature: float = Field(0.1, gt=0, description="of the soft selection's sigmoid, metres")
 
 
 class GndNetSlamParams(Section):
-    """Windows of contiguous training scans for the SLAM loss (contiguous after taking every `frame_step`-th).
+    """Windows of contiguous training scans for the SLAM loss, and the branch's ICP.
 
-    The SLAM branch's range images keep every `row_stride`-th beam and `col_stride`-th column (1, 1: the
-    full scan), which bounds the odometry's cost per window. `association`, `pixel_window` and `pairs` replace
-    `slam.icp.association`, `slam.icp.window` and `slam.icp.pairs` when the task is built (`icp_overrides`).
+    Contiguous after taking every `frame_step`-th scan. The SLAM branch's range images keep every
+    `row_stride`-th beam and `col_stride`-th column (1, 1: the full scan), which bounds the odometry's cost per
+    window. `association`, `pixel_window` and `pairs` replace `slam.icp.association`, `slam.icp.window` and
+    `slam.icp.pairs` when the task is built (`icp_overrides`).
     """
 
-    window: int = Field(4, ge=2)
-    windows_per_batch: int = Field(1, ge=1)
-    row_stride: int = Field(2, ge=1)
-    col_stride: int = Field(4, ge=1)
+    window: int = Field(4, ge=2, description="contiguous (every frame_step-th) scans per SLAM window")
+    windows_per_batch: int = Field(1, ge=1, description="SLAM windows a batch")
+    row_stride: int = Field(2, ge=1, description="the branch's range images keep every n-th beam")
+    col_stride: int = Field(4, ge=1, description="the branch's range images keep every n-th column")
     association: Literal["projective", "nearest"] = Field(
-        "projective", description="ICP correspondences of the SLAM branch: 'projective' (on the strided range "
-        "images, over a pixel_window x pixel_window search) or KD-tree 'nearest'. Default projective, window 3: "
-        "on the validation sequence 10 (16 SLAM scans, the trained baseline seed 0) it lands a median step-length "
-        "error of 2.2 % on the model's scans and 1.6 % on the targets (KD-tree: 2.1 %, 4.2 %), heading "
-        "0.10 / 0.08 deg (0.08 / 0.07), in 0.41 s against the KD-tree's 0.57 s; the single pixel (window 1): 7.1 %, "
-        "5.8 % (benchmarks/studies/bench_slam_branch_choices.py)")
-    pixel_window: int = Field(3, ge=1, description="k of the projective k x k pixel search (odd)")
+        "projective", description="replaces slam.icp.association for the branch: projective (on its strided range "
+        "images) | nearest")
+    pixel_window: int = Field(3, ge=1, description="replaces slam.icp.window: k of the projective k x k pixel "
+                              "search (odd)")
     pairs: Literal["sequential", "batched"] = Field(
-        "batched", description="replaces slam.icp.pairs for the branch: 'batched' registers the window's pairs "
-        "in one ICP call from the identity, 'sequential' one call per step from the previous step's motion. "
-        "Default batched: with the trained baseline (seed 0) on the validation sequence 10 (16 SLAM scans) the "
-        "median step-length / heading error on the model's scans is 3.6 % / 0.31 deg (sequential 3.7 % / "
-        "0.25), on the targets 2.7 % / 0.25 (2.9 % / 0.40), and a SLAM step makes one ICP call instead of "
-        "three (docs/icp.md)")
+        "batched", description="replaces slam.icp.pairs for the branch: batched (one ICP call a window) | sequential")
 
     @field_validator("pixel_window")
     @classmethod
@@ -103,22 +100,27 @@ def _default_training() -> TrainingParams:
 
 
 class GndNetParams(Section):
-    """The `gndnet` section of params.yaml.
+    """GndNet (ground elevation from pillars) and its SLAM branch.
 
     val_sequences: sequences of the set's train split held out as the validation block (the gamma-selection
                    stage scores gamma on them); neither variant trains on them.
     """
 
-    dataset: str = "kitti"
-    seeds: list[int] = Field(default_factory=lambda: [0, 1, 2], min_length=1)
-    frame_step: int = Field(2, ge=1)
-    val_sequences: list[str] = Field(default_factory=lambda: ["10"], min_length=1)
+    dataset: str = Field("kitti", description="set under data.root (the synthetic SemanticKITTI stand-in)")
+    seeds: list[int] = Field(default_factory=lambda: [0, 1, 2], min_length=1, description="one run per seed and "
+                             "variant")
+    frame_step: int = Field(2, ge=1, description="train on every n-th scan (the paper: 2), so SLAM windows are "
+                            "contiguous")
+    val_sequences: list[str] = Field(default_factory=lambda: ["10"], min_length=1, description="held out of the "
+                                     "train split (both variants): the validation block for gamma")
     grid: GndNetGridParams = GndNetGridParams()
-    model: GndNetModelParams = GndNetModelParams()
+    model: GndNetModelParams = Field(GndNetModelParams(), description="GndNet's own: pillar_channels 64, widths "
+                                     "[64, 128, 256]")
     loss: GndNetLossParams = GndNetLossParams()
     selection: GndNetSelectionParams = GndNetSelectionParams()
     slam: GndNetSlamParams = GndNetSlamParams()
-    training: TrainingParams = Field(default_factory=_default_training)
+    training: TrainingParams = Field(default_factory=_default_training, description="the schedule (the paper: 150 "
+                                     "epochs, warm-up 15, k 5)")
 
     @field_validator("dataset")
     @classmethod

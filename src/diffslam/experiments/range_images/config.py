@@ -19,9 +19,9 @@ from diffslam.models.params import ModelParams
 class CropParams(Section):
     """Which part of a (H, W) range image a model sees (Caccia: rows 5:45, every 2nd column -> 40 x 256)."""
 
-    row_start: int = Field(5, ge=0)
-    row_stop: int = Field(45, gt=0)
-    column_step: int = Field(2, ge=1)
+    row_start: int = Field(5, ge=0, description="first row kept")
+    row_stop: int = Field(45, gt=0, description="row after the last one kept")
+    column_step: int = Field(2, ge=1, description="every n-th column kept")
 
     @model_validator(mode="after")
     def _rows_ordered(self) -> CropParams:
@@ -40,37 +40,30 @@ class PreprocessParams(Section):
     )
     min_planar_radius_m: float = Field(2.65, ge=0, description="drop returns nearer than this (Caccia: 7 m^2)")
     max_range_m: float = Field(80.0, gt=0, description="clip planar distance and |z| to this before scaling")
-    fill_holes: bool = True
+    fill_holes: bool = Field(True, description="copy each row's nearest return into its pixels without one")
 
 
 class SlamBranchParams(Section):
-    """How model outputs enter `slam_loss` on SLAM epochs: the epoch's batches are non-overlapping windows of
+    """The SLAM branch: windows of contiguous scans, and its own ICP association.
+
+    How model outputs enter `slam_loss` on SLAM epochs: the epoch's batches are non-overlapping windows of
     `window` contiguous scans covering the training frames (in shuffled order), `windows_per_batch` windows per
     batch; L_model is computed over all their frames, L_slam over the first `slam_windows_per_batch` windows
     of each batch at every `pixel_stride`-th row and column (the cost of L_slam grows with windows x pixels)."""
 
     window: int = Field(3, ge=2, description="contiguous scans per SLAM window")
-    windows_per_batch: int = Field(8, ge=1)
+    windows_per_batch: int = Field(8, ge=1, description="windows a batch")
     slam_windows_per_batch: int | None = Field(1, ge=1, description="L_slam over this many of a batch's windows "
-                                               "(a fresh random subset each epoch; None: all), L_model over all")
-    max_windows_per_epoch: int | None = Field(None, ge=1, description="cap on the windows of a SLAM epoch "
-                                              "(None: all, so a SLAM epoch visits every frame as a baseline one)")
-    pixel_stride: int = Field(1, ge=1, description="use every n-th row and column of the range image in the SLAM "
-                              "loss. 1 by default: on carla64 static crops (40 x 256, consecutive scans ~1.2 m "
-                              "apart) projective ICP lands a median 1.1 cm (max 2.6 cm) from the true motion at "
-                              "stride 1, but up to 1.2 m off at stride 2 or 4, which makes L_slam noise")
+                                               "(a fresh random subset; null: all)")
+    max_windows_per_epoch: int | None = Field(None, ge=1, description="cap on the windows of a SLAM epoch (null: "
+                                              "all, every frame as a baseline epoch)")
+    pixel_stride: int = Field(1, ge=1, description="the SLAM loss uses every n-th row and column of the range "
+                              "image")
     association: Literal["projective", "nearest"] = Field(
-        "projective", description="ICP correspondences of the SLAM branch (replaces slam.icp.association when a "
-        "range-image task is built): "
-        "'projective' on the range grid (the decoded images are organised) or KD-tree 'nearest'")
+        "projective", description="replaces slam.icp.association for the branch: projective (on the range grid) "
+        "| nearest")
     pairs: Literal["sequential", "batched"] = Field(
-        "batched", description="replaces slam.icp.pairs for the branch: 'batched' registers all pairs of the "
-        "SLAM windows in one ICP call from the identity, 'sequential' one call per step from the previous "
-        "step's motion. Default batched: on the validation block (CARLA-64 run 08, benchmarks/studies/"
-        "bench_slam_branch_choices.py) it is as accurate on the baselines' outputs (AE 12.1 % / 0.35 deg, "
-        "DSLR 10.6 % / 0.48 deg; sequential 12.3 % / 0.36, 10.5 % / 0.48) and halves the ICP calls; its SLAM-loss "
-        "gradient differs from sequential's less than 10 iterations' does from 20's (GndNet's branch measured the "
-        "same on its validation sequence: gndnet.slam.pairs)")
+        "batched", description="replaces slam.icp.pairs for the branch: batched (one ICP call a batch) | sequential")
 
     def icp_overrides(self) -> dict[str, object]:
         """The `slam.icp` keys the range images' branch sets (`diffslam.experiments.common.icp.branch_slam_params`)."""
@@ -78,13 +71,14 @@ class SlamBranchParams(Section):
 
 
 class AugmentParams(Section):
-    """Training-time augmentation of baseline batches (`diffslam.experiments.range_images.augment`), both variants
-    alike. Chosen on the validation block (CARLA-64 run 08, AE_lidar seeds 0 and 1; see params.yaml)."""
+    """Training-time augmentation of baseline batches, both variants alike.
+
+    `diffslam.experiments.range_images.augment`; chosen on the validation block (CARLA-64 run 08, AE_lidar seeds
+    0 and 1; docs/parameters.md)."""
 
     mirror: bool = Field(True, description="mirror each frame left to right with probability 1/2")
     max_shift_columns: int = Field(8, ge=0, description="turn each frame by a uniform circular shift of at most "
-                                   "this many columns (8 of CARLA-64's 256: +-11 degrees of yaw; of ARD-16's 512: "
-                                   "+-5.6); 0: none")
+                                   "this many columns (0: none)")
 
 
 def adam(lr: float = 1e-3) -> OptimiserParams:
@@ -93,16 +87,17 @@ def adam(lr: float = 1e-3) -> OptimiserParams:
 
 
 class RangeImageParams(Section):
-    """The `range_images` section of params.yaml: what AE_lidar and DSLR share (their autoencoder is the same
-    network on the same preprocessing, and their SLAM branches draw windows alike)."""
+    """What AE_lidar and DSLR share: preprocessing, autoencoder sizes, SLAM branch, augmentation.
 
-    preprocess: PreprocessParams = PreprocessParams()
-    model: ModelParams = ModelParams()
+    Their autoencoder is the same network on the same preprocessing, and their SLAM branches draw windows alike
+    (AE_lidar's code: `ae.model`)."""
+
+    preprocess: PreprocessParams = Field(PreprocessParams(), description="Caccia's: rows 5:45, every 2nd column "
+                                         "-> 40 x 256; ARD-16: 16 x 512")
+    model: ModelParams = Field(ModelParams(), description="DSLR's own: base 64, latent 160; Caccia: base 64, latent "
+                               "128-512")
     reconstruction_loss: Literal["l1", "l2"] = Field(
-        "l1", description="the autoencoders' reconstruction error on polar images: 'l1' the mean absolute error "
-        "(Caccia's and DSLR's), 'l2' the mean squared error, which the squared distances of the Chamfer metric "
-        "reward. On the validation block (CARLA-64 run 08, seed 0) l2 lowers the Chamfer distance (AE_lidar 3.56 "
-        "against 4.95, DSLR 6.56 against 7.41) but blurs the structure the SLAM branch registers: its odometry on "
-        "AE_lidar's outputs misses the step length by a median 89.8 % (l1: 12.1 %), so l1 stays")
+        "l1", description="the autoencoders' error on polar images: l1 (mean absolute: Caccia's, DSLR's) | l2 "
+        "(mean squared)")
     slam: SlamBranchParams = SlamBranchParams()
     augment: AugmentParams = AugmentParams()

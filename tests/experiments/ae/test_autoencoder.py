@@ -209,12 +209,14 @@ def test_evaluation_writes_tables_with_the_papers_keys(ae_runs):
 
 @pytest.mark.slow
 def test_gamma_selection_scores_the_validation_block_and_the_slam_run_reads_it(ae_runs, tmp_path):
-    from diffslam.experiments.ae.pipeline import select_ae_gamma, train_autoencoder
+    from diffslam.experiments.ae.pipeline import ae_steps, train_autoencoder
+    from diffslam.experiments.common.flow import select_gamma
 
     root, params = ae_runs
     training = params.ae.training.model_copy(update={"gamma": "auto", "gamma_grid": [0.01, 1.0]})
     params = params.model_copy(update={"ae": params.ae.model_copy(update={"training": training})})
-    choice = select_ae_gamma(*ae_sections(params), tmp_path / "gamma" / "ae.json")
+    steps = ae_steps(params.ae, params.range_images, params.slam, params.data.root)
+    choice = select_gamma(steps, params.runtime, tmp_path / "gamma" / "ae.json")
     written = json.loads((tmp_path / "gamma" / "ae.json").read_text())
     assert written["metric_name"] == "chamfer" and written["chosen"] == choice.chosen
     # a two-value grid's winner is at an edge: the decade beyond it is tried too

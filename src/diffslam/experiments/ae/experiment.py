@@ -31,16 +31,14 @@ from diffslam.experiments.common.options import (
     TablesOption,
     TimingsOption,
     VariantOption,
-    log_to_stderr,
 )
-from diffslam.experiments.common.paths import check_variant
 from diffslam.experiments.common.registry import Experiment, register
-from diffslam.params import Params, load_params
+from diffslam.params import Params
 
 if TYPE_CHECKING:
     import pandas as pd
 
-    from diffslam.train.gamma import GammaChoice
+    from diffslam.experiments.common.flow import ModelSteps
 
 
 def train(variant: VariantOption, seed: SeedOption, out: RunOutOption, curves: CurvesOption, gamma: GammaFileOption,
@@ -50,25 +48,23 @@ def train(variant: VariantOption, seed: SeedOption, out: RunOutOption, curves: C
                                                    "row of Tables 4 and A2).")] = False,
           params: ParamsOption = DEFAULT_PARAMS) -> None:
     """Train AE_lidar on `ae.dataset`'s training blocks, with or without the SLAM loss."""
-    from diffslam.experiments.ae.pipeline import paper_params, train_autoencoder
+    from diffslam.experiments.ae.pipeline import ae_steps, paper_params
 
-    log_to_stderr()
-    p = load_params(params)
-    train_autoencoder(paper_params(p.ae) if paper_arch else p.ae, p.range_images, p.slam, p.runtime, p.data.root,
-                      check_variant(variant), seed, out, curves, resume, gamma_path=gamma,
-                      timings_path=timings)
-    typer.echo(f"ae {variant} seed {seed}: model in {out}")
+    def steps_of(p: Params) -> ModelSteps:
+        return ae_steps(paper_params(p.ae) if paper_arch else p.ae, p.range_images, p.slam, p.data.root)
+
+    commands.train(steps_of, variant, seed, out, curves, gamma, resume, timings, params)
 
 
 def select_gamma(out: GammaOutOption, params: ParamsOption = DEFAULT_PARAMS) -> None:
     """Choose gamma over `ae.training.gamma_grid` by the Chamfer distance on the validation block (seed 0,
     short schedule); writes the choice for `gamma: auto`."""
-    from diffslam.experiments.ae.pipeline import select_ae_gamma
+    from diffslam.experiments.ae.pipeline import ae_steps
 
-    def select(p: Params, path: Path) -> GammaChoice:
-        return select_ae_gamma(p.ae, p.range_images, p.slam, p.runtime, p.data.root, path)
+    def steps_of(p: Params) -> ModelSteps:
+        return ae_steps(p.ae, p.range_images, p.slam, p.data.root)
 
-    commands.select_gamma("ae", select, out, params)
+    commands.select_gamma(steps_of, out, params)
 
 
 def evaluate(runs: Annotated[Path, typer.Option(help="Folder of the runs, <variant>/seed<k>/ (models/ae/<dataset>).")],

@@ -7,7 +7,7 @@ schedule's epochs. Evaluation: DSLR's Chamfer distance per run on the validation
 test runs 09-14 (Table A2), and Table 4's "avg 9-14" as the mean of runs 09-14, as its label says (the paper's
 2.83 / 3.03 are the means of runs 08-14; both averages go to the metrics JSON). gamma (`gamma: auto`) is
 chosen by the Chamfer distance on the validation block (the set's `val` split, run 08), which neither
-variant trains on (`select_ae_gamma`).
+variant trains on (`ae_steps`' validation, `diffslam.experiments.common.flow.select_gamma`).
 """
 
 from __future__ import annotations
@@ -27,6 +27,7 @@ from diffslam.data.benchmark import open_set
 from diffslam.experiments.ae.config import AEModelParams, AEParams
 from diffslam.experiments.ae.model import build_autoencoder
 from diffslam.experiments.ae.tables import TABLES
+from diffslam.experiments.common.flow import ModelSteps, train_run
 from diffslam.experiments.common.icp import branch_slam_params
 from diffslam.experiments.common.paths import VARIANTS, run_dir
 from diffslam.experiments.range_images.config import ModelParams, PreprocessParams, RangeImageParams
@@ -40,18 +41,8 @@ from diffslam.experiments.range_images.data import (
 from diffslam.experiments.range_images.losses import chamfer_per_scan
 from diffslam.experiments.range_images.task import REFERENCES_FILE, RangeTask
 from diffslam.results.records import RECORD_COLUMNS, write_results
-from diffslam.train import (
-    fit,
-    gamma_file,
-    load_model_state,
-    load_weights,
-    resolve_device,
-    resolve_gamma,
-    seed_everything,
-)
+from diffslam.train import gamma_file, load_model_state, load_weights, resolve_device
 from diffslam.train.checkpoint import FINAL_MODEL, require_meta
-from diffslam.train.gamma import GammaChoice, sweep_gamma
-from diffslam.workers import pinned_workers
 
 log = logging.getLogger(__name__)
 TABLE4_RUNS = ("09", "10", "11", "12", "13", "14")
@@ -100,26 +91,27 @@ def build_task(ae: AEParams, ranges: RangeImageParams, slam: SlamParams, root: s
     return task, meta
 
 
+def ae_steps(ae: AEParams, ranges: RangeImageParams, slam: SlamParams, root: str | Path) -> ModelSteps:
+    """AE_lidar's part of the experiment flow (`diffslam.experiments.common.flow`): the task of `build_task`
+    and the validation Chamfer distance at its training scale; the sections are `build_task`'s."""
+
+    def validation(task: RangeTask, meta: dict, device: torch.device) -> Callable[[torch.nn.Module], float]:
+        return validation_chamfer(ae, ranges.preprocess, root, meta["scale_m"])
+
+    return ModelSteps(name="ae", label="ae", training=ae.training,
+                      build_task=partial(build_task, ae, ranges, slam, root), references=REFERENCES_FILE,
+                      validation=validation, metric_name="chamfer")
+
+
 def train_autoencoder(ae: AEParams, ranges: RangeImageParams, slam: SlamParams, runtime: RuntimeParams,
                       root: str | Path, variant: str, seed: int, out: str | Path, curves_path: str | Path,
                       resume: bool = False, gamma_path: str | Path = GAMMA_FILE,
                       timings_path: str | Path | None = None) -> Path:
-    """Train AE_lidar (`variant` baseline or slam) with `seed` into the run folder `out` (model.pt at the
-    end), its per-epoch curves to `curves_path` (wall times to `timings_path`); returns `out`. The sections are
-    `build_task`'s and `runtime` (the device). The SLAM variant reads `gamma: auto` from `gamma_path` (the
-    gamma-selection stage's file)."""
-    training = ae.training
-    if variant == "slam":
-        training = resolve_gamma(training, gamma_path)
-    seed_everything(seed)
-    task, meta = build_task(ae, ranges, slam, root, resolve_device(runtime))
-    if variant == "slam":
-        task.prepare_references(Path(out) / REFERENCES_FILE)
-    fit(task, training, Path(out), seed=seed, use_slam=variant == "slam", resume=resume,
-        curves_path=Path(curves_path), timings_path=timings_path,
-        meta={**meta, "variant": variant, "gamma": training.gamma},
-        desc=f"ae {variant} seed{seed}")
-    return Path(out)
+    """Train AE_lidar (`variant` baseline or slam) with `seed` into the run folder `out` (`flow.train_run`),
+    its curves to `curves_path` (wall times to `timings_path`); returns `out`. The sections are `build_task`'s
+    and `runtime` (the device); the SLAM variant reads `gamma: auto` from `gamma_path`."""
+    return train_run(ae_steps(ae, ranges, slam, root), runtime, variant, seed, out, curves_path=curves_path,
+                     timings_path=timings_path, resume=resume, gamma_path=gamma_path).out_dir
 
 
 def validation_chamfer(ae: AEParams, pre: PreprocessParams, root: str | Path,
@@ -141,27 +133,6 @@ def validation_chamfer(ae: AEParams, pre: PreprocessParams, root: str | Path,
         return value
 
     return chamfer
-
-
-def select_ae_gamma(ae: AEParams, ranges: RangeImageParams, slam: SlamParams, runtime: RuntimeParams,
-                    root: str | Path, out_json: str | Path) -> GammaChoice:
-    """The gamma-selection stage: `ae.training.gamma_grid` on the short schedule of
-    `diffslam.train.gamma.sweep_gamma` (seed 0), scored by the validation Chamfer distance; writes `out_json`.
-    The sections are `train_autoencoder`'s."""
-    device = resolve_device(runtime)
-    built: dict = {}
-
-    def build() -> RangeTask:
-        built["task"], built["meta"] = build_task(ae, ranges, slam, root, device)
-        return built["task"]
-
-    def validate(model: torch.nn.Module) -> float:
-        if "metric" not in built:
-            built["metric"] = validation_chamfer(ae, ranges.preprocess, root, built["meta"]["scale_m"])
-        return built["metric"](model)
-
-    return sweep_gamma(build, ae.training, validate, model="ae", out_path=out_json, metric_name="chamfer",
-                       workers=pinned_workers(runtime, len(ae.training.gamma_grid)))
 
 
 def load_autoencoder(folder: str | Path, device: torch.device) -> tuple[torch.nn.Module, dict]:

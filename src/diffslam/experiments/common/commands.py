@@ -1,9 +1,11 @@
-"""The bodies of the commands every experiment has: gamma selection, the reference predictors' records, the
+"""The bodies of the commands every experiment has: training a run and gamma selection (the experiment flow,
+`diffslam.experiments.common.flow`, on the model's `ModelSteps`), the reference predictors' records, the
 Chamfer evaluation into tables, and the figure samples.
 
 Each experiment's `experiment.py` keeps the typer signature of its commands (their options are the stage's
 inputs and outputs, and their help names the experiment's own keys) and imports its pipeline function inside
-the command, so that `diffslam --help` stays light; it then hands that function to one of these.
+the command, so that `diffslam --help` stays light; it then hands that function to one of these (which import
+the flow, and with it torch, when they run, for the same reason).
 """
 
 from __future__ import annotations
@@ -22,15 +24,35 @@ from diffslam.results.records import with_references, write_records
 if TYPE_CHECKING:
     import pandas as pd
 
-    from diffslam.train.gamma import GammaChoice
+    from diffslam.experiments.common.flow import ModelSteps
 
 
-def select_gamma(name: str, select: Callable[[Params, Path], GammaChoice], out: Path, params: Path) -> None:
-    """Run `select(params, out)` (a sweep over the experiment's gamma grid that writes its choice to `out`) and
-    print the validation metric per gamma and the chosen one."""
+def train(steps_of: Callable[[Params], ModelSteps], variant: str, seed: int, out: Path, curves: Path, gamma: Path,
+          resume: bool, timings: Path | None, params: Path) -> None:
+    """Train the run `variant`/`seed` of the model whose steps `steps_of(params)` gives into the run folder `out`
+    (`flow.train_run`: curves to `curves`, wall times to `timings`, `gamma: auto` from the file `gamma`) and
+    print its epochs and last loss."""
+    from diffslam.experiments.common.flow import train_run
+
     log_to_stderr()
-    choice = select(load_params(params), out)
-    typer.echo(f"{name}: validation {choice.metric_name} {dict(zip(choice.grid, choice.metric, strict=True))}; "
+    p = load_params(params)
+    steps = steps_of(p)
+    result = train_run(steps, p.runtime, variant, seed, out, curves_path=curves, timings_path=timings,
+                       resume=resume, gamma_path=gamma)
+    last = f", last loss_total {result.curves['loss_total'].iloc[-1]:.4g}" if len(result.curves) else ""
+    typer.echo(f"{steps.label} {variant} seed {seed}: {len(result.curves)} epochs{last}; model in {out}")
+
+
+def select_gamma(steps_of: Callable[[Params], ModelSteps], out: Path, params: Path) -> None:
+    """Run the gamma sweep (`flow.select_gamma`) of the model whose steps `steps_of(params)` gives, writing its
+    choice to `out`, and print the validation metric per gamma and the chosen one."""
+    from diffslam.experiments.common.flow import select_gamma as sweep
+
+    log_to_stderr()
+    p = load_params(params)
+    steps = steps_of(p)
+    choice = sweep(steps, p.runtime, out)
+    typer.echo(f"{steps.name}: validation {choice.metric_name} {dict(zip(choice.grid, choice.metric, strict=True))}; "
                f"chosen gamma {choice.chosen:g} (in {out})")
 
 

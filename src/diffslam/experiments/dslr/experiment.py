@@ -36,14 +36,13 @@ from diffslam.experiments.common.options import (
     VariantOption,
     log_to_stderr,
 )
-from diffslam.experiments.common.paths import check_variant
 from diffslam.experiments.common.registry import Experiment, register
 from diffslam.params import Params, load_params
 
 if TYPE_CHECKING:
     import pandas as pd
 
-    from diffslam.train.gamma import GammaChoice
+    from diffslam.experiments.common.flow import ModelSteps
 
 DatasetOption = Annotated[str, typer.Option(help="carla64, ard16 or kitti.")]
 ModelsOption = Annotated[Path, typer.Option(help="DSLR's models folder, <dataset>/<variant>/seed<k>/ (models/dslr).")]
@@ -77,26 +76,25 @@ def train(dataset: DatasetOption, variant: VariantOption, seed: SeedOption,
           params: ParamsOption = DEFAULT_PARAMS) -> None:
     """DSLR stage 3 (the translator: the adversarial dynamic encoder, or the masked inpainting one), with or
     without the SLAM loss."""
-    from diffslam.experiments.dslr.pipeline import paper_params, train_adversarial
+    from diffslam.experiments.dslr.pipeline import adversarial_steps, paper_params
 
-    log_to_stderr()
-    p = load_params(params)
-    train_adversarial(paper_params(p.dslr) if paper_arch else p.dslr, p.range_images, p.slam, p.runtime, p.data.root,
-                      dataset, check_variant(variant), seed, pretrained, out, curves, resume, gamma_path=gamma,
-                      timings_path=timings)
-    typer.echo(f"dslr {dataset} {variant} seed {seed}: model in {out}")
+    def steps_of(p: Params) -> ModelSteps:
+        return adversarial_steps(paper_params(p.dslr) if paper_arch else p.dslr, p.range_images, p.slam, p.data.root,
+                                 dataset, pretrained)
+
+    commands.train(steps_of, variant, seed, out, curves, gamma, resume, timings, params)
 
 
 def select_gamma(pretrained: Annotated[Path, typer.Option(help="CARLA-64's seed-0 stages 1-2 run folder.")],
                  out: GammaOutOption, params: ParamsOption = DEFAULT_PARAMS) -> None:
     """Choose stage 3's gamma over `dslr.training.gamma_grid` by the Chamfer distance on CARLA-64's validation
     block (seed 0, short schedule); writes the choice for `gamma: auto`."""
-    from diffslam.experiments.dslr.gamma import select_dslr_gamma
+    from diffslam.experiments.dslr.gamma import gamma_steps
 
-    def select(p: Params, path: Path) -> GammaChoice:
-        return select_dslr_gamma(p.dslr, p.range_images, p.slam, p.runtime, p.data.root, pretrained, path)
+    def steps_of(p: Params) -> ModelSteps:
+        return gamma_steps(p.dslr, p.range_images, p.slam, p.data.root, pretrained)
 
-    commands.select_gamma("dslr", select, out, params)
+    commands.select_gamma(steps_of, out, params)
 
 
 def evaluate(models: ModelsOption, out: MetricsOutOption, tables: TablesOption, records: RecordsOption,

@@ -2,9 +2,10 @@
 
 DSLR trains stage 3 on three sets with one `dslr.training` section, so one gamma is chosen, on CARLA-64's
 validation block (its `val` split, run 08, which no DSLR stage trains on), from the seed-0 stages 1-2 run of
-CARLA-64: `diffslam.train.gamma.sweep_gamma`'s shared warm-up, then one SLAM and one model-only epoch per
-gamma; the metric is DSLR's Chamfer distance between the translations of the first `dslr.max_eval_frames`
-dynamic scans of each validation run and their paired static scans (as `evaluate_dslr_chamfer` on the test runs).
+CARLA-64, by the experiment flow (`diffslam.experiments.common.flow.select_gamma` on stage 3's steps):
+`diffslam.train.gamma.sweep_gamma`'s shared warm-up, then one SLAM and one model-only epoch per gamma; the
+metric is DSLR's Chamfer distance between the translations of the first `dslr.max_eval_frames` dynamic scans of
+each validation run and their paired static scans (as `evaluate_dslr_chamfer` on the test runs).
 """
 
 from __future__ import annotations
@@ -13,21 +14,19 @@ from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
+import torch
 from torch import nn
 
-from diffslam.config.runtime import RuntimeParams
 from diffslam.config.slam import SlamParams
 from diffslam.data.benchmark import open_set
 from diffslam.errors import DataError
+from diffslam.experiments.common.flow import ModelSteps
 from diffslam.experiments.dslr.config import DSLRParams
 from diffslam.experiments.dslr.evaluation import translate
-from diffslam.experiments.dslr.pipeline import GAMMA_FILE, AdversarialTask, build_adversarial_task
+from diffslam.experiments.dslr.pipeline import AdversarialTask, adversarial_steps
 from diffslam.experiments.range_images.config import PreprocessParams, RangeImageParams
 from diffslam.experiments.range_images.data import build_range_sequences, load_sequences
 from diffslam.experiments.range_images.losses import chamfer_per_scan
-from diffslam.train import resolve_device
-from diffslam.train.gamma import GammaChoice, sweep_gamma
-from diffslam.workers import pinned_workers
 
 GAMMA_DATASET = "carla64"
 """The set whose validation block chooses DSLR's gamma (the one DSLR set with a `val` split)."""
@@ -56,24 +55,14 @@ def validation_chamfer(dslr: DSLRParams, pre: PreprocessParams, root: str | Path
     return chamfer
 
 
-def select_dslr_gamma(dslr: DSLRParams, ranges: RangeImageParams, slam: SlamParams, runtime: RuntimeParams,
-                      root: str | Path, pretrained: str | Path, out_json: str | Path = GAMMA_FILE) -> GammaChoice:
-    """The gamma-selection stage: `dslr.training.gamma_grid` on stage 3's short schedule from the CARLA-64
-    stages 1-2 run `pretrained` (seed 0), scored on the validation block; writes `out_json`. The sections are
+def gamma_steps(dslr: DSLRParams, ranges: RangeImageParams, slam: SlamParams, root: str | Path,
+                pretrained: str | Path) -> ModelSteps:
+    """Stage 3's steps for the gamma-selection stage (`diffslam.experiments.common.flow.select_gamma`): on
+    CARLA-64 from its stages 1-2 run `pretrained` (seed 0), scored on its validation block. The sections are
     `diffslam.experiments.dslr.pipeline.train_adversarial`'s."""
-    device = resolve_device(runtime)
-    built: dict = {}
 
-    def build() -> AdversarialTask:
-        task, model, meta = build_adversarial_task(dslr, ranges, slam, root, GAMMA_DATASET, device, Path(pretrained))
-        built.update(model=model, meta=meta)
-        return task
+    def validation(task: AdversarialTask, meta: dict, device: torch.device) -> Callable[[nn.Module], float]:
+        chamfer = validation_chamfer(dslr, ranges.preprocess, root, meta["scale_m"])
+        return lambda _: chamfer(task.dslr)  # the whole DSLR, of which the task trains a part
 
-    def validate(_: nn.Module) -> float:
-        if "metric" not in built:
-            built["metric"] = validation_chamfer(dslr, ranges.preprocess, root, built["meta"]["scale_m"])
-        return built["metric"](built["model"])
-
-    grid = dslr.training.gamma_grid
-    return sweep_gamma(build, dslr.training, validate, model="dslr", out_path=out_json,
-                       metric_name="chamfer", workers=pinned_workers(runtime, len(grid)))
+    return adversarial_steps(dslr, ranges, slam, root, GAMMA_DATASET, pretrained, validation)

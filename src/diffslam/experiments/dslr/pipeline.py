@@ -2,12 +2,12 @@
 
 Stage 1 (`pretrain`, shared by both variants of a seed): the autoencoder on static and dynamic scans
 (`range_images.reconstruction_loss`, L1 in the paper).
-Stage 2 (`pretrain`): the pair discriminator on the frozen autoencoder's latents, (static_i, static_j) -> 1
-and (static_i, dynamic_j) -> 0 (BCE). Stage 3 (`train_adversarial`, per variant): the dynamic-scan encoder,
-from the autoencoder's encoder, with the decoder and discriminator frozen; L_model = the reconstruction loss of
-(decoded, paired static) + adversarial_weight * BCE(D(static partner, code), 1); the SLAM variant adds
-gamma * L_slam between odometry on the translated windows and on the paired static windows, on the schedule's
-epochs (warm-up, every k-th).
+Stage 2 (`pretrain`): the pair discriminator on the frozen autoencoder's latents, (static_i, static_j) -> 1 and
+(static_i, dynamic_j) -> 0 (BCE). Stage 3 (`train_adversarial`, per variant, the experiment flow on
+`adversarial_steps`): the dynamic-scan encoder, from the autoencoder's encoder, with the decoder and discriminator
+frozen; L_model = the reconstruction loss of (decoded, paired static) + adversarial_weight * BCE(D(static partner,
+code), 1); the SLAM variant adds gamma * L_slam between odometry on the translated windows and on the paired static
+windows, on the schedule's epochs (warm-up, every k-th).
 Splits: CARLA-64 / ARD-16 train on `train` and test on `test`; KITTI trains on every sequence but 08 and tests
 on 08, as the paper.
 
@@ -17,6 +17,7 @@ plain values (`data.root`), never the whole `Params`: the commands (`experiment.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 import torch
@@ -26,6 +27,7 @@ from diffslam.config.runtime import RuntimeParams
 from diffslam.config.slam import SlamParams
 from diffslam.data.benchmark import open_set
 from diffslam.errors import DataError, ParamsError
+from diffslam.experiments.common.flow import ModelSteps, train_run
 from diffslam.experiments.common.icp import branch_slam_params
 from diffslam.experiments.dslr.config import DiscriminatorParams, DSLRModelParams, DSLRParams
 from diffslam.experiments.range_images.config import ModelParams, PreprocessParams, RangeImageParams
@@ -41,16 +43,7 @@ from diffslam.experiments.range_images.task import REFERENCES_FILE, RangeTask
 from diffslam.models.autoencoder import RangeAutoencoder
 from diffslam.models.dslr import DSLR, InpaintingDSLR, PairDiscriminator
 from diffslam.models.inpainting import MaskedInpainter, compose, drop_invalid, dynamic_mask_target
-from diffslam.train import (
-    checkpoint,
-    fit,
-    gamma_file,
-    load_model_state,
-    load_weights,
-    resolve_device,
-    resolve_gamma,
-    seed_everything,
-)
+from diffslam.train import checkpoint, fit, gamma_file, load_model_state, load_weights, resolve_device, seed_everything
 
 KITTI_TEST = "08"
 GAMMA_FILE = gamma_file("dslr")
@@ -270,29 +263,36 @@ def build_adversarial_task(dslr: DSLRParams, ranges: RangeImageParams, slam: Sla
     return AdversarialTask(model, data, dslr, ranges, slam), model, meta
 
 
+def adversarial_steps(dslr: DSLRParams, ranges: RangeImageParams, slam: SlamParams, root: str | Path, dataset: str,
+                      pretrained: str | Path, validation: Callable | None = None) -> ModelSteps:
+    """Stage 3's part of the experiment flow (`diffslam.experiments.common.flow`) on `dataset` from the stages
+    1-2 run folder `pretrained`: the task of `build_adversarial_task`, and the whole model saved as `dslr.pt`
+    after `fit`; `validation` is the gamma sweep's metric builder (`diffslam.experiments.dslr.gamma`), None for
+    the training runs. The sections are `pretrain`'s but `runtime`."""
+
+    def task_and_meta(device: torch.device) -> tuple[AdversarialTask, dict]:
+        task, _, meta = build_adversarial_task(dslr, ranges, slam, root, dataset, device, Path(pretrained))
+        return task, meta
+
+    def save_translator(task: AdversarialTask, meta: dict, out: Path, variant: str, seed: int) -> None:
+        checkpoint.save({"state_dict": task.dslr.state_dict(), "meta": {**meta, "variant": variant, "seed": seed}},
+                        out / TRANSLATOR)
+
+    return ModelSteps(name="dslr", label=f"dslr {dataset}", training=dslr.training, build_task=task_and_meta,
+                      references=REFERENCES_FILE, validation=validation, metric_name="chamfer",
+                      after_fit=save_translator)
+
+
 def train_adversarial(dslr: DSLRParams, ranges: RangeImageParams, slam: SlamParams, runtime: RuntimeParams,
                       root: str | Path, dataset: str, variant: str, seed: int, pretrained: str | Path,
                       out: str | Path, curves_path: str | Path, resume: bool = False,
                       gamma_path: str | Path = GAMMA_FILE, timings_path: str | Path | None = None) -> Path:
     """Stage 3 (`variant` baseline or slam) from the stages 1-2 run folder `pretrained` into the run folder
-    `out`, which also gets `dslr.pt` (the whole model); its curves to `curves_path` (wall times to
-    `timings_path`). The sections are `pretrain`'s. The SLAM variant reads `gamma: auto` from `gamma_path`
-    (the gamma-selection stage's file, `diffslam.experiments.dslr.gamma`)."""
-    training = dslr.training
-    if variant == "slam":
-        training = resolve_gamma(training, gamma_path)
-    seed_everything(seed)
-    task, model, meta = build_adversarial_task(dslr, ranges, slam, root, dataset, resolve_device(runtime),
-                                               Path(pretrained))
-    out = Path(out)
-    if variant == "slam":
-        task.prepare_references(out / REFERENCES_FILE)
-    fit(task, training, out, seed=seed, use_slam=variant == "slam", resume=resume, curves_path=Path(curves_path),
-        timings_path=timings_path, meta={**meta, "variant": variant, "gamma": training.gamma},
-        desc=f"dslr {dataset} {variant} seed{seed}")
-    checkpoint.save({"state_dict": model.state_dict(), "meta": {**meta, "variant": variant, "seed": seed}},
-                    out / TRANSLATOR)
-    return out
+    `out` (`flow.train_run`), which also gets `dslr.pt` (the whole model); its curves to `curves_path` (wall
+    times to `timings_path`). The sections are `pretrain`'s; the SLAM variant reads `gamma: auto` from
+    `gamma_path` (the gamma-selection stage's file, `diffslam.experiments.dslr.gamma`)."""
+    return train_run(adversarial_steps(dslr, ranges, slam, root, dataset, pretrained), runtime, variant, seed, out,
+                     curves_path=curves_path, timings_path=timings_path, resume=resume, gamma_path=gamma_path).out_dir
 
 
 def load_translator(folder: str | Path, device: torch.device) -> tuple[DSLR | InpaintingDSLR, dict]:

@@ -36,32 +36,29 @@ from diffslam.results.records import load_records
 if TYPE_CHECKING:
     import pandas as pd
 
-    from diffslam.train.gamma import GammaChoice
+    from diffslam.experiments.common.flow import ModelSteps
 
 
 def train(variant: VariantOption, seed: SeedOption, out: RunOutOption, curves: CurvesOption, gamma: GammaFileOption,
           resume: ResumeOption = False, timings: TimingsOption = None, params: ParamsOption = DEFAULT_PARAMS) -> None:
     """Train GndNet on the training sequences of `gndnet.dataset`, with or without the SLAM loss."""
-    from diffslam.experiments.gndnet.pipeline import train_gndnet
+    from diffslam.experiments.gndnet.pipeline import gndnet_steps
 
-    log_to_stderr()
-    p = load_params(params)
-    result = train_gndnet(p.gndnet, p.slam, p.runtime, p.data.root, variant, seed, out, curves_path=curves,
-                          timings_path=timings, resume=resume, gamma_path=gamma)
-    last = result.curves.iloc[-1]
-    typer.echo(f"gndnet {variant} seed {seed}: {len(result.curves)} epochs, last loss_total "
-               f"{last['loss_total']:.4g}; model in {out}")
+    def steps_of(p: Params) -> ModelSteps:
+        return gndnet_steps(p.gndnet, p.slam, p.data.root)
+
+    commands.train(steps_of, variant, seed, out, curves, gamma, resume, timings, params)
 
 
 def select_gamma(out: GammaOutOption, params: ParamsOption = DEFAULT_PARAMS) -> None:
     """Choose gamma over `gndnet.training.gamma_grid` by the MSE on `gndnet.val_sequences` (seed 0, short
     schedule); writes the choice for `gamma: auto`."""
-    from diffslam.experiments.gndnet.pipeline import select_gndnet_gamma
+    from diffslam.experiments.gndnet.pipeline import gndnet_steps
 
-    def select(p: Params, path: Path) -> GammaChoice:
-        return select_gndnet_gamma(p.gndnet, p.slam, p.runtime, p.data.root, path)
+    def steps_of(p: Params) -> ModelSteps:
+        return gndnet_steps(p.gndnet, p.slam, p.data.root)
 
-    commands.select_gamma("gndnet", select, out, params)
+    commands.select_gamma(steps_of, out, params)
 
 
 def evaluate(run: RunOption, out: Annotated[Path, typer.Option(help="Metrics JSON to write.")],

@@ -9,10 +9,11 @@ Python entry points for the DVC stages and for ablations with modified params:
     write_table1(["metrics/gndnet/slam_seed0.json", ...], "tables/table1_gndnet.csv",
                  "metrics/records/table1_gndnet.csv")  -> long-form DataFrame
 
-The functions receive the `gndnet` section and the shared sections they read (`slam`, `runtime`) or plain values
-(`data.root`), as the commands unpack them. The data set is `gndnet.dataset` under `data.root` (default: the
-synthetic SemanticKITTI stand-in `kitti`); the table keys stay those of the paper (dataset "semantickitti", run
-"test") so the `paper` column fills, and every metrics JSON records which data really ran.
+`gndnet_steps` is GndNet's part of the experiment flow (`diffslam.experiments.common.flow`: training and gamma
+selection). The functions receive the `gndnet` section and the shared sections they read (`slam`, `runtime`) or
+plain values (`data.root`), as the commands unpack them. The data set is `gndnet.dataset` under `data.root`
+(default: the synthetic SemanticKITTI stand-in `kitti`); the table keys stay those of the paper (dataset
+"semantickitti", run "test") so the `paper` column fills, and every metrics JSON records which data really ran.
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ from diffslam.config.runtime import RuntimeParams
 from diffslam.config.slam import SlamParams
 from diffslam.data.benchmark import BenchmarkSet, open_set
 from diffslam.errors import DataError
-from diffslam.experiments.common.paths import check_variant
+from diffslam.experiments.common.flow import ModelSteps, train_run
 from diffslam.experiments.gndnet.config import GndNetParams
 from diffslam.experiments.gndnet.evaluation import METRICS, evaluate_frames, summarise
 from diffslam.experiments.gndnet.frames import GroundFrame, frames_from_sequence, model_grid, pillar_batch
@@ -39,19 +40,8 @@ from diffslam.experiments.gndnet.tables import TABLES
 from diffslam.experiments.gndnet.task import REFERENCES_FILE, GndNetTask
 from diffslam.models.gndnet import GndNet
 from diffslam.results.records import write_results
-from diffslam.train import (
-    FitResult,
-    fit,
-    gamma_file,
-    load_model_state,
-    load_weights,
-    resolve_device,
-    resolve_gamma,
-    seed_everything,
-)
+from diffslam.train import FitResult, gamma_file, load_model_state, load_weights, resolve_device, seed_everything
 from diffslam.train.checkpoint import FINAL_MODEL
-from diffslam.train.gamma import GammaChoice, sweep_gamma
-from diffslam.workers import pinned_workers
 
 log = logging.getLogger(__name__)
 
@@ -113,27 +103,32 @@ def build_task(gndnet: GndNetParams, slam: SlamParams, root: str | Path,
     return GndNetTask(gndnet, slam, frames, spans, bset.projection), bset
 
 
+def gndnet_steps(gndnet: GndNetParams, slam: SlamParams, root: str | Path) -> ModelSteps:
+    """GndNet's part of the experiment flow (`diffslam.experiments.common.flow`): the task of `build_task` with
+    the run metadata, and the validation MSE; the sections are `build_task`'s."""
+
+    def task_and_meta(device: torch.device) -> tuple[GndNetTask, dict]:
+        task, bset = build_task(gndnet, slam, root, device)
+        meta = {"model": "gndnet", "variant": None,  # set by the flow; here to keep its place after "model"
+                "gndnet": gndnet.model_dump(),
+                "slam": task.slam_params.model_dump(),  # as the branch resolved it (GndNet's own association)
+                "data": data_record(bset, "train", gndnet_splits(bset, gndnet)["train"]),
+                "train_frames": len(task.frames)}
+        return task, meta
+
+    return ModelSteps(name="gndnet", label="gndnet", training=gndnet.training, build_task=task_and_meta,
+                      references=REFERENCES_FILE,
+                      validation=lambda task, meta, device: validation_mse(gndnet, root, device), metric_name="mse")
+
+
 def train_gndnet(gndnet: GndNetParams, slam: SlamParams, runtime: RuntimeParams, root: str | Path, variant: str,
                  seed: int, out_dir: str | Path, *, curves_path: str | Path | None = None,
                  timings_path: str | Path | None = None, resume: bool = False,
                  gamma_path: str | Path = GAMMA_FILE) -> FitResult:
-    """Train GndNet `variant` ("baseline" or "slam") with `seed` on the training sequences into `out_dir`
-    (sections as `build_task`'s, `runtime` the device); `gamma: auto` is read from `gamma_path` (the
-    gamma-selection stage's file) for the SLAM variant."""
-    check_variant(variant)
-    training = gndnet.training
-    if variant == "slam":
-        training = resolve_gamma(training, gamma_path)
-    seed_everything(seed)
-    task, bset = build_task(gndnet, slam, root, resolve_device(runtime))
-    meta = {"model": "gndnet", "variant": variant, "gndnet": gndnet.model_dump(),
-            "slam": task.slam_params.model_dump(),  # as the branch resolved it (GndNet's own association)
-            "data": data_record(bset, "train", gndnet_splits(bset, gndnet)["train"]),
-            "train_frames": len(task.frames), "gamma": training.gamma}
-    if variant == "slam":
-        task.prepare_references(Path(out_dir) / REFERENCES_FILE)
-    return fit(task, training, out_dir, seed=seed, use_slam=variant == "slam", resume=resume,
-               curves_path=curves_path, timings_path=timings_path, meta=meta, desc=f"gndnet {variant} seed {seed}")
+    """Train GndNet `variant` ("baseline" or "slam") with `seed` into `out_dir` (`flow.train_run`; sections as
+    `build_task`'s, `runtime` the device); the SLAM variant reads `gamma: auto` from `gamma_path`."""
+    return train_run(gndnet_steps(gndnet, slam, root), runtime, variant, seed, out_dir, curves_path=curves_path,
+                     timings_path=timings_path, resume=resume, gamma_path=gamma_path)
 
 
 def validation_mse(gndnet: GndNetParams, root: str | Path, device: torch.device) -> Callable[[torch.nn.Module], float]:
@@ -151,17 +146,6 @@ def validation_mse(gndnet: GndNetParams, root: str | Path, device: torch.device)
         return summarise(table)["mse"]
 
     return mse
-
-
-def select_gndnet_gamma(gndnet: GndNetParams, slam: SlamParams, runtime: RuntimeParams, root: str | Path,
-                        out_json: str | Path) -> GammaChoice:
-    """The gamma-selection stage: `gndnet.training.gamma_grid` on the short schedule of
-    `diffslam.train.gamma.sweep_gamma` (seed 0), scored by the validation MSE; writes `out_json`. The sections
-    are `train_gndnet`'s."""
-    device = resolve_device(runtime)
-    return sweep_gamma(lambda: build_task(gndnet, slam, root, device)[0], gndnet.training,
-                       validation_mse(gndnet, root, device), model="gndnet", out_path=out_json, metric_name="mse",
-                       workers=pinned_workers(runtime, len(gndnet.training.gamma_grid)))
 
 
 def slam_gradient_check(gndnet: GndNetParams, slam: SlamParams, runtime: RuntimeParams, root: str | Path,

@@ -4,7 +4,9 @@ A model plugs in through a `TrainTask` (see `diffslam.train`): its module, its b
 (contiguous-scan windows on window epochs) and its loss terms for a batch. `fit` owns the rest: the
 schedule (warm-up, then the SLAM loss every k-th epoch), the optimiser and StepLR, per-epoch seeding,
 an atomic checkpoint after every epoch, `resume`, per-epoch curves CSV, a per-epoch wall-time CSV and a tqdm
-bar. The curves and the checkpoint hold results only (no wall time), so that two runs of the same inputs write
+bar, in named steps: `_prepare` (process group, optimiser), `_resume`, per epoch `_run_epoch` (train, validate) and
+`_save_epoch` (checkpoint, curves, wall times), then `_final_weights` (the checkpoint rule) and `_save_final`.
+The curves and the checkpoint hold results only (no wall time), so that two runs of the same inputs write
 the same bytes; each epoch's seconds go to the timings file alone (`diffslam.train.curves`).
 
 A fair comparison: the baseline is the SLAM run's matched control. Both variants train on the same
@@ -19,7 +21,7 @@ import logging
 import math
 import time
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -131,20 +133,8 @@ def train_epoch(task: TrainTask, optimiser: torch.optim.Optimizer, training: Tra
             if not separate:
                 distributed.release_skipped(total, ctx)
             continue
-        optimiser.zero_grad(set_to_none=True)
-        if separate:
-            g_model, g_slam = slam_gradient.separate_gradients(terms["model"], terms["slam"], params, ctx)
-            scale, grad_stats = slam_gradient.slam_scale(g_model, g_slam, gamma, training.slam_gradient,
-                                                         training.slam_grad_ratio)
-            for p, g in zip(params, slam_gradient.combine(g_model, g_slam, scale), strict=True):
-                p.grad = g
-            for key, value in grad_stats.items():
-                grad_sums[key] = grad_sums.get(key, 0.0) + value
-        else:
-            total.backward()
-        if training.optimiser.grad_clip is not None:
-            nn.utils.clip_grad_norm_(task.model.parameters(), training.optimiser.grad_clip)
-        optimiser.step()
+        _optimiser_step(task, optimiser, training, terms, total, gamma, params if separate else None, ctx,
+                        grad_sums)
         for key, value in {"total": total, **terms}.items():
             sums[key] = sums.get(key, 0.0) + float(value.detach())
         if bar is not None:
@@ -154,6 +144,29 @@ def train_epoch(task: TrainTask, optimiser: torch.optim.Optimizer, training: Tra
     means.update({k: v / stepped for k, v in grad_sums.items()})
     means = distributed.mean_over_ranks(means, ctx)
     return {"batches": batches, "skipped": skipped, **means}
+
+
+def _optimiser_step(task: TrainTask, optimiser: torch.optim.Optimizer, training: TrainingParams,
+                    terms: dict[str, torch.Tensor], total: torch.Tensor, gamma: float,
+                    separate: list[nn.Parameter] | None, ctx: distributed.DistContext,
+                    grad_sums: dict[str, float]) -> None:
+    """One optimiser step on a batch's finite loss `total`: its gradient by backward, or, with `separate` (the
+    trainable parameters, for the "cap" and "balance" SLAM-gradient modes), L_model's and L_slam's gradients
+    joined by `diffslam.train.slam_gradient` (their statistics added to `grad_sums`); clipped when asked."""
+    optimiser.zero_grad(set_to_none=True)
+    if separate is not None:
+        g_model, g_slam = slam_gradient.separate_gradients(terms["model"], terms["slam"], separate, ctx)
+        scale, grad_stats = slam_gradient.slam_scale(g_model, g_slam, gamma, training.slam_gradient,
+                                                     training.slam_grad_ratio)
+        for p, g in zip(separate, slam_gradient.combine(g_model, g_slam, scale), strict=True):
+            p.grad = g
+        for key, value in grad_stats.items():
+            grad_sums[key] = grad_sums.get(key, 0.0) + value
+    else:
+        total.backward()
+    if training.optimiser.grad_clip is not None:
+        nn.utils.clip_grad_norm_(task.model.parameters(), training.optimiser.grad_clip)
+    optimiser.step()
 
 
 def _gamma(training: TrainingParams) -> float:
@@ -201,79 +214,142 @@ def fit(
     """
     if use_slam:
         _gamma(training)
-    out_dir = Path(out_dir)
-    curves_path = Path(curves_path) if curves_path is not None else out_dir / "curves.csv"
-    identity = _run_identity(training, seed, use_slam)
+    run = _prepare(task, training, out_dir, seed, use_slam, curves_path, timings_path, mixed_precision)
+    if resume:
+        _resume(task, run, desc)
+    losses = distributed.loss_function(task, run.ctx)
     last_model_only = validation is None
-    ctx = distributed.setup(next(task.model.parameters()).device)
-    amp = precision.enabled_by_default() if mixed_precision is None else mixed_precision
-    optimiser, scheduler = build_optimiser(task.model.parameters(), training.optimiser)
-    rows: list[dict] = []
-    timings: list[dict] = []
-    best: dict | None = None  # {"epoch", "metric", "model"}: the validation rule's pick so far
-    start = 1
-    ckpt_path = out_dir / checkpoint.CHECKPOINT
-    if resume and ckpt_path.is_file():
-        state = checkpoint.load(ckpt_path, next(task.model.parameters()).device)
-        checkpoint.check_resume_identity(state["identity"], identity, ckpt_path)
-        checkpoint.load_weights(task.model, state["model"], ckpt_path)
-        optimiser.load_state_dict(state["optimiser"])
-        scheduler.load_state_dict(state["scheduler"])
-        rows, start = state["curves"], state["epoch"] + 1
-        timings = read_timings(timings_path, before=start) if timings_path is not None else []
-        best = state.get("best")
-        if ctx.is_main:
-            log.info("%s: resuming after epoch %d from %s", desc, state["epoch"], ckpt_path)
-    losses = distributed.loss_function(task, ctx)
-    if ctx.is_main:
+    if run.ctx.is_main:
         log.info("%s: %d epochs, window epochs %s, SLAM epochs %s; checkpoint rule: %s; %d process(es); "
                  "writing %s and %s", desc, training.epochs,
                  slam_epochs(training, True, last_model_only=last_model_only),
                  slam_epochs(training, use_slam, last_model_only=last_model_only),
-                 "final epoch" if validation is None else "best validation epoch", ctx.world_size, out_dir,
-                 curves_path)
-    with tqdm(range(start, training.epochs + 1), desc=desc, unit="epoch", initial=start - 1,
-              total=training.epochs, disable=not ctx.is_main) as bar:
+                 "final epoch" if validation is None else "best validation epoch", run.ctx.world_size, run.out_dir,
+                 run.curves_path)
+    with tqdm(range(run.start, training.epochs + 1), desc=desc, unit="epoch", initial=run.start - 1,
+              total=training.epochs, disable=not run.ctx.is_main) as bar:
         for epoch in bar:
-            windows = is_window_epoch(epoch, training, last_model_only=last_model_only)
-            slam = is_slam_epoch(epoch, training, use_slam, last_model_only=last_model_only)
-            generator = seed_everything(derive_seed(seed, epoch))
-            lr = optimiser.param_groups[0]["lr"]
-            tic = time.perf_counter()
-            stats = train_epoch(task, optimiser, training, slam, generator, bar, dist_ctx=ctx, losses=losses,
-                                mixed_precision=amp, windows=windows)
-            scheduler.step()
-            timings.append({"epoch": epoch, "seconds": time.perf_counter() - tic})
-            row = {"epoch": epoch, "slam": int(slam), "windows": int(windows), "lr": lr, **stats}
-            if validation is not None:
-                best = _validate(task, validation, epoch, best, row)
-            rows.append(row)
-            if stats["skipped"] == stats["batches"] and ctx.is_main:
-                log.warning("%s: epoch %d had no finite loss", desc, epoch)
-            if ctx.is_main:
-                checkpoint.save({"identity": identity, "epoch": epoch, "model": task.model.state_dict(),
-                                 "optimiser": optimiser.state_dict(), "scheduler": scheduler.state_dict(),
-                                 "curves": rows, "best": best}, ckpt_path)
-                write_curves(rows, curves_path)
-                if timings_path is not None:
-                    write_timings(timings, timings_path)
-            distributed.barrier(ctx)
-    selected = rows[-1]["epoch"] if rows else 0
+            _run_epoch(task, training, run, epoch, use_slam, validation, losses, bar, desc)
+            _save_epoch(task, run, epoch)
+    selected = _final_weights(task, run, validation, desc)
+    _save_final(task, run, selected, validation, meta, desc)
+    return FitResult(run.out_dir, curves_frame(run.rows), selected)
+
+
+@dataclass
+class _Run:
+    """A `fit` in progress: where it writes, its identity (what a resume must match), its process context,
+    optimiser and StepLR, and what it has so far (the curves' rows, the wall times, the validation rule's best
+    {"epoch", "metric", "model"}, the first epoch still to train)."""
+
+    out_dir: Path
+    curves_path: Path
+    timings_path: str | Path | None
+    identity: dict
+    seed: int
+    ctx: distributed.DistContext
+    amp: bool
+    optimiser: torch.optim.Optimizer
+    scheduler: torch.optim.lr_scheduler.LRScheduler
+    rows: list[dict] = field(default_factory=list)
+    timings: list[dict] = field(default_factory=list)
+    best: dict | None = None
+    start: int = 1
+
+    @property
+    def checkpoint_path(self) -> Path:
+        return self.out_dir / checkpoint.CHECKPOINT
+
+
+def _prepare(task: TrainTask, training: TrainingParams, out_dir: str | Path, seed: int, use_slam: bool,
+             curves_path: str | Path | None, timings_path: str | Path | None, mixed_precision: bool | None) -> _Run:
+    """A fresh run's state: the process group joined, mixed precision decided, the optimiser built."""
+    out_dir = Path(out_dir)
+    curves_path = Path(curves_path) if curves_path is not None else out_dir / "curves.csv"
+    identity = _run_identity(training, seed, use_slam)
+    ctx = distributed.setup(next(task.model.parameters()).device)
+    amp = precision.enabled_by_default() if mixed_precision is None else mixed_precision
+    optimiser, scheduler = build_optimiser(task.model.parameters(), training.optimiser)
+    return _Run(out_dir, curves_path, timings_path, identity, seed, ctx, amp, optimiser, scheduler)
+
+
+def _resume(task: TrainTask, run: _Run, desc: str) -> None:
+    """Continue `run` after the last epoch of its checkpoint, when there is one (its identity must match): the
+    weights, optimiser, StepLR, curves, wall times and the validation rule's best so far."""
+    path = run.checkpoint_path
+    if not path.is_file():
+        return
+    state = checkpoint.load(path, next(task.model.parameters()).device)
+    checkpoint.check_resume_identity(state["identity"], run.identity, path)
+    checkpoint.load_weights(task.model, state["model"], path)
+    run.optimiser.load_state_dict(state["optimiser"])
+    run.scheduler.load_state_dict(state["scheduler"])
+    run.rows, run.start = state["curves"], state["epoch"] + 1
+    run.timings = read_timings(run.timings_path, before=run.start) if run.timings_path is not None else []
+    run.best = state.get("best")
+    if run.ctx.is_main:
+        log.info("%s: resuming after epoch %d from %s", desc, state["epoch"], path)
+
+
+def _run_epoch(task: TrainTask, training: TrainingParams, run: _Run, epoch: int, use_slam: bool,
+               validation: Validation | None, losses: Callable, bar: tqdm, desc: str) -> None:
+    """Train epoch `epoch` (its windows and SLAM term by the schedule, its batches drawn from the epoch's seed),
+    step StepLR, validate when there is a rule, and append the epoch's row and wall time to `run`."""
+    last_model_only = validation is None
+    windows = is_window_epoch(epoch, training, last_model_only=last_model_only)
+    slam = is_slam_epoch(epoch, training, use_slam, last_model_only=last_model_only)
+    generator = seed_everything(derive_seed(run.seed, epoch))
+    lr = run.optimiser.param_groups[0]["lr"]
+    tic = time.perf_counter()
+    stats = train_epoch(task, run.optimiser, training, slam, generator, bar, dist_ctx=run.ctx, losses=losses,
+                        mixed_precision=run.amp, windows=windows)
+    run.scheduler.step()
+    run.timings.append({"epoch": epoch, "seconds": time.perf_counter() - tic})
+    row = {"epoch": epoch, "slam": int(slam), "windows": int(windows), "lr": lr, **stats}
     if validation is not None:
-        if best is None:
-            raise ParamsError(f"{desc}: no epoch had a finite validation metric; no checkpoint to select")
-        task.model.load_state_dict(best["model"])
-        selected = best["epoch"]
-    if ctx.is_main:
+        run.best = _validate(task, validation, epoch, run.best, row)
+    run.rows.append(row)
+    if stats["skipped"] == stats["batches"] and run.ctx.is_main:
+        log.warning("%s: epoch %d had no finite loss", desc, epoch)
+
+
+def _save_epoch(task: TrainTask, run: _Run, epoch: int) -> None:
+    """Rank 0: the checkpoint after epoch `epoch` (atomic), the curves and the wall times so far; then every
+    rank waits for it."""
+    if run.ctx.is_main:
+        checkpoint.save({"identity": run.identity, "epoch": epoch, "model": task.model.state_dict(),
+                         "optimiser": run.optimiser.state_dict(), "scheduler": run.scheduler.state_dict(),
+                         "curves": run.rows, "best": run.best}, run.checkpoint_path)
+        write_curves(run.rows, run.curves_path)
+        if run.timings_path is not None:
+            write_timings(run.timings, run.timings_path)
+    distributed.barrier(run.ctx)
+
+
+def _final_weights(task: TrainTask, run: _Run, validation: Validation | None, desc: str) -> int:
+    """The checkpoint rule: the epoch of the final model; with a validation rule its best epoch's weights are
+    loaded into `task.model` (`ParamsError` when no epoch had a finite metric), without it the last epoch's."""
+    if validation is None:
+        return run.rows[-1]["epoch"] if run.rows else 0
+    if run.best is None:
+        raise ParamsError(f"{desc}: no epoch had a finite validation metric; no checkpoint to select")
+    task.model.load_state_dict(run.best["model"])
+    return run.best["epoch"]
+
+
+def _save_final(task: TrainTask, run: _Run, selected: int, validation: Validation | None, meta: dict | None,
+                desc: str) -> None:
+    """Rank 0: the final model with its meta (the caller's, the run's identity, the selected epoch and the rule)
+    and the curves once more; then every rank waits for it."""
+    if run.ctx.is_main:
         rule = "final epoch" if validation is None else "best validation epoch"
-        final_meta = {**(meta or {}), **identity, "selected_epoch": selected, "checkpoint_rule": rule}
+        final_meta = {**(meta or {}), **run.identity, "selected_epoch": selected, "checkpoint_rule": rule}
         checkpoint.save({"state_dict": task.model.state_dict(), "meta": final_meta},
-                        out_dir / checkpoint.FINAL_MODEL)
-        write_curves(rows, curves_path)
+                        run.out_dir / checkpoint.FINAL_MODEL)
+        write_curves(run.rows, run.curves_path)
         log.info("%s: done; model (epoch %d, %s) in %s, curves in %s", desc, selected, rule,
-                 out_dir / checkpoint.FINAL_MODEL, curves_path)
-    distributed.barrier(ctx)
-    return FitResult(out_dir, curves_frame(rows), selected)
+                 run.out_dir / checkpoint.FINAL_MODEL, run.curves_path)
+    distributed.barrier(run.ctx)
 
 
 def _validate(task: TrainTask, validation: Validation, epoch: int, best: dict | None, row: dict) -> dict | None:

@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Annotated
 import typer
 
 from diffslam.config import DEFAULT_PARAMS
-from diffslam.experiments.catalogue import Params, load_params
+from diffslam.experiments.catalogue import Params
 from diffslam.experiments.common import commands
 from diffslam.experiments.common.options import (
     CurvesOption,

@@ -2,16 +2,19 @@
 the smoke pipeline (`tests/pipeline/conftest.py`) runs its stages and the overview reports its table.
 
 The toy's files lie in `tests/pipeline/toy_experiment/` at their paths in the repository: the new ones (its
-package, its notebook) are copied; `<path>.add` holds what is added to a file the clone already has (its
-params.yaml section, appended; its dvc.yaml stages, merged: `add_stages`). Its line in the catalogue (and its
-import) is written here. `add_toy` applies exactly the files the recipe names,
-and fails when the toy has a file the recipe does not name or the recipe names one the toy does not have.
+package, its notebook) are copied; `dvc.yaml.add` holds its stages, merged into the clone's (`add_stages`); its
+params.yaml section is written by `diffslam params defaults` from its schema; its line in the catalogue (with its
+import) is written here. `add_toy` applies exactly the files the recipe names, and fails when the toy has a file
+the recipe does not name or the recipe names one the toy does not have.
 """
 
 from __future__ import annotations
 
+import os
 import re
 import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 from ruamel.yaml import YAML
@@ -64,9 +67,13 @@ def _add_to_catalogue(repo: Path) -> None:
 
 
 def _add_params_section(repo: Path) -> None:
-    """The toy's params.yaml section, appended."""
-    text = (repo / "params.yaml").read_text()
-    (repo / "params.yaml").write_text(text.rstrip("\n") + "\n" + (FILES / "params.yaml.add").read_text())
+    """The toy's params.yaml section, as `diffslam params defaults` writes it in the clone (its package and
+    catalogue line already added): the whole file from the schemas, the rest of it unchanged."""
+    env = {**os.environ, "PYTHONPATH": str(repo / "src")}
+    result = subprocess.run([sys.executable, "-m", "diffslam", "params", "defaults", "--out", "params.yaml"], cwd=repo,
+                            env=env, capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert "\ntoy:" in (repo / "params.yaml").read_text(), "params.yaml: no toy section written"
 
 
 def add_stages(dvc_yaml: dict, added: dict) -> None:

@@ -70,13 +70,15 @@ class ToyTask:
         self.batch_size = batch_size
         self.reference: torch.Tensor | None = None
 
-    def prepare_references(self, path: Path) -> None:
-        """Cache the SLAM term's reference, the training split's median, in `path` (JSON) and keep it."""
+    def prepare_references(self, path: Path | None = None) -> None:
+        """Compute the SLAM term's reference, the training split's median, and keep it; cache it in `path` (JSON)
+        when given (a training run's folder; the gamma sweep gives none)."""
         import torch
 
         median = float(self.values.median())
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(json.dumps({"median": median}))
+        if path is not None:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_text(json.dumps({"median": median}))
         self.reference = torch.tensor(median, dtype=torch.float64, device=self.values.device)
 
     def batches(self, windows: bool, generator: torch.Generator):

@@ -1,11 +1,11 @@
 """`params.yaml` written from the params models: the defaults are written once, in the models' fields.
 
-`render(model)` lays out every section and key of `model` (the whole file's model, `diffslam.params.Params`,
-passed in by the caller so that this core module imports no experiment) in the models' field order, each at its
-default, with a one-line comment: a key's is its `Field(description=...)`; a section's is the description of
-the field holding it, else the first sentence of its class's docstring. A comment longer than `MAX_COMMENT`
-characters is an error, so the file stays one line a key; the measurements behind the defaults are in
-docs/parameters.md.
+`render(model)` lays out every section and key of `model` (the whole file's model,
+`diffslam.experiments.catalogue.Params`, passed in by the caller so that this core module imports no experiment) in
+the models' field order, each at its default, with a one-line comment: a key's is its `Field(description=...)`; a
+section's is the description of the field holding it, else the first sentence of its class's docstring. A comment
+longer than `MAX_COMMENT` characters is an error, so the file stays one line a key; the measurements behind the
+defaults are in docs/parameters.md.
 
 The layout is that of the profiles (`diffslam.profiles`, which rewrite the file in place with the same
 round-trip YAML, `round_trip_yaml`, and the same styling, `styled`): sections as block mappings, lists of

@@ -31,7 +31,7 @@ def readme_blocks(text: str) -> list[tuple[str, str, str | None]]:
 
 def test_every_block_runs_or_says_why_not():
     blocks = readme_blocks((ROOT / "README.md").read_text())
-    assert len(blocks) >= 10
+    assert len(blocks) >= 9  # the README's blocks were found (installing without the lock: docs/install.md)
     assert all(reason != "" for _, _, reason in blocks), "a not-run mark without its reason"
     runnable = [code for _, code, reason in blocks if reason is None]
     assert any("dvc exp show --only-changed" in code for code in runnable)
